@@ -1,0 +1,22 @@
+"""keyposes: find the poses that matter in an animation.
+
+Exact Salient Poses keyframe selection for every number of keyframes, and saliency diagrams
+whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
+"""
+
+from keyposes.analysis import Analysis, analyze
+from keyposes.diagram import SaliencyDiagram, saliency_diagram
+from keyposes.errors import error_table
+from keyposes.selection import Selections, salient_poses
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Analysis",
+    "SaliencyDiagram",
+    "Selections",
+    "analyze",
+    "error_table",
+    "saliency_diagram",
+    "salient_poses",
+]

@@ -1,0 +1,1 @@
+"""Numba kernels. Private: callers validate, kernels trust their inputs."""
