@@ -1,0 +1,431 @@
+"""Curves from animations: joint positions plus rotation locators (DESIGN.md section 2).
+
+A :class:`Curve` is what the error table reads: an optional position part (N, D) and any
+number of sphere parts (N, 3), each with a weight. :func:`curve_from_animation` builds one
+from an :class:`~keyposes.io.bvh.Animation`:
+
+* the **translation part** is the chosen joints' global positions, concatenated per frame
+  into an (N, 3J) array;
+* each **rotation locator** of joint J is L(f) = R_J(f) o for a fixed offset o (|o| = r) in
+  the joint's local frame: a point on a sphere of radius r about the joint that moves with
+  the joint's rotation only. Two locators on orthogonal offsets (the default) see every
+  rotation; one locator is blind to rotations about its own offset axis.
+
+Cost: the position part costs O(N^2 D) in the error table, but every sphere part costs
+O(N^3) with trigonometry, so many locators on long clips are slow. Choose ``rotation_joints``
+(a few joints whose rotation matters, e.g. head, hands) and a frame ``step`` accordingly.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Sequence
+
+import numpy as np
+
+from keyposes.io.bvh import Animation, _qrotate
+
+__all__ = ["Curve", "curve_from_animation", "locator_positions"]
+
+#: Default locator radius, as a fraction of the skeleton's size (its rest-pose height).
+DEFAULT_RADIUS_FRACTION = 0.1
+
+
+class Curve:
+    """A curve: an optional position part and sphere parts (rotation locators), with weights.
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, D), or None
+        The position part (e.g. joint positions concatenated per frame), or None.
+    spheres : sequence of array_like, each of shape (N, 3)
+        Sphere parts: rows of one part all have the same norm r > 0.
+    weights : array_like, shape (P,), optional
+        One non-negative weight per part present, the position part first. Default all ones.
+    frames : array_like of int, shape (N,), optional
+        The file frame number of each row (0-based). Default ``arange(N)``.
+    labels : sequence of str, shape (P,), optional
+        A name for each part (for plots and reports).
+
+    Attributes
+    ----------
+    positions : ndarray of float64, shape (N, D), or None
+    spheres : list of ndarray of float64, each (N, 3)
+    weights : ndarray of float64, shape (P,)
+    frames : ndarray of int64, shape (N,)
+    labels : tuple of str
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c = Curve(np.zeros((5, 3)), [np.tile([0.0, 0.0, 2.0], (5, 1))], weights=[1.0, 0.5])
+    >>> c.n_frames, c.n_parts, c.weights.tolist()
+    (5, 2, [1.0, 0.5])
+    """
+
+    def __init__(self, positions=None, spheres=(), *, weights=None, frames=None, labels=None):
+        if positions is not None:
+            positions = _as_float_array(positions, "positions")
+            if positions.ndim != 2:
+                raise ValueError(
+                    f"positions: expected a 2-D array (N, D), got shape {positions.shape}"
+                )
+        if isinstance(spheres, np.ndarray) and spheres.ndim == 2:
+            raise TypeError(
+                "spheres: expected a sequence of (N, 3) arrays, got one array; wrap it in a list"
+            )
+        spheres = [_as_float_array(s, f"spheres[{i}]") for i, s in enumerate(spheres)]
+        n = None if positions is None else positions.shape[0]
+        for i, s in enumerate(spheres):
+            if s.ndim != 2 or s.shape[1] != 3:
+                raise ValueError(f"spheres[{i}]: expected shape (N, 3), got {s.shape}")
+            if n is None:
+                n = s.shape[0]
+            elif s.shape[0] != n:
+                raise ValueError(
+                    f"spheres[{i}]: expected {n} rows (one per frame), got {s.shape[0]}"
+                )
+            norms = np.linalg.norm(s, axis=1)
+            if n and (norms[0] <= 0 or np.ptp(norms) > 1e-6 * norms[0]):
+                raise ValueError(
+                    f"spheres[{i}]: expected rows of one constant norm r > 0, got norms "
+                    f"from {norms.min():g} to {norms.max():g}"
+                )
+        if n is None:
+            raise ValueError(
+                "positions, spheres: expected a position part or at least one "
+                "sphere part, got neither"
+            )
+        n_parts = (positions is not None) + len(spheres)
+        if weights is None:
+            weights = np.ones(n_parts)
+        else:
+            weights = _as_float_array(weights, "weights").ravel()
+            if weights.shape != (n_parts,):
+                raise ValueError(
+                    f"weights: expected {n_parts} weights (one per part, positions first), "
+                    f"got {weights.size}"
+                )
+            if (weights < 0).any():
+                raise ValueError(f"weights: expected non-negative weights, got {weights}")
+        if frames is None:
+            frames = np.arange(n, dtype=np.int64)
+        else:
+            frames = np.asarray(frames)
+            if frames.dtype.kind not in "iu" or frames.shape != (n,):
+                raise ValueError(
+                    f"frames: expected {n} integer frame numbers, got dtype {frames.dtype} "
+                    f"and shape {frames.shape}"
+                )
+            frames = frames.astype(np.int64)
+        if labels is None:
+            labels = (["positions"] if positions is not None else []) + [
+                f"sphere {i}" for i in range(len(spheres))
+            ]
+        labels = tuple(str(x) for x in labels)
+        if len(labels) != n_parts:
+            raise ValueError(f"labels: expected {n_parts} labels, got {len(labels)}")
+        self.positions = positions
+        self.spheres = spheres
+        self.weights = weights
+        self.frames = frames
+        self.labels = labels
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames N (rows of every part)."""
+        return int(self.frames.shape[0])
+
+    @property
+    def n_parts(self) -> int:
+        """Number of parts P (the position part, if any, plus the sphere parts)."""
+        return (self.positions is not None) + len(self.spheres)
+
+    def __repr__(self) -> str:
+        d = None if self.positions is None else self.positions.shape[1]
+        return (
+            f"Curve({self.n_frames} frames, positions D={d}, {len(self.spheres)} sphere "
+            f"part(s), frames {self.frames[0]}..{self.frames[-1]})"
+        )
+
+
+def _as_float_array(x, name: str) -> np.ndarray:
+    arr = np.asarray(x)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{name}: expected real numbers, got dtype {arr.dtype}")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name}: expected finite values, got NaN or inf")
+    return arr
+
+
+def _resolve_joints(anim: Animation, joints, param: str) -> np.ndarray:
+    """Joint indices for `joints` (names or indices); None means all joints."""
+    n_j = anim.n_joints
+    if joints is None:
+        return np.arange(n_j)
+    if isinstance(joints, str | int | np.integer):
+        joints = [joints]
+    out = []
+    for item in joints:
+        if isinstance(item, str):
+            hits = [i for i, name in enumerate(anim.names) if name == item]
+            if not hits:
+                close = difflib.get_close_matches(item, anim.names, n=3, cutoff=0.5)
+                if not close:
+                    lower = {name.lower(): name for name in anim.names}
+                    close = [
+                        lower[m]
+                        for m in difflib.get_close_matches(
+                            item.lower(), list(lower), n=3, cutoff=0.5
+                        )
+                    ]
+                hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+                raise ValueError(f"{param}: no joint named {item!r}{hint}")
+            if len(hits) > 1:
+                raise ValueError(
+                    f"{param}: {len(hits)} joints are named {item!r} (indices {hits}); "
+                    f"give the index instead"
+                )
+            out.append(hits[0])
+        elif isinstance(item, int | np.integer) and not isinstance(item, bool):
+            if not -n_j <= item < n_j:
+                raise ValueError(f"{param}: joint index {item} out of range for {n_j} joints")
+            out.append(int(item) % n_j)
+        else:
+            raise TypeError(f"{param}: expected joint names or indices, got {item!r}")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{param}: a joint is listed twice in {list(joints)!r}")
+    return np.asarray(out, dtype=np.int64)
+
+
+def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndarray:
+    """Positions of one rotation locator relative to its joint, L(f) = R_J(f) o.
+
+    Parameters
+    ----------
+    anim : Animation
+    joint : str or int
+        The joint, by name or index.
+    offset : array_like, shape (3,)
+        The locator's offset o in the joint's local frame (its norm is the radius r).
+    frames : array_like of int, optional
+        File frame numbers to evaluate; default all.
+
+    Returns
+    -------
+    ndarray of float64, shape (N, 3)
+        Rows of norm |o|: the locator moves with the joint's rotation only.
+
+    Examples
+    --------
+    >>> import keyposes
+    >>> anim = keyposes.sample("jumps")
+    >>> L = locator_positions(anim, "Head", [2.0, 0.0, 0.0])
+    >>> L.shape, bool(abs(np.linalg.norm(L, axis=1) - 2.0).max() < 1e-12)
+    ((2752, 3), True)
+    """
+    (j,) = _resolve_joints(anim, [joint], "joint")
+    o = _as_float_array(offset, "offset").ravel()
+    if o.shape != (3,):
+        raise ValueError(f"offset: expected 3 numbers, got {o.size}")
+    q = anim.rotations[:, j] if frames is None else anim.rotations[np.asarray(frames), j]
+    return np.ascontiguousarray(_qrotate(q, np.broadcast_to(o, q.shape[:-1] + (3,))))
+
+
+def _check_int(value, name: str, low: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"{name}: expected an int, got {type(value).__name__}")
+    if low is not None and value < low:
+        raise ValueError(f"{name}: expected an int >= {low}, got {value}")
+    return int(value)
+
+
+def curve_from_animation(
+    anim: Animation,
+    *,
+    joints: Sequence[str | int] | str | None = None,
+    mode: str = "both",
+    rotation_joints: Sequence[str | int] | str | None = None,
+    translation_weight: float = 1.0,
+    rotation_weight: float = 1.0,
+    radius: float | None = None,
+    locators: str | np.ndarray = "orthogonal",
+    seed: int | None = None,
+    start: int = 0,
+    stop: int | None = None,
+    step: int = 1,
+) -> Curve:
+    """The curve of an animation: joint positions and/or rotation locators.
+
+    Parameters
+    ----------
+    anim : Animation
+        From :func:`keyposes.load_bvh` or :func:`keyposes.sample`.
+    joints : sequence of str or int, or str, optional
+        Joints (names or indices) whose global positions form the translation part, and, by
+        default, that carry rotation locators. Default: all joints.
+    mode : {"both", "translation", "rotation"}, default "both"
+        Which parts to build: joint positions, rotation locators, or both (the saliency
+        paper's J, L and J + L curves).
+    rotation_joints : sequence of str or int, or str, optional
+        Joints that carry locators, if different from `joints` (locators are costly, see the
+        notes). Default: the same as `joints`.
+    translation_weight, rotation_weight : float, default 1.0
+        Weight of the position part and of each sphere part.
+    radius : float, optional
+        Locator radius r, in the file's units. Default ``0.1 * anim.size()`` (a tenth of the
+        skeleton's rest-pose height; 1.0 if the skeleton has no size). Since a sphere part's
+        error is r times an angle, r sets how much a rotation counts against a translation.
+    locators : {"orthogonal", "random"} or array_like of shape (K, 3), default "orthogonal"
+        ``"orthogonal"``: two locators per joint, offsets r * (1, 0, 0) and r * (0, 1, 0) in
+        the joint's local frame, so that no rotation is invisible. ``"random"``: one locator
+        per joint on a random direction (as in the saliency paper), drawn with `seed`. An
+        array: these K offsets (used as given, so their norms are the radii) on every joint;
+        then `radius` must not be given.
+    seed : int, optional
+        Seed of :func:`numpy.random.default_rng` for ``locators="random"``.
+    start, stop, step : int
+        Frame range ``range(start, stop, step)`` of the file's frames (default all frames).
+        ``step > 1`` subsamples, which cuts the cost of the error table by about ``step**3``.
+
+    Returns
+    -------
+    Curve
+        ``positions`` (N, 3 * len(joints)) or None, ``spheres`` (one (N, 3) array per
+        locator), ``weights`` (positions first), ``frames`` (the file's frame numbers) and
+        ``labels`` (e.g. ``"Head locator x"``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown joint name (the message suggests the closest names), an empty part
+        selection, a bad mode, frame range or weight.
+
+    Notes
+    -----
+    Error-table cost: O(N^2 D) for the position part (a Gram matrix) but O(N^3) per sphere
+    part. On the bundled 2752-frame clip, 62 locators (31 joints x 2) at ``step=1`` take
+    hours; a few locator joints with ``step=2`` to ``4`` take seconds to a minute.
+
+    Examples
+    --------
+    >>> import keyposes
+    >>> anim = keyposes.sample("jumps")
+    >>> c = curve_from_animation(anim, rotation_joints=["Head", "LeftHand"], step=4)
+    >>> c.positions.shape, len(c.spheres), c.frames[:3].tolist()
+    ((688, 93), 4, [0, 4, 8])
+    >>> c.labels[:3]
+    ('positions', 'Head locator x', 'Head locator y')
+    """
+    if not isinstance(anim, Animation):
+        raise TypeError(f"anim: expected an Animation (from load_bvh), got {type(anim).__name__}")
+    if mode not in ("both", "translation", "rotation"):
+        raise ValueError(f"mode: expected 'both', 'translation' or 'rotation', got {mode!r}")
+    n_all = anim.n_frames
+    start = _check_int(start, "start")
+    step = _check_int(step, "step", 1)
+    stop = n_all if stop is None else _check_int(stop, "stop")
+    if not 0 <= start < n_all:
+        raise ValueError(f"start: expected 0 <= start < {n_all} (the file's frames), got {start}")
+    if not start < stop <= n_all:
+        raise ValueError(f"stop: expected {start} < stop <= {n_all}, got {stop}")
+    frames = np.arange(start, stop, step, dtype=np.int64)
+    if frames.size < 2:
+        raise ValueError(
+            f"start, stop, step: the range selects {frames.size} frame(s); at least 2 needed"
+        )
+    for value, name in (
+        (translation_weight, "translation_weight"),
+        (rotation_weight, "rotation_weight"),
+    ):
+        if not (
+            isinstance(value, int | float | np.floating | np.integer)
+            and np.isfinite(value)
+            and value >= 0
+        ):
+            raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
+
+    if seed is not None and not (isinstance(locators, str) and locators == "random"):
+        raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
+    if rotation_joints is not None and mode == "translation":
+        raise ValueError("rotation_joints: not used with mode='translation'")
+    joint_idx = _resolve_joints(anim, joints, "joints")
+    rot_idx = (
+        joint_idx
+        if rotation_joints is None
+        else _resolve_joints(anim, rotation_joints, "rotation_joints")
+    )
+    if mode != "rotation" and joint_idx.size == 0:
+        raise ValueError("joints: expected at least one joint for the translation part, got none")
+
+    positions = None
+    if mode != "rotation":
+        positions = np.ascontiguousarray(
+            anim.positions[frames][:, joint_idx].reshape(frames.size, -1)
+        )
+
+    spheres: list[np.ndarray] = []
+    labels: list[str] = ["positions"] if positions is not None else []
+    if mode != "translation":
+        if rot_idx.size == 0:
+            raise ValueError(
+                "rotation_joints: expected at least one joint for the rotation locators, got none"
+            )
+        offsets, names = _locator_offsets(anim, locators, radius, seed, rot_idx.size)
+        rot = anim.rotations[frames]
+        for k, j in enumerate(rot_idx):
+            q = rot[:, j]
+            for off, suffix in zip(offsets[k], names, strict=True):
+                spheres.append(
+                    np.ascontiguousarray(_qrotate(q, np.broadcast_to(off, (frames.size, 3))))
+                )
+                labels.append(f"{anim.names[j]} locator {suffix}")
+    weights = np.array(
+        ([float(translation_weight)] if positions is not None else [])
+        + [float(rotation_weight)] * len(spheres)
+    )
+    return Curve(positions, spheres, weights=weights, frames=frames, labels=labels)
+
+
+def _locator_offsets(anim, locators, radius, seed, n_joints):
+    """Per chosen joint, the locator offsets (n_joints, K, 3), and K suffixes for labels."""
+    if isinstance(locators, str):
+        if radius is None:
+            size = anim.size()
+            radius = DEFAULT_RADIUS_FRACTION * size if size > 0 else 1.0
+        elif not (
+            isinstance(radius, int | float | np.floating | np.integer)
+            and np.isfinite(radius)
+            and radius > 0
+        ):
+            raise ValueError(f"radius: expected a finite number > 0, got {radius!r}")
+        radius = float(radius)
+        if locators == "orthogonal":
+            base = radius * np.eye(3)[:2]
+            return np.broadcast_to(base, (n_joints, 2, 3)), ("x", "y")
+        if locators == "random":
+            rng = np.random.default_rng(seed)
+            d = rng.standard_normal((n_joints, 1, 3))
+            d /= np.linalg.norm(d, axis=-1, keepdims=True)
+            return radius * d, ("random",)
+        raise ValueError(
+            f"locators: expected 'orthogonal', 'random' or an array of offsets, got {locators!r}"
+        )
+    if radius is not None:
+        raise ValueError(
+            "radius: not used when locators is an array of offsets (their norms "
+            "are the radii); give one or the other"
+        )
+    offs = _as_float_array(locators, "locators")
+    if offs.ndim == 1:
+        offs = offs[None]
+    if offs.ndim != 2 or offs.shape[1] != 3 or offs.shape[0] == 0:
+        raise ValueError(
+            f"locators: expected an array of offsets of shape (K, 3), got shape {offs.shape}"
+        )
+    if (np.linalg.norm(offs, axis=1) <= 0).any():
+        raise ValueError("locators: every offset needs a non-zero length (the radius)")
+    return np.broadcast_to(offs, (n_joints,) + offs.shape), tuple(
+        str(i) for i in range(offs.shape[0])
+    )
