@@ -1,0 +1,1089 @@
+"""The ``keyposes`` command line: from a BVH file to a saliency diagram and its key poses.
+
+Subcommands::
+
+    keyposes diagram FILE      saliency diagram, key-pose table, picture, JSON, CSV
+    keyposes select FILE -k K  the Salient Poses keyframe sets for given k, with their errors
+    keyposes compare FILE      several diagrams of one take, stacked on one time axis
+    keyposes demo              the diagram of the bundled CMU clip, written to this folder
+
+Exit status: 0 on success, 2 for a usage error, 1 for bad input (a missing or malformed file, an
+unknown joint, a k out of range). Errors are one line on stderr, never a traceback (set
+``KEYPOSES_DEBUG=1`` to see one). Outputs never overwrite the input file; their folders are
+created.
+
+Frame numbers printed or written are the file's own frame numbers; times are in seconds from
+the file's frame time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import difflib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+PROG = "keyposes"
+PLOT_SUFFIXES = (".png", ".svg", ".pdf")
+DEMO_PLOT = "keyposes-demo.png"
+# --step auto keeps the estimated error-table work below this many units: one unit is one
+# (interval, in-between frame) triple of the position part (N^3 / 6 in all), and each sphere
+# part costs SPHERE_COST units per triple (slerp trigonometry is dearer than a Gram update).
+# Measured on a 2-core machine: 1e9 units is about 1.5 s (2752 frames, positions only: ~5 s;
+# 344 frames with 62 locators: ~3.5 s).
+AUTO_BUDGET = 1.0e9
+SPHERE_COST = 8.0
+
+
+class UsageError(Exception):
+    """Bad command line: exit status 2."""
+
+
+class InputError(Exception):
+    """Bad input (file, joint, frame, k): exit status 1."""
+
+
+# ---------------------------------------------------------------------------------------------
+# argument parsing
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and raise instead of exiting."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    pass
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _nonneg_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value >= 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return value
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def _k_value(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"k must be at least 2 (both ends), got {text!r}")
+    return value
+
+
+def _step(text):
+    if text == "auto":
+        return None
+    return _positive_int(text)
+
+
+def _frame_range(text):
+    """'A:B', 'A:' or ':B' (file frame numbers, B included) -> (A or None, B or None)."""
+    if ":" not in text:
+        raise argparse.ArgumentTypeError(f"expected START:END (e.g. 100:400), got {text!r}")
+    a, b = text.split(":", 1)
+    try:
+        start = int(a) if a.strip() else None
+        end = int(b) if b.strip() else None
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected whole frame numbers START:END, got {text!r}"
+        ) from None
+    if start is not None and end is not None and end <= start:
+        raise argparse.ArgumentTypeError(f"END must be after START, got {text!r}")
+    return start, end
+
+
+def _add_input(p):
+    p.add_argument("file", metavar="FILE", help="motion file: .bvh or .bvh.gz")
+
+
+def _add_curve_options(p, *, modes=True):
+    g = p.add_argument_group("what to analyse")
+    g.add_argument(
+        "-j",
+        "--joints",
+        nargs="+",
+        metavar="NAME",
+        help="joints to use (default: all joints)",
+    )
+    g.add_argument(
+        "-r",
+        "--rotation-joints",
+        nargs="+",
+        metavar="NAME",
+        help="joints that carry rotation locators, if not the same as --joints (locators "
+        "are costly: a few joints keep rotation modes quick)",
+    )
+    if modes:
+        g.add_argument(
+            "-m",
+            "--mode",
+            choices=("translation", "rotation", "both"),
+            default="translation",
+            help="joint positions, joint rotations (rotation locators), or both",
+        )
+        g.add_argument(
+            "--error",
+            choices=("interp", "line"),
+            default="interp",
+            help="value function: distance to the time-matched interpolation, or to the "
+            "straight line through the two keyframes (translation only)",
+        )
+    g.add_argument(
+        "--frames",
+        type=_frame_range,
+        metavar="START:END",
+        help="analyse only these file frame numbers (END included; either side may be empty)",
+    )
+    g.add_argument(
+        "--step",
+        type=_step,
+        default=None,
+        metavar="N|auto",
+        help="analyse every N-th frame; 'auto' picks the smallest step that keeps the run "
+        "to a few seconds (default: auto)",
+    )
+    g.add_argument(
+        "--fixed",
+        nargs="+",
+        type=int,
+        default=(),
+        metavar="FRAME",
+        help="frame numbers that must be keyframes (pinned)",
+    )
+
+
+def _add_diagram_options(p, *, sigma=True):
+    g = p.add_argument_group("diagram")
+    if sigma:
+        g.add_argument(
+            "--sigma",
+            type=_positive_float,
+            default=2.0,
+            help="Gaussian blur of the diagram, in analysed frames",
+        )
+    g.add_argument(
+        "-n",
+        "--keyposes",
+        type=_positive_int,
+        default=10,
+        metavar="N",
+        help="number of key poses to report",
+    )
+
+
+def _add_output_options(p, *, plot_default=None, figures=True):
+    g = p.add_argument_group("output")
+    g.add_argument(
+        "--plot",
+        metavar="PATH",
+        default=plot_default,
+        help="write the picture here (.png, .svg or .pdf)",
+    )
+    g.add_argument("--json", metavar="PATH", help="write everything as JSON here")
+    g.add_argument("--csv", metavar="PATH", help="write the table as CSV here")
+    if figures:
+        g.add_argument(
+            "--panels",
+            nargs="+",
+            choices=("diagram", "errors", "poses", "trail"),
+            default=["diagram", "errors", "poses", "trail"],
+            help="which pictures to draw",
+        )
+        g.add_argument(
+            "--separate",
+            action="store_true",
+            help="write each picture to its own file, PATH's name + '-diagram', '-errors', ...",
+        )
+        g.add_argument(
+            "--poses",
+            type=_positive_int,
+            default=8,
+            metavar="N",
+            help="number of key poses drawn as stick figures",
+        )
+        g.add_argument(
+            "--trail-joint",
+            metavar="NAME",
+            help="joint whose path is drawn as the motion trail (default: the root)",
+        )
+    g.add_argument(
+        "-q", "--quiet", action="store_true", help="print nothing on stderr (no progress, notes)"
+    )
+
+
+DIAGRAM_EPILOG = """\
+examples:
+  keyposes diagram walk.bvh --plot walk.png
+  keyposes diagram walk.bvh -m both -j Hips LeftFoot RightFoot Head --step 2 -n 5 --json out.json
+  keyposes diagram walk.bvh --frames 100:800 --sigma 3 --csv keyposes.csv
+"""
+SELECT_EPILOG = """\
+examples:
+  keyposes select walk.bvh -k 8
+  keyposes select walk.bvh -k 5 10 20 --fixed 120 --json sets.json --plot sets.png
+"""
+COMPARE_EPILOG = """\
+examples:
+  keyposes compare walk.bvh --modes translation rotation --plot compare.png
+  keyposes compare walk.bvh --sigmas 1 2 4 --json compare.json
+  keyposes compare walk.bvh --joint-sets Hips,Head LeftHand,RightHand
+"""
+DEMO_EPILOG = f"""\
+examples:
+  keyposes demo                   writes {DEMO_PLOT} into the current folder
+  keyposes demo --plot demo.svg --json demo.json
+"""
+
+
+def build_parser():
+    """The argument parser of the ``keyposes`` command (subcommands included)."""
+    parser = _Parser(
+        prog=PROG,
+        description="Find the poses that matter in a motion: saliency diagrams and exact "
+        "Salient Poses keyframes from BVH files.",
+        epilog="examples:\n  keyposes demo\n  keyposes diagram walk.bvh --plot walk.png\n"
+        "  keyposes select walk.bvh -k 8\n"
+        "  keyposes compare walk.bvh --modes translation rotation\n\n"
+        "'keyposes COMMAND --help' tells more.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    from keyposes import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser(
+        "diagram",
+        help="saliency diagram and key poses of a motion file",
+        description="Saliency diagram of a motion: its spikes are the key poses, ranked by "
+        "height. Prints the key poses (rank, frame, time, saliency); --plot, --json and --csv "
+        "write the picture and data.",
+        epilog=DIAGRAM_EPILOG,
+        formatter_class=_Formatter,
+    )
+    _add_input(p)
+    _add_curve_options(p)
+    _add_diagram_options(p)
+    _add_output_options(p)
+    p.set_defaults(run=_cmd_diagram)
+
+    p = sub.add_parser(
+        "select",
+        help="Salient Poses keyframe sets for given numbers of keyframes",
+        description="The optimal Salient Poses keyframe set for each k given: the k frames "
+        "(both ends included) minimising the largest interpolation error C_k.",
+        epilog=SELECT_EPILOG,
+        formatter_class=_Formatter,
+    )
+    _add_input(p)
+    p.add_argument(
+        "-k",
+        nargs="+",
+        type=_k_value,
+        required=True,
+        metavar="K",
+        help="numbers of keyframes (each >= 2)",
+    )
+    _add_curve_options(p)
+    _add_output_options(p, figures=False)
+    p.set_defaults(run=_cmd_select)
+
+    p = sub.add_parser(
+        "compare",
+        help="several diagrams of one take stacked on one time axis",
+        description="Diagrams of the same take under two or more settings, one above the "
+        "other on one time axis with their spikes marked. Every combination of the lists "
+        "given is run; the other options are shared.",
+        epilog=COMPARE_EPILOG,
+        formatter_class=_Formatter,
+    )
+    _add_input(p)
+    g = p.add_argument_group("settings to compare (at least two runs in all)")
+    g.add_argument(
+        "--modes", nargs="+", choices=("translation", "rotation", "both"), metavar="MODE"
+    )
+    g.add_argument("--errors", nargs="+", choices=("interp", "line"), metavar="ERROR")
+    g.add_argument("--sigmas", nargs="+", type=_positive_float, metavar="SIGMA")
+    g.add_argument(
+        "--joint-sets",
+        nargs="+",
+        metavar="A,B,...",
+        help="comma-separated joint lists, one per run",
+    )
+    _add_curve_options(p)
+    _add_diagram_options(p)
+    _add_output_options(p, figures=False)
+    p.set_defaults(run=_cmd_compare)
+
+    p = sub.add_parser(
+        "demo",
+        help=f"diagram of the bundled CMU clip, written to ./{DEMO_PLOT}",
+        description="Runs 'keyposes diagram' on the bundled CMU motion-capture clip (jumps) "
+        f"and writes the picture to {DEMO_PLOT} in the current folder.",
+        epilog=DEMO_EPILOG,
+        formatter_class=_Formatter,
+    )
+    _add_curve_options(p)
+    _add_diagram_options(p)
+    _add_output_options(p, plot_default=DEMO_PLOT)
+    p.set_defaults(run=_cmd_demo)
+    return parser
+
+
+# ---------------------------------------------------------------------------------------------
+# messages and progress
+
+
+class _Console:
+    """Notes and progress on stderr: notes unless --quiet, progress only on a terminal."""
+
+    def __init__(self, quiet):
+        self.quiet = quiet
+        stream = sys.stderr
+        self.tty = (not quiet) and hasattr(stream, "isatty") and stream.isatty()
+        self.total = 0
+        self.done = 0
+
+    def note(self, message):
+        if not self.quiet:
+            print(f"{PROG}: {message}", file=sys.stderr, flush=True)
+
+    def plan(self, n_phases):
+        self.total += n_phases
+
+    def _bar(self):
+        width = 20
+        filled = int(round(width * self.done / max(self.total, 1)))
+        return "[" + "#" * filled + "-" * (width - filled) + "]"
+
+    def phase(self, label):
+        return _Phase(self, label)
+
+
+class _Phase:
+    """One step of the work: its label is shown while it runs, its time once it is done.
+
+    The Numba kernels hold the GIL, so a ticking display cannot update while they run; the
+    bar advances between phases instead.
+    """
+
+    def __init__(self, console, label):
+        self.console = console
+        self.label = label
+
+    def __enter__(self):
+        self.start = time.perf_counter()
+        c = self.console
+        if c.tty:
+            sys.stderr.write(f"\r\x1b[K{PROG} {c._bar()} {self.label} ...")
+            sys.stderr.flush()
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        c = self.console
+        c.done += 1
+        if c.tty:
+            elapsed = time.perf_counter() - self.start
+            end = "\n" if c.done >= c.total or exc_type is not None else ""
+            sys.stderr.write(
+                f"\r\x1b[K{PROG} {c._bar()} {self.label} {elapsed:.1f} s{end}"
+            )
+            sys.stderr.flush()
+        return False
+
+
+# ---------------------------------------------------------------------------------------------
+# input
+
+
+def _load(path):
+    from keyposes.io.bvh import BVHError, load_bvh
+
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"no such file: {path}")
+    if p.is_dir():
+        raise InputError(f"{path} is a folder, expected a .bvh or .bvh.gz file")
+    try:
+        return load_bvh(p)
+    except BVHError as e:
+        raise InputError(f"{path}: not a readable BVH file: {_one_line(e)}") from e
+    except (OSError, EOFError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read: {_one_line(e)}") from e
+
+
+def _check_joint(anim, name, what="joint"):
+    names = list(anim.names)
+    if name in names:
+        return names.index(name)
+    lower = {n.lower(): n for n in names}
+    if name.lower() in lower:
+        return names.index(lower[name.lower()])
+    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
+    if not close:
+        close = [n for n in names if name.lower() in n.lower()][:3]
+    hint = (
+        f"; did you mean {', '.join(close)}?"
+        if close
+        else f"; the file has {len(names)} joints: {', '.join(names[:6])}"
+        + (", ..." if len(names) > 6 else "")
+    )
+    raise InputError(f"unknown {what} {name!r}{hint}")
+
+
+def _joint_names(anim, joints):
+    if not joints:
+        return None
+    return [anim.names[_check_joint(anim, j)] for j in joints]
+
+
+@dataclasses.dataclass
+class Settings:
+    """Everything that decides one run (what the JSON's "settings" records)."""
+
+    mode: str = "translation"
+    error: str = "interp"
+    joints: list | None = None
+    rotation_joints: list | None = None
+    sigma: float = 2.0
+    step: int = 1
+    frames: tuple = (None, None)
+    fixed: tuple = ()
+
+    def label(self, *, sigma=True):
+        parts = [self.mode]
+        if self.error != "interp":
+            parts.append(f"{self.error} error")
+        if self.joints:
+            shown = ", ".join(self.joints[:4]) + (", ..." if len(self.joints) > 4 else "")
+            parts.append(f"joints {shown}")
+        if self.rotation_joints and self.mode != "translation":
+            shown = ", ".join(self.rotation_joints[:4])
+            shown += ", ..." if len(self.rotation_joints) > 4 else ""
+            parts.append(f"locators on {shown}")
+        if sigma:
+            parts.append(f"sigma {self.sigma:g}")
+        if self.step != 1:
+            parts.append(f"step {self.step}")
+        return ", ".join(parts)
+
+
+def _full_curve(anim, settings):
+    from keyposes.curve import curve_from_animation
+
+    rotation_joints = settings.rotation_joints if settings.mode != "translation" else None
+    try:
+        return curve_from_animation(
+            anim, joints=settings.joints, mode=settings.mode, rotation_joints=rotation_joints
+        )
+    except (ValueError, TypeError) as e:
+        raise InputError(_one_line(e)) from e
+
+
+def _frame_indices(all_frames, settings, n_parts, console):
+    """Indices into the file's frames: the range, every step-th frame, plus pinned frames."""
+    all_frames = np.asarray(all_frames)
+    lo = all_frames[0] if settings.frames[0] is None else settings.frames[0]
+    hi = all_frames[-1] if settings.frames[1] is None else settings.frames[1]
+    inside = np.flatnonzero((all_frames >= lo) & (all_frames <= hi))
+    if inside.size < 3:
+        raise InputError(
+            f"frames {lo}:{hi} select {inside.size} frame(s) of the file's "
+            f"{all_frames[0]}..{all_frames[-1]}; need at least 3"
+        )
+    for f in settings.fixed:
+        if not (all_frames[inside[0]] <= f <= all_frames[inside[-1]]):
+            raise InputError(
+                f"pinned frame {f} is outside the analysed frames "
+                f"{all_frames[inside[0]]}..{all_frames[inside[-1]]}"
+            )
+    if settings.step is None:
+        settings.step = _auto_step(inside.size, n_parts, settings.mode)
+        if settings.step > 1:
+            console.note(
+                f"analysing every {_ordinal(settings.step)} frame "
+                f"({-(-inside.size // settings.step)} of {inside.size}) to stay quick; "
+                "--step 1 analyses all"
+            )
+    idx = inside[:: settings.step]
+    if idx[-1] != inside[-1]:
+        idx = np.append(idx, inside[-1])
+    if settings.fixed:
+        pins = np.searchsorted(all_frames, np.asarray(settings.fixed))
+        bad = [f for f, p in zip(settings.fixed, pins, strict=True)
+               if p >= all_frames.size or all_frames[p] != f]
+        if bad:
+            raise InputError(f"pinned frame {bad[0]} is not a frame of the file")
+        idx = np.union1d(idx, pins)
+    if idx.size < 3:
+        raise InputError(f"--step {settings.step} leaves {idx.size} frames; need at least 3")
+    return idx
+
+
+def _ordinal(n):
+    if n % 100 in (11, 12, 13):
+        return f"{n}th"
+    return f"{n}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th') }"
+
+
+def _auto_step(n, n_parts, mode):
+    """Smallest step whose estimated table work stays under AUTO_BUDGET."""
+    n_pos, n_sph = n_parts
+    per_triple = (1.0 if n_pos else 0.0) + SPHERE_COST * n_sph
+    per_triple = max(per_triple, 1.0)
+    step = 1
+    while (n / step) ** 3 / 6.0 * per_triple > AUTO_BUDGET:
+        step += 1
+    return step
+
+
+def _take(curve, idx):
+    """The curve restricted to the frames at ``idx``."""
+    from keyposes.curve import Curve
+
+    positions = None if curve.positions is None else np.ascontiguousarray(curve.positions[idx])
+    spheres = [np.ascontiguousarray(s[idx]) for s in curve.spheres]
+    return Curve(
+        positions,
+        spheres,
+        weights=curve.weights,
+        frames=np.asarray(curve.frames)[idx],
+        labels=getattr(curve, "labels", None),
+    )
+
+
+def _n_parts(curve):
+    return (0 if curve.positions is None else 1), len(curve.spheres)
+
+
+class Run:
+    """One analysed curve: the file, the settings, the analysis and the times."""
+
+    def __init__(self, source, anim, settings, curve, result, elapsed):
+        self.source = source
+        self.anim = anim
+        self.settings = settings
+        self.curve = curve
+        self.result = result
+        self.elapsed = elapsed
+        self.frames = np.asarray(result.frames)
+        self.frame_time = float(anim.frame_time)
+        self.first_frame = int(_file_frames(anim)[0])
+
+    def time_of(self, frames):
+        return (np.asarray(frames) - self.first_frame) * self.frame_time
+
+    def keypose_rows(self, n):
+        diag = self.result.diagram
+        idx = np.asarray(diag.keyposes(n), dtype=np.int64)
+        return [
+            {
+                "rank": r + 1,
+                "frame": int(self.frames[i]),
+                "time": round(float(self.time_of(self.frames[i])), 6),
+                "saliency": float(diag.values[i]),
+            }
+            for r, i in enumerate(idx)
+        ]
+
+
+def _file_frames(anim):
+    frames = getattr(anim, "frames", None)
+    if frames is None:
+        return np.arange(len(anim.positions))
+    return np.asarray(frames)
+
+
+def _prepare(anim, settings, console, *, curve_cache=None):
+    """Check the settings against the file, build the curve and subsample it."""
+    settings.joints = _joint_names(anim, settings.joints)
+    settings.rotation_joints = _joint_names(anim, settings.rotation_joints)
+    if settings.error == "line" and settings.mode != "translation":
+        raise UsageError(
+            "--error line works on joint positions only; use it with --mode translation"
+        )
+    key = (settings.mode, tuple(settings.joints or ()), tuple(settings.rotation_joints or ()))
+    if curve_cache is not None and key in curve_cache:
+        full = curve_cache[key]
+    else:
+        full = _full_curve(anim, settings)
+        if curve_cache is not None:
+            curve_cache[key] = full
+    idx = _frame_indices(full.frames, settings, _n_parts(full), console)
+    return _take(full, idx)
+
+
+def _compute(source, anim, settings, curve, console, *, k_max=None):
+    """Run the analysis of a prepared curve, inside a progress phase."""
+    from keyposes import analyze
+
+    n = len(curve.frames)
+    fixed = tuple(int(i) for i in np.searchsorted(curve.frames, settings.fixed))
+    t0 = time.perf_counter()
+    with console.phase(f"error table + all-k selection ({n} frames, {settings.mode})"):
+        try:
+            result = analyze(
+                curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max
+            )
+        except (ValueError, TypeError) as e:
+            raise InputError(_one_line(e)) from e
+    return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
+
+
+def _analyse(source, anim, settings, console, *, curve_cache=None, k_max=None):
+    curve = _prepare(anim, settings, console, curve_cache=curve_cache)
+    return _compute(source, anim, settings, curve, console, k_max=k_max)
+
+
+# ---------------------------------------------------------------------------------------------
+# output
+
+
+def _one_line(e):
+    text = str(e).strip() or type(e).__name__
+    return " ".join(text.split())
+
+
+def _check_outputs(args, inputs):
+    """Usage checks on output paths, before any work: suffixes, input not overwritten."""
+    outs = []
+    for opt in ("plot", "json", "csv"):
+        path = getattr(args, opt, None)
+        if path is None:
+            continue
+        if opt == "plot" and Path(path).suffix.lower() not in PLOT_SUFFIXES:
+            raise UsageError(
+                f"--plot {path}: expected a .png, .svg or .pdf file name "
+                f"(the extension picks the format)"
+            )
+        resolved = Path(path).expanduser().resolve()
+        for inp in inputs:
+            if resolved == Path(inp).expanduser().resolve() or (
+                resolved.exists() and Path(inp).exists() and os.path.samefile(resolved, inp)
+            ):
+                raise UsageError(f"--{opt} {path} is the input file; refusing to overwrite it")
+        for other_opt, other in outs:
+            if other == resolved:
+                raise UsageError(f"--{opt} and --{other_opt} name the same file {path}")
+        outs.append((opt, resolved))
+    if getattr(args, "plot", None) is not None:
+        _require_matplotlib()
+
+
+def _require_matplotlib():
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise InputError(
+            'pictures need matplotlib: pip install "keyposes[plot]" (or drop --plot)'
+        ) from None
+
+
+def _open_out(path):
+    p = Path(path).expanduser()
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        return open(p, "w", encoding="utf-8", newline="")
+    except OSError as e:
+        raise InputError(f"cannot write {path}: {e.strerror or _one_line(e)}") from e
+
+
+def _finite_or_none(values):
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(values, float)]
+
+
+def _errors_curve(sel):
+    ks = np.asarray(sel.ks, dtype=np.int64)
+    errs = np.asarray(sel.errors, dtype=float)
+    return {"k": [int(k) for k in ks], "error": _finite_or_none(errs[ks])}
+
+
+def _settings_json(run):
+    s = dataclasses.asdict(run.settings)
+    s["frames"] = [int(run.frames[0]), int(run.frames[-1])]
+    s["fixed"] = [int(f) for f in s["fixed"]]
+    s["n_frames"] = int(run.frames.size)
+    s["joints"] = s["joints"] if s["joints"] is not None else list(run.anim.names)
+    return s
+
+
+def _run_json(run, n):
+    diag = run.result.diagram
+    return {
+        "settings": _settings_json(run),
+        "keyposes": run.keypose_rows(n),
+        "frame": [int(f) for f in run.frames],
+        "time": [round(float(t), 6) for t in run.time_of(run.frames)],
+        "raw": [float(v) for v in diag.raw],
+        "saliency": [float(v) for v in diag.values],
+        "errors": _errors_curve(run.result.selections),
+        "seconds": round(run.elapsed, 3),
+    }
+
+
+def _write_json(path, obj, console):
+    with _open_out(path) as f:
+        json.dump(obj, f, indent=1, allow_nan=False)
+        f.write("\n")
+    console.note(f"wrote {path}")
+
+
+def _write_csv(path, header, rows, console):
+    import csv
+
+    with _open_out(path) as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+    console.note(f"wrote {path}")
+
+
+def _print_table(header, rows, fmts):
+    widths = [
+        max(len(h), *(len(fmt.format(r[i])) for r in rows)) if rows else len(h)
+        for i, (h, fmt) in enumerate(zip(header, fmts, strict=True))
+    ]
+    print("  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)))
+    for r in rows:
+        print("  ".join(fmt.format(v).rjust(w) for v, fmt, w in
+                        zip(r, fmts, widths, strict=True)))
+
+
+def _save_figures(figs, path, console):
+    from keyposes.plot import save_figure
+
+    for suffix, fig in figs:
+        p = Path(path)
+        if suffix:
+            p = p.with_name(f"{p.stem}-{suffix}{p.suffix}")
+        try:
+            save_figure(fig, p)
+        except OSError as e:
+            raise InputError(f"cannot write {p}: {e.strerror or _one_line(e)}") from e
+        console.note(f"wrote {p}")
+
+
+def _title(run):
+    return f"{run.source}  ({run.settings.label()})"
+
+
+# ---------------------------------------------------------------------------------------------
+# subcommands
+
+
+def _settings_from(args):
+    return Settings(
+        mode=getattr(args, "mode", "translation"),
+        error=getattr(args, "error", "interp"),
+        joints=args.joints,
+        rotation_joints=args.rotation_joints,
+        sigma=getattr(args, "sigma", 2.0),
+        step=args.step,
+        frames=args.frames or (None, None),
+        fixed=tuple(sorted(set(args.fixed))),
+    )
+
+
+def _diagram(args, anim, source, console):
+    if args.trail_joint is not None:
+        _check_joint(anim, args.trail_joint, "--trail-joint joint")
+    run = _analyse(source, anim, _settings_from(args), console)
+    rows = run.keypose_rows(args.keyposes)
+    _print_table(
+        ["rank", "frame", "time (s)", "saliency"],
+        [(r["rank"], r["frame"], r["time"], r["saliency"]) for r in rows],
+        ["{}", "{}", "{:.3f}", "{:.5f}"],
+    )
+    if args.plot:
+        from keyposes import plot
+
+        with console.phase("pictures"):
+            kw = {
+                "animation": run.anim,
+                "frame_time": run.frame_time,
+                "first_frame": run.first_frame,
+                "n": args.keyposes,
+                "n_poses": min(args.poses, args.keyposes),
+                "trail_joint": args.trail_joint,
+                "title": _title(run),
+            }
+            if args.separate:
+                figs = [
+                    (name, plot.plot_summary(run.result, panels=(name,), **kw))
+                    for name in args.panels
+                ]
+            else:
+                figs = [(None, plot.plot_summary(run.result, panels=tuple(args.panels), **kw))]
+        _save_figures(figs, args.plot, console)
+    if args.json:
+        obj = {"file": str(source), "frame_time": run.frame_time, **_run_json(run, args.keyposes)}
+        _write_json(args.json, obj, console)
+    if args.csv:
+        _write_csv(
+            args.csv,
+            ["rank", "frame", "time", "saliency"],
+            [(r["rank"], r["frame"], r["time"], repr(r["saliency"])) for r in rows],
+            console,
+        )
+    return 0
+
+
+def _cmd_diagram(args, console):
+    _check_outputs(args, [args.file])
+    anim = _load(args.file)
+    return _diagram(args, anim, args.file, console)
+
+
+def _cmd_demo(args, console):
+    try:
+        from keyposes import sample
+    except ImportError:  # not exported yet
+        from keyposes._sample import sample
+
+    _check_outputs(args, [])
+    anim = sample("jumps")
+    return _diagram(args, anim, "keyposes sample 'jumps' (CMU)", console)
+
+
+def _cmd_select(args, console):
+    _check_outputs(args, [args.file])
+    anim = _load(args.file)
+    settings = _settings_from(args)
+    ks = sorted(set(args.k))
+    curve = _prepare(anim, settings, console)
+    n = len(curve.frames)
+    if ks[-1] > n:
+        raise InputError(
+            f"k={ks[-1]} is more than the {n} analysed frames"
+            + (f" (after --step {settings.step})" if settings.step > 1 else "")
+        )
+    # The DP stops at the largest k asked for; the diagram analyze() adds is cheap.
+    run = _compute(args.file, anim, settings, curve, console, k_max=ks[-1])
+    sel = run.result.selections
+    out = []
+    for k in ks:
+        try:
+            idx = np.asarray(sel.keyframes(k), dtype=np.int64)
+            err = float(sel.error(k))
+        except ValueError as e:
+            raise InputError(_one_line(e)) from e
+        frames = run.frames[idx]
+        out.append({
+            "k": k,
+            "error": err if math.isfinite(err) else None,
+            "keyframes": [
+                {"frame": int(f), "time": round(float(run.time_of(f)), 6)} for f in frames
+            ],
+        })
+    for s in out:
+        err = "nan" if s["error"] is None else f"{s['error']:.4g}"
+        print(f"k={s['k']}  C_k={err}  frames: "
+              + " ".join(str(kf["frame"]) for kf in s["keyframes"]))
+    if args.plot:
+        from keyposes import plot
+
+        with console.phase("pictures"):
+            fig = plot.plot_selections(
+                run.result,
+                ks,
+                frame_time=run.frame_time,
+                first_frame=run.first_frame,
+                title=f"{args.file}  ({run.settings.label(sigma=False)})",
+            )
+        _save_figures([(None, fig)], args.plot, console)
+    if args.json:
+        settings_json = _settings_json(run)
+        settings_json.pop("sigma", None)
+        obj = {
+            "file": str(args.file),
+            "frame_time": run.frame_time,
+            "settings": settings_json,
+            "selections": out,
+            "errors": _errors_curve(sel),
+        }
+        _write_json(args.json, obj, console)
+    if args.csv:
+        rows = [
+            (s["k"], "" if s["error"] is None else repr(s["error"]), kf["frame"], kf["time"])
+            for s in out
+            for kf in s["keyframes"]
+        ]
+        _write_csv(args.csv, ["k", "error", "frame", "time"], rows, console)
+    return 0
+
+
+def _cmd_compare(args, console):
+    base = _settings_from(args)
+    modes = args.modes or [base.mode]
+    errors = args.errors or [base.error]
+    sigmas = args.sigmas or [base.sigma]
+    if args.joint_sets:
+        joint_sets = [[j for j in s.split(",") if j] or None for s in args.joint_sets]
+    else:
+        joint_sets = [base.joints]
+    combos = list(itertools.product(modes, errors, sigmas, range(len(joint_sets))))
+    if len(combos) < 2:
+        raise UsageError(
+            "compare needs at least two settings, e.g. --modes translation rotation "
+            "or --sigmas 1 4"
+        )
+    _check_outputs(args, [args.file])
+    anim = _load(args.file)
+    for js in joint_sets:
+        for j in js or ():
+            _check_joint(anim, j)
+    curve_cache = {}
+    runs = []
+    step = base.step
+    for mode, error, sigma, js in combos:
+        s = dataclasses.replace(
+            base, mode=mode, error=error, sigma=sigma, joints=joint_sets[js], step=step
+        )
+        run = _analyse(args.file, anim, s, console, curve_cache=curve_cache)
+        # One step for all runs, so that the diagrams share their frames.
+        step = run.settings.step if step is None else step
+        runs.append(run)
+    rows = []
+    for i, run in enumerate(runs, start=1):
+        for r in run.keypose_rows(args.keyposes):
+            rows.append((i, run.settings.label(), r["rank"], r["frame"], r["time"],
+                         r["saliency"]))
+    for i, run in enumerate(runs, start=1):
+        print(f"run {i}: {run.settings.label()}")
+    _print_table(
+        ["run", "rank", "frame", "time (s)", "saliency"],
+        [(r[0], r[2], r[3], r[4], r[5]) for r in rows],
+        ["{}", "{}", "{}", "{:.3f}", "{:.5f}"],
+    )
+    if args.plot:
+        from keyposes import plot
+
+        with console.phase("pictures"):
+            fig = plot.plot_compare(
+                [r.result for r in runs],
+                labels=[r.settings.label() for r in runs],
+                frame_time=runs[0].frame_time,
+                first_frame=runs[0].first_frame,
+                n=args.keyposes,
+                title=str(args.file),
+            )
+        _save_figures([(None, fig)], args.plot, console)
+    if args.json:
+        obj = {
+            "file": str(args.file),
+            "frame_time": runs[0].frame_time,
+            "runs": [_run_json(r, args.keyposes) for r in runs],
+        }
+        _write_json(args.json, obj, console)
+    if args.csv:
+        _write_csv(
+            args.csv,
+            ["run", "settings", "rank", "frame", "time", "saliency"],
+            [(*r[:5], repr(r[5])) for r in rows],
+            console,
+        )
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# entry point
+
+
+def main(argv=None):
+    """Run the ``keyposes`` command; returns the exit status (0, 1 bad input, 2 usage).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name (default: ``sys.argv[1:]``).
+
+    Examples
+    --------
+    >>> from keyposes.cli import main
+    >>> main(["select", "walk.bvh", "-k", "8", "--quiet"])  # doctest: +SKIP
+    0
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    quiet = "-q" in argv or "--quiet" in argv
+    console = _Console(quiet)
+    debug = bool(os.environ.get("KEYPOSES_DEBUG"))
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as e:  # --help, --version
+            return int(e.code or 0)
+        if args.command is None:
+            raise UsageError(
+                "choose a command: diagram, select, compare or demo (see 'keyposes --help')"
+            )
+        console = _Console(args.quiet)
+        return args.run(args, console)
+    except UsageError as e:
+        if debug:
+            raise
+        _fail(f"error: {e}", console)
+        return 2
+    except InputError as e:
+        if debug:
+            raise
+        _fail(f"error: {e}", console)
+        return 1
+    except KeyboardInterrupt:
+        _fail("interrupted", console)
+        return 130
+    except BrokenPipeError:
+        # stdout closed early (e.g. piped into head): nothing more to say.
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115
+        except OSError:
+            pass
+        return 1
+
+
+def _fail(message, console):
+    # Errors are printed even with --quiet: the exit status alone does not say what failed.
+    if console.tty:
+        sys.stderr.write("\r\x1b[K")
+    print(f"{PROG}: {' '.join(str(message).split())}", file=sys.stderr, flush=True)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
