@@ -519,15 +519,18 @@ def _parse_motion(data: bytes, h: _Header, source: str) -> np.ndarray:
     base = h.body_line
     where = f"{source}, line"
 
-    # Classify bytes once. Whitespace: space, \t, \n, \v, \f, \r.
-    ws = _WS[buf]
-    newlines = np.flatnonzero(buf == 10)
-    bad = ~_ALLOWED[buf]
-    if bad.any():
-        pos = int(np.argmax(bad))
-        line, tok = _token_at(data, h.body_start, newlines, pos)
+    # Validate the bytes: only whitespace and characters of numbers. Cheap comparisons pick
+    # the few candidates (tabs, newlines, letters, ...), a table look-up checks them.
+    rare = (buf > 57) | (buf < 43) | (buf == 44) | (buf == 47)
+    rare &= buf != 32
+    cand = np.flatnonzero(rare)
+    bad = cand[~_ALLOWED[buf[cand]]]
+    newlines = cand[buf[cand] == 10]
+    if bad.size:
+        line, tok = _token_at(data, h.body_start, newlines, int(bad[0]))
         raise BVHError(f"{where} {base + line}: expected a number, found {_show(tok)}")
 
+    ws = buf <= 32  # all that is left below '!' is whitespace
     if buf.size:
         starts_mask = ~ws
         starts_mask[1:] &= ws[:-1]
@@ -547,15 +550,12 @@ def _parse_motion(data: bytes, h: _Header, source: str) -> np.ndarray:
             f"(one per channel), found {int(counts[i])}"
         )
 
-    # Turn the first whitespace byte before each token into ',' and drop the other
-    # whitespace, so that numpy's strict comma-separated parser reads exactly one number
-    # per token (a space separator would also match zero whitespace: "1.5.3" -> 1.5, .3).
-    keep = ~ws
-    sep = starts[1:] - 1
-    keep[sep] = True
+    # Turn the whitespace byte just before each token (but the first) into ',': numpy's
+    # strict comma-separated parser then reads exactly one number per token and skips the
+    # other whitespace (with a space separator it would also match zero whitespace).
     marked = buf.copy()
-    marked[sep] = 44  # ','
-    text = marked[keep].tobytes().decode("ascii")
+    marked[starts[1:] - 1] = 44  # ','
+    text = marked.tobytes()
     values = None
     try:
         with warnings.catch_warnings():
@@ -591,7 +591,6 @@ def _byte_table(chars: bytes) -> np.ndarray:
     return table
 
 
-_WS = _byte_table(b" \t\n\r\x0b\x0c")
 _ALLOWED = _byte_table(b" \t\n\r\x0b\x0c0123456789+-.eEnNaAiIfFtTyY")
 
 
@@ -636,39 +635,69 @@ def _first_bad_number(data, body_start, newlines, starts, line_of):
 
 
 def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b of scalar-last quaternions, broadcasting over leading axes."""
-    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
-    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
-    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
-    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
-    return out
+    """Hamilton product a * b of scalar-last quaternions (..., 4), broadcasting."""
+    return _stack(*_qmul_c(*_split(a), *_split(b)))
 
 
 def _qrotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by unit quaternions q (..., 4): v + 2w(u x v) + 2u x (u x v)."""
-    u = q[..., :3]
-    w = q[..., 3:4]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    """Rotate vectors v (..., 3) by unit quaternions q (..., 4), broadcasting."""
+    return _stack(*_qrotate_c(*_split(q), *_split(v)))
+
+
+def _split(a: np.ndarray):
+    return tuple(a[..., i] for i in range(a.shape[-1]))
+
+
+def _stack(*cs: np.ndarray) -> np.ndarray:
+    shape = np.broadcast_shapes(*(c.shape for c in cs))
+    out = np.empty(shape + (len(cs),))
+    for i, c in enumerate(cs):
+        out[..., i] = c
+    return out
+
+
+def _qmul_c(ax, ay, az, aw, bx, by, bz, bw):
+    """Hamilton product on quaternion components (component arrays in, out)."""
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
+
+
+def _qrotate_c(qx, qy, qz, qw, vx, vy, vz):
+    """Rotate (vx, vy, vz) by unit quaternions: v + w t + u x t with t = 2 u x v."""
+    tx = 2.0 * (qy * vz - qz * vy)
+    ty = 2.0 * (qz * vx - qx * vz)
+    tz = 2.0 * (qx * vy - qy * vx)
+    return (
+        vx + qw * tx + (qy * tz - qz * ty),
+        vy + qw * ty + (qz * tx - qx * tz),
+        vz + qw * tz + (qx * ty - qy * tx),
+    )
 
 
 def _forward_kinematics(h: _Header, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Global positions (N, J, 3) and rotations (N, J, 4) from the channel values (N, C).
+
+    Works joint-major on separate component arrays, shape (J, N) each, so that every
+    operation is a contiguous vectorised pass; tree levels are processed together.
+    """
     n = motion.shape[0]
     n_j = len(h.names)
+    mt = motion.T  # (C, N) view
     offsets = np.asarray(h.offsets, dtype=np.float64).reshape(n_j, 3)
-    local_pos = np.broadcast_to(offsets, (n, n_j, 3)).copy()
-    # Rotation channels by slot: slot s of joint j is its s-th rotation channel.
+    # Local offsets per component, (J, N): OFFSET, replaced by position channels.
+    lp = [np.repeat(offsets[:, a, None], n, axis=1) for a in range(3)]
     col = 0
-    rot_slots: list[list[tuple[int, int, int]]] = []  # per slot: (joint, column, axis)
+    rot_slots: list[list[tuple[int, int, int]]] = []  # per slot s: (joint, column, axis)
     for j, chans in enumerate(h.channels):
         s = 0
         for c in chans:
             kind, axis = _CHANNELS[c]
             if kind == "pos":
-                local_pos[:, j, axis] = motion[:, col]
+                lp[axis][j] = mt[col]
             else:
                 if s == len(rot_slots):
                     rot_slots.append([])
@@ -676,36 +705,47 @@ def _forward_kinematics(h: _Header, motion: np.ndarray) -> tuple[np.ndarray, np.
                 s += 1
             col += 1
 
-    local_rot = np.zeros((n, n_j, 4))
-    local_rot[..., 3] = 1.0
+    # Local rotations: intrinsic product over each joint's rotation channels, slot by slot.
+    lq = [np.zeros((n_j, n)) for _ in range(3)] + [np.ones((n_j, n))]
     for s, slot in enumerate(rot_slots):
         joints = np.array([e[0] for e in slot])
         cols = np.array([e[1] for e in slot])
         axes = np.array([e[2] for e in slot])
-        half = np.deg2rad(motion[:, cols]) * 0.5  # (n, len(slot))
-        q = np.zeros((n, len(slot), 4))
-        q[:, np.arange(len(slot)), axes] = np.sin(half)
-        q[..., 3] = np.cos(half)
+        half = np.deg2rad(mt[cols]) * 0.5  # (len(slot), N)
+        sin, cos = np.sin(half), np.cos(half)
         if s == 0:
-            local_rot[:, joints] = q
+            for a in range(3):
+                lq[a][joints[axes == a]] = sin[axes == a]
+            lq[3][joints] = cos
         else:
-            local_rot[:, joints] = _qmul(local_rot[:, joints], q)
+            zero = np.zeros_like(sin)
+            b = [np.where(axes[:, None] == a, sin, zero) for a in range(3)] + [cos]
+            new = _qmul_c(*(c[joints] for c in lq), *b)
+            for a in range(4):
+                lq[a][joints] = new[a]
 
-    # Tree levels: every joint's parent precedes it, so depth is one pass.
+    # Global transforms level by level (parents precede children in file order).
     parents = np.asarray(h.parents, dtype=np.int64)
     depth = np.zeros(n_j, dtype=np.int64)
     for j, p in enumerate(parents):
         depth[j] = 0 if p < 0 else depth[p] + 1
-    positions = np.empty((n, n_j, 3))
-    rotations = np.empty((n, n_j, 4))
-    roots = np.flatnonzero(depth == 0)
-    positions[:, roots] = local_pos[:, roots]
-    rotations[:, roots] = local_rot[:, roots]
+    gp = [c.copy() for c in lp]
+    gq = [c.copy() for c in lq]
     for d in range(1, int(depth.max()) + 1 if n_j else 0):
         js = np.flatnonzero(depth == d)
         ps = parents[js]
-        parent_rot = rotations[:, ps]
-        positions[:, js] = positions[:, ps] + _qrotate(parent_rot, local_pos[:, js])
-        rotations[:, js] = _qmul(parent_rot, local_rot[:, js])
-    rotations /= np.linalg.norm(rotations, axis=-1, keepdims=True)
+        pq = [c[ps] for c in gq]
+        moved = _qrotate_c(*pq, *(c[js] for c in lp))
+        for a in range(3):
+            gp[a][js] = gp[a][ps] + moved[a]
+        new = _qmul_c(*pq, *(c[js] for c in lq))
+        for a in range(4):
+            gq[a][js] = new[a]
+    norm = np.sqrt(gq[0] ** 2 + gq[1] ** 2 + gq[2] ** 2 + gq[3] ** 2)
+    positions = np.empty((n, n_j, 3))
+    rotations = np.empty((n, n_j, 4))
+    for a in range(3):
+        positions[..., a] = gp[a].T
+    for a in range(4):
+        rotations[..., a] = (gq[a] / norm).T
     return positions, rotations
