@@ -1,0 +1,150 @@
+"""Minimax dynamic programme over an error table, for every number of keyframes at once.
+
+Layouts: the table of one segment is packed by columns, ``T[j * (j - 1) // 2 + i] = E[a + i,
+a + j]`` for local frames 0 <= i < j < n, so the scan over predecessors of ``j`` is contiguous.
+Back-pointers ``off[m, j] = j - i`` (uint16 when n < 65,536, else uint32) give the predecessor
+of local frame ``j`` in the optimal ``m``-set ending at ``j``.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from keyposes._kernels._config import FASTMATH
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _pack_columns(E, a, n):
+    """Pack the table of frames a..a+n-1 by columns and test the inclusion bound per column.
+
+    ``valid[j]`` is True when E[i, j] >= E[i', j] / 2 for every i < i' < j: the condition
+    under which the DP may stop scanning column j early. It holds for interpolation error on
+    position parts (DESIGN §3) and is checked here exactly, so any table is safe to prune.
+    """
+    T = np.empty(n * (n - 1) // 2)
+    valid = np.zeros(n, dtype=np.bool_)
+    for j in prange(1, n):
+        base = j * (j - 1) // 2
+        ok = True
+        run_max = 0.0
+        for i in range(j - 1, -1, -1):
+            e = E[a + i, a + j]
+            T[base + i] = e
+            if e < 0.5 * run_max:
+                ok = False
+            run_max = max(run_max, e)
+        valid[j] = ok
+    return T, valid
+
+
+@njit(cache=True)
+def _minimax_dp(T, valid, n, k_max, prune, off):
+    """C_m = min over m-sets of the largest table value, for m = 2..k_max; fills ``off``.
+
+    Tie rule: among predecessors with bitwise-equal value the smallest wins. Pruning stops the
+    downward scan of column j once half the largest E[i', j] seen exceeds the best value,
+    which (where ``valid[j]``) every remaining predecessor's E[i, j] also exceeds. The stop is
+    strict, so no tie is lost. Returns (C, inner iterations). No fastmath: inf sentinels.
+    """
+    C = np.full(k_max + 1, np.nan)
+    prev = np.full(n, np.inf)
+    prev[0] = 0.0
+    cur = np.full(n, np.inf)
+    iters = 0
+    for m in range(2, k_max + 1):
+        lo = m - 2
+        for j in range(m - 1, n):
+            base = j * (j - 1) // 2
+            check = prune and valid[j]
+            best = np.inf
+            arg = j - 1
+            seen = 0.0
+            for i in range(j - 1, lo - 1, -1):
+                e = T[base + i]
+                if check and 0.5 * seen > best:
+                    break
+                iters += 1
+                p = prev[i]
+                v = p if p > e else e
+                if v <= best:
+                    best = v
+                    arg = i
+                if e > seen:
+                    seen = e
+            cur[j] = best
+            off[m, j] = j - arg
+        C[m] = cur[n - 1]
+        prev, cur = cur, prev
+    return C, iters
+
+
+@njit(cache=True)
+def _backtrack(off, m, last):
+    """Local frames of the optimal m-set ending at local frame ``last``."""
+    out = np.empty(m, dtype=np.int64)
+    j = last
+    for q in range(m - 1, 0, -1):
+        out[q] = j
+        j -= np.int64(off[q + 1, j])
+    out[0] = j
+    return out
+
+
+@njit(cache=True)
+def _accumulate(off, last, ms, weights, h, start, skip_last):
+    """h[start + f] += weights[q] for every frame f of the optimal ms[q]-set.
+
+    ``skip_last`` leaves out the set's last frame (shared with the next segment).
+    """
+    for q in range(ms.shape[0]):
+        m = ms[q]
+        w = weights[q]
+        if w == 0.0:
+            continue
+        j = last
+        if not skip_last:
+            h[start + j] += w
+        for level in range(m, 1, -1):
+            j -= np.int64(off[level, j])
+            h[start + j] += w
+
+
+@njit(cache=True)
+def _minmax_convolve(F, C, n_max):
+    """H[n] = min over c of max(F[n - c], C[c]); ties give the smallest c. Arrays by count.
+
+    ``F`` and ``C`` are indexed by number of intervals (inf where impossible); returns
+    (H, choice) for n = 0..n_max.
+    """
+    H = np.full(n_max + 1, np.inf)
+    choice = np.zeros(n_max + 1, dtype=np.int64)
+    for n in range(n_max + 1):
+        best = np.inf
+        arg = 0
+        for c in range(1, min(n, C.shape[0] - 1) + 1):
+            if n - c >= F.shape[0]:
+                continue
+            v = max(F[n - c], C[c])
+            if v < best:
+                best = v
+                arg = c
+        H[n] = best
+        choice[n] = arg
+    return H, choice
+
+
+@njit(cache=True)
+def _allocation_weights(choices, ks, counts):
+    """Per segment s and its number of keyframes m, the sum of 1/K over the totals K in ks
+    whose optimal allocation gives segment s exactly m keyframes. ``choices[s, n]`` is the
+    number of intervals segment s takes when segments 0..s share n intervals."""
+    S = choices.shape[0]
+    W = np.zeros((S, counts.max() + 1))
+    for q in range(ks.shape[0]):
+        K = ks[q]
+        n = K - 1
+        for s in range(S - 1, 0, -1):
+            c = choices[s, n]
+            W[s, c + 1] += 1.0 / K
+            n -= c
+        W[0, n + 1] += 1.0 / K
+    return W

@@ -1,0 +1,240 @@
+"""Error-table kernels.
+
+Layouts: ``X`` is (N, D) float64 C-contiguous, already detrended (interpolation error) or
+centred (line error). ``GE`` is an (N, N) float64 buffer holding the Gram matrix ``X @ X.T`` on
+entry; on exit its upper triangle holds the error table and everything else is zero. Rows are
+independent: row ``i`` reads its own row (copied first), the diagonal and the lower triangles of
+later rows, and writes only ``GE[i, i+1:]``, so the parallel loop is race-free.
+
+Sphere parts ``P`` are (S, N, 3) unit vectors with ``wr[s] = weight * radius``.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
+
+# An interval whose largest squared residual is below TINY * (largest squared norm of the
+# detrended data) is recomputed directly: there the Gram form has lost too many digits.
+TINY = 1e-8
+# Sphere parts: endpoints with sin(omega) below LERP_EPS are slerped as a normalised lerp;
+# below ANTIPODAL_EPS with a negative dot product they are antipodal (no unique slerp) and
+# the part gets its largest possible error, pi * r, on every in-between frame.
+LERP_EPS = 1e-12
+ANTIPODAL_EPS = 1e-6
+# Rows computed together, sharing each later row's pass through memory.
+BLOCK = 16
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _interp_sq_direct(X, i, j, out):
+    """out[f] = |X_f - lerp(X_i, X_j, t)|^2 for i < f < j, O((j - i) D)."""
+    inv = 1.0 / (j - i)
+    for f in range(i + 1, j):
+        t = (f - i) * inv
+        a = 1.0 - t
+        s = 0.0
+        for d in range(X.shape[1]):
+            r = X[f, d] - a * X[i, d] - t * X[j, d]
+            s += r * r
+        out[f] = s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _line_sq_direct(X, i, j, out):
+    """out[f] = squared distance of X_f to the line through X_i, X_j (to X_i if they coincide)."""
+    D = X.shape[1]
+    vv = 0.0
+    for d in range(D):
+        v = X[j, d] - X[i, d]
+        vv += v * v
+    for f in range(i + 1, j):
+        uv = 0.0
+        for d in range(D):
+            uv += (X[f, d] - X[i, d]) * (X[j, d] - X[i, d])
+        c = uv / vv if vv > 0.0 else 0.0
+        s = 0.0
+        for d in range(D):
+            r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
+            s += r * r
+        out[f] = s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _gram_row_prepare(GE, gd, i, gi, pf):
+    """Copy row ``i`` of the Gram matrix into ``gi`` and set pf[f] = |X_f - X_i|^2."""
+    gii = gd[i]
+    for f in range(i, GE.shape[0]):
+        gi[f] = GE[i, f]
+        pf[f] = gd[f] - 2.0 * gi[f] + gii
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _max_range(a, lo, hi):
+    """max(0, a[lo:hi]) with four independent chains (LLVM does not vectorise max)."""
+    e0 = e1 = e2 = e3 = 0.0
+    f = lo
+    while f + 3 < hi:
+        e0 = max(e0, a[f])
+        e1 = max(e1, a[f + 1])
+        e2 = max(e2, a[f + 2])
+        e3 = max(e3, a[f + 3])
+        f += 4
+    while f < hi:
+        e0 = max(e0, a[f])
+        f += 1
+    return max(max(e0, e1), max(e2, e3))
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out):
+    """Squared position residuals of i < f < j into ``out[f]``, from the Gram matrix; returns
+    their maximum (>= 0).
+
+    Intervals whose residuals are all tiny compared with the data (where the Gram form has
+    cancelled) are recomputed directly from ``X``.
+    """
+    gj = GE[j]
+    gii = gd[i]
+    gij = gi[j]
+    c2 = gii + gd[j] - 2.0 * gij  # |X_j - X_i|^2
+    emax = 0.0
+    if line:
+        if c2 > TINY * scale2:
+            inv_c2 = 1.0 / c2
+            for f in range(i + 1, j):
+                uv = gj[f] - gi[f] - gij + gii
+                out[f] = pf[f] - uv * uv * inv_c2
+            emax = _max_range(out, i + 1, j)
+    else:
+        inv = 1.0 / (j - i)
+        c1 = 2.0 * gij - 2.0 * gii
+        for f in range(i + 1, j):
+            t = (f - i) * inv
+            out[f] = pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2)
+        emax = _max_range(out, i + 1, j)
+    if emax <= TINY * scale2:
+        if line:
+            _line_sq_direct(X, i, j, out)
+        else:
+            _interp_sq_direct(X, i, j, out)
+        emax = _max_range(out, i + 1, j)
+    return emax
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _sphere_add(P, wr, i, j, out):
+    """out[f] += sum over parts s of (wr[s] * geodesic angle to the slerp of i, j)^2."""
+    n = j - i
+    for s in range(P.shape[0]):
+        xi, yi, zi = P[s, i, 0], P[s, i, 1], P[s, i, 2]
+        xj, yj, zj = P[s, j, 0], P[s, j, 1], P[s, j, 2]
+        cx = yi * zj - zi * yj
+        cy = zi * xj - xi * zj
+        cz = xi * yj - yi * xj
+        sin_w = math.sqrt(cx * cx + cy * cy + cz * cz)
+        cos_w = xi * xj + yi * yj + zi * zj
+        w2 = wr[s] * wr[s]
+        if sin_w < ANTIPODAL_EPS and cos_w < 0.0:
+            worst = w2 * math.pi * math.pi
+            for f in range(i + 1, j):
+                out[f] += worst
+            continue
+        lerp = sin_w < LERP_EPS
+        if not lerp:
+            omega = math.atan2(sin_w, cos_w)
+            delta = omega / n
+            cd, sd = math.cos(delta), math.sin(delta)
+            cot = cos_w / sin_w
+            inv_sin = 1.0 / sin_w
+            cm, sm = cd, sd  # cos(m delta), sin(m delta) for m = f - i, by rotation
+        for f in range(i + 1, j):
+            if lerp:
+                b = (f - i) / n
+                a = 1.0 - b
+            else:
+                # sin((1-t) w) / sin w = cos(t w) - cot(w) sin(t w);  sin(t w) / sin w
+                a = cm - cot * sm
+                b = sm * inv_sin
+                cm, sm = cm * cd - sm * sd, sm * cd + cm * sd
+            sx = a * xi + b * xj
+            sy = a * yi + b * yj
+            sz = a * zi + b * zj
+            if lerp:
+                norm = math.sqrt(sx * sx + sy * sy + sz * sz)
+                sx, sy, sz = sx / norm, sy / norm, sz / norm
+            dx = P[s, f, 0] - sx
+            dy = P[s, f, 1] - sy
+            dz = P[s, f, 2] - sz
+            half_chord = 0.5 * math.sqrt(dx * dx + dy * dy + dz * dz)
+            angle = 2.0 * math.asin(min(half_chord, 1.0))
+            out[f] += w2 * angle * angle
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _error_table(GE, X, wp, P, wr, line, n_tasks):
+    """Fill ``GE`` (Gram matrix of ``X`` on entry, or zeros when D == 0) with the table.
+
+    Rows go in blocks of ``BLOCK`` so that each later row ``GE[j]`` is read from memory once
+    per block rather than once per row (the kernel is bound by that traffic); blocks are dealt
+    round-robin to ``n_tasks`` tasks (a few per thread), which balances the triangle.
+    """
+    N = GE.shape[0]
+    has_pos = X.shape[1] > 0 and wp > 0.0
+    has_sph = P.shape[0] > 0
+    gd = np.zeros(N)
+    scale2 = 0.0
+    if has_pos:
+        for f in range(N):
+            gd[f] = GE[f, f]
+            scale2 = max(scale2, gd[f])
+    w2 = wp * wp
+    n_blocks = (N + BLOCK - 1) // BLOCK
+    for task in prange(n_tasks):
+        gi = np.empty((BLOCK, N))
+        pf = np.empty((BLOCK, N))
+        out = np.zeros(N)
+        for blk in range(task, n_blocks, n_tasks):
+            i0 = blk * BLOCK
+            i1 = min(i0 + BLOCK, N)
+            if has_pos:
+                for i in range(i0, i1):
+                    _gram_row_prepare(GE, gd, i, gi[i - i0], pf[i - i0])
+            for j in range(i0 + 2, N):
+                for i in range(i0, min(i1, j - 1)):
+                    emax = 0.0
+                    if has_pos:
+                        emax = _gram_interval(GE, X, gd, i, j, line, scale2, gi[i - i0],
+                                              pf[i - i0], out)
+                    if has_sph:
+                        for f in range(i + 1, j):
+                            out[f] = w2 * max(out[f], 0.0) if has_pos else 0.0
+                        _sphere_add(P, wr, i, j, out)
+                        emax = _max_range(out, i + 1, j)
+                        GE[i, j] = math.sqrt(emax)
+                    else:
+                        GE[i, j] = math.sqrt(w2 * emax)
+    # Everything but the strict upper triangle is zero; E[i, i+1] = 0 by definition.
+    for i in prange(N):
+        for f in range(i + 1):
+            GE[i, f] = 0.0
+        if i + 1 < N:
+            GE[i, i + 1] = 0.0
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _error_table_direct(X, line):
+    """Reference-speed O(N^3 D) table on positions only (for benchmarks and tests)."""
+    N = X.shape[0]
+    E = np.zeros((N, N))
+    for i in prange(N):
+        out = np.empty(N)
+        for j in range(i + 2, N):
+            if line:
+                _line_sq_direct(X, i, j, out)
+            else:
+                _interp_sq_direct(X, i, j, out)
+            E[i, j] = math.sqrt(_max_range(out, i + 1, j))
+    return E

@@ -1,0 +1,180 @@
+"""Saliency diagrams: optimal keyframe sets averaged over k, blurred; spikes are key poses."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.signal import find_peaks
+
+from keyposes._validation import as_int
+from keyposes.selection import Selections
+
+__all__ = ["SaliencyDiagram", "saliency_diagram"]
+
+TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
+
+
+class SaliencyDiagram:
+    """Per-frame saliency of a take and its key poses.
+
+    Attributes
+    ----------
+    raw : ndarray of shape (N,)
+        ``h[f] = (1/|K|) sum over k in K of [f in S*(k)] / k``; sums to 1.
+    values : ndarray of shape (N,)
+        ``raw`` blurred by a Gaussian of ``sigma`` frames, mass kept at the borders; sums to 1.
+    sigma : float
+        Blur in frames (0: none).
+    ks : ndarray of int
+        The k values averaged.
+    """
+
+    def __init__(self, raw: np.ndarray, values: np.ndarray, sigma: float, ks: np.ndarray):
+        self.raw = raw
+        self.values = values
+        self.sigma = float(sigma)
+        self.ks = ks
+        for a in (raw, values, ks):
+            a.flags.writeable = False
+
+    @property
+    def saliency(self) -> np.ndarray:
+        """Alias of :attr:`values`."""
+        return self.values
+
+    @property
+    def n_frames(self) -> int:
+        return self.values.shape[0]
+
+    def keyposes(self, n: int | None = None, *, include_ends: bool = False,
+                 by: str = "height") -> np.ndarray:
+        """Frames of the diagram's spikes, most salient first.
+
+        Parameters
+        ----------
+        n : int, optional
+            How many to return (the n most salient); default all spikes.
+        include_ends : bool
+            Also offer frames 0 and N - 1, which are in every optimal set and so dominate
+            the diagram; off by default.
+        by : {"height", "prominence"}
+            Rank spikes by their height (default) or their prominence.
+
+        Returns
+        -------
+        ndarray of int64
+            Frame indices; ties in height go to the earlier frame.
+
+        Examples
+        --------
+        >>> import numpy as np, keyposes
+        >>> t = np.linspace(0, 4 * np.pi, 200)
+        >>> res = keyposes.analyze(np.column_stack([t, np.sin(t)]))
+        >>> res.diagram.keyposes(4).tolist()       # the four extremes of the sine
+        [25, 75, 125, 174]
+        """
+        if by not in ("height", "prominence"):
+            raise ValueError(f"by must be 'height' or 'prominence', got {by!r}")
+        if n is not None:
+            n = as_int(n, "n")
+            if n < 0:
+                raise ValueError(f"n must be >= 0, got {n}")
+        v = self.values
+        peaks, props = find_peaks(v, prominence=0.0)
+        score = v[peaks] if by == "height" else props["prominences"]
+        if include_ends:
+            ends = np.array([0, v.shape[0] - 1])
+            peaks = np.concatenate([peaks, ends])
+            score = np.concatenate([score, v[ends]])
+        order = np.lexsort((peaks, -score))
+        out = peaks[order].astype(np.int64)
+        return out if n is None else out[:n]
+
+    def __repr__(self) -> str:
+        return f"SaliencyDiagram(n_frames={self.n_frames}, sigma={self.sigma:g}, " \
+               f"ks={self.ks[0]}..{self.ks[-1]})"
+
+
+def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
+    """Gaussian blur that keeps every frame's mass inside the take (tails fold back)."""
+    if sigma == 0:
+        return h.copy()
+    n = h.shape[0]
+    radius = int(TRUNCATE * sigma + 0.5)
+    y = gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
+                          truncate=TRUNCATE)
+    out = y[radius : radius + n].copy()
+    left = y[:radius][::-1]  # mass that spilled before frame 0, nearest first
+    right = y[radius + n :]  # after frame N - 1, nearest first
+    # Fold the spill back in as a mirror at the half-sample border, bouncing if needed.
+    for spill, forward in ((left, True), (right, False)):
+        for q in range(0, spill.shape[0], n):
+            chunk = spill[q : q + n]
+            bounce = (q // n) % 2 == 0
+            idx = np.arange(chunk.shape[0])
+            idx = idx if bounce == forward else n - 1 - idx
+            np.add.at(out, idx, chunk)
+    return out / out.sum()
+
+
+def saliency_diagram(
+    selections: Selections,
+    *,
+    sigma: float = 2.0,
+    k_range: Iterable[int] | range | None = None,
+) -> SaliencyDiagram:
+    """Average the optimal keyframe sets over k into a per-frame saliency, and blur it.
+
+    Each optimal k-set puts weight 1/k on each of its frames; the diagram is the mean of
+    these over the chosen k values, then convolved with a Gaussian (DESIGN §2).
+
+    Parameters
+    ----------
+    selections : Selections
+        From :func:`salient_poses`.
+    sigma : float
+        Standard deviation of the blur in frames, >= 0 (0: no blur).
+    k_range : iterable of int, optional
+        The k values to average; default every computed k.
+
+    Returns
+    -------
+    SaliencyDiagram
+        ``.raw``, ``.values`` (each summing to 1), ``.keyposes(n)``.
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes
+    >>> t = np.linspace(0, 2 * np.pi, 100)
+    >>> sel = keyposes.salient_poses(keyposes.error_table(np.column_stack([t, np.sin(t)])))
+    >>> diag = keyposes.saliency_diagram(sel, sigma=3)
+    >>> round(float(diag.values.sum()), 12)
+    1.0
+    >>> diag.keyposes(2).tolist()
+    [25, 74]
+    """
+    if not isinstance(selections, Selections) and not hasattr(selections, "_frame_weights"):
+        raise TypeError(f"selections must come from salient_poses(), got "
+                        f"{type(selections).__name__}")
+    try:
+        sigma = float(sigma)
+    except (TypeError, ValueError):
+        raise TypeError(f"sigma must be a number of frames, got {sigma!r}") from None
+    if not np.isfinite(sigma) or sigma < 0:
+        raise ValueError(f"sigma must be a finite number of frames >= 0, got {sigma}")
+    computed = selections.ks
+    if k_range is None:
+        ks = computed
+    else:
+        ks = np.unique(np.asarray([as_int(k, "k_range") for k in k_range], dtype=np.int64))
+        if ks.size == 0:
+            raise ValueError("k_range is empty; give at least one k")
+        missing = np.setdiff1d(ks, computed)
+        if missing.size:
+            raise ValueError(f"k_range holds k={missing[0]}, which was not computed (computed:"
+                             f" {computed[0]}..{computed[-1]})")
+    raw = selections._frame_weights(ks) / ks.size
+    raw /= raw.sum()
+    return SaliencyDiagram(raw, _blur(raw, sigma), sigma, ks)

@@ -1,0 +1,271 @@
+"""Salient Poses: the k keyframes that minimise the largest interval error, for every k."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from keyposes._kernels.dp import (
+    _accumulate,
+    _allocation_weights,
+    _backtrack,
+    _minimax_dp,
+    _minmax_convolve,
+    _pack_columns,
+)
+from keyposes._validation import as_int, check_frames, check_k
+
+__all__ = ["Selections", "salient_poses"]
+
+
+@dataclass(frozen=True)
+class _Segment:
+    """The all-k DP of frames ``start..stop`` (inclusive): C by k and back-pointers."""
+
+    start: int
+    stop: int
+    errors: np.ndarray  # (m_max + 1,) C_m, NaN for m < 2
+    offsets: np.ndarray  # (m_max + 1, n) uint16/uint32 back-pointer offsets
+    iterations: int  # inner DP iterations (for benchmarks)
+
+    @property
+    def n(self) -> int:
+        return self.stop - self.start + 1
+
+    @property
+    def m_max(self) -> int:
+        return self.errors.shape[0] - 1
+
+
+def _segment_dp(E: np.ndarray, start: int, stop: int, m_max: int, prune: bool) -> _Segment:
+    """Run the DP on the sub-table of frames start..stop for 2..m_max keyframes."""
+    n = stop - start + 1
+    T, valid = _pack_columns(E, start, n)
+    off = np.zeros((m_max + 1, n), dtype=np.uint16 if n < 65536 else np.uint32)
+    C, iters = _minimax_dp(T, valid, n, m_max, prune, off)
+    return _Segment(start, stop, C, off, int(iters))
+
+
+class Selections:
+    """Optimal keyframe sets for every computed number of keyframes k.
+
+    Made by :func:`salient_poses`; answers any k without recomputation.
+
+    Attributes
+    ----------
+    n_frames : int
+        Number of frames N of the table.
+    k_max : int
+        Largest k computed.
+    fixed : ndarray of int
+        Pinned frames (sorted), empty if none.
+    errors : ndarray of shape (k_max + 1,)
+        ``errors[k]`` is the optimal largest error C_k; NaN where not computed (k < 2, or
+        fewer keyframes than the pins need).
+    """
+
+    def __init__(self, segments: Sequence[_Segment], n_frames: int, k_max: int,
+                 fixed: np.ndarray):
+        self.n_frames = int(n_frames)
+        self.k_max = int(k_max)
+        self.fixed = fixed
+        self._segments = list(segments)
+        if len(self._segments) == 1:
+            errors = self._segments[0].errors.copy()
+            self._choices = np.zeros((1, 0), dtype=np.int64)
+        else:
+            errors, self._choices = self._allocate()
+        self.errors = np.full(self.k_max + 1, np.nan)
+        m = min(errors.shape[0], self.k_max + 1)
+        self.errors[:m] = errors[:m]
+        self.errors[~np.isfinite(self.errors)] = np.nan
+        self.errors.flags.writeable = False
+
+    def _allocate(self):
+        """(max, min) convolution of the segments' C curves: the exact optimal allocation."""
+        n_max = self.k_max - 1  # intervals
+        choices = np.zeros((len(self._segments), n_max + 1), dtype=np.int64)
+        F = None
+        for s, seg in enumerate(self._segments):
+            C = np.full(seg.m_max, np.inf)  # by number of intervals c = m - 1
+            C[1:] = seg.errors[2:]
+            if F is None:
+                F = np.full(n_max + 1, np.inf)
+                F[: min(C.shape[0], n_max + 1)] = C[: n_max + 1]
+                continue
+            F, choices[s] = _minmax_convolve(F, C, n_max)
+        errors = np.full(self.k_max + 1, np.nan)
+        errors[1:] = F  # k = n + 1
+        return errors, choices
+
+    @property
+    def ks(self) -> np.ndarray:
+        """The k values with a result, ascending."""
+        return np.flatnonzero(np.isfinite(self.errors))
+
+    def _check_k(self, k) -> int:
+        k = as_int(k, "k")
+        ks = self.ks
+        if k < ks[0] or k > ks[-1]:
+            extra = f" with {self.fixed.size} pinned frames" if self.fixed.size else ""
+            raise ValueError(f"k must be between {ks[0]} and k_max={ks[-1]}{extra}, got {k}; "
+                             "raise k_max in salient_poses() for larger k")
+        return k
+
+    def _allocation(self, k: int) -> list[int]:
+        """Keyframes of each segment for the total k (shared pins counted in both)."""
+        n = k - 1
+        counts = []
+        for s in range(len(self._segments) - 1, 0, -1):
+            c = int(self._choices[s, n])
+            counts.append(c + 1)
+            n -= c
+        counts.append(n + 1)
+        return counts[::-1]
+
+    def keyframes(self, k: int) -> np.ndarray:
+        """The optimal set of ``k`` keyframes.
+
+        Parameters
+        ----------
+        k : int
+            Number of keyframes, 2 <= k <= k_max (at least the pins and both ends).
+
+        Returns
+        -------
+        ndarray of int64, shape (k,)
+            Sorted frame indices; always contains 0 and N - 1 and every pinned frame.
+
+        Examples
+        --------
+        >>> import numpy as np, keyposes
+        >>> X = np.array([[0, 0], [1, 1], [2, 0], [3, 1], [4, 0]])
+        >>> sel = keyposes.salient_poses(keyposes.error_table(X))
+        >>> sel.keyframes(3).tolist()
+        [0, 1, 4]
+        """
+        k = self._check_k(k)
+        parts = []
+        for seg, m in zip(self._segments, self._allocation(k), strict=True):
+            frames = _backtrack(seg.offsets, m, seg.n - 1) + seg.start
+            parts.append(frames if not parts else frames[1:])
+        return np.concatenate(parts)
+
+    def error(self, k: int) -> float:
+        """C_k: the largest interval error of the optimal k-set."""
+        return float(self.errors[self._check_k(k)])
+
+    def _frame_weights(self, ks: np.ndarray) -> np.ndarray:
+        """sum over k in ks of [f in S*(k)] / k, for every frame f."""
+        h = np.zeros(self.n_frames)
+        ks = np.asarray(ks, dtype=np.int64)
+        if len(self._segments) == 1:
+            seg = self._segments[0]
+            _accumulate(seg.offsets, seg.n - 1, ks, 1.0 / ks, h, seg.start, False)
+            return h
+        lens = np.array([seg.n for seg in self._segments], dtype=np.int64)
+        W = _allocation_weights(self._choices, ks, lens)
+        for s, seg in enumerate(self._segments):
+            ms = np.flatnonzero(W[s])
+            _accumulate(seg.offsets, seg.n - 1, ms, W[s, ms], h, seg.start, True)
+        h[-1] += (1.0 / ks).sum()
+        return h
+
+    @property
+    def iterations(self) -> int:
+        """Inner iterations the DP ran (all segments)."""
+        return sum(seg.iterations for seg in self._segments)
+
+    def __repr__(self) -> str:
+        pins = f", fixed={self.fixed.tolist()}" if self.fixed.size else ""
+        return f"Selections(n_frames={self.n_frames}, k_max={self.k_max}{pins})"
+
+
+def _as_table(E) -> np.ndarray:
+    arr = np.asarray(E)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"E must be a real error table (float dtype), got dtype {arr.dtype}")
+    if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
+        raise ValueError(f"E must be a square (N, N) error table, got shape {arr.shape}")
+    if arr.shape[0] < 2:
+        raise ValueError(f"E needs at least 2 frames, got shape {arr.shape}")
+    arr = np.asarray(arr, dtype=np.float64)
+    if not np.isfinite(arr).all() and any(
+        not np.isfinite(arr[i, i + 1 :]).all() for i in range(arr.shape[0] - 1)
+    ):
+        raise ValueError("E must be finite above the diagonal; it has NaN or inf")
+    return arr
+
+
+def salient_poses(
+    E,
+    *,
+    k_max: int | None = None,
+    fixed: Sequence[int] | np.ndarray = (),
+    prune: bool = True,
+) -> Selections:
+    """Optimal keyframes for every number of keyframes k, in one pass.
+
+    For each k, finds the set of k frames containing 0 and N - 1 that minimises
+    ``C_k = max over consecutive keyframes (a, b) of E[a, b]`` (DESIGN §2), by a dynamic
+    programme over all k at once. Among equally good predecessors the smallest frame wins.
+
+    Parameters
+    ----------
+    E : array_like of shape (N, N)
+        Error table; only the strict upper triangle is read (see :func:`error_table`).
+    k_max : int, optional
+        Largest number of keyframes to compute, 2 <= k_max <= N. Default N.
+    fixed : sequence of int, optional
+        Frames that must be keyframes. The result is the exact constrained optimum: each
+        segment between pins is solved for every k, and keyframes are allocated across
+        segments optimally by a (max, min) convolution.
+    prune : bool
+        Stop scanning predecessors early by the inclusion bound E[a, b] <= 2 E[i, j]. The
+        bound is verified per column of the table in O(N^2) and only used where it holds, so
+        the result is identical to ``prune=False``; only the speed differs.
+
+    Returns
+    -------
+    Selections
+        ``.keyframes(k)``, ``.error(k)``, ``.errors`` for every computed k.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For a table that is not square, has fewer than 2 frames, or is not finite; k_max
+        outside 2..N; pinned frames out of range or repeated.
+
+    Notes
+    -----
+    O(k_max N^2) time in the worst case (much less with pruning), O(N^2 / 2) memory for the
+    packed table plus ``k_max * N`` back-pointers (2 bytes each when N < 65,536).
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes
+    >>> t = np.linspace(0, 2 * np.pi, 50)
+    >>> E = keyposes.error_table(np.column_stack([t, np.sin(t)]))
+    >>> sel = keyposes.salient_poses(E)
+    >>> sel.keyframes(4).tolist()               # the two extremes of the sine
+    [0, 12, 37, 49]
+    >>> bool(sel.error(4) < sel.error(3))
+    True
+    """
+    E = _as_table(E)
+    n = E.shape[0]
+    k_max = n if k_max is None else check_k(k_max, n, "k_max")
+    pins = check_frames(fixed, n, "fixed")
+    anchors = np.union1d(pins, [0, n - 1])
+    n_seg = anchors.size - 1
+    if n_seg > 1 and k_max < anchors.size:
+        raise ValueError(f"k_max={k_max} is less than the {anchors.size} keyframes the pins "
+                         "and both ends need")
+    m_cap = k_max - n_seg + 1  # most keyframes one segment can take
+    segments = [
+        _segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune))
+        for a, b in zip(anchors[:-1], anchors[1:], strict=True)
+    ]
+    return Selections(segments, n, k_max, pins)
