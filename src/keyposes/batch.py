@@ -643,7 +643,7 @@ def _local_cluster(n_workers: int):
         threads_per_worker=1,
         processes=True,
         host="127.0.0.1",
-        dashboard_address=None,
+        dashboard_address=":0",  # the HTTP server always starts: a free loopback port
         silence_logs=logging.ERROR,
         env=env,
     )
@@ -692,7 +692,7 @@ def _run_dask(client, jobs, settings_json, handle) -> None:
     host_threads = _host_threads(client)
     window = max(2, 2 * sum(host_threads.values()))
     pending: dict[Any, tuple[str, str]] = {}
-    completed = distributed.as_completed()
+    completed = distributed.as_completed(loop=client.loop)
     queue = iter(jobs)
 
     def submit_next() -> bool:

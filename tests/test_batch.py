@@ -1,0 +1,450 @@
+"""Batch runs on Dask: equal to a sequential run, failures isolated, resumable after a kill.
+
+A two-worker LocalCluster on loopback serves the whole module; the takes are tiny synthetic
+BVH files written into a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+if os.environ.get("CI"):  # CI installs .[test], which has dask and pyarrow: never skip there
+    import distributed
+    import pyarrow
+else:
+    distributed = pytest.importorskip("distributed")
+    pyarrow = pytest.importorskip("pyarrow")
+
+import pyarrow.dataset as pads  # noqa: E402
+
+from keyposes import batch as kb  # noqa: E402
+from keyposes.analysis import analyze  # noqa: E402
+from keyposes.curve import curve_from_animation  # noqa: E402
+from keyposes.io.bvh import load_bvh  # noqa: E402
+
+SETTINGS = {"mode": "both", "sigma": 3.0}
+N_GOOD = 18
+
+HEADER = """\
+HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Spine
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT Head
+    {
+      OFFSET 0 10 0
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      End Site
+      {
+        OFFSET 0 5 0
+      }
+    }
+  }
+}
+MOTION
+Frames: %d
+Frame Time: %.8f
+"""
+
+
+def bvh_text(n_frames: int, seed: int, fps: float = 30.0) -> str:
+    """A smooth random 3-joint take: each channel a sum of three sines, the root walking."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n_frames) / fps
+    freq = rng.uniform(0.2, 1.5, (12, 3, 1))
+    phase = rng.uniform(0, 2 * np.pi, (12, 3, 1))
+    amp = rng.uniform(1, 20, (12, 3, 1))
+    motion = (amp * np.sin(2 * np.pi * freq * t + phase)).sum(axis=1).T
+    motion[:, 0] += 30 * t
+    rows = "\n".join(" ".join(f"{v:.4f}" for v in row) for row in motion)
+    return HEADER % (n_frames, 1 / fps) + rows + "\n"
+
+
+@pytest.fixture(scope="module")
+def takes(tmp_path_factory) -> Path:
+    """20 takes: 18 good ones of 60-200 frames, one corrupt, one empty."""
+    folder = tmp_path_factory.mktemp("takes")
+    rng = np.random.default_rng(7)
+    for i in range(N_GOOD):
+        n = int(rng.integers(60, 201))
+        fps = 30.0 if i % 3 else 120.0
+        (folder / f"take{i:02d}.bvh").write_text(bvh_text(n, seed=i, fps=fps))
+    good = bvh_text(80, seed=99)
+    (folder / "corrupt.bvh").write_text(good[: len(good) // 3])  # cut in the middle
+    (folder / "empty.bvh").write_bytes(b"")
+    return folder
+
+
+def good_paths(folder: Path) -> list[str]:
+    return sorted(str(p) for p in folder.glob("take*.bvh"))
+
+
+def bad_paths(folder: Path) -> set[str]:
+    return {str(folder / "corrupt.bvh"), str(folder / "empty.bvh")}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A 2-worker LocalCluster on loopback, one thread per worker; yields its address."""
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=":0",  # the HTTP server always starts: a free loopback port
+        env={"NUMBA_NUM_THREADS": "1"},
+    ) as c:
+        yield c.scheduler_address
+
+
+@pytest.fixture(scope="module")
+def reference(takes, tmp_path_factory):
+    """The sequential run (in-process, no Dask) of the same settings, loaded back."""
+    store = tmp_path_factory.mktemp("seq") / "store"
+    summary = kb.batch(takes, store, scheduler="sequential", quiet=True, **SETTINGS)
+    assert (summary.done, summary.failed, summary.skipped) == (N_GOOD, 2, 0)
+    return kb.load_batch(store)
+
+
+def assert_same_take(a, b):
+    assert a.path == b.path
+    assert a.sha256 == b.sha256
+    assert a.settings == b.settings
+    assert (a.n_frames, a.fps, a.frame_time) == (b.n_frames, b.fps, b.frame_time)
+    np.testing.assert_array_equal(a.keypose_frames, b.keypose_frames)
+    np.testing.assert_allclose(a.keypose_times, b.keypose_times, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.keypose_saliency, b.keypose_saliency, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(a.errors, b.errors, rtol=1e-10, atol=1e-10, equal_nan=True)
+    np.testing.assert_array_equal(a.frames, b.frames)
+    np.testing.assert_allclose(a.diagram.raw, b.diagram.raw, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(a.diagram.values, b.diagram.values, rtol=1e-10, atol=1e-15)
+    np.testing.assert_array_equal(a.diagram.ks, b.diagram.ks)
+    assert a.diagram.sigma == b.diagram.sigma
+
+
+def assert_same_store(results, reference):
+    assert sorted(results) == sorted(reference)
+    for path in reference:
+        assert_same_take(results[path], reference[path])
+    assert set(results.errors) == set(reference.errors)
+
+
+# ---------------------------------------------------------------------------------------------
+
+
+def test_cluster_run_equals_sequential_run(takes, cluster, reference, tmp_path):
+    store = tmp_path / "store"
+    summary = kb.batch(takes, store, scheduler=cluster, quiet=True, **SETTINGS)
+    assert str(summary) == f"{N_GOOD} done, 2 failed, 0 skipped"
+    assert summary.exit_status == 1
+    results = kb.load_batch(store)
+    assert sorted(results) == good_paths(takes)
+    assert_same_store(results, reference)
+
+
+def test_store_loads_back_into_the_analysis(takes, reference):
+    """Every stored take holds what analyze() gives for the file, and its diagram is a working
+    SaliencyDiagram whose key poses are the stored ones."""
+    for path in good_paths(takes)[:6]:
+        anim = load_bvh(path)
+        curve = curve_from_animation(anim, mode=SETTINGS["mode"])
+        res = analyze(curve, sigma=SETTINGS["sigma"])
+        got = reference[path]
+        assert got.sha256 == hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        assert got.n_frames == anim.positions.shape[0]
+        assert got.fps == pytest.approx(anim.fps)
+        np.testing.assert_array_equal(got.keyposes(), res.keyposes())
+        np.testing.assert_array_equal(got.keyposes(3), res.keyposes(3))
+        np.testing.assert_array_equal(got.frames, res.frames)
+        np.testing.assert_allclose(got.errors, res.selections.errors, equal_nan=True)
+        np.testing.assert_allclose(got.diagram.raw, res.diagram.raw)
+        np.testing.assert_allclose(got.diagram.values, res.diagram.values)
+        np.testing.assert_array_equal(got.frames[got.diagram.keyposes()], got.keyposes())
+        np.testing.assert_allclose(got.keypose_times, res.keyposes() * anim.frame_time)
+        idx = np.searchsorted(res.frames, res.keyposes())
+        np.testing.assert_allclose(got.keypose_saliency, res.diagram.values[idx])
+        assert got.settings["analysis"]["sigma"] == SETTINGS["sigma"]
+        assert got.settings["curve"]["mode"] == SETTINGS["mode"]
+
+
+def test_bad_takes_become_error_records(takes, reference):
+    errors = reference.errors
+    assert set(errors) == bad_paths(takes)
+    for path, err in errors.items():
+        assert err.path == path
+        assert err.error_type == "BVHError"
+        assert err.message and Path(path).name in err.message
+        assert err.sha256 == hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    assert not set(errors) & set(reference)
+
+
+def test_store_is_plain_parquet(takes, reference):
+    """Other tools read the store: one row per take, documented columns."""
+    table = pads.dataset(Path(reference.store) / "takes", format="parquet").to_table()
+    assert table.num_rows == N_GOOD
+    assert table.schema.names == [
+        "path", "sha256", "settings", "n_frames", "fps", "frame_time", "keypose_frame",
+        "keypose_time", "keypose_saliency", "ck", "frame", "raw", "saliency", "sigma", "ks",
+        "keyposes_version", "written_at", "seconds",
+    ]
+    assert sorted(table.column("path").to_pylist()) == good_paths(takes)
+    settings = json.loads(table.column("settings")[0].as_py())
+    assert set(settings) == {"curve", "analysis"}
+    errors = pads.dataset(Path(reference.store) / "errors", format="parquet").to_table()
+    assert sorted(errors.column("path").to_pylist()) == sorted(bad_paths(takes))
+    assert errors.schema.names[:5] == ["path", "sha256", "settings", "error_type", "message"]
+
+
+KILL_SCRIPT = """
+import os, signal, sys
+import keyposes.batch as kb
+
+takes, store, kill_at = sys.argv[1], sys.argv[2], int(sys.argv[3])
+original = kb._write_atomic
+count = 0
+
+def write_then_die(table, dest):
+    # Store kill_at - 1 takes, then die by SIGKILL half-way through writing the next one:
+    # its temporary file is complete but not yet renamed into place.
+    global count
+    if dest.parent.name == "takes":
+        count += 1
+        if count == kill_at:
+            tmp = dest.with_name("." + dest.name + ".dying.tmp")
+            tmp.write_bytes(b"PAR1 half a file")
+            os.kill(os.getpid(), signal.SIGKILL)
+    original(table, dest)
+
+kb._write_atomic = write_then_die
+kb.batch(takes, store, scheduler="sequential", quiet=True, **{settings})
+"""
+
+
+def take_files(store: Path) -> dict[str, int]:
+    return {p.name: p.stat().st_mtime_ns for p in (store / "takes").glob("take-*.parquet")}
+
+
+def test_resume_after_kill(takes, cluster, reference, tmp_path):
+    store = tmp_path / "store"
+    script = KILL_SCRIPT.replace("{settings}", repr(SETTINGS))
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(script), str(takes), str(store), "6"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    assert len(list((store / "takes").glob(".*.tmp"))) == 1  # the half-written one, hidden
+
+    # What the killed run finished is complete and correct; nothing half-written shows.
+    partial = kb.load_batch(store)
+    assert len(partial) == 5
+    for path in partial:
+        assert_same_take(partial[path], reference[path])
+    assert pads.dataset(store / "takes", format="parquet").to_table().num_rows == 5
+    before = take_files(store)
+
+    # The rerun (on the cluster) does the rest and recomputes nothing that was finished.
+    summary = kb.batch(takes, store, scheduler=cluster, quiet=True, **SETTINGS)
+    assert (summary.done, summary.failed, summary.skipped) == (N_GOOD - 5, 2, 5)
+    after = take_files(store)
+    assert len(after) == N_GOOD  # every take stored exactly once
+    assert {name: after[name] for name in before} == before  # the finished ones untouched
+    assert not list((store / "takes").glob(".*"))  # the dead run's temporary file is gone
+    results = kb.load_batch(store)
+    assert_same_store(results, reference)
+    paths = pads.dataset(store / "takes", format="parquet").to_table().column("path")
+    assert sorted(paths.to_pylist()) == good_paths(takes)
+
+    # Nothing changed: everything is skipped, the failures are retried (and fail again).
+    summary = kb.batch(takes, store, scheduler="sequential", quiet=True, **SETTINGS)
+    assert str(summary) == f"0 done, 2 failed, {N_GOOD} skipped"
+    assert take_files(store) == after
+
+
+def test_changed_content_or_settings_are_redone(takes, tmp_path):
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    for p in good_paths(takes)[:4]:
+        (folder / Path(p).name).write_bytes(Path(p).read_bytes())
+    store = tmp_path / "store"
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True, **SETTINGS)
+    assert (run.done, run.failed, run.skipped) == (4, 0, 0)
+    assert run.exit_status == 0
+
+    changed = folder / "take01.bvh"
+    changed.write_text(bvh_text(90, seed=1234))
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True, **SETTINGS)
+    assert (run.done, run.failed, run.skipped) == (1, 0, 3)
+    got = kb.load_batch(store)[str(changed)]
+    assert got.sha256 == hashlib.sha256(changed.read_bytes()).hexdigest()
+    assert got.n_frames == 90
+
+    # Spelling a default out is the same settings; changing one is not.
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True, k_range=None, **SETTINGS)
+    assert (run.done, run.skipped) == (0, 4)
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True, mode="both", sigma=1.5)
+    assert (run.done, run.skipped) == (4, 0)
+    assert all(t.diagram.sigma == 1.5 for t in kb.load_batch(store).values())
+
+    # A take that turns bad replaces its result by an error record, and back.
+    good_text = changed.read_text()
+    changed.write_text("HIERARCHY\n")
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True, mode="both", sigma=1.5)
+    assert (run.done, run.failed, run.skipped) == (0, 1, 3)
+    res = kb.load_batch(store)
+    assert str(changed) in res.errors and str(changed) not in res
+    changed.write_text(good_text)
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True, mode="both", sigma=1.5)
+    assert (run.done, run.failed, run.skipped) == (1, 0, 3)
+    res = kb.load_batch(store)
+    assert str(changed) in res and not res.errors
+
+
+def batch_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="keyposes")
+    kb.add_batch_parser(parser.add_subparsers(dest="command"))
+    return parser
+
+
+def test_command_line_with_its_own_local_cluster(takes, reference, tmp_path, capsys):
+    """``keyposes batch`` starts a 2-worker LocalCluster itself; summary line, exit status."""
+    store = tmp_path / "store"
+    argv = ["batch", str(takes), "--out", str(store), "--workers", "2", "-m", "both",
+            "--sigma", "3", "--quiet"]
+    args = batch_parser().parse_args(argv)
+    assert args.run(args, None) == 1
+    captured = capsys.readouterr()
+    assert captured.out == f"{N_GOOD} done, 2 failed, 0 skipped\n"
+    assert "failed" not in captured.err  # --quiet
+    assert_same_store(kb.load_batch(store), reference)
+
+    argv = ["batch", str(takes), "--out", str(store), "-m", "both", "--sigma", "3", "-q",
+            "--scheduler", "sequential"]
+    args = batch_parser().parse_args(argv)
+    assert kb.run_batch_cli(args) == 1
+    assert capsys.readouterr().out == f"0 done, 2 failed, {N_GOOD} skipped\n"
+
+
+def test_command_line_exit_status_and_progress(takes, tmp_path, capsys):
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    for p in good_paths(takes)[:3]:
+        (folder / Path(p).name).write_bytes(Path(p).read_bytes())
+    store = tmp_path / "store"
+    args = batch_parser().parse_args(
+        ["batch", str(folder / "*.bvh"), "--out", str(store), "--scheduler", "sequential"]
+    )
+    assert kb.run_batch_cli(args) == 0
+    captured = capsys.readouterr()
+    assert captured.out == "3 done, 0 failed, 0 skipped\n"
+    assert "3/3 takes" in captured.err  # the progress bar
+    args = batch_parser().parse_args(
+        ["batch", str(tmp_path / "nothing-here"), "--out", str(store), "--workers", "0"]
+    )
+    assert kb.run_batch_cli(args) == 2
+    assert "workers" in capsys.readouterr().err
+
+
+def test_main_command_registers_batch(tmp_path, capsys):
+    from keyposes import cli
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    if "batch" not in sub.choices:
+        pytest.skip("keyposes.cli does not register the batch subcommand yet")
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    (folder / "a.bvh").write_text(bvh_text(60, seed=3))
+    (folder / "b.bvh").write_text("not a bvh file")
+    status = cli.main(["batch", str(folder), "--out", str(tmp_path / "s"), "--scheduler",
+                       "sequential", "-q"])
+    assert status == 1
+    assert capsys.readouterr().out == "1 done, 1 failed, 0 skipped\n"
+
+
+def test_missing_paths_are_error_records_and_globs_expand(takes, tmp_path):
+    nested = tmp_path / "lib" / "sub"
+    nested.mkdir(parents=True)
+    first = good_paths(takes)[0]
+    (tmp_path / "lib" / "a.bvh").write_bytes(Path(first).read_bytes())
+    (nested / "b.bvh").write_bytes(Path(first).read_bytes())
+    (nested / "notes.txt").write_text("not a take")
+    found, missing = kb._expand([tmp_path / "lib"], recursive=False)
+    assert found == [str(tmp_path / "lib" / "a.bvh")]
+    found, _ = kb._expand([tmp_path / "lib"], recursive=True)
+    assert found == [str(tmp_path / "lib" / "a.bvh"), str(nested / "b.bvh")]
+    found, _ = kb._expand([str(tmp_path / "lib" / "**" / "*.bvh")], recursive=True)
+    assert found == [str(tmp_path / "lib" / "a.bvh"), str(nested / "b.bvh")]
+    found, missing = kb._expand([nested / "b.bvh", tmp_path / "gone.bvh"], recursive=False)
+    assert (found, missing) == ([str(nested / "b.bvh")], [str(tmp_path / "gone.bvh")])
+
+    store = tmp_path / "store"
+    run = kb.batch([nested / "b.bvh", tmp_path / "gone.bvh"], store, scheduler="sequential",
+                   quiet=True)
+    assert (run.done, run.failed, run.skipped) == (1, 1, 0)
+    err = kb.load_batch(store).errors[str(tmp_path / "gone.bvh")]
+    assert err.error_type == "FileNotFoundError" and err.sha256 is None
+
+
+def test_bad_arguments(takes, tmp_path):
+    store = tmp_path / "store"
+    with pytest.raises(TypeError, match="sigmaa"):
+        kb.batch(takes, store, scheduler="sequential", sigmaa=2.0)
+    with pytest.raises(ValueError, match="workers"):
+        kb.batch(takes, store, workers=0)
+    with pytest.raises(TypeError, match="workers"):
+        kb.batch(takes, store, workers=1.5)
+    with pytest.raises(ValueError, match="workers"):
+        kb.batch(takes, store, scheduler="tcp://127.0.0.1:1", workers=2)
+    with pytest.raises(TypeError, match="scheduler"):
+        kb.batch(takes, store, scheduler=3)
+    with pytest.raises(ValueError, match="no BVH files"):
+        kb.batch(tmp_path / "*.nothing", store, scheduler="sequential")
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "precious.txt").write_text("keep me")
+    with pytest.raises(ValueError, match="not a keyposes batch store"):
+        kb.batch(takes, other, scheduler="sequential")
+    assert (other / "precious.txt").read_text() == "keep me"
+    with pytest.raises(FileNotFoundError, match="not a keyposes batch store"):
+        kb.load_batch(other)
+
+
+def test_numba_threads_share_the_cores(cluster):
+    """Each worker gets its share of the host's cores for Numba, at least one thread."""
+
+    def threads(host_threads):
+        import numba
+
+        kb._limit_numba_threads(host_threads)
+        return numba.get_num_threads()
+
+    with distributed.Client(cluster, set_as_default=False) as client:
+        hosts = kb._host_threads(client)
+        assert hosts == {"tcp://127.0.0.1": 2}
+        got = client.submit(threads, hosts, pure=False).result()
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert got == max(1, min(1, cores // 2))  # NUMBA_NUM_THREADS=1 in the fixture caps it
+
+
+def test_import_keyposes_does_not_import_dask():
+    code = "import keyposes, keyposes.batch, sys; assert 'dask' not in sys.modules; " \
+           "assert 'distributed' not in sys.modules; assert 'pyarrow' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
