@@ -254,8 +254,8 @@ ROOT A
     assert len(anim.end_sites) == 1 and anim.end_sites[0][0] == 3
 
 
-def test_general_angles_match_scipy_intrinsic_euler(rng):
-    angles = rng.uniform(-180, 180, size=(50, 3))
+def test_general_angles_match_scipy_intrinsic_euler():
+    angles = np.random.default_rng(20191119).uniform(-180, 180, size=(50, 3))
     for order in ["ZXY", "YXZ", "XZY"]:
         rows = [[0, 0, 0, *a] for a in angles]
         anim = parse_bvh(bvh(one_bone(order), rows))
