@@ -4,19 +4,28 @@ Exact Salient Poses keyframe selection for every number of keyframes, and salien
 whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 """
 
+from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
+from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table
+from keyposes.io.bvh import Animation, BVHError, load_bvh
 from keyposes.selection import Selections, salient_poses
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Analysis",
+    "Animation",
+    "BVHError",
+    "Curve",
     "SaliencyDiagram",
     "Selections",
     "analyze",
+    "curve_from_animation",
     "error_table",
+    "load_bvh",
     "saliency_diagram",
     "salient_poses",
+    "sample",
 ]
