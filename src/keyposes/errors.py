@@ -27,6 +27,7 @@ class _Parts:
     P: np.ndarray  # (S, N, 3) unit vectors of the sphere parts
     wr: np.ndarray  # (S,) weight * radius of each sphere part
     line: bool
+    scale: float  # a power of two: X and wr are divided by it, the table multiplied back
 
     @property
     def n_frames(self) -> int:
@@ -128,7 +129,11 @@ def _prepare(positions, spheres=None, weights=None, error="interp", time_weight=
                              "take. Pass such data as a position part instead")
         P[s] = u / norms[:, None]
         wr[s] = ws[s] * r
-    return _Parts(X, wp, P, wr, line)
+    # Work at unit scale so squares neither underflow nor overflow; a power of two keeps
+    # every rounding the same.
+    big = max(float(np.abs(X).max(initial=0.0)) * (wp > 0), float(wr.max(initial=0.0)))
+    scale = 2.0 ** np.frexp(big)[1] if big > 0 else 1.0
+    return _Parts(X / scale, wp, P, wr / scale, line, scale)
 
 
 def _detrend(X: np.ndarray) -> np.ndarray:
@@ -214,4 +219,6 @@ def error_table(
         GE = np.zeros((n, n))
     n_tasks = min((n + 15) // 16, 8 * numba.get_num_threads())
     _error_table(GE, parts.X, parts.wp, parts.P, parts.wr, parts.line, n_tasks)
+    if parts.scale != 1.0:
+        GE *= parts.scale
     return GE

@@ -1,0 +1,101 @@
+"""Core engine benchmarks: error table, all-k DP, diagram (pytest-benchmark).
+
+Run: ``pytest benchmarks/bench_core.py --benchmark-columns=median,min,max`` (small set), or
+with ``KEYPOSES_BENCH_FULL=1`` for the N = 10,000 memory run as well.
+"""
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import keyposes
+from keyposes._kernels.table import _error_table_direct
+from keyposes.errors import _prepare
+
+sys.path.insert(0, os.path.dirname(__file__))
+from _curves import smooth_curve  # noqa: E402
+
+FULL = os.environ.get("KEYPOSES_BENCH_FULL") == "1"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def warm_jit():
+    keyposes.analyze(smooth_curve(60))
+    _error_table_direct(_prepare(smooth_curve(60)).X, False)
+
+
+def _pipeline(X):
+    E = keyposes.error_table(X)
+    sel = keyposes.salient_poses(E)
+    return keyposes.saliency_diagram(sel)
+
+
+@pytest.mark.parametrize("n", [1000, 2000])
+def test_pipeline(benchmark, n):
+    """Table + all-k DP + diagram; targets 0.25 s (N = 1000) and 1.5 s (N = 2000)."""
+    X = smooth_curve(n)
+    diag = benchmark.pedantic(_pipeline, args=(X,), rounds=5, warmup_rounds=1)
+    assert abs(diag.values.sum() - 1) < 1e-12
+
+
+@pytest.mark.parametrize("n", [1000, 2000])
+def test_table_gram(benchmark, n):
+    X = smooth_curve(n)
+    benchmark.pedantic(keyposes.error_table, args=(X,), rounds=5, warmup_rounds=1)
+
+
+def test_table_direct(benchmark):
+    """The direct O(N^3 D) kernel at N = 1000, to compare with test_table_gram[1000]."""
+    X = _prepare(smooth_curve(1000)).X
+    E = benchmark.pedantic(_error_table_direct, args=(X, False), rounds=2, warmup_rounds=0)
+    np.testing.assert_allclose(E, keyposes.error_table(smooth_curve(1000)), atol=1e-8)
+
+
+@pytest.mark.parametrize("prune", [True, False], ids=["pruned", "unpruned"])
+def test_dp(benchmark, prune):
+    """All-k DP at N = 2000; the inner iteration count is in extra_info."""
+    E = keyposes.error_table(smooth_curve(2000))
+    sel = benchmark.pedantic(keyposes.salient_poses, args=(E,), kwargs={"prune": prune},
+                             rounds=3, warmup_rounds=1)
+    benchmark.extra_info["inner_iterations"] = sel.iterations
+
+
+def _run(code: str) -> str:
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(__file__))
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, check=True,
+                         capture_output=True, text=True)
+    return out.stdout
+
+
+def test_cold_start(benchmark):
+    """A fresh process: import + first analysis at N = 200, cache warm on disk (<= 3 s)."""
+    code = """
+        from _curves import smooth_curve
+        import keyposes
+        keyposes.analyze(smooth_curve(200))
+    """
+    _run(code)  # fill the on-disk cache
+    benchmark.pedantic(_run, args=(code,), rounds=3, warmup_rounds=0)
+
+
+@pytest.mark.skipif(not FULL, reason="set KEYPOSES_BENCH_FULL=1 for the N = 10,000 run")
+def test_peak_memory_10000(benchmark):
+    """Table + DP + diagram at N = 10,000 in a fresh process; peak RSS in extra_info."""
+    code = """
+        import resource, time
+        from _curves import smooth_curve
+        import keyposes
+        keyposes.analyze(smooth_curve(100))
+        t = time.perf_counter()
+        keyposes.analyze(smooth_curve(10000))
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(time.perf_counter() - t, peak)
+    """
+    seconds, peak_mb = map(float, benchmark.pedantic(_run, args=(code,), rounds=1).split())
+    benchmark.extra_info["seconds"] = seconds
+    benchmark.extra_info["peak_rss_mb"] = peak_mb
+    assert peak_mb < 2.5 * 1024
