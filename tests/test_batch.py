@@ -201,7 +201,7 @@ def test_store_is_plain_parquet(takes, reference):
     assert table.schema.names == [
         "path", "sha256", "settings", "n_frames", "fps", "frame_time", "keypose_frame",
         "keypose_time", "keypose_saliency", "ck", "frame", "raw", "saliency", "sigma", "ks",
-        "keyposes_version", "written_at", "seconds",
+        "warnings", "keyposes_version", "written_at", "seconds",
     ]
     assert sorted(table.column("path").to_pylist()) == good_paths(takes)
     settings = json.loads(table.column("settings")[0].as_py())
@@ -448,3 +448,15 @@ def test_import_keyposes_does_not_import_dask():
     code = "import keyposes, keyposes.batch, sys; assert 'dask' not in sys.modules; " \
            "assert 'distributed' not in sys.modules; assert 'pyarrow' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_warnings_are_kept_with_the_take(tmp_path):
+    text = bvh_text(70, seed=5).replace("Frames: 70", "Frames: 75")
+    (tmp_path / "short.bvh").write_text(text)
+    store = tmp_path / "store"
+    run = kb.batch(tmp_path / "short.bvh", store, scheduler="sequential", quiet=True)
+    assert (run.done, run.failed) == (1, 0)
+    take = kb.load_batch(store)[tmp_path / "short.bvh"]
+    assert take.n_frames == 70
+    assert len(take.warnings) == 1 and take.warnings[0].startswith("BVHWarning: ")
+    assert "75 frames" in take.warnings[0]

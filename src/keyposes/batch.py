@@ -29,6 +29,7 @@ import os
 import sys
 import time
 import uuid
+import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -288,11 +289,19 @@ def _analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any]) -> dict[
 def _analyze_take(name: str, data: bytes, settings_json: str, host_threads=None) -> dict:
     """The task run on a worker (or in-process): never raises for a bad take."""
     start = time.perf_counter()
-    try:
-        _limit_numba_threads(host_threads)
-        out = _analyze_bytes(name, data, json.loads(settings_json))
-    except Exception as exc:  # isolated: the take becomes an error record
-        out = _error_dict(exc)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            _limit_numba_threads(host_threads)
+            out = _analyze_bytes(name, data, json.loads(settings_json))
+        except Exception as exc:  # isolated: the take becomes an error record
+            out = _error_dict(exc)
+    messages = []
+    for w in caught:  # e.g. a BVHWarning about the header's frame count, kept with the take
+        text = f"{w.category.__name__}: {w.message}"
+        if text not in messages:
+            messages.append(text)
+    out["warnings"] = messages
     out["seconds"] = time.perf_counter() - start
     return out
 
@@ -337,6 +346,7 @@ def _take_schema(pa):
             ("saliency", lst(f64)),
             ("sigma", f64),
             ("ks", lst(i64)),
+            ("warnings", lst(pa.string())),
             ("keyposes_version", pa.string()),
             ("written_at", pa.timestamp("us", tz="UTC")),
             ("seconds", f64),
@@ -487,6 +497,7 @@ class _Store:
             "saliency": _list_array(pa, values, pa.float64()),
             "sigma": pa.array([out["sigma"]], pa.float64()),
             "ks": _list_array(pa, out["ks"], pa.int64()),
+            "warnings": pa.array([list(out.get("warnings", []))], pa.list_(pa.string())),
             "keyposes_version": pa.array([__version__]),
             "written_at": pa.array([_now()], pa.timestamp("us", tz="UTC")),
             "seconds": pa.array([out.get("seconds", float("nan"))], pa.float64()),
@@ -909,6 +920,8 @@ class TakeResult:
     diagram : SaliencyDiagram
         The per-frame raw and blurred diagram (``Analysis.diagram``); its ``keyposes()``
         are indices into ``frames``.
+    warnings : tuple of str
+        Warnings the analysis gave (e.g. a ``BVHWarning`` about the header's frame count).
     keyposes_version, written_at, seconds
         The library version that wrote the record, when (UTC), and the analysis time.
     """
@@ -925,6 +938,7 @@ class TakeResult:
     errors: np.ndarray
     frames: np.ndarray
     diagram: Any
+    warnings: tuple[str, ...] = ()
     keyposes_version: str = ""
     written_at: _dt.datetime | None = None
     seconds: float = float("nan")
@@ -1040,7 +1054,7 @@ def load_batch(store) -> BatchResults:
         )
     }
     cols = {name: t.column(name).to_pylist() for name in (
-        "path", "sha256", "settings", "n_frames", "fps", "frame_time", "sigma",
+        "path", "sha256", "settings", "n_frames", "fps", "frame_time", "sigma", "warnings",
         "keyposes_version", "written_at", "seconds",
     )}
     takes: dict[str, TakeResult] = {}
@@ -1061,6 +1075,7 @@ def load_batch(store) -> BatchResults:
             errors=lists["ck"][i],
             frames=lists["frame"][i],
             diagram=diagram,
+            warnings=tuple(cols["warnings"][i] or ()),
             keyposes_version=cols["keyposes_version"][i],
             written_at=cols["written_at"][i],
             seconds=cols["seconds"][i],
