@@ -534,17 +534,11 @@ def _frame_indices(all_frames, settings, n_parts, console):
                 f"pinned frame {f} is outside the analysed frames "
                 f"{all_frames[inside[0]]}..{all_frames[inside[-1]]}"
             )
-    if settings.step is None:
+    auto = settings.step is None
+    if auto:
         settings.step = _auto_step(inside.size, n_parts, settings.mode)
-        if settings.step > 1:
-            console.note(
-                f"analysing every {_ordinal(settings.step)} frame "
-                f"({-(-inside.size // settings.step)} of {inside.size}) to stay quick; "
-                "--step 1 analyses all"
-            )
+    # As curve_from_animation(start=, stop=, step=): range(first, last + 1, step).
     idx = inside[:: settings.step]
-    if idx[-1] != inside[-1]:
-        idx = np.append(idx, inside[-1])
     if settings.fixed:
         pins = np.searchsorted(all_frames, np.asarray(settings.fixed))
         bad = [f for f, p in zip(settings.fixed, pins, strict=True)
@@ -554,6 +548,11 @@ def _frame_indices(all_frames, settings, n_parts, console):
         idx = np.union1d(idx, pins)
     if idx.size < 3:
         raise InputError(f"--step {settings.step} leaves {idx.size} frames; need at least 3")
+    if auto and settings.step > 1:
+        console.note(
+            f"analysing every {_ordinal(settings.step)} frame ({idx.size} of {inside.size}) "
+            "to stay quick; --step 1 analyses all"
+        )
     return idx
 
 
@@ -826,6 +825,8 @@ def _diagram(args, anim, source, console):
         _check_joint(anim, args.trail_joint, "--trail-joint joint")
     run = _analyse(source, anim, _settings_from(args), console)
     rows = run.keypose_rows(args.keyposes)
+    if not rows:
+        console.note("the diagram has no spikes besides its ends; try a smaller --sigma")
     _print_table(
         ["rank", "frame", "time (s)", "saliency"],
         [(r["rank"], r["frame"], r["time"], r["saliency"]) for r in rows],
@@ -970,15 +971,42 @@ def _cmd_compare(args, console):
         for j in js or ():
             _check_joint(anim, j)
     curve_cache = {}
+    settings = [
+        dataclasses.replace(base, mode=mode, error=error, sigma=sigma, joints=joint_sets[js])
+        for mode, error, sigma, js in combos
+    ]
+    if base.step is None:
+        # One step for all runs, so that the diagrams share their frames: the largest of the
+        # runs' automatic steps (the dearest run decides).
+        silent = _Console(True)
+        steps = []
+        for s in settings:
+            trial = dataclasses.replace(s)
+            _prepare(anim, trial, silent, curve_cache=curve_cache)
+            steps.append(trial.step)
+        step = max(steps)
+        if step > 1:
+            console.note(f"analysing every {_ordinal(step)} frame to stay quick; "
+                         "--step 1 analyses all")
+    else:
+        step = base.step
     runs = []
-    step = base.step
-    for mode, error, sigma, js in combos:
-        s = dataclasses.replace(
-            base, mode=mode, error=error, sigma=sigma, joints=joint_sets[js], step=step
-        )
-        run = _analyse(args.file, anim, s, console, curve_cache=curve_cache)
-        # One step for all runs, so that the diagrams share their frames.
-        step = run.settings.step if step is None else step
+    done = {}
+    for s in settings:
+        s.step = step
+        curve = _prepare(anim, s, console, curve_cache=curve_cache)
+        key = (s.mode, s.error, tuple(s.joints or ()), tuple(s.rotation_joints or ()))
+        if key in done:
+            # Same table and selections, another blur: only the diagram is new.
+            from keyposes.diagram import saliency_diagram
+
+            first = done[key]
+            diag = saliency_diagram(first.result.selections, sigma=s.sigma)
+            result = dataclasses.replace(first.result, diagram=diag)
+            runs.append(Run(args.file, anim, s, curve, result, 0.0))
+            continue
+        run = _compute(args.file, anim, s, curve, console)
+        done[key] = run
         runs.append(run)
     rows = []
     for i, run in enumerate(runs, start=1):

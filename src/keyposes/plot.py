@@ -250,8 +250,8 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
         if hit.size:
             e = errs_plot[hit[0]]
             ax.plot([k], [e], "o", color=SPIKE, zorder=3)
-            ax.annotate(f"k={k}", (k, e), xytext=(5, 5), textcoords="offset points",
-                        fontsize="small", color=SPIKE)
+            ax.annotate(f"k={k}", (k, e), xytext=(-4, 6), textcoords="offset points",
+                        ha="right", fontsize="small", color=SPIKE)
     if logy:
         ax.set_yscale("log")
     if logx:
@@ -710,9 +710,15 @@ def plot_selections(result, ks, *, frame_time=None, first_frame=0, title=None, f
         ax_sets.plot(x_all[idx], np.full(idx.size, row), "|", markersize=14, color=LINE,
                      markeredgewidth=1.6)
         ax_sets.plot([x_all[0], x_all[-1]], [row, row], color="0.85", linewidth=0.8, zorder=0)
+        if idx.size <= 12:
+            for i in idx:
+                ax_sets.annotate(str(frames[i]), (x_all[i], row), xytext=(0, 9),
+                                 textcoords="offset points", ha="center", va="bottom",
+                                 fontsize="x-small", color="0.3")
     ax_sets.set_yticks(range(len(ks)), [f"k={k}" for k in ks])
-    ax_sets.set_ylim(len(ks) - 0.5, -0.5)
-    ax_sets.set_xlim(x_all[0], x_all[-1])
+    ax_sets.set_ylim(len(ks) - 0.5, -0.7)
+    pad = 0.015 * (x_all[-1] - x_all[0])
+    ax_sets.set_xlim(x_all[0] - pad, x_all[-1] + pad)
     ax_sets.set_xlabel(xlabel)
     ax_sets.set_title("optimal keyframes for each k", fontsize="medium")
     if frame_time:

@@ -1,0 +1,467 @@
+"""The command line through its real entry points: ``main(argv)`` and ``python -m keyposes``."""
+
+import csv
+import io
+import json
+import os
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import keyposes
+from keyposes.cli import main
+from keyposes.curve import curve_from_animation
+from keyposes.io.bvh import load_bvh
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+N_TINY = 40
+TINY_FRAME_TIME = 1 / 30
+
+
+def tiny_bvh_text(n=N_TINY):
+    """A 4-joint skeleton that walks forward, bobs, and swings its spine and leg."""
+    lines = [
+        "HIERARCHY",
+        "ROOT Hips",
+        "{",
+        "  OFFSET 0 0 0",
+        "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+        "  JOINT Spine",
+        "  {",
+        "    OFFSET 0 10 0",
+        "    CHANNELS 3 Zrotation Xrotation Yrotation",
+        "    JOINT Head",
+        "    {",
+        "      OFFSET 0 10 0",
+        "      CHANNELS 3 Zrotation Xrotation Yrotation",
+        "      End Site",
+        "      {",
+        "        OFFSET 0 5 0",
+        "      }",
+        "    }",
+        "  }",
+        "  JOINT LeftLeg",
+        "  {",
+        "    OFFSET 3 -2 0",
+        "    CHANNELS 3 Zrotation Xrotation Yrotation",
+        "    End Site",
+        "    {",
+        "      OFFSET 0 -18 0",
+        "    }",
+        "  }",
+        "}",
+        "MOTION",
+        f"Frames: {n}",
+        f"Frame Time: {TINY_FRAME_TIME:.7f}",
+    ]
+    for f in range(n):
+        t = f / (n - 1)
+        x = 30 * t
+        y = 20 + 3 * np.sin(4 * np.pi * t)
+        spine = 25 * np.sin(2 * np.pi * t)
+        head = 15 * np.cos(3 * np.pi * t)
+        leg = 40 * np.sin(4 * np.pi * t + 0.5)
+        row = [x, y, 0, 0, 0, 10 * t, spine, 0, 0, 0, head, 0, 0, leg, 0]
+        lines.append(" ".join(f"{v:.4f}" for v in row))
+    return "\n".join(lines) + "\n"
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    path = tmp_path / "tiny.bvh"
+    path.write_text(tiny_bvh_text())
+    return path
+
+
+@pytest.fixture
+def sample_file():
+    from keyposes._sample import sample_path
+
+    return Path(str(sample_path("jumps")))
+
+
+def run_main(argv, capsys):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def png_size(path):
+    data = Path(path).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG file"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def library_result(path, *, mode="translation", step=1, sigma=2.0, k_max=None):
+    anim = load_bvh(path)
+    curve = curve_from_animation(anim, mode=mode, step=step)
+    return anim, keyposes.analyze(curve, sigma=sigma, k_max=k_max)
+
+
+# ---------------------------------------------------------------------------------------------
+# help
+
+
+@pytest.mark.parametrize("command", ["diagram", "select", "compare", "demo"])
+def test_help_of_every_subcommand_has_an_example(command, capsys):
+    code, out, err = run_main([command, "--help"], capsys)
+    assert code == 0
+    assert "examples:" in out and f"keyposes {command}" in out
+    assert err == ""
+
+
+def test_top_level_help_lists_the_commands(capsys):
+    code, out, _ = run_main(["--help"], capsys)
+    assert code == 0
+    for command in ("diagram", "select", "compare", "demo"):
+        assert command in out
+
+
+# ---------------------------------------------------------------------------------------------
+# diagram
+
+
+def test_diagram_json_matches_the_library(tiny, tmp_path, capsys):
+    out_json = tmp_path / "out" / "d.json"
+    code, out, err = run_main(
+        ["diagram", tiny, "--step", "1", "-n", "4", "--json", out_json], capsys
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    anim, res = library_result(tiny)
+    frames = res.keyposes(4)
+    assert [kp["frame"] for kp in data["keyposes"]] == frames.tolist()
+    assert [kp["rank"] for kp in data["keyposes"]] == list(range(1, len(frames) + 1))
+    for kp in data["keyposes"]:
+        assert kp["time"] == pytest.approx(kp["frame"] * anim.frame_time)
+        assert kp["saliency"] == pytest.approx(res.diagram.values[kp["frame"]], rel=1e-12)
+    np.testing.assert_allclose(data["saliency"], res.diagram.values, rtol=1e-12)
+    np.testing.assert_allclose(data["raw"], res.diagram.raw, rtol=1e-12)
+    assert data["frame"] == list(range(N_TINY))
+    ks = res.selections.ks
+    assert data["errors"]["k"] == ks.tolist()
+    np.testing.assert_allclose(
+        np.array(data["errors"]["error"], dtype=float), res.selections.errors[ks], rtol=1e-12
+    )
+    s = data["settings"]
+    assert s["mode"] == "translation" and s["sigma"] == 2.0 and s["step"] == 1
+    assert s["n_frames"] == N_TINY and s["joints"] == list(anim.names)
+    assert data["frame_time"] == pytest.approx(TINY_FRAME_TIME, rel=1e-6)
+    # The printed table: a header and one row per key pose, same frames.
+    lines = out.strip().splitlines()
+    assert lines[0].split()[:2] == ["rank", "frame"]
+    assert [int(line.split()[1]) for line in lines[1:]] == frames.tolist()
+
+
+def test_diagram_csv_and_frame_range_step(tiny, tmp_path, capsys):
+    out_csv = tmp_path / "k.csv"
+    out_json = tmp_path / "k.json"
+    code, _, err = run_main(
+        ["diagram", tiny, "--frames", "5:34", "--step", "2", "--sigma", "1", "--csv", out_csv,
+         "--json", out_json, "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    assert data["frame"] == list(range(5, 35, 2))
+    rows = list(csv.DictReader(io.StringIO(out_csv.read_text())))
+    assert [int(r["frame"]) for r in rows] == [kp["frame"] for kp in data["keyposes"]]
+    assert rows and all(5 <= int(r["frame"]) <= 34 for r in rows)
+    assert float(rows[0]["saliency"]) == data["keyposes"][0]["saliency"]
+
+
+def test_diagram_rotation_mode_and_pins(tiny, tmp_path, capsys):
+    out_json = tmp_path / "r.json"
+    code, _, err = run_main(
+        ["diagram", tiny, "-m", "both", "-j", "Hips", "Head", "--fixed", "17",
+         "--json", out_json, "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    assert data["settings"]["mode"] == "both"
+    assert data["settings"]["joints"] == ["Hips", "Head"]
+    assert data["settings"]["fixed"] == [17]
+
+
+def test_diagram_plot_png_is_a_valid_picture(tiny, tmp_path, capsys):
+    from keyposes import plot
+
+    out_png = tmp_path / "pics" / "d.png"
+    code, _, err = run_main(["diagram", tiny, "--plot", out_png, "-q"], capsys)
+    assert code == 0, err
+    anim, res = library_result(tiny)
+    expected = plot.plot_summary(res, anim).get_size_inches() * 100
+    assert png_size(out_png) == tuple(int(round(v)) for v in expected)
+
+
+def test_diagram_separate_pictures_and_formats(tiny, tmp_path, capsys):
+    code, _, err = run_main(
+        ["diagram", tiny, "--plot", tmp_path / "d.svg", "--separate", "--panels", "diagram",
+         "trail", "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir() if p.suffix == ".svg") == [
+        "d-diagram.svg",
+        "d-trail.svg",
+    ]
+    assert (tmp_path / "d-diagram.svg").read_text().lstrip().startswith("<?xml")
+    code, _, err = run_main(["diagram", tiny, "--plot", tmp_path / "d.pdf", "-q"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "d.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_diagram_on_the_bundled_clip(sample_file, tmp_path, capsys):
+    out_json = tmp_path / "s.json"
+    code, out, err = run_main(
+        ["diagram", sample_file, "--step", "16", "-n", "5", "--json", out_json], capsys
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    _, res = library_result(sample_file, step=16)
+    assert [kp["frame"] for kp in data["keyposes"]] == res.keyposes(5).tolist()
+    assert all(kp["frame"] % 16 == 0 for kp in data["keyposes"])
+    assert len(out.strip().splitlines()) == 1 + len(data["keyposes"])
+
+
+def test_auto_step_is_announced_and_recorded(sample_file, tmp_path, capsys):
+    out_json = tmp_path / "a.json"
+    code, _, err = run_main(["diagram", sample_file, "--json", out_json], capsys)
+    assert code == 0
+    step = json.loads(out_json.read_text())["settings"]["step"]
+    assert step > 1
+    assert "frame" in err and "--step 1" in err
+
+
+# ---------------------------------------------------------------------------------------------
+# select
+
+
+def test_select_json_matches_the_library(tiny, tmp_path, capsys):
+    out_json = tmp_path / "s.json"
+    out_csv = tmp_path / "s.csv"
+    code, out, err = run_main(
+        ["select", tiny, "-k", "5", "3", "--json", out_json, "--csv", out_csv, "-q"], capsys
+    )
+    assert code == 0, err
+    assert err == ""
+    data = json.loads(out_json.read_text())
+    _, res = library_result(tiny, k_max=5)
+    assert [s["k"] for s in data["selections"]] == [3, 5]
+    for s in data["selections"]:
+        assert [kf["frame"] for kf in s["keyframes"]] == res.keyframes(s["k"]).tolist()
+        assert s["error"] == pytest.approx(res.selections.error(s["k"]), rel=1e-12)
+    lines = out.strip().splitlines()
+    assert lines[0].startswith("k=3") and lines[1].startswith("k=5")
+    rows = list(csv.DictReader(io.StringIO(out_csv.read_text())))
+    assert len(rows) == 3 + 5
+
+
+def test_select_with_pins_and_plot(tiny, tmp_path, capsys):
+    out_json = tmp_path / "p.json"
+    out_png = tmp_path / "p.png"
+    code, _, err = run_main(
+        ["select", tiny, "-k", "4", "--fixed", "7", "--json", out_json, "--plot", out_png,
+         "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    assert 7 in [kf["frame"] for kf in data["selections"][0]["keyframes"]]
+    w, h = png_size(out_png)
+    assert w == 1200 and h > 300
+
+
+def test_select_on_the_bundled_clip(sample_file, capsys):
+    code, out, err = run_main(["select", sample_file, "--step", "16", "-k", "6", "-q"], capsys)
+    assert code == 0, err
+    _, res = library_result(sample_file, step=16, k_max=6)
+    assert out.split("frames:")[1].split() == [str(f) for f in res.keyframes(6)]
+
+
+# ---------------------------------------------------------------------------------------------
+# compare
+
+
+def test_compare_json_matches_the_library(tiny, tmp_path, capsys):
+    out_json = tmp_path / "c.json"
+    out_png = tmp_path / "c.png"
+    code, out, err = run_main(
+        ["compare", tiny, "--sigmas", "1", "3", "-n", "3", "--json", out_json,
+         "--plot", out_png, "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    assert [r["settings"]["sigma"] for r in data["runs"]] == [1.0, 3.0]
+    for run in data["runs"]:
+        _, res = library_result(tiny, sigma=run["settings"]["sigma"])
+        np.testing.assert_allclose(run["saliency"], res.diagram.values, rtol=1e-12)
+        assert [kp["frame"] for kp in run["keyposes"]] == res.keyposes(3).tolist()
+    assert "run 1:" in out and "run 2:" in out
+    w, h = png_size(out_png)
+    assert (w, h) == (1200, int(round((2.4 * 2 + 1.0) * 100)))
+
+
+def test_compare_modes_on_the_bundled_clip(sample_file, tmp_path, capsys):
+    out_json = tmp_path / "m.json"
+    code, _, err = run_main(
+        ["compare", sample_file, "--modes", "translation", "rotation", "-r", "Head",
+         "LeftHand", "--step", "24", "--json", out_json, "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    runs = json.loads(out_json.read_text())["runs"]
+    assert [r["settings"]["mode"] for r in runs] == ["translation", "rotation"]
+    assert runs[0]["frame"] == runs[1]["frame"]
+
+
+# ---------------------------------------------------------------------------------------------
+# demo
+
+
+def test_demo_writes_its_picture_here(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_main(["demo", "--step", "16", "-q"], capsys)
+    assert code == 0, err
+    assert err == ""
+    w, h = png_size(tmp_path / "keyposes-demo.png")
+    assert w == 1200 and h > 800
+    assert out.splitlines()[0].split()[:2] == ["rank", "frame"]
+
+
+def test_python_dash_m_keyposes(tiny, tmp_path):
+    out_json = tmp_path / "m.json"
+    proc = subprocess.run(
+        [sys.executable, "-m", "keyposes", "diagram", str(tiny), "--json", str(out_json),
+         "-n", "2", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert len(json.loads(out_json.read_text())["keyposes"]) == 2
+    proc = subprocess.run(
+        [sys.executable, "-m", "keyposes", "diagram", str(tmp_path / "missing.bvh")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 1
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------------------------------------
+# errors: one line on stderr, 2 for usage, 1 for bad input
+
+
+def _malformed(tmp_path):
+    p = tmp_path / "bad.bvh"
+    p.write_text(tiny_bvh_text().replace("CHANNELS 3 Zrotation", "CHANNELS three Zrotation", 1))
+    return p
+
+
+ERROR_CASES = [
+    # (argv with {tiny}/{tmp} placeholders, exit status, words in the message)
+    (["diagram", "{tmp}/missing.bvh"], 1, "no such file"),
+    (["diagram", "{bad}"], 1, "bvh"),
+    (["diagram", "{tiny}", "-j", "Haed"], 1, "did you mean Head"),
+    (["diagram", "{tiny}", "--trail-joint", "Spin"], 1, "Spine"),
+    (["diagram", "{tiny}", "--frames", "0:1"], 1, "at least 3"),
+    (["diagram", "{tiny}", "--fixed", "500"], 1, "pinned frame 500"),
+    (["select", "{tiny}", "-k", "41"], 1, "k=41"),
+    (["diagram", "{tiny}", "--plot", "{tmp}/x.jpg"], 2, ".png"),
+    (["diagram", "{tiny}", "--json", "{tiny}"], 2, "refusing to overwrite"),
+    (["diagram", "{tiny}", "--sigma", "-1"], 2, "sigma"),
+    (["diagram", "{tiny}", "--frames", "9"], 2, "START:END"),
+    (["diagram", "{tiny}", "--error", "line", "-m", "rotation"], 2, "translation"),
+    (["diagram"], 2, "FILE"),
+    (["diagram", "{tiny}", "--bogus"], 2, "unrecognized"),
+    (["select", "{tiny}"], 2, "-k"),
+    (["select", "{tiny}", "-k", "1"], 2, "at least 2"),
+    (["compare", "{tiny}", "--modes", "rotation"], 2, "at least two"),
+    (["frobnicate"], 2, "invalid choice"),
+    ([], 2, "choose a command"),
+]
+
+
+@pytest.mark.parametrize(("argv", "status", "words"), ERROR_CASES)
+def test_errors_are_one_line_with_their_status(argv, status, words, tiny, tmp_path, capsys):
+    bad = _malformed(tmp_path)
+    argv = [a.format(tiny=tiny, tmp=tmp_path, bad=bad) for a in argv]
+    code, out, err = run_main(argv, capsys)
+    assert code == status
+    assert err.count("\n") == 1 and err.startswith("keyposes: error: ")
+    assert words.lower() in err.lower()
+    assert "Traceback" not in err
+    assert tiny.read_text() == tiny_bvh_text()  # the input is never touched
+
+
+def test_missing_matplotlib_is_bad_input_with_the_install_command(tiny, tmp_path, capsys,
+                                                                 monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    code, _, err = run_main(["diagram", tiny, "--plot", tmp_path / "x.png"], capsys)
+    assert code == 1
+    assert 'pip install "keyposes[plot]"' in err and err.count("\n") == 1
+
+
+# ---------------------------------------------------------------------------------------------
+# stderr: quiet, notes, progress
+
+
+def test_quiet_prints_nothing_on_stderr(tiny, tmp_path, capsys):
+    code, out, err = run_main(
+        ["diagram", tiny, "--plot", tmp_path / "q.png", "--json", tmp_path / "q.json",
+         "--csv", tmp_path / "q.csv", "--quiet"],
+        capsys,
+    )
+    assert code == 0
+    assert err == ""
+    assert out  # the table still goes to stdout
+
+
+def test_notes_name_the_files_written(tiny, tmp_path, capsys):
+    code, _, err = run_main(["diagram", tiny, "--json", tmp_path / "n.json"], capsys)
+    assert code == 0
+    assert f"wrote {tmp_path / 'n.json'}" in err
+
+
+class _FakeTTY(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_only_on_a_terminal(tiny, monkeypatch, capsys):
+    fake = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", fake)
+    assert main(["diagram", str(tiny)]) == 0
+    shown = fake.getvalue()
+    assert "error table" in shown and "[" in shown and shown.endswith("\n")
+    fake = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", fake)
+    assert main(["diagram", str(tiny), "-q"]) == 0
+    assert fake.getvalue() == ""
+    capsys.readouterr()
+    assert main(["diagram", str(tiny)]) == 0  # capsys' stderr is no terminal
+    assert "error table" not in capsys.readouterr().err
+
+
+def test_importing_keyposes_loads_neither_cli_nor_matplotlib():
+    code = (
+        "import sys, keyposes; "
+        "bad = [m for m in ('matplotlib', 'keyposes.cli', 'keyposes.plot') if m in sys.modules];"
+        "print(bad)"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"
