@@ -440,6 +440,51 @@ def test_bundled_clip_matches_independent_fk():
         assert (r.inv() * got).magnitude().max() < 1e-9
 
 
+def synth_bvh(n_frames, n_joints, seed=0):
+    """A random BVH: a random tree, all six Euler orders mixed, some 6-channel joints.
+
+    Used here for a cross-check, and to time the reader (7,000 frames x 22 joints)."""
+    rng = np.random.default_rng(seed)
+    orders = ["".join(p) for p in itertools.permutations("XYZ")]
+    parents = [-1] + [int(rng.integers(0, j)) for j in range(1, n_joints)]
+    kids = {j: [k for k in range(n_joints) if parents[k] == j] for j in range(n_joints)}
+    lines, n_ch = ["HIERARCHY"], 0
+    # Iterative pre-order emit (the file order of the joints is the pre-order).
+    stack = [(0, 0, False)]
+    while stack:
+        j, depth, closing = stack.pop()
+        ind = "\t" * depth
+        if closing:
+            if not kids[j]:
+                lines += [ind + "\tEnd Site", ind + "\t{", ind + "\t\tOFFSET 0 1 0", ind + "\t}"]
+            lines.append(ind + "}")
+            continue
+        x, y, z = rng.normal(size=3)
+        rot = " ".join(a + "rotation" for a in orders[j % 6])
+        six = j == 0 or j % 5 == 3
+        chans = f"CHANNELS 6 Xposition Yposition Zposition {rot}" if six else f"CHANNELS 3 {rot}"
+        n_ch += 6 if six else 3
+        kw = "ROOT" if j == 0 else "JOINT"
+        lines += [f"{ind}{kw} J{j}", ind + "{", f"{ind}\tOFFSET {x:.5f} {y:.5f} {z:.5f}"]
+        lines.append(ind + "\t" + chans)
+        stack.append((j, depth, True))
+        stack.extend((k, depth + 1, False) for k in reversed(kids[j]))
+    values = rng.uniform(-180, 180, size=(n_frames, n_ch))
+    lines += ["MOTION", f"Frames: {n_frames}", "Frame Time: 0.0083333"]
+    body = "\n".join(" ".join(f"{v:.4f}" for v in row) for row in values)
+    return ("\n".join(lines) + "\n" + body + "\n").encode()
+
+
+def test_random_tree_with_mixed_orders_matches_independent_fk():
+    anim = parse_bvh(synth_bvh(300, 22, seed=5))
+    assert sorted(anim.names) == sorted(f"J{j}" for j in range(22))
+    assert all(p < j for j, p in enumerate(anim.parents))
+    pos, rots = _independent_fk(anim)
+    assert np.abs(anim.positions - pos).max() < 1e-9 * max(1.0, np.abs(pos).max())
+    for j, r in enumerate(rots):
+        assert (r.inv() * Rotation.from_quat(anim.rotations[:, j])).magnitude().max() < 1e-9
+
+
 def test_sample_errors():
     with pytest.raises(ValueError, match="unknown sample 'jump'.*did you mean 'jumps'"):
         sample("jump")

@@ -305,8 +305,10 @@ def curve_from_animation(
     Notes
     -----
     Error-table cost: O(N^2 D) for the position part (a Gram matrix) but O(N^3) per sphere
-    part. On the bundled 2752-frame clip, 62 locators (31 joints x 2) at ``step=1`` take
-    hours; a few locator joints with ``step=2`` to ``4`` take seconds to a minute.
+    part. Measured on the bundled 2752-frame clip (2 shared cores): the 93-D position part
+    takes ~12 s at ``step=1`` and 0.2 s at ``step=4``; one sphere part takes ~1.5 s at
+    N = 1000, so ~30 s at N = 2752, and the default 62 locators of all 31 joints would take
+    about half an hour. Five locator joints (10 parts) at ``step=4`` (N = 688) take ~9 s.
 
     Examples
     --------
