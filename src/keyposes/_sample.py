@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from importlib import resources
 
@@ -72,5 +73,4 @@ def sample(name: str = "jumps") -> Animation:
     path = sample_path(name)
     with path.open("rb") as fh:
         anim = load_bvh(fh)
-    object.__setattr__(anim, "source", f"keyposes.sample({name!r})")
-    return anim
+    return dataclasses.replace(anim, source=f"keyposes.sample({name!r})")

@@ -338,9 +338,6 @@ class _Tokens:
         self.i = len(self.toks)
         return rest
 
-    def where(self) -> str:
-        return f"line {self.line}" if self.peek() is not None else f"line {self.line} (end)"
-
 
 def _show(tok: bytes | None) -> str:
     if tok is None:
@@ -556,12 +553,12 @@ def _parse_motion(data: bytes, h: _Header, source: str) -> np.ndarray:
     marked = buf.copy()
     marked[starts[1:] - 1] = 44  # ','
     text = marked.tobytes()
-    values = None
+    del marked, ws, rare
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # older numpy only warns on unparsable text
-            values = np.fromstring(text, dtype=np.float64, sep=",")
-    except (ValueError, DeprecationWarning):
+        # NumPy >= 2 raises on unparsable text; older versions warn and stop early, which
+        # the count check below catches (commas are mandatory, so a token never gives two).
+        values = np.fromstring(text, dtype=np.float64, sep=",")
+    except ValueError:
         values = None
     if values is None or values.size != starts.size:
         line, tok = _first_bad_number(data, h.body_start, newlines, starts, line_of)
