@@ -1,0 +1,183 @@
+"""keyposes.plot with the Agg backend: every picture draws, is labelled and saves at its size."""
+
+import struct
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+matplotlib = pytest.importorskip("matplotlib")
+matplotlib.use("Agg")
+
+import keyposes  # noqa: E402
+from keyposes import plot  # noqa: E402
+
+N = 60
+FRAME_TIME = 1 / 30
+
+
+def stick_animation(n=N, up=1):
+    """A 5-joint figure that hops forward along x; ``up`` is the vertical world axis."""
+    t = np.linspace(0, 1, n)
+    rest = np.array(
+        [[0, 10, 0], [0, 20, 0], [0, 25, 0], [2, 0, 0], [-2, 0, 0]], dtype=float
+    )  # hips, chest, head, left foot, right foot (y up)
+    pos = np.repeat(rest[None], n, axis=0)
+    pos[:, :, 0] += 40 * t[:, None]
+    hop = 3 * np.abs(np.sin(3 * np.pi * t))
+    pos[:, :3, 1] += hop[:, None]
+    pos[:, 3, 0] += 4 * np.sin(6 * np.pi * t)
+    pos[:, 4, 0] -= 4 * np.sin(6 * np.pi * t)
+    if up != 1:
+        pos = pos[:, :, [0, 2, 1]] if up == 2 else pos[:, :, [1, 0, 2]]
+    return SimpleNamespace(
+        positions=pos,
+        parents=np.array([-1, 0, 1, 0, 0]),
+        names=("Hips", "Chest", "Head", "LeftFoot", "RightFoot"),
+        frame_time=FRAME_TIME,
+    )
+
+
+@pytest.fixture(scope="module")
+def anim():
+    return stick_animation()
+
+
+@pytest.fixture(scope="module")
+def result(anim):
+    return keyposes.analyze(anim.positions.reshape(N, -1), sigma=1.5)
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
+def png_size(path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_diagram_axes_are_labelled_and_spikes_numbered(result):
+    ax = plot.plot_diagram(result, n=4, frame_time=FRAME_TIME, title="hop.bvh")
+    assert ax.get_xlabel() == "time (s)" and ax.get_ylabel() == "saliency"
+    assert ax.get_title() == "hop.bvh"
+    ranks = [t.get_text() for t in ax.texts]
+    assert ranks == [str(r) for r in range(1, len(result.keyposes(4)) + 1)]
+    x_end = (result.frames[-1]) * FRAME_TIME
+    assert ax.get_xlim() == pytest.approx((0.0, x_end))
+    # The secondary axis shows frame numbers.
+    sec = [c for c in ax.get_children() if type(c).__name__ == "SecondaryAxis"]
+    assert sec and sec[0].get_xlabel() == "frame"
+
+
+def test_diagram_of_a_bare_diagram_uses_frames(result):
+    ax = plot.plot_diagram(result.diagram, n=2, show_raw=False)
+    assert ax.get_xlabel() == "frame"
+    assert len(ax.figure.axes) == 1  # no twin axis for raw weights
+
+
+def test_errors_curve_log_scale_when_it_helps(result):
+    ax = plot.plot_errors(result, mark=[5])
+    assert ax.get_yscale() == "log"  # C_k falls by decades on this curve
+    assert ax.get_xlabel() == "number of keyframes k"
+    assert any(t.get_text() == "k=5" for t in ax.texts)
+    flat = SimpleNamespace(ks=np.arange(2, 6), errors=np.array([np.nan, np.nan, 4, 3, 2, 1.5]))
+    ax = plot.plot_errors(flat)
+    assert ax.get_yscale() == "linear" and ax.get_xscale() == "linear"
+
+
+@pytest.mark.parametrize("up", [1, 2])
+def test_poses_stand_upright_whatever_the_up_axis(up):
+    anim = stick_animation(up=up)
+    ax = plot.plot_poses(anim, [40, 10, 25], ranks=[1, 2, 3], frame_time=FRAME_TIME)
+    labels = [t.get_text() for t in ax.texts]
+    # Time order: frames 10, 25, 40 carry ranks 2, 3, 1.
+    assert [s for s in labels if s.startswith("#")] == ["#2", "#3", "#1"]
+    assert any("frame 25" in s and "0.83 s" in s for s in labels)
+    # The head (joint 2) is drawn above the hips (joint 0) in every figure.
+    lines = ax.get_lines()
+    neck = [ln for ln in lines if len(ln.get_xdata()) == 2][1]  # chest -> head segment
+    assert neck.get_ydata()[1] > neck.get_ydata()[0]
+    up_vec, horizontal = plot._view_axes(anim.positions[[10, 25, 40]])
+    assert np.argmax(np.abs(up_vec)) == up
+    assert abs(horizontal[0]) > 0.9  # the figure hops along x: seen from the side
+
+
+def test_trail_marks_key_poses_by_rank(anim):
+    ax = plot.plot_trail(anim, [30, 10], joint="Hips")
+    assert ax.get_title().startswith("trail of Hips")
+    assert [t.get_text() for t in ax.texts] == ["1", "2"]
+    assert "main direction" in ax.get_xlabel()
+    with pytest.raises(ValueError, match="joint"):
+        plot.plot_trail(anim, joint="Tail")
+
+
+def test_summary_has_the_diagram_on_top_and_saves_at_its_size(result, anim, tmp_path):
+    fig = plot.plot_summary(result, anim, title="hop.bvh (translation)")
+    assert fig._suptitle.get_text() == "hop.bvh (translation)"
+    tops = {ax.get_title(): ax.get_position().y1 for ax in fig.axes if ax.get_title()}
+    diagram_top = next(v for k, v in tops.items() if k.startswith("saliency diagram"))
+    assert diagram_top == max(tops.values())
+    out = plot.save_figure(fig, tmp_path / "sub" / "summary.png")
+    w, h = fig.get_size_inches() * 100
+    assert png_size(out) == (int(round(w)), int(round(h)))
+
+
+def test_summary_layout_has_no_overlapping_panels(result, anim, tmp_path):
+    fig = plot.plot_summary(result, anim)
+    fig.draw_without_rendering()  # runs the constrained layout
+    boxes = [ax.get_tightbbox() for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    main = [b for ax, b in zip(fig.axes, boxes, strict=True) if ax.get_title()]
+    for i, a in enumerate(main):
+        for b in main[i + 1 :]:
+            overlap_w = min(a.x1, b.x1) - max(a.x0, b.x0)
+            overlap_h = min(a.y1, b.y1) - max(a.y0, b.y0)
+            assert overlap_w <= 1 or overlap_h <= 1
+
+
+def test_summary_without_animation_keeps_the_number_panels(result):
+    fig = plot.plot_summary(result, frame_time=FRAME_TIME)
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert len(titles) == 2
+    with pytest.raises(ValueError, match="panels"):
+        plot.plot_summary(result, panels=("poses",))
+    with pytest.raises(ValueError, match="panels"):
+        plot.plot_summary(result, panels=("histogram",))
+
+
+def test_compare_stacks_diagrams_on_one_time_axis(anim, tmp_path):
+    X = anim.positions.reshape(N, -1)
+    runs = [keyposes.analyze(X, sigma=s) for s in (1.0, 3.0)]
+    fig = plot.plot_compare(runs, ["sigma 1", "sigma 3"], frame_time=FRAME_TIME, title="hop")
+    axes = [ax for ax in fig.axes if ax.get_title(loc="left")]
+    assert [ax.get_title(loc="left") for ax in axes] == ["sigma 1", "sigma 3"]
+    assert axes[0].get_shared_x_axes().joined(axes[0], axes[1])
+    out = plot.save_figure(fig, tmp_path / "c.svg")
+    assert out.read_text().lstrip().startswith("<?xml")
+
+
+def test_selections_figure(result, tmp_path):
+    fig = plot.plot_selections(result, [3, 6], frame_time=FRAME_TIME, title="hop")
+    ax_sets = fig.axes[1]
+    assert [t.get_text() for t in ax_sets.get_yticklabels()] == ["k=3", "k=6"]
+    plot.save_figure(fig, tmp_path / "s.pdf")
+    assert (tmp_path / "s.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_save_refuses_unknown_formats(result, tmp_path):
+    fig = plot.plot_compare([result, result])
+    with pytest.raises(ValueError, match=r"\.png"):
+        plot.save_figure(fig, tmp_path / "x.gif")
+
+
+def test_missing_matplotlib_names_the_extra(monkeypatch, result):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
+    with pytest.raises(ImportError, match=r'pip install "keyposes\[plot\]"'):
+        plot.plot_compare([result, result])
