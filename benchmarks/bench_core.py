@@ -50,9 +50,11 @@ def test_table_gram(benchmark, n):
 
 def test_table_direct(benchmark):
     """The direct O(N^3 D) kernel at N = 1000, to compare with test_table_gram[1000]."""
-    X = _prepare(smooth_curve(1000)).X
-    E = benchmark.pedantic(_error_table_direct, args=(X, False), rounds=2, warmup_rounds=0)
-    np.testing.assert_allclose(E, keyposes.error_table(smooth_curve(1000)), atol=1e-8)
+    parts = _prepare(smooth_curve(1000))
+    E = benchmark.pedantic(_error_table_direct, args=(parts.X, False), rounds=2,
+                           warmup_rounds=0)
+    np.testing.assert_allclose(E * parts.scale, keyposes.error_table(smooth_curve(1000)),
+                               atol=1e-8)
 
 
 @pytest.mark.parametrize("prune", [True, False], ids=["pruned", "unpruned"])
