@@ -109,6 +109,7 @@ def cluster():
         host="127.0.0.1",
         dashboard_address=":0",  # the HTTP server always starts: a free loopback port
         env={"NUMBA_NUM_THREADS": "1"},
+        scheduler_kwargs={"allowed_failures": 0},  # a take that kills its worker fails at once
     ) as c:
         yield c.scheduler_address
 
@@ -442,6 +443,42 @@ def test_numba_threads_share_the_cores(cluster):
         got = client.submit(threads, hosts, pure=False).result()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     assert got == max(1, min(1, cores // 2))  # NUMBA_NUM_THREADS=1 in the fixture caps it
+
+
+def test_a_take_that_kills_its_worker_is_an_error_record(takes, cluster, tmp_path):
+    """A worker process that dies (segfault, out of memory) fails its take, not the run."""
+
+    class CrashOnName(distributed.WorkerPlugin):
+        # Defined here so that cloudpickle ships it by value; also set up on restarted workers.
+        def setup(self, worker):
+            import keyposes.batch as batch_module
+
+            original = batch_module._analyze_bytes
+
+            def analyze_or_die(name, data, settings):
+                if name.endswith("crash.bvh"):
+                    os._exit(3)
+                return original(name, data, settings)
+
+            batch_module._analyze_bytes = analyze_or_die
+
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    for p in good_paths(takes)[:3]:
+        (folder / Path(p).name).write_bytes(Path(p).read_bytes())
+    (folder / "crash.bvh").write_bytes(Path(good_paths(takes)[3]).read_bytes())
+    with distributed.Client(cluster, set_as_default=False) as client:
+        client.register_plugin(CrashOnName(), name="crash-on-name")
+        try:
+            run = kb.batch(folder, tmp_path / "store", scheduler=client, quiet=True)
+        finally:
+            client.unregister_worker_plugin("crash-on-name")
+            client.wait_for_workers(2, timeout=60)
+    assert (run.done, run.failed, run.skipped) == (3, 1, 0)
+    res = kb.load_batch(tmp_path / "store")
+    assert sorted(res) == sorted(str(folder / Path(p).name) for p in good_paths(takes)[:3])
+    err = res.errors[str(folder / "crash.bvh")]
+    assert err.error_type == "KilledWorker"
 
 
 def test_import_keyposes_does_not_import_dask():

@@ -699,12 +699,25 @@ def _run_sequential(jobs, settings_json, handle) -> None:
 
 
 def _run_dask(client, jobs, settings_json, handle) -> None:
-    distributed = _import_distributed()
+    """Run the takes on the cluster, a bounded number in flight, results handled as they come.
+
+    Takes never raise inside the task, so a failed future means its worker died (or the task
+    was lost). A dying worker also fails the other tasks it held, so those takes are first
+    put aside and then rerun one at a time: only a take that kills its worker on its own
+    becomes an error record.
+    """
     host_threads = _host_threads(client)
     window = max(2, 2 * sum(host_threads.values()))
+    suspects = _run_window(client, jobs, settings_json, host_threads, window, handle, None)
+    _run_window(client, suspects, settings_json, host_threads, 1, handle, handle)
+
+
+def _run_window(client, jobs, settings_json, host_threads, window, handle, on_lost) -> list:
+    distributed = _import_distributed()
     pending: dict[Any, tuple[str, str]] = {}
     completed = distributed.as_completed(loop=client.loop)
     queue = iter(jobs)
+    lost: list[str] = []
 
     def submit_next() -> bool:
         for path in queue:
@@ -737,10 +750,15 @@ def _run_dask(client, jobs, settings_json, handle) -> None:
         try:
             out = future.result()
         except Exception as exc:  # the worker died (KilledWorker) or the task was lost
-            out = _error_dict(exc)
+            if on_lost is None:
+                lost.append(path)
+            else:
+                on_lost(path, digest, _error_dict(exc))
+        else:
+            handle(path, digest, out)
         future.release()
-        handle(path, digest, out)
         submit_next()
+    return lost
 
 
 def _check_workers(workers) -> int | None:
