@@ -370,8 +370,7 @@ def _parse_header(data: bytes, source: str) -> _Header:
     if tok is None or tok.upper() != b"HIERARCHY":
         fail("'HIERARCHY' at the start of the file", tok)
 
-    # Iterative descent over the joint tree (no recursion: fuzzed nesting cannot overflow).
-    # Stack entries: (joint index or -2 for an End Site, line of its opening brace).
+    # One or more ROOT trees, then MOTION.
     tok = ts.next()
     while True:
         if tok is None:
@@ -430,8 +429,12 @@ def _next_nonblank_line(ts: _Tokens) -> list[bytes] | None:
 
 
 def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
-    """Parse one ``ROOT`` (its keyword already read) and everything below it."""
-    stack: list[tuple[int, int, str]] = []  # (joint index, -2 = End Site; line; name)
+    """Parse one ``ROOT`` (its keyword already read) and everything below it.
+
+    Iterative, with an explicit stack of open braces, so that fuzzed or absurdly deep nesting
+    cannot overflow Python's recursion limit.
+    """
+    stack: list[tuple[int, int, str]] = []  # (joint index or -2 for End Site, line, name)
     parent = -1
     kind = "ROOT"
     while True:
