@@ -10,6 +10,7 @@ from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table
 from keyposes.io.bvh import Animation, BVHError, load_bvh
+from keyposes.longtake import LongTakeSelections, banded, segmented
 from keyposes.selection import Selections, salient_poses
 
 __version__ = "0.1.0"
@@ -19,13 +20,16 @@ __all__ = [
     "Animation",
     "BVHError",
     "Curve",
+    "LongTakeSelections",
     "SaliencyDiagram",
     "Selections",
     "analyze",
+    "banded",
     "curve_from_animation",
     "error_table",
     "load_bvh",
     "saliency_diagram",
     "salient_poses",
     "sample",
+    "segmented",
 ]

@@ -2,13 +2,26 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import warnings
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
-from keyposes.errors import error_table
+from keyposes.errors import _prepare, error_table
+from keyposes.longtake import (
+    DEFAULT_BAND,
+    DEFAULT_THRESHOLD,
+    DEFAULT_WINDOW,
+    _check_band,
+    _check_progress,
+    _check_threshold,
+    _check_window,
+    _resolve_method,
+    banded,
+    segmented,
+)
 from keyposes.selection import Selections, salient_poses
 
 __all__ = ["Analysis", "analyze"]
@@ -20,8 +33,8 @@ class Analysis:
 
     Attributes
     ----------
-    table : ndarray of shape (N, N)
-        The error table.
+    table : ndarray of shape (N, N), or None
+        The error table (None for the long-take methods, which never hold it whole).
     selections : Selections
         Optimal keyframe sets for every k.
     diagram : SaliencyDiagram
@@ -29,12 +42,24 @@ class Analysis:
     frames : ndarray of shape (N,), int64
         The take's own frame number of each row (``arange(N)`` for plain arrays; a Curve's
         ``frames`` when it was cut or subsampled from a file).
+    method : str
+        The method that ran: ``"exact"``, ``"banded"`` or ``"segmented"``.
     """
 
-    table: np.ndarray
+    table: np.ndarray | None
     selections: Selections
     diagram: SaliencyDiagram
     frames: np.ndarray
+    method: str = "exact"
+
+    def status(self, k: int) -> str:
+        """How good the result for k keyframes is: ``"exact"`` (the exact method ran),
+        ``"certified"`` (banded, proven equal to the exact optimum) or ``"approximate"``
+        (a valid k-set whose largest error may exceed the optimum)."""
+        if self.method == "exact" or not hasattr(self.selections, "status"):
+            self.selections._check_k(k)
+            return "exact"
+        return self.selections.status(k)
 
     def keyposes(self, n: int | None = None, **kwargs) -> np.ndarray:
         """The take's frame numbers of the n most salient key poses, most salient first."""
@@ -56,6 +81,11 @@ def analyze(
     fixed: Sequence[int] | np.ndarray = (),
     sigma: float = 2.0,
     k_range: Iterable[int] | None = None,
+    method: str = "auto",
+    window: int = DEFAULT_WINDOW,
+    threshold: float = DEFAULT_THRESHOLD,
+    band: int = DEFAULT_BAND,
+    progress: Callable[[int, int], object] | None = None,
 ) -> Analysis:
     """Error table, Salient Poses for every k and the saliency diagram, in one call.
 
@@ -70,11 +100,24 @@ def analyze(
         As in :func:`salient_poses` (``fixed`` in row indices 0..N-1).
     sigma, k_range
         As in :func:`saliency_diagram`.
+    method : {"auto", "exact", "banded", "segmented"}
+        ``"exact"``: the whole error table and the exact DP (O(N^3) time, 8 N^2 bytes).
+        ``"segmented"``, ``"banded"``: the long-take methods of :func:`segmented` and
+        :func:`banded` (linear in N). ``"auto"`` (default): exact up to 5,000 frames
+        (``longtake.AUTO_EXACT_MAX``), segmented beyond. A window or band that covers the
+        whole take runs the exact method, with a warning.
+    window, threshold
+        The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1]).
+    band : int
+        The banded DP's longest interval (>= 2 frames).
+    progress : callable(done, total), optional
+        Progress hook of the long-take methods (windows, table chunks, DP levels).
 
     Returns
     -------
     Analysis
-        ``.table``, ``.selections``, ``.diagram``, ``.frames``, ``.keyposes(n)``.
+        ``.table``, ``.selections``, ``.diagram``, ``.frames``, ``.keyposes(n)``,
+        ``.method`` and ``.status(k)``.
 
     Examples
     --------
@@ -86,8 +129,21 @@ def analyze(
     >>> res.keyframes(4).tolist()
     [0, 25, 50, 199]
     """
-    E = error_table(positions, spheres, weights=weights, error=error, time_weight=time_weight)
-    n = E.shape[0]
+    parts = _prepare(positions, spheres, weights, error, time_weight)
+    n = parts.n_frames
+    chosen = _resolve_method(method, n)
+    window = _check_window(window)
+    threshold = _check_threshold(threshold)
+    band = _check_band(band)
+    progress = _check_progress(progress)
+    if chosen == "segmented" and window >= n:
+        warnings.warn(f"window={window} >= the {n} frames of the take: running the exact "
+                      "method instead", stacklevel=2)
+        chosen = "exact"
+    elif chosen == "banded" and band >= n - 1:
+        warnings.warn(f"band={band} >= the {n - 1} frame steps of the take: running the "
+                      "exact method instead", stacklevel=2)
+        chosen = "exact"
     frames = getattr(positions, "frames", None)
     if frames is None or isinstance(positions, np.ndarray):
         frames = np.arange(n, dtype=np.int64)
@@ -95,6 +151,18 @@ def analyze(
         frames = np.asarray(frames, dtype=np.int64)
         if frames.shape != (n,):
             raise ValueError(f"the curve's frames must have shape ({n},), got {frames.shape}")
-    sel = salient_poses(E, k_max=k_max, fixed=fixed)
+    curve = dict(weights=weights, error=error, time_weight=time_weight, k_max=k_max,
+                 fixed=fixed, progress=progress)
+    if chosen == "segmented":
+        E = None
+        sel = segmented(positions, spheres, window=window, threshold=threshold, sigma=sigma,
+                        **curve)
+    elif chosen == "banded":
+        E = None
+        sel = banded(positions, spheres, band=band, **curve)
+    else:
+        E = error_table(positions, spheres, weights=weights, error=error,
+                        time_weight=time_weight)
+        sel = salient_poses(E, k_max=k_max, fixed=fixed)
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range)
-    return Analysis(E, sel, diag, frames)
+    return Analysis(E, sel, diag, frames, chosen)

@@ -1,0 +1,300 @@
+"""Band-limited kernels for long takes: the error table for j - i <= L only, the minimax DP
+over it, the lower bound behind its certificate, and a fast exact (max, min) convolution.
+
+Layouts: the band table is stored by columns, ``Ec[j, d] = E[j - d, j]`` for 2 <= d <= L and
+``d <= j`` (zeros elsewhere), shape (N, L + 1) float64, so the DP's scan over the predecessors
+of ``j`` is contiguous. A chunk of rows ``i`` in ``[c0, c0 + n_rows)`` is computed from the
+chunk's own frames ``Xs = X[c0 : c0 + n_rows + L]`` (detrended or centred by the caller);
+inside the chunk frames are numbered locally. The chunk's Gram band is kept twice, by rows
+``Gb[r, d] = Xs_r . Xs_{r+d}`` and by columns ``Gr[q, e] = Xs_{q-L+e} . Xs_q``, so that both
+``G[i, f]`` and ``G[f, j]`` are contiguous in ``f``. Back-pointers ``off[m, j] = j - i`` fit
+uint16 for every L < 65,536.
+
+The numerics are those of ``table.py`` (same Gram formula, same tiny-interval recomputation,
+same sphere kernels), so a band entry equals the full table's entry to rounding.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
+from keyposes._kernels.table import (
+    TINY,
+    _interp_sq_direct,
+    _line_sq_direct,
+    _max_range,
+    _sphere_interval,
+)
+
+# Rows of one chunk computed together, sharing each later column's pass through memory.
+BLOCK = 16
+
+
+@njit(cache=True, fastmath=FASTMATH_FINITE, parallel=True)
+def _band_gram(Xs, L):
+    """(Gb, Gr): the Gram band of ``Xs`` by rows and by columns (see the module layout)."""
+    M, D = Xs.shape
+    Gb = np.zeros((M, L + 1))
+    Gr = np.zeros((M, L + 1))
+    for r in prange(M):
+        for d in range(min(L, M - 1 - r) + 1):
+            s = 0.0
+            for c in range(D):
+                s += Xs[r, c] * Xs[r + d, c]
+            Gb[r, d] = s
+    for q in prange(M):
+        for e in range(L + 1):
+            p = q - L + e
+            if p >= 0:
+                Gr[q, e] = Gb[p, q - p]
+    return Gb, Gr
+
+
+@njit(cache=True, fastmath=FASTMATH_FINITE, parallel=True)
+def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
+    """Band table rows ``c0 .. c0 + n_rows - 1`` into ``Ec`` (column form, global rows).
+
+    ``Xs`` (M, D) and ``Ps`` (S, M, 3) hold the chunk's frames ``c0 .. c0 + M - 1``. Each
+    interval (i, j) is written once, to ``Ec[c0 + j, j - i]``: race-free.
+    """
+    M = Xs.shape[0]
+    has_pos = Xs.shape[1] > 0 and wp > 0.0
+    has_sph = Ps.shape[0] > 0
+    if has_pos:
+        Gb, Gr = _band_gram(Xs, L)
+    else:
+        Gb = np.zeros((M, L + 1))
+        Gr = np.zeros((M, L + 1))
+    gd = np.empty(M)
+    scale2 = 0.0
+    for f in range(M):
+        gd[f] = Gb[f, 0]
+        scale2 = max(scale2, gd[f])
+    w2 = wp * wp
+    n_blocks = (n_rows + BLOCK - 1) // BLOCK
+    for task in prange(n_tasks):
+        gi = np.zeros((BLOCK, M))
+        pf = np.zeros((BLOCK, M))
+        out = np.zeros(M)
+        lo = np.empty(M)
+        hi = np.empty(M)
+        arc = np.empty((Ps.shape[0], 3))
+        for blk in range(task, n_blocks, n_tasks):
+            i0 = blk * BLOCK
+            i1 = min(i0 + BLOCK, n_rows)
+            if has_pos:
+                for i in range(i0, i1):
+                    gii = gd[i]
+                    for f in range(i, min(i + L + 1, M)):
+                        g = Gb[i, f - i]
+                        gi[i - i0, f] = g
+                        pf[i - i0, f] = gd[f] - 2.0 * g + gii
+            for j in range(i0 + 2, min(i1 - 1 + L, M - 1) + 1):
+                base = L - j
+                for i in range(max(i0, j - L), min(i1, j - 1)):
+                    emax = 0.0
+                    if has_pos:
+                        # Same formula and order as table._gram_interval, on the band.
+                        gir = gi[i - i0]
+                        pfr = pf[i - i0]
+                        gii = gd[i]
+                        gij = gir[j]
+                        c2 = gii + gd[j] - 2.0 * gij
+                        if line:
+                            if c2 > TINY * scale2:
+                                inv_c2 = 1.0 / c2
+                                for f in range(i + 1, j):
+                                    uv = Gr[j, f + base] - gir[f] - gij + gii
+                                    out[f] = pfr[f] - uv * uv * inv_c2
+                                emax = _max_range(out, i + 1, j)
+                        else:
+                            inv = 1.0 / (j - i)
+                            c1 = 2.0 * gij - 2.0 * gii
+                            for f in range(i + 1, j):
+                                t = (f - i) * inv
+                                out[f] = pfr[f] + t * (2.0 * gir[f] - 2.0 * Gr[j, f + base]
+                                                       + c1 + t * c2)
+                            emax = _max_range(out, i + 1, j)
+                        if emax <= TINY * scale2:
+                            if line:
+                                _line_sq_direct(Xs, i, j, out)
+                            else:
+                                _interp_sq_direct(Xs, i, j, out)
+                            emax = _max_range(out, i + 1, j)
+                    if has_sph:
+                        for f in range(i + 1, j):
+                            out[f] = w2 * max(out[f], 0.0) if has_pos else 0.0
+                        emax = _sphere_interval(Ps, wr, i, j, out, arc, lo, hi)
+                        Ec[c0 + j, j - i] = math.sqrt(emax)
+                    else:
+                        Ec[c0 + j, j - i] = math.sqrt(w2 * emax)
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _band_valid(Ec, L):
+    """``valid[j]``: E[i, j] >= E[i', j] / 2 for every i < i' < j in the band (the
+    inclusion bound the DP's pruning needs), checked exactly per column."""
+    N = Ec.shape[0]
+    valid = np.zeros(N, dtype=np.bool_)
+    for j in prange(1, N):
+        ok = True
+        run_max = 0.0
+        for d in range(1, min(L, j) + 1):
+            e = Ec[j, d]
+            if e < 0.5 * run_max:
+                ok = False
+                break
+            run_max = max(run_max, e)
+        valid[j] = ok
+    return valid
+
+
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _band_lower_bound(Ec, L):
+    """Half the smallest window maximum: a lower bound on E[i, j] for every j - i > L.
+
+    An interval longer than L contains [i, i + L + 1], hence the intervals of rows i and i + 1
+    and of columns i + L and i + L + 1 that lie in the band; by the inclusion bound
+    E[i, j] >= E[a, b] / 2 for each of them (interpolation error on position parts only).
+    Returns inf when N <= L + 1 (there is no longer interval).
+    """
+    N = Ec.shape[0]
+    n_win = N - L - 1
+    if n_win <= 0:
+        return np.inf
+    colmax = np.zeros(N)
+    rowmax = np.zeros(N)
+    for j in prange(N):
+        m = 0.0
+        for d in range(1, min(L, j) + 1):
+            m = max(m, Ec[j, d])
+        colmax[j] = m
+    for i in prange(N):
+        m = 0.0
+        for d in range(1, min(L, N - 1 - i) + 1):
+            m = max(m, Ec[i + d, d])
+        rowmax[i] = m
+    mu = np.inf
+    for i in range(n_win):
+        w = max(max(rowmax[i], rowmax[i + 1]), max(colmax[i + L], colmax[i + L + 1]))
+        mu = min(mu, w)
+    return 0.5 * mu
+
+
+@njit(cache=True)
+def _band_dp(Ec, a, n, L, m0, m1, prune, valid, prev, cur, C, off):
+    """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
+
+    Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
+    m0 = 2) and the last level computed on exit; ``cur`` is scratch. Fills ``C[m]`` and
+    ``off[m, :]``. Tie rule and pruning as ``dp._minimax_dp`` (smallest predecessor wins;
+    stop once half the largest E[i', j] seen exceeds the best, where ``valid[j]``); columns
+    not reachable with m keyframes stay inf. No fastmath: inf sentinels. Returns the inner
+    iterations.
+    """
+    iters = 0
+    for m in range(m0, m1):
+        lo = m - 2
+        j_reach = min(n - 1, (m - 1) * L)
+        for j in range(m - 1, n):
+            if j > j_reach:
+                cur[j] = np.inf
+                off[m, j] = 1
+                continue
+            col = a + j
+            check = prune and valid[col]
+            best = np.inf
+            arg = j - 1
+            seen = 0.0
+            for i in range(j - 1, max(lo, j - L) - 1, -1):
+                e = Ec[col, j - i]
+                if check and 0.5 * seen > best:
+                    break
+                iters += 1
+                p = prev[i]
+                v = p if p > e else e
+                if v <= best:
+                    best = v
+                    arg = i
+                if e > seen:
+                    seen = e
+            cur[j] = best
+            off[m, j] = j - arg
+        for j in range(m - 1):
+            cur[j] = np.inf
+        C[m] = cur[n - 1]
+        for j in range(n):
+            prev[j] = cur[j]
+    return iters
+
+
+@njit(cache=True)
+def _minmax_convolve_scan(F, C, n_max):
+    """Same result as ``dp._minmax_convolve`` (H[n] = min over c of max(F[n - c], C[c]),
+    ties to the smallest c, (inf, 0) where nothing is finite), in far fewer steps.
+
+    For each n the scan starts at the previous n's choice and walks outward; it stops going
+    up once the prefix minimum of F below n - c exceeds the best value, and going down once
+    the prefix minimum of C up to c does: every unvisited c is then strictly worse, so the
+    result, ties included, is exact. Only the finite ranges of F and C are visited.
+    """
+    H = np.full(n_max + 1, np.inf)
+    choice = np.zeros(n_max + 1, dtype=np.int64)
+    nF = F.shape[0]
+    nC = C.shape[0]
+    Flo = -1
+    Fhi = -1
+    for q in range(nF):
+        if F[q] < np.inf:
+            if Flo < 0:
+                Flo = q
+            Fhi = q
+    Clo = -1
+    Chi = -1
+    for q in range(1, nC):
+        if C[q] < np.inf:
+            if Clo < 0:
+                Clo = q
+            Chi = q
+    if Flo < 0 or Clo < 0:
+        return H, choice
+    Fpm = np.empty(nF)
+    run = np.inf
+    for q in range(nF):
+        run = min(run, F[q])
+        Fpm[q] = run
+    Cpm = np.empty(nC)
+    run = np.inf
+    for q in range(nC):
+        run = min(run, C[q])
+        Cpm[q] = run
+    last = Clo
+    for n in range(n_max + 1):
+        clo = max(Clo, n - Fhi)
+        chi = min(Chi, n - Flo)
+        if clo > chi:
+            continue
+        c0 = min(max(last, clo), chi)
+        best = max(F[n - c0], C[c0])
+        arg = c0
+        for c in range(c0 + 1, chi + 1):
+            if Fpm[n - c] > best:
+                break
+            v = max(F[n - c], C[c])
+            if v < best:
+                best = v
+                arg = c
+        for c in range(c0 - 1, clo - 1, -1):
+            if Cpm[c] > best:
+                break
+            v = max(F[n - c], C[c])
+            if v <= best and v < np.inf:
+                best = v
+                arg = c
+        if best < np.inf:
+            H[n] = best
+            choice[n] = arg
+        last = arg
+    return H, choice
