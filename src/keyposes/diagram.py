@@ -5,8 +5,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
-from scipy.signal import find_peaks
 
 from keyposes._validation import as_int
 from keyposes.selection import Selections
@@ -57,8 +55,8 @@ class SaliencyDiagram:
         n : int, optional
             How many to return (the n most salient); default all spikes.
         include_ends : bool
-            Also offer frames 0 and N - 1, which are in every optimal set and so dominate
-            the diagram; off by default.
+            Also offer frames 0 and N - 1 (where they are at least their neighbour), which
+            are in every optimal set and so dominate the diagram; off by default.
         by : {"height", "prominence"}
             Rank spikes by their height (default) or their prominence.
 
@@ -81,13 +79,17 @@ class SaliencyDiagram:
             n = as_int(n, "n")
             if n < 0:
                 raise ValueError(f"n must be >= 0, got {n}")
+        from scipy.signal import find_peaks  # imported on first use: scipy.signal is slow
+
         v = self.values
         peaks, props = find_peaks(v, prominence=0.0)
         score = v[peaks] if by == "height" else props["prominences"]
-        if include_ends:
-            ends = np.array([0, v.shape[0] - 1])
+        if include_ends:  # an end is a spike when it is at least its neighbour
+            ends = np.array([f for f, g in ((0, 1), (v.shape[0] - 1, v.shape[0] - 2))
+                             if v[f] >= v[g]], dtype=np.int64)
+            ends = np.unique(ends)
             peaks = np.concatenate([peaks, ends])
-            score = np.concatenate([score, v[ends]])
+            score = np.concatenate([score, v[ends] if by == "height" else v[ends] - v.min()])
         order = np.lexsort((peaks, -score))
         out = peaks[order].astype(np.int64)
         return out if n is None else out[:n]
@@ -101,6 +103,8 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     """Gaussian blur that keeps every frame's mass inside the take (tails fold back)."""
     if sigma == 0:
         return h.copy()
+    from scipy.ndimage import gaussian_filter1d  # imported on first use: slow to import
+
     n = h.shape[0]
     radius = int(TRUNCATE * sigma + 0.5)
     y = gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
