@@ -67,8 +67,11 @@ def test_diagram_axes_are_labelled_and_spikes_numbered(result):
     ax = plot.plot_diagram(result, n=4, frame_time=FRAME_TIME, title="hop.bvh")
     assert ax.get_xlabel() == "time (s)" and ax.get_ylabel() == "saliency"
     assert ax.get_title() == "hop.bvh"
-    ranks = [t.get_text() for t in ax.texts]
+    ranks = [t.get_text() for t in ax.texts if t.get_text().isdigit()]
     assert ranks == [str(r) for r in range(1, len(result.keyposes(4)) + 1)]
+    # The ends (in every keyframe set) are off the scale, and the picture says so.
+    assert ax.get_ylim()[1] < result.diagram.values.max()
+    assert any("end frames" in t.get_text() for t in ax.texts)
     x_end = (result.frames[-1]) * FRAME_TIME
     assert ax.get_xlim() == pytest.approx((0.0, x_end))
     # The secondary axis shows frame numbers.

@@ -774,15 +774,22 @@ def _write_csv(path, header, rows, console):
     console.note(f"wrote {path}")
 
 
-def _print_table(header, rows, fmts):
+def _table(header, rows, fmts):
+    """A right-aligned text table (header + rows) as one string."""
     widths = [
         max(len(h), *(len(fmt.format(r[i])) for r in rows)) if rows else len(h)
         for i, (h, fmt) in enumerate(zip(header, fmts, strict=True))
     ]
-    print("  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True)))
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
     for r in rows:
-        print("  ".join(fmt.format(v).rjust(w) for v, fmt, w in
-                        zip(r, fmts, widths, strict=True)))
+        lines.append("  ".join(fmt.format(v).rjust(w) for v, fmt, w in
+                               zip(r, fmts, widths, strict=True)))
+    return "\n".join(lines)
+
+
+def _emit(text):
+    """The result on stdout, once the files are written (a closed pipe loses nothing)."""
+    print(text, flush=True)
 
 
 def _save_figures(figs, path, console):
@@ -827,7 +834,7 @@ def _diagram(args, anim, source, console):
     rows = run.keypose_rows(args.keyposes)
     if not rows:
         console.note("the diagram has no spikes besides its ends; try a smaller --sigma")
-    _print_table(
+    report = _table(
         ["rank", "frame", "time (s)", "saliency"],
         [(r["rank"], r["frame"], r["time"], r["saliency"]) for r in rows],
         ["{}", "{}", "{:.3f}", "{:.5f}"],
@@ -863,6 +870,7 @@ def _diagram(args, anim, source, console):
             [(r["rank"], r["frame"], r["time"], repr(r["saliency"])) for r in rows],
             console,
         )
+    _emit(report)
     return 0
 
 
@@ -913,10 +921,11 @@ def _cmd_select(args, console):
                 {"frame": int(f), "time": round(float(run.time_of(f)), 6)} for f in frames
             ],
         })
+    report = []
     for s in out:
         err = "nan" if s["error"] is None else f"{s['error']:.4g}"
-        print(f"k={s['k']}  C_k={err}  frames: "
-              + " ".join(str(kf["frame"]) for kf in s["keyframes"]))
+        report.append(f"k={s['k']}  C_k={err}  frames: "
+                      + " ".join(str(kf["frame"]) for kf in s["keyframes"]))
     if args.plot:
         from keyposes import plot
 
@@ -947,6 +956,7 @@ def _cmd_select(args, console):
             for kf in s["keyframes"]
         ]
         _write_csv(args.csv, ["k", "error", "frame", "time"], rows, console)
+    _emit("\n".join(report))
     return 0
 
 
@@ -1013,13 +1023,12 @@ def _cmd_compare(args, console):
         for r in run.keypose_rows(args.keyposes):
             rows.append((i, run.settings.label(), r["rank"], r["frame"], r["time"],
                          r["saliency"]))
-    for i, run in enumerate(runs, start=1):
-        print(f"run {i}: {run.settings.label()}")
-    _print_table(
+    report = [f"run {i}: {run.settings.label()}" for i, run in enumerate(runs, start=1)]
+    report.append(_table(
         ["run", "rank", "frame", "time (s)", "saliency"],
         [(r[0], r[2], r[3], r[4], r[5]) for r in rows],
         ["{}", "{}", "{}", "{:.3f}", "{:.5f}"],
-    )
+    ))
     if args.plot:
         from keyposes import plot
 
@@ -1047,6 +1056,7 @@ def _cmd_compare(args, console):
             [(*r[:5], repr(r[5])) for r in rows],
             console,
         )
+    _emit("\n".join(report))
     return 0
 
 
@@ -1098,12 +1108,14 @@ def main(argv=None):
         _fail("interrupted", console)
         return 130
     except BrokenPipeError:
-        # stdout closed early (e.g. piped into head): nothing more to say.
+        # stdout closed early (e.g. piped into head): the files are written; stop quietly,
+        # and keep Python from complaining when it flushes stdout at exit.
         try:
-            sys.stdout = open(os.devnull, "w")  # noqa: SIM115
-        except OSError:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
             pass
-        return 1
+        return 0
 
 
 def _fail(message, console):

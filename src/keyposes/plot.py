@@ -14,6 +14,7 @@ Frames in the arguments are the file's frame numbers (``Analysis.frames``); with
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -162,7 +163,9 @@ def plot_diagram(
         # One stepped polygon (not N bars): as readable and drawn in milliseconds.
         twin.fill_between(x, raw, step="mid", color=RAW, alpha=0.4, linewidth=0,
                           label="raw weight")
-        twin.set_ylim(0, max(raw.max(), 1e-300) * 1.05)
+        # Frames 0 and N-1 are in every optimal set: scale to the inner frames.
+        inner = raw[1:-1] if raw.size > 4 else raw
+        twin.set_ylim(0, max(inner.max(), 1e-300) * 1.25)
         twin.set_ylabel("raw weight", color=RAW, fontsize="small")
         twin.tick_params(axis="y", colors=RAW, labelsize="small")
         twin.spines["right"].set_color(RAW)
@@ -172,7 +175,14 @@ def plot_diagram(
 
     ax.fill_between(x, values, color=color, alpha=0.12, linewidth=0)
     ax.plot(x, values, color=color, linewidth=1.4, label=label or "saliency (blurred)")
-    top = values.max() if values.size else 1.0
+    # The ends carry the weight of every optimal set; scale to the inside so that the spikes
+    # use the height, and say when the ends go off the top.
+    margin = int(3 * float(getattr(diag, "sigma", 2.0))) + 2
+    inner = values[margin:-margin] if values.size > 4 * margin else values
+    top = max(inner.max() if inner.size else 0.0, values[kp].max() if kp.size else 0.0)
+    if top <= 0:
+        top = values.max() if values.size else 1.0
+    ends_clipped = bool(values.size) and values.max() > top * 1.18
     if kp.size:
         ax.plot(x[kp], values[kp], "v", color=SPIKE, markersize=6, zorder=3,
                 label="key poses (rank)")
@@ -189,6 +199,9 @@ def plot_diagram(
                 color=SPIKE,
             )
     ax.set_ylim(0, top * 1.18 if top > 0 else 1.0)
+    if ends_clipped:
+        ax.text(0.012, 0.975, "end frames off scale", transform=ax.transAxes, ha="left",
+                va="top", fontsize="x-small", color="0.45")
     ax.set_xlim(x[0], x[-1])
     ax.set_xlabel(xlabel)
     ax.set_ylabel("saliency")
@@ -367,6 +380,8 @@ def plot_poses(
     ground = vv.min()
     cmap = _cmap()
     n_rank = max(int(ranks.max()), 1)
+    # Right-side limbs drawn fainter than left ones: a depth cue in the side view.
+    right = _right_side(getattr(animation, "names", ()), parents)
     for slot in range(pos.shape[0]):
         x0 = slot * gap
         colour = cmap(_rank_shade(ranks[slot], n_rank))
@@ -377,6 +392,7 @@ def plot_poses(
                 [x0 + hh[slot, p], x0 + hh[slot, j]],
                 [vv[slot, p], vv[slot, j]],
                 color=colour,
+                alpha=0.45 if right[j] else 1.0,
                 linewidth=1.8,
                 solid_capstyle="round",
             )
@@ -399,6 +415,18 @@ def plot_poses(
         ax.spines[side].set_visible(False)
     ax.set_title(title or "key poses in time order (#rank), side view", fontsize="medium")
     return ax
+
+
+def _right_side(names, parents):
+    """True for joints on the right side (a name starting "Right", "R_", "r_" or "RHip"-like),
+    and for every descendant of one."""
+    n = len(parents)
+    right = np.zeros(n, dtype=bool)
+    for j in range(n):
+        name = str(names[j]) if j < len(names) else ""
+        own = bool(re.match(r"(?i)right|r[_.\s]|R[A-Z]", name))
+        right[j] = own or (parents[j] >= 0 and right[parents[j]])
+    return right
 
 
 def _cmap():
@@ -472,7 +500,16 @@ def plot_trail(
     _, s, vt = np.linalg.svd(path - centre, full_matrices=False)
     share = s**2 / max((s**2).sum(), 1e-300)
     proj = (path - centre) @ vt[:2].T
-    ax.plot(proj[:, 0], proj[:, 1], color=RAW, linewidth=1.0, zorder=1)
+    # The path fades from light (start) to dark (end), so that its direction reads at a glance.
+    from matplotlib.collections import LineCollection
+
+    segments = np.stack([proj[:-1], proj[1:]], axis=1)
+    shade = np.linspace(0.25, 0.75, max(len(segments), 1))
+    path_line = LineCollection(segments, cmap="Greys", norm=None, linewidths=1.0, zorder=1)
+    path_line.set_array(shade)
+    path_line.set_clim(0.0, 1.0)
+    ax.add_collection(path_line)
+    ax.autoscale_view()
     ax.plot(*proj[0], "o", color="0.35", markersize=5, zorder=2, label="start")
     ax.plot(*proj[-1], "s", color="0.35", markersize=5, zorder=2, label="end")
     frames = np.asarray(frames, dtype=np.int64)
@@ -493,12 +530,12 @@ def plot_trail(
     spread = np.ptp(proj, axis=0)
     stretched = spread[1] * MAX_STRETCH < spread[0]
     if stretched:
-        note = " (stretched)"
+        note = ", stretched"
     else:
         note = ""
         ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(f"main direction of motion ({100 * share[0]:.0f}% of it)")
-    ax.set_ylabel(f"second direction ({100 * share[1]:.0f}%){note}")
+    ax.set_ylabel(f"second direction ({100 * share[1]:.0f}%{note})")
     ax.legend(loc="best", fontsize="x-small", frameon=False)
     ax.set_title(title or f"trail of {name}, key poses by rank", fontsize="medium")
     return ax
