@@ -1,0 +1,286 @@
+"""Slow, obviously-correct reference implementations of DESIGN.md section 2.
+
+Plain Python loops over frames, intervals and subsets. Imports nothing from ``keyposes``: this
+module is the oracle the package is checked against, so it must not share code with it.
+
+Contents
+--------
+error_table(positions, spheres=None, *, weights=None, error="interp", time_weight=0.0)
+    E[i][j] = max over i < f < j of the frame error (zeros elsewhere).
+salient_poses_dp(E, k_max=None)
+    The all-k minimax DP with the contract's tie rule (smallest predecessor wins).
+brute_force(E, fixed=(), return_sets=False)
+    Minimax cost for every k over all subsets containing 0, N-1 and the pins (small N only).
+set_cost(E, frames)
+    Largest E over consecutive chosen frames.
+saliency_raw(sets, ks, n_frames)
+    h[f] = (1/|K|) * sum over k in K of [f in S(k)] / k.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+# Slerp thresholds, as in DESIGN.md section 3.
+LERP_SIN = 1e-12  # sin(omega) below this (endpoints nearly equal): normalised lerp
+ANTIPODAL_SIN = 1e-6  # sin(omega) below this with p_i . p_j < 0: no unique slerp
+
+
+# ----------------------------------------------------------------------------------------------
+# small vector helpers on plain Python floats
+# ----------------------------------------------------------------------------------------------
+
+
+def _sub(a, b):
+    return [x - y for x, y in zip(a, b, strict=True)]
+
+
+def _dot(a, b):
+    return math.fsum(x * y for x, y in zip(a, b, strict=True))
+
+
+def _norm(a):
+    return math.sqrt(_dot(a, a))
+
+
+def _cross(a, b):
+    return [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+
+
+def _lerp(a, b, t):
+    return [(1.0 - t) * x + t * y for x, y in zip(a, b, strict=True)]
+
+
+# ----------------------------------------------------------------------------------------------
+# frame errors
+# ----------------------------------------------------------------------------------------------
+
+
+def interp_position_error(xi, xj, xf, t):
+    """|x_f - ((1-t) x_i + t x_j)|."""
+    return _norm(_sub(xf, _lerp(xi, xj, t)))
+
+
+def slerp(pi, pj, t):
+    """Spherical interpolation of unit vectors; None when the endpoints are antipodal."""
+    s = _norm(_cross(pi, pj))
+    c = _dot(pi, pj)
+    if s < ANTIPODAL_SIN and c < 0.0:
+        return None
+    if s < LERP_SIN:
+        q = _lerp(pi, pj, t)
+        n = _norm(q)
+        return [x / n for x in q]
+    w = math.atan2(s, c)
+    sw = math.sin(w)
+    a = math.sin((1.0 - t) * w) / sw
+    b = math.sin(t * w) / sw
+    return [a * x + b * y for x, y in zip(pi, pj, strict=True)]
+
+
+def sphere_error(pi, pj, pf, t, r):
+    """Geodesic arc length r * angle(p_f, slerp(p_i, p_j, t)); pi * r if antipodal."""
+    s = slerp(pi, pj, t)
+    if s is None:
+        return math.pi * r
+    chord = _norm(_sub(pf, s))
+    return r * 2.0 * math.asin(min(1.0, chord / 2.0))
+
+
+def line_error(xi, xj, xf):
+    """Distance from x_f to the infinite line through x_i and x_j (to the point if equal)."""
+    v = _sub(xj, xi)
+    u = _sub(xf, xi)
+    vv = _dot(v, v)
+    if vv == 0.0:
+        return _norm(u)
+    s = _dot(u, v) / vv
+    return _norm([a - s * b for a, b in zip(u, v, strict=True)])
+
+
+# ----------------------------------------------------------------------------------------------
+# error table
+# ----------------------------------------------------------------------------------------------
+
+
+def _as_rows(a):
+    a = np.asarray(a, dtype=np.float64)
+    return [list(map(float, row)) for row in a]
+
+
+def error_table(positions, spheres=None, *, weights=None, error="interp", time_weight=0.0):
+    """Reference error table, (N, N) float64, E[i, j] for i < j and zeros elsewhere.
+
+    positions : (N, D) array or None.  spheres : sequence of (N, 3) arrays of constant norm.
+    weights : one weight per part present, positions first (default all 1).
+    error : "interp" (lerp/slerp, combined root of weighted squares) or "line" (positions only;
+    time_weight * f is appended to frame f as an extra coordinate).
+    """
+    spheres = [] if spheres is None else list(spheres)
+    parts = []  # (kind, rows, radius)
+    if positions is not None:
+        parts.append(("pos", _as_rows(positions), None))
+    for u in spheres:
+        u = np.asarray(u, dtype=np.float64)
+        norms = np.sqrt(np.sum(u * u, axis=1))
+        r = float(np.mean(norms))
+        unit = [[float(x) / float(n) for x in row] for row, n in zip(u, norms, strict=True)]
+        parts.append(("sph", unit, r))
+    if not parts:
+        raise ValueError("no curve parts")
+    n = len(parts[0][1])
+    if weights is None:
+        weights = [1.0] * len(parts)
+    weights = [float(w) for w in weights]
+    if len(weights) != len(parts):
+        raise ValueError("one weight per part")
+
+    if error == "line":
+        if spheres or positions is None:
+            raise ValueError("line error takes position parts only")
+        rows = parts[0][1]
+        if time_weight:
+            rows = [row + [time_weight * f] for f, row in enumerate(rows)]
+        w = weights[0]
+        E = np.zeros((n, n))
+        for i in range(n):
+            for j in range(i + 2, n):
+                E[i, j] = max(w * line_error(rows[i], rows[j], rows[f]) for f in range(i + 1, j))
+        return E
+
+    if error != "interp":
+        raise ValueError(f"unknown error {error!r}")
+    E = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 2, n):
+            worst = 0.0
+            for f in range(i + 1, j):
+                t = (f - i) / (j - i)
+                total = 0.0
+                for (kind, rows, r), w in zip(parts, weights, strict=True):
+                    if kind == "pos":
+                        d = interp_position_error(rows[i], rows[j], rows[f], t)
+                    else:
+                        d = sphere_error(rows[i], rows[j], rows[f], t, r)
+                    total += (w * d) ** 2
+                worst = max(worst, math.sqrt(total))
+            E[i, j] = worst
+    return E
+
+
+# ----------------------------------------------------------------------------------------------
+# selection
+# ----------------------------------------------------------------------------------------------
+
+
+def salient_poses_dp(E, k_max=None, fixed=()):
+    """The all-k minimax DP of DESIGN.md section 2, literally.
+
+    C_1[0] = 0; C_m[j] = min over i < j of max(C_{m-1}[i], E[i][j]); C_k = C_k[N-1].
+    Ties: among predecessors with (bitwise) equal value the smallest i wins.
+    With pinned frames ``fixed``, a step i -> j that skips a pinned frame (i < p < j) is not
+    allowed, so exactly the sets containing every pin are searched.
+
+    Returns (C, sets): C is a float64 array of length k_max + 1 indexed by k (NaN for k < 2,
+    inf where no set of k frames contains the pins), sets maps every finite k -> sorted list of
+    the k chosen frames.
+    """
+    E = np.asarray(E, dtype=np.float64)
+    n = E.shape[0]
+    if k_max is None:
+        k_max = n
+    pins = set(map(int, fixed))
+    inf = math.inf
+    prev = [0.0] + [inf] * (n - 1)  # C_1
+    back = {}  # m -> list of predecessors per j
+    C = np.full(k_max + 1, np.nan)
+    for m in range(2, k_max + 1):
+        cur = [inf] * n
+        pred = [-1] * n
+        for j in range(1, n):
+            best = inf
+            arg = -1
+            for i in range(j):  # ascending: a later i replaces only if strictly smaller
+                if any(i < p < j for p in pins):
+                    continue
+                v = max(prev[i], float(E[i, j]))
+                if v < best:
+                    best = v
+                    arg = i
+            cur[j] = best
+            pred[j] = arg
+        back[m] = pred
+        C[m] = cur[n - 1]
+        prev = cur
+    sets = {}
+    for k in range(2, k_max + 1):
+        if C[k] == inf:
+            continue
+        frames = [n - 1]
+        j = n - 1
+        for m in range(k, 1, -1):
+            j = back[m][j]
+            frames.append(j)
+        frames.reverse()
+        assert frames[0] == 0, "back-pointers must end at frame 0"
+        sets[k] = frames
+    return C, sets
+
+
+def set_cost(E, frames):
+    """max over consecutive chosen frames (a, b) of E[a][b]."""
+    frames = sorted(frames)
+    return max(float(E[a, b]) for a, b in itertools.pairwise(frames))
+
+
+def brute_force(E, fixed=(), return_sets=False):
+    """Minimax cost per k over all subsets containing 0, N-1 and every frame in ``fixed``.
+
+    Returns C (float64, length N + 1, indexed by k, NaN where no set of k frames exists), and
+    with return_sets=True also a dict k -> list of every optimal set (sorted tuples).
+    """
+    E = np.asarray(E, dtype=np.float64)
+    n = E.shape[0]
+    if n > 12:
+        raise ValueError("brute force is for tiny N")
+    required = sorted({0, n - 1, *map(int, fixed)})
+    free = [f for f in range(n) if f not in required]
+    C = np.full(n + 1, np.nan)
+    best_sets = {}
+    for r in range(len(free) + 1):
+        for extra in itertools.combinations(free, r):
+            frames = tuple(sorted(required + list(extra)))
+            k = len(frames)
+            c = set_cost(E, frames)
+            if np.isnan(C[k]) or c < C[k]:
+                C[k] = c
+                best_sets[k] = [frames]
+            elif c == C[k]:
+                best_sets[k].append(frames)
+    if return_sets:
+        return C, best_sets
+    return C
+
+
+# ----------------------------------------------------------------------------------------------
+# saliency diagram
+# ----------------------------------------------------------------------------------------------
+
+
+def saliency_raw(sets, ks, n_frames):
+    """h[f] = (1/|K|) * sum over k in K of [f in S(k)] / k; sums to 1."""
+    ks = list(ks)
+    h = [0.0] * n_frames
+    for k in ks:
+        frames = sets[k]
+        assert len(frames) == k
+        for f in frames:
+            h[f] += 1.0 / k
+    return np.array([x / len(ks) for x in h])

@@ -1,0 +1,323 @@
+"""keyposes.error_table against the plain-loop oracle (tests/naive.py) and metamorphic checks."""
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import keyposes
+import naive
+from strategies import (
+    WEIGHTS,
+    assert_table_close,
+    assert_table_layout,
+    curves,
+    interp_atol,
+    line_atol,
+    position_curves,
+    rotation_from_quaternion,
+    sphere_parts,
+)
+
+
+def _table(curve, **kw):
+    return keyposes.error_table(
+        curve["positions"], curve["spheres"], weights=curve["weights"], **kw
+    )
+
+
+def _naive(curve, **kw):
+    return naive.error_table(
+        curve["positions"], curve["spheres"], weights=curve["weights"], **kw
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# fast table == naive table
+# ----------------------------------------------------------------------------------------------
+
+
+@given(curves(max_spheres=0))
+def test_interp_positions_match_naive(curve):
+    E = _table(curve)
+    assert_table_layout(E, curve["positions"].shape[0])
+    assert_table_close(E, _naive(curve), interp_atol(curve))
+
+
+@given(curves(max_spheres=2))
+def test_interp_with_sphere_parts_matches_naive(curve):
+    E = _table(curve)
+    n = (curve["positions"] if curve["positions"] is not None else curve["spheres"][0]).shape[0]
+    assert_table_layout(E, n)
+    assert_table_close(E, _naive(curve), interp_atol(curve))
+
+
+@given(curves(max_spheres=2, positions=False))
+def test_interp_sphere_parts_only_matches_naive(curve):
+    E = _table(curve)
+    assert_table_layout(E, curve["spheres"][0].shape[0])
+    assert_table_close(E, _naive(curve), interp_atol(curve))
+
+
+@given(position_curves(), st.sampled_from([0.0, 0.0, 1.0, 0.01, 10.0]))
+def test_line_error_matches_naive(X, time_weight):
+    E = keyposes.error_table(X, error="line", time_weight=time_weight)
+    assert_table_layout(E, X.shape[0])
+    ref = naive.error_table(X, error="line", time_weight=time_weight)
+    assert_table_close(E, ref, line_atol(X, time_weight))
+
+
+@given(position_curves(), WEIGHTS)
+def test_line_error_weight_scales_it(X, w):
+    E = keyposes.error_table(X, weights=[w], error="line")
+    ref = naive.error_table(X, weights=[w], error="line")
+    assert_table_close(E, ref, w * line_atol(X))
+
+
+def test_line_error_exact_duplicate_endpoints_use_distance_to_point():
+    # X_0 == X_4 (bitwise) far from the origin, with a strong linear trend in between: the line
+    # through equal points is undefined, the contract says distance to the point. A linear trend
+    # in f must not be removed for line error (it is not invariant under it).
+    base = np.array([1e4, -2e4, 3e4])
+    X = np.array([base, base + [1, 2, 2], base + [4, 4, 2], base + [0, 3, 4], base])
+    E = keyposes.error_table(X, error="line")
+    assert E[0, 4] == pytest.approx(6.0, rel=1e-12)  # |(4, 4, 2)| = 6
+    assert_table_close(E, naive.error_table(X, error="line"), line_atol(X))
+    # an exactly straight, non-uniform path has zero line error but non-zero interp error
+    f = np.array([0.0, 0.1, 0.5, 0.55, 1.0])[:, None]
+    Y = base + f * np.array([3.0, -1.0, 2.0]) * 100
+    assert keyposes.error_table(Y, error="line")[0, 4] == pytest.approx(0.0, abs=1e-8)
+    assert keyposes.error_table(Y)[0, 4] > 1.0
+
+
+def test_all_frames_identical_gives_zero_table():
+    X = np.tile([[1e4, -3.0, 7.5]], (9, 1))
+    np.testing.assert_array_equal(keyposes.error_table(X), 0.0)
+    np.testing.assert_array_equal(keyposes.error_table(X, error="line"), 0.0)
+
+
+def test_two_frames_table_is_zero():
+    X = np.array([[0.0, 1.0], [5.0, -2.0]])
+    E = keyposes.error_table(X)
+    assert_table_layout(E, 2)
+    np.testing.assert_array_equal(E, 0.0)
+
+
+def test_near_duplicate_frames_small_errors_are_accurate(rng):
+    # a smooth curve with a 1e4 offset and a stretch of near-duplicate frames: the errors of
+    # intervals inside the stretch are ~1e-7 and must not be swamped by Gram rounding.
+    n, d = 30, 12
+    X = np.cumsum(rng.normal(size=(n, d)), axis=0)
+    X[10:20] = X[10] + 1e-7 * rng.normal(size=(10, d))
+    X += 1e4
+    curve = {"positions": X, "spheres": None, "weights": None}
+    E = keyposes.error_table(X)
+    ref = naive.error_table(X)
+    assert_table_close(E, ref, interp_atol(curve))
+    inner = ref[10:20, 10:20]
+    assert inner.max() < 1e-5
+    # the data themselves are only known to ~ulp(1e4) = 1.8e-12 per coordinate, which bounds
+    # the oracle's own accuracy; a Gram value without direct recomputation is off by ~1e-7
+    np.testing.assert_allclose(E[10:20, 10:20], inner, rtol=0, atol=5e-11)
+
+
+def test_sphere_antipodal_endpoints_give_pi_r():
+    r = 2.0
+    U = r * np.array(
+        [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0],
+        ]
+    )
+    E = keyposes.error_table(None, [U])
+    ref = naive.error_table(None, [U])
+    assert E[0, 3] == pytest.approx(math.pi * r, rel=1e-12)
+    assert E[1, 4] == pytest.approx(math.pi * r, rel=1e-12)
+    assert_table_close(E, ref, 1e-12 * r)
+    # combined with a position part, the sphere part contributes pi * r on every in-between frame
+    X = np.zeros((5, 1))
+    X[2, 0] = 1.0
+    E2 = keyposes.error_table(X, [U], weights=[2.0, 0.5])
+    assert E2[0, 3] == pytest.approx(math.hypot(2.0 * 1.0, 0.5 * math.pi * r), rel=1e-12)
+    assert_table_close(E2, naive.error_table(X, [U], weights=[2.0, 0.5]), 1e-12 * r)
+
+
+def test_sphere_full_sphere_random_directions_match_naive(rng):
+    # directions all over the sphere (not only a cap): no exact antipodes with probability 1
+    n = 25
+    U = rng.normal(size=(n, 3))
+    U *= 3.0 / np.linalg.norm(U, axis=1)[:, None]
+    V = np.cumsum(rng.normal(scale=0.3, size=(n, 3)), axis=0) + [0.0, 0.0, 1.0]
+    V *= 0.5 / np.linalg.norm(V, axis=1)[:, None]
+    E = keyposes.error_table(None, [U, V], weights=[1.0, 2.0])
+    ref = naive.error_table(None, [U, V], weights=[1.0, 2.0])
+    assert_table_close(E, ref, 1e-8)
+
+
+def test_sphere_great_circle_constant_speed_is_zero():
+    th = np.linspace(0.0, 2.5, 11)
+    U = 4.0 * np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
+    U = U @ rotation_from_quaternion([0.3, -0.2, 0.9, 0.1]).T
+    np.testing.assert_allclose(keyposes.error_table(None, [U]), 0.0, atol=1e-11)
+
+
+def test_integer_input_is_accepted_and_equals_float(rng):
+    Xi = rng.integers(-5, 6, size=(15, 4))
+    E = keyposes.error_table(Xi)
+    assert E.dtype == np.float64
+    np.testing.assert_allclose(E, keyposes.error_table(Xi.astype(np.float64)), rtol=0, atol=0)
+    El = keyposes.error_table(Xi.astype(np.int32), error="line")
+    assert El.dtype == np.float64
+    Ui = np.array([[3, 0, 0], [0, 3, 0], [0, 0, 3], [0, 0, -3], [-3, 0, 0]])
+    Es = keyposes.error_table(None, [Ui])
+    np.testing.assert_allclose(Es, naive.error_table(None, [Ui]), atol=1e-12)
+
+
+def test_default_weights_are_one(rng):
+    X = np.cumsum(rng.normal(size=(12, 3)), axis=0)
+    U = rng.normal(size=(12, 3))
+    U /= np.linalg.norm(U, axis=1)[:, None]
+    np.testing.assert_array_equal(
+        keyposes.error_table(X, [U]), keyposes.error_table(X, [U], weights=[1.0, 1.0])
+    )
+
+
+def test_zero_weight_removes_a_part(rng):
+    X = np.cumsum(rng.normal(size=(12, 3)), axis=0)
+    U = rng.normal(size=(12, 3))
+    U /= np.linalg.norm(U, axis=1)[:, None]
+    E = keyposes.error_table(X, [U], weights=[1.0, 0.0])
+    np.testing.assert_allclose(E, keyposes.error_table(X), rtol=1e-12, atol=1e-12)
+
+
+def test_curve_like_object_is_accepted(rng):
+    X = np.cumsum(rng.normal(size=(12, 3)), axis=0)
+    U = rng.normal(size=(12, 3))
+    U /= np.linalg.norm(U, axis=1)[:, None]
+    curve = SimpleNamespace(positions=X, spheres=[U], weights=np.array([2.0, 0.5]))
+    np.testing.assert_array_equal(
+        keyposes.error_table(curve), keyposes.error_table(X, [U], weights=[2.0, 0.5])
+    )
+
+
+def test_input_arrays_are_not_modified(rng):
+    X = np.cumsum(rng.normal(size=(12, 3)), axis=0) + 1e4
+    U = rng.normal(size=(12, 3))
+    U /= np.linalg.norm(U, axis=1)[:, None]
+    X0, U0 = X.copy(), U.copy()
+    keyposes.error_table(X, [U])
+    keyposes.error_table(X, error="line", time_weight=1.0)
+    np.testing.assert_array_equal(X, X0)
+    np.testing.assert_array_equal(U, U0)
+
+
+def test_non_contiguous_and_float32_input(rng):
+    X = np.cumsum(rng.normal(size=(20, 6)), axis=0)
+    E = keyposes.error_table(X)
+    np.testing.assert_allclose(keyposes.error_table(np.asfortranarray(X)), E, rtol=1e-12,
+                               atol=1e-12)
+    np.testing.assert_allclose(keyposes.error_table(X[:, ::2]),
+                               keyposes.error_table(X[:, ::2].copy()), rtol=1e-12, atol=1e-12)
+    X32 = X.astype(np.float32)
+    ref = naive.error_table(X32.astype(np.float64))
+    curve = {"positions": X32.astype(np.float64), "spheres": None, "weights": None}
+    assert_table_close(keyposes.error_table(X32), ref, interp_atol(curve))
+
+
+@pytest.mark.parametrize("s", [1e-150, 1e-100, 1e-60, 1e60, 1e100, 1e150])
+@pytest.mark.parametrize("error", ["interp", "line"])
+def test_scale_extremes(rng, s, error):
+    # E(s X) = s E(X) for any representable data scale: no squared intermediates that
+    # underflow (|X| ~ 1e-100) or overflow (|X| ~ 1e100) in the kernels
+    X = np.cumsum(rng.normal(size=(12, 3)), axis=0)
+    E = keyposes.error_table(X, error=error)
+    F = keyposes.error_table(s * X, error=error)
+    assert np.all(np.isfinite(F))
+    np.testing.assert_allclose(F / s, E, rtol=1e-9, atol=1e-12 * np.abs(E).max())
+
+
+# ----------------------------------------------------------------------------------------------
+# metamorphic properties
+# ----------------------------------------------------------------------------------------------
+
+
+@st.composite
+def orthogonal(draw, d):
+    A = draw(arrays(np.float64, (d, d), elements=st.floats(-1.0, 1.0)))
+    A = A + 3.0 * np.eye(d)  # keep it well-conditioned
+    Q, R = np.linalg.qr(A)
+    return Q * np.sign(np.diag(R))
+
+
+@given(position_curves(max_n=30, near_duplicates=False), st.data())
+def test_rigid_motion_keeps_interp_table(X, data):
+    d = X.shape[1]
+    Q = data.draw(orthogonal(d))
+    t = data.draw(arrays(np.float64, d, elements=st.floats(-1e3, 1e3)))
+    Y = X @ Q.T + t
+    E, F = keyposes.error_table(X), keyposes.error_table(Y)
+    atol = max(
+        interp_atol({"positions": X, "spheres": None, "weights": None}),
+        interp_atol({"positions": Y, "spheres": None, "weights": None}),
+    )
+    assert_table_close(F, E, 4 * atol)
+
+
+@given(position_curves(max_n=30, near_duplicates=False), st.data())
+def test_rigid_motion_keeps_line_table(X, data):
+    d = X.shape[1]
+    Q = data.draw(orthogonal(d))
+    t = data.draw(arrays(np.float64, d, elements=st.floats(-1e3, 1e3)))
+    Y = X @ Q.T + t
+    E, F = keyposes.error_table(X, error="line"), keyposes.error_table(Y, error="line")
+    assert_table_close(F, E, 4 * np.maximum(line_atol(X), line_atol(Y)))
+
+
+@given(st.integers(2, 25).flatmap(lambda n: st.tuples(sphere_parts(n), sphere_parts(n))),
+       arrays(np.float64, 4, elements=st.floats(-1.0, 1.0)))
+def test_rotation_keeps_sphere_table(parts, q):
+    U, V = parts
+    if np.linalg.norm(q) < 0.1:
+        q = np.array([1.0, 0.0, 0.0, 0.0])
+    R = rotation_from_quaternion(q)
+    E = keyposes.error_table(None, [U, V])
+    F = keyposes.error_table(None, [U @ R.T, V @ R.T])
+    curve = {"positions": None, "spheres": [U, V], "weights": None}
+    assert_table_close(F, E, 4 * interp_atol(curve))
+
+
+@given(curves(max_n=30, max_spheres=1), st.sampled_from([1e-3, 0.5, 3.0, 1e3]))
+def test_scaling_scales_interp_table(curve, s):
+    scaled = {
+        "positions": None if curve["positions"] is None else s * curve["positions"],
+        "spheres": None if curve["spheres"] is None else [s * u for u in curve["spheres"]],
+        "weights": curve["weights"],
+    }
+    E, F = _table(curve), _table(scaled)
+    assert_table_close(F, s * E, s * 4 * interp_atol(curve))
+
+
+@given(position_curves(max_n=30), st.sampled_from([1e-3, 0.5, 3.0, 1e3]))
+def test_scaling_scales_line_table(X, s):
+    E = keyposes.error_table(X, error="line")
+    F = keyposes.error_table(s * X, error="line")
+    assert_table_close(F, s * E, s * 4 * line_atol(X))
+
+
+@given(curves(max_n=30, max_spheres=1))
+def test_time_reversal_transposes_table(curve):
+    rev = {
+        "positions": None if curve["positions"] is None else curve["positions"][::-1],
+        "spheres": None if curve["spheres"] is None else [u[::-1] for u in curve["spheres"]],
+        "weights": curve["weights"],
+    }
+    E, F = _table(curve), _table(rev)
+    # F[i, j] = E[N-1-j, N-1-i]
+    assert_table_close(F, E[::-1, ::-1].T, 4 * interp_atol(curve))

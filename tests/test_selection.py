@@ -1,0 +1,317 @@
+"""keyposes.salient_poses against the naive DP (tests/naive.py) and brute force over subsets.
+
+C_k and the chosen sets are pure max/min over entries of the same table, so given the same E
+they must agree with the oracle exactly (bitwise), and the tie rule (smallest predecessor wins)
+fixes the sets completely.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import keyposes
+import naive
+from strategies import curves, interp_atol, position_curves, tables
+
+
+def _table(curve, **kw):
+    return keyposes.error_table(
+        curve["positions"], curve["spheres"], weights=curve["weights"], **kw
+    )
+
+
+def assert_valid_set(frames, k, n, pins=()):
+    assert isinstance(frames, np.ndarray)
+    assert np.issubdtype(frames.dtype, np.integer)
+    assert frames.shape == (k,)
+    assert np.all(np.diff(frames) > 0), f"not sorted/unique: {frames}"
+    assert frames[0] == 0 and frames[-1] == n - 1
+    assert set(pins) <= set(frames.tolist())
+
+
+def assert_matches_naive_dp(E, sel, k_max=None):
+    n = E.shape[0]
+    k_max = n if k_max is None else k_max
+    C, sets = naive.salient_poses_dp(E, k_max)
+    assert sel.n_frames == n
+    assert sel.k_max == k_max
+    np.testing.assert_array_equal(sel.ks, np.arange(2, k_max + 1))
+    errors = np.asarray(sel.errors)
+    assert errors.dtype == np.float64 and errors.shape == (k_max + 1,)
+    assert np.all(np.isnan(errors[:2]))
+    np.testing.assert_array_equal(errors[2:], C[2:])
+    for k in range(2, k_max + 1):
+        frames = sel.keyframes(k)
+        assert_valid_set(frames, k, n)
+        assert sel.error(k) == C[k]
+        assert naive.set_cost(E, frames) == C[k]
+        assert frames.tolist() == sets[k], f"k={k}: tie rule gives {sets[k]}, got {frames}"
+
+
+# ----------------------------------------------------------------------------------------------
+# against the naive DP, every k, exact sets
+# ----------------------------------------------------------------------------------------------
+
+
+@given(curves(max_spheres=1))
+def test_dp_on_interp_tables_matches_naive(curve):
+    E = _table(curve)
+    assert_matches_naive_dp(E, keyposes.salient_poses(E))
+
+
+@given(position_curves(), st.sampled_from([0.0, 1.0]))
+def test_dp_on_line_tables_matches_naive(X, time_weight):
+    E = keyposes.error_table(X, error="line", time_weight=time_weight)
+    assert_matches_naive_dp(E, keyposes.salient_poses(E))
+
+
+@given(tables())
+def test_dp_on_synthetic_tables_matches_naive(E):
+    # synthetic tables need not obey the inclusion bound: pruning must detect it
+    assert_matches_naive_dp(E, keyposes.salient_poses(E))
+
+
+@given(curves(max_n=40, max_spheres=1), st.integers(2, 40))
+def test_k_max_truncates_and_agrees(curve, k_max):
+    E = _table(curve)
+    n = E.shape[0]
+    k_max = min(k_max, n)
+    sel = keyposes.salient_poses(E, k_max=k_max)
+    assert_matches_naive_dp(E, sel, k_max)
+    if k_max < n:
+        with pytest.raises(ValueError, match="k"):
+            sel.keyframes(k_max + 1)
+
+
+def test_dp_against_naive_table_objectives(rng):
+    # the implementation's C_k on its own table vs the naive DP on the naive table: the
+    # tables differ only by rounding, so C_k agree to that tolerance (sets may differ by ties)
+    X = np.cumsum(rng.normal(size=(35, 9)), axis=0) + 1e4
+    sel = keyposes.salient_poses(keyposes.error_table(X))
+    C, _ = naive.salient_poses_dp(naive.error_table(X))
+    np.testing.assert_allclose(sel.errors[2:], C[2:], rtol=1e-9, atol=1e-8)
+
+
+# ----------------------------------------------------------------------------------------------
+# exact ties on integer-valued curves: the tie rule decides every set
+# ----------------------------------------------------------------------------------------------
+
+
+@st.composite
+def integer_curves(draw):
+    n = draw(st.integers(2, 30))
+    d = draw(st.integers(1, 3))
+    vals = draw(st.lists(st.integers(-2, 2), min_size=n * d, max_size=n * d))
+    X = np.array(vals, dtype=np.int64).reshape(n, d)
+    if draw(st.booleans()):
+        X = np.cumsum(X, axis=0)
+    if draw(st.booleans()):  # long constant runs: many intervals with error exactly 0
+        X = np.repeat(X[: (n + 2) // 3], 3, axis=0)[:n]
+    return X
+
+
+@given(integer_curves(), st.sampled_from(["interp", "line"]))
+def test_integer_curves_follow_tie_rule(X, error):
+    E = keyposes.error_table(X, error=error)
+    assert_matches_naive_dp(E, keyposes.salient_poses(E))
+
+
+def test_tie_rule_on_constant_curve():
+    # every set has cost 0; smallest predecessor wins gives {0, 1, ..., k-2, N-1}
+    n = 9
+    X = np.full((n, 2), 4)
+    sel = keyposes.salient_poses(keyposes.error_table(X))
+    for k in range(2, n + 1):
+        assert sel.error(k) == 0.0
+        assert sel.keyframes(k).tolist() == [*range(k - 1), n - 1]
+
+
+def test_tie_rule_on_straight_line_integer_table():
+    # a straight constant-speed line in exact integer arithmetic: E == 0 exactly when computed
+    # well; whatever E is, the sets must be the naive DP's on that E
+    n = 12
+    X = np.column_stack([np.arange(n), 2 * np.arange(n), -3 * np.arange(n)])
+    E = keyposes.error_table(X)
+    np.testing.assert_allclose(E, 0.0, atol=1e-12)
+    assert_matches_naive_dp(E, keyposes.salient_poses(E))
+
+
+# ----------------------------------------------------------------------------------------------
+# brute force over all subsets (N <= 10): the DP is optimal
+# ----------------------------------------------------------------------------------------------
+
+
+def _check_brute(E, sel):
+    n = E.shape[0]
+    B, best = naive.brute_force(E, return_sets=True)
+    for k in range(2, n + 1):
+        frames = sel.keyframes(k)
+        assert_valid_set(frames, k, n)
+        assert sel.error(k) == B[k], f"k={k}: C_k {sel.error(k)} != brute force {B[k]}"
+        assert tuple(frames.tolist()) in best[k]
+
+
+@given(curves(max_n=10, max_spheres=1))
+def test_dp_equals_brute_force_on_curves(curve):
+    E = _table(curve)
+    _check_brute(E, keyposes.salient_poses(E))
+
+
+@given(tables(max_n=10))
+def test_dp_equals_brute_force_on_synthetic_tables(E):
+    _check_brute(E, keyposes.salient_poses(E))
+
+
+# ----------------------------------------------------------------------------------------------
+# pruned vs unpruned
+# ----------------------------------------------------------------------------------------------
+
+
+def _same_selections(a, b, n):
+    np.testing.assert_array_equal(a.errors, b.errors)
+    for k in a.ks:
+        np.testing.assert_array_equal(a.keyframes(k), b.keyframes(k))
+
+
+@given(curves(max_spheres=1))
+def test_pruned_equals_unpruned_interp(curve):
+    E = _table(curve)
+    n = E.shape[0]
+    _same_selections(keyposes.salient_poses(E), keyposes.salient_poses(E, prune=False), n)
+
+
+@given(st.one_of(tables(), position_curves().map(lambda X: keyposes.error_table(X, error="line"))))
+def test_pruned_equals_unpruned_where_bound_fails(E):
+    n = E.shape[0]
+    _same_selections(keyposes.salient_poses(E), keyposes.salient_poses(E, prune=False), n)
+
+
+def test_pruned_equals_unpruned_larger(rng):
+    # smooth curve at N = 300 where pruning actually cuts most of the scan
+    n = 300
+    t = np.linspace(0, 6 * np.pi, n)[:, None]
+    X = np.hstack([np.sin(t * a) * b for a, b in [(1.0, 3.0), (0.5, 2.0), (2.3, 0.5)]])
+    X += 0.01 * rng.normal(size=X.shape)
+    E = keyposes.error_table(X)
+    pruned = keyposes.salient_poses(E)
+    full = keyposes.salient_poses(E, prune=False)
+    _same_selections(pruned, full, n)
+
+
+# ----------------------------------------------------------------------------------------------
+# metamorphic: time reversal keeps every C_k
+# ----------------------------------------------------------------------------------------------
+
+
+@given(st.one_of(tables(), curves(max_spheres=1).map(_table)))
+def test_time_reversed_table_keeps_every_ck(E):
+    R = E[::-1, ::-1].T.copy()  # R[i, j] = E[N-1-j, N-1-i]
+    a, b = keyposes.salient_poses(E), keyposes.salient_poses(R)
+    np.testing.assert_array_equal(a.errors, b.errors)
+
+
+@given(curves(max_n=30, max_spheres=1))
+def test_time_reversed_curve_keeps_every_ck(curve):
+    rev = {
+        "positions": None if curve["positions"] is None else curve["positions"][::-1],
+        "spheres": None if curve["spheres"] is None else [u[::-1] for u in curve["spheres"]],
+        "weights": curve["weights"],
+    }
+    E, F = _table(curve), _table(rev)
+    a, b = keyposes.salient_poses(E), keyposes.salient_poses(F)
+    # each C_k is an entry of its table; the tables agree to the table tolerance
+    np.testing.assert_allclose(a.errors[2:], b.errors[2:], rtol=1e-9, atol=4 * interp_atol(curve))
+
+
+def test_ck_extremes(rng):
+    X = np.cumsum(rng.normal(size=(20, 3)), axis=0)
+    E = keyposes.error_table(X)
+    sel = keyposes.salient_poses(E)
+    assert sel.error(2) == E[0, 19]
+    assert sel.error(20) == 0.0
+    assert sel.keyframes(2).tolist() == [0, 19]
+    assert sel.keyframes(20).tolist() == list(range(20))
+
+
+def test_integer_table_is_accepted():
+    E = np.triu(np.arange(36).reshape(6, 6), 2)
+    sel = keyposes.salient_poses(E)
+    assert_matches_naive_dp(E.astype(np.float64), sel)
+
+
+# ----------------------------------------------------------------------------------------------
+# fixed keyframes
+# ----------------------------------------------------------------------------------------------
+
+
+def _check_fixed(E, pins, k_max=None):
+    n = E.shape[0]
+    k_max = n if k_max is None else k_max
+    sel = keyposes.salient_poses(E, fixed=pins, k_max=k_max)
+    B = naive.brute_force(E, fixed=pins) if n <= 10 else None
+    C, _ = naive.salient_poses_dp(E, k_max, fixed=pins)
+    need = len({0, n - 1, *pins})
+    np.testing.assert_array_equal(sel.ks, np.arange(max(2, need), k_max + 1))
+    errors = np.asarray(sel.errors)
+    assert errors.shape == (k_max + 1,)
+    assert np.all(np.isnan(errors[: max(2, need)]))
+    for k in sel.ks:
+        k = int(k)
+        frames = sel.keyframes(k)
+        assert_valid_set(frames, k, n, pins)
+        assert sel.error(k) == errors[k] == C[k]
+        if B is not None:
+            assert sel.error(k) == B[k], f"k={k}, pins={pins}: {sel.error(k)} != {B[k]}"
+        assert naive.set_cost(E, frames) == C[k]
+    for k in range(2, max(2, need)):
+        with pytest.raises(ValueError):
+            sel.keyframes(k)
+
+
+@given(st.one_of(tables(max_n=10), curves(max_n=10, max_spheres=1).map(_table)), st.data())
+def test_fixed_keyframes_equal_brute_force(E, data):
+    n = E.shape[0]
+    pins = data.draw(st.lists(st.integers(1, max(1, n - 2)), max_size=3, unique=True)) if n > 2 \
+        else []
+    _check_fixed(E, sorted(pins))
+
+
+@given(st.one_of(tables(max_n=40), curves(max_n=40, max_spheres=1).map(_table)), st.data())
+def test_fixed_keyframes_equal_constrained_naive_dp(E, data):
+    n = E.shape[0]
+    pins = data.draw(st.lists(st.integers(1, max(1, n - 2)), max_size=5, unique=True)) if n > 2 \
+        else []
+    _check_fixed(E, pins)  # unsorted on purpose
+
+
+def test_fixed_keyframes_with_k_max(rng):
+    X = np.cumsum(rng.normal(size=(30, 4)), axis=0)
+    E = keyposes.error_table(X)
+    _check_fixed(E, [7, 20], k_max=12)
+
+
+def test_fixed_beats_or_matches_greedy_allocation():
+    # three segments with very different difficulty: optimal allocation puts the extra
+    # keyframes where they pay; any allocation must reach the brute-force optimum
+    rng = np.random.default_rng(5)
+    X = np.concatenate([np.zeros((4, 1)), rng.normal(size=(5, 1)) * 10, np.zeros((1, 1))])
+    E = keyposes.error_table(X)
+    _check_fixed(E, [3, 6])
+
+
+def test_pinning_the_ends_changes_nothing(rng):
+    X = np.cumsum(rng.normal(size=(15, 3)), axis=0)
+    E = keyposes.error_table(X)
+    a = keyposes.salient_poses(E)
+    b = keyposes.salient_poses(E, fixed=[0, 14])
+    np.testing.assert_array_equal(a.errors, b.errors)
+
+
+def test_fixed_as_numpy_array(rng):
+    X = np.cumsum(rng.normal(size=(15, 3)), axis=0)
+    E = keyposes.error_table(X)
+    a = keyposes.salient_poses(E, fixed=np.array([4, 9]))
+    b = keyposes.salient_poses(E, fixed=[4, 9])
+    np.testing.assert_array_equal(a.errors, b.errors)
+    assert set(np.asarray(a.fixed).tolist()) >= {4, 9}
