@@ -286,6 +286,27 @@ def test_select_on_the_bundled_clip(sample_file, capsys):
     assert out.split("frames:")[1].split() == [str(f) for f in res.keyframes(6)]
 
 
+def test_select_with_a_long_take_method_reports_status(sample_file, tmp_path, capsys):
+    out_json = tmp_path / "seg.json"
+    code, out, err = run_main(
+        ["select", sample_file, "--step", "4", "--method", "segmented", "--window", "120",
+         "-k", "30", "--json", out_json, "-q"],
+        capsys,
+    )
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    assert data["settings"]["method"] == "segmented"
+    sel = data["selections"][0]
+    assert sel["status"] in ("exact", "certified", "approximate")
+    assert len(sel["keyframes"]) == 30
+    code, _, err = run_main(
+        ["select", sample_file, "--step", "4", "--method", "segmented", "--window", "120",
+         "-k", "3"],
+        capsys,
+    )
+    assert code == 1 and "k=3 " in err and "k_max" not in err and err.count("\n") == 1
+
+
 # ---------------------------------------------------------------------------------------------
 # compare
 
@@ -445,14 +466,14 @@ def test_progress_only_on_a_terminal(tiny, monkeypatch, capsys):
     monkeypatch.setattr(sys, "stderr", fake)
     assert main(["diagram", str(tiny)]) == 0
     shown = fake.getvalue()
-    assert "error table" in shown and "[" in shown and shown.endswith("\n")
+    assert "analysing 40 frames" in shown and "[####" in shown and shown.endswith("\n")
     fake = _FakeTTY()
     monkeypatch.setattr(sys, "stderr", fake)
     assert main(["diagram", str(tiny), "-q"]) == 0
     assert fake.getvalue() == ""
     capsys.readouterr()
     assert main(["diagram", str(tiny)]) == 0  # capsys' stderr is no terminal
-    assert "error table" not in capsys.readouterr().err
+    assert "analysing" not in capsys.readouterr().err
 
 
 def test_importing_keyposes_loads_neither_cli_nor_matplotlib():

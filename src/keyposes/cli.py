@@ -25,8 +25,10 @@ import itertools
 import json
 import math
 import os
+import shutil
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -93,6 +95,20 @@ def _positive_int(text):
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return value
+
+
+def _min3_int(text):
+    value = _positive_int(text)
+    if value < 3:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 3, got {text!r}")
+    return value
+
+
+def _min2_int(text):
+    value = _positive_int(text)
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 2, got {text!r}")
     return value
 
 
@@ -178,6 +194,25 @@ def _add_curve_options(p, *, modes=True):
         metavar="N|auto",
         help="analyse every N-th frame; 'auto' picks the smallest step that keeps the run "
         "to a few seconds (default: auto)",
+    )
+    g.add_argument(
+        "--method",
+        choices=("auto", "exact", "segmented", "banded"),
+        default="auto",
+        help="exact: the whole error table (time cubic in the frames); segmented, banded: "
+        "the long-take methods (linear); auto: exact up to 5000 analysed frames",
+    )
+    g.add_argument(
+        "--window",
+        type=_min3_int,
+        metavar="W",
+        help="segmented method: window length in analysed frames (library default 600)",
+    )
+    g.add_argument(
+        "--band",
+        type=_min2_int,
+        metavar="L",
+        help="banded method: longest keyframe interval in analysed frames (default 600)",
     )
     g.add_argument(
         "--fixed",
@@ -378,54 +413,58 @@ class _Console:
         self.quiet = quiet
         stream = sys.stderr
         self.tty = (not quiet) and hasattr(stream, "isatty") and stream.isatty()
-        self.total = 0
-        self.done = 0
 
     def note(self, message):
         if not self.quiet:
             print(f"{PROG}: {message}", file=sys.stderr, flush=True)
-
-    def plan(self, n_phases):
-        self.total += n_phases
-
-    def _bar(self):
-        width = 20
-        filled = int(round(width * self.done / max(self.total, 1)))
-        return "[" + "#" * filled + "-" * (width - filled) + "]"
 
     def phase(self, label):
         return _Phase(self, label)
 
 
 class _Phase:
-    """One step of the work: its label is shown while it runs, its time once it is done.
+    """One step of the work, drawn as a line with a bar on a terminal.
 
-    The Numba kernels hold the GIL, so a ticking display cannot update while they run; the
-    bar advances between phases instead.
+    The exact method's Numba kernels hold the GIL, so its bar can only be drawn when the step
+    starts and when it ends; the long-take methods report their progress (``update``) and
+    the bar fills as they go.
     """
+
+    WIDTH = 24
 
     def __init__(self, console, label):
         self.console = console
         self.label = label
+        self.last = 0.0
+
+    def _draw(self, fraction, end=""):
+        if not self.console.tty:
+            return
+        filled = int(round(self.WIDTH * min(max(fraction, 0.0), 1.0)))
+        bar = "#" * filled + "-" * (self.WIDTH - filled)
+        elapsed = time.perf_counter() - self.start
+        line = f"{PROG}: {self.label} [{bar}] {elapsed:.1f} s"
+        width = shutil.get_terminal_size((80, 24)).columns
+        sys.stderr.write(f"\r\x1b[K{line[: max(width - 1, 10)]}{end}")
+        sys.stderr.flush()
 
     def __enter__(self):
         self.start = time.perf_counter()
-        c = self.console
-        if c.tty:
-            sys.stderr.write(f"\r\x1b[K{PROG} {c._bar()} {self.label} ...")
-            sys.stderr.flush()
+        self._draw(0.0)
         return self
 
+    def update(self, done, total):
+        """Progress hook ``(done, total)`` for the library's long-take methods."""
+        now = time.perf_counter()
+        if now - self.last >= 0.1 and total:
+            self.last = now
+            self._draw(done / total)
+
     def __exit__(self, exc_type, exc, tb):
-        c = self.console
-        c.done += 1
-        if c.tty:
-            elapsed = time.perf_counter() - self.start
-            end = "\n" if c.done >= c.total or exc_type is not None else ""
-            sys.stderr.write(
-                f"\r\x1b[K{PROG} {c._bar()} {self.label} {elapsed:.1f} s{end}"
-            )
-            sys.stderr.flush()
+        if exc_type is None:
+            self._draw(1.0, "\n")
+        elif self.console.tty:
+            sys.stderr.write("\n")
         return False
 
 
@@ -486,6 +525,9 @@ class Settings:
     step: int = 1
     frames: tuple = (None, None)
     fixed: tuple = ()
+    method: str = "auto"
+    window: int | None = None
+    band: int | None = None
 
     def label(self, *, sigma=True):
         parts = [self.mode]
@@ -502,6 +544,8 @@ class Settings:
             parts.append(f"sigma {self.sigma:g}")
         if self.step != 1:
             parts.append(f"step {self.step}")
+        if self.method not in ("auto", "exact"):
+            parts.append(f"{self.method} method")
         return ", ".join(parts)
 
 
@@ -536,7 +580,7 @@ def _frame_indices(all_frames, settings, n_parts, console):
             )
     auto = settings.step is None
     if auto:
-        settings.step = _auto_step(inside.size, n_parts, settings.mode)
+        settings.step = _auto_step(inside.size, n_parts, settings)
     # As curve_from_animation(start=, stop=, step=): range(first, last + 1, step).
     idx = inside[:: settings.step]
     if settings.fixed:
@@ -562,13 +606,29 @@ def _ordinal(n):
     return f"{n}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th') }"
 
 
-def _auto_step(n, n_parts, mode):
+def _auto_step(n, n_parts, settings):
     """Smallest step whose estimated table work stays under AUTO_BUDGET."""
+    try:
+        from keyposes.longtake import AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW
+    except ImportError:  # pragma: no cover - older core without long takes
+        AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW = 5000, 600, 600
     n_pos, n_sph = n_parts
-    per_triple = (1.0 if n_pos else 0.0) + SPHERE_COST * n_sph
-    per_triple = max(per_triple, 1.0)
+    per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
+
+    def work(m):
+        method = settings.method
+        if method == "auto":
+            method = "exact" if m <= AUTO_EXACT_MAX else "segmented"
+        if method == "segmented":
+            w = min(settings.window or DEFAULT_WINDOW, m)
+            return m * w * w / 3.0  # windows advance by about half their length
+        if method == "banded":
+            band = min(settings.band or DEFAULT_BAND, m)
+            return m * band * band / 2.0
+        return m**3 / 6.0
+
     step = 1
-    while (n / step) ** 3 / 6.0 * per_triple > AUTO_BUDGET:
+    while work(n / step) * per_triple > AUTO_BUDGET and n / step > 3:
         step += 1
     return step
 
@@ -656,13 +716,28 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
     n = len(curve.frames)
     fixed = tuple(int(i) for i in np.searchsorted(curve.frames, settings.fixed))
     t0 = time.perf_counter()
-    with console.phase(f"error table + all-k selection ({n} frames, {settings.mode})"):
+    label = f"analysing {n} frames"
+    with console.phase(label) as phase:
+        extra = {}
+        if settings.method != "auto":
+            extra["method"] = settings.method
+        if settings.window is not None:
+            extra["window"] = settings.window
+        if settings.band is not None:
+            extra["band"] = settings.band
+        if settings.method in ("segmented", "banded", "auto"):
+            extra["progress"] = phase.update
         try:
-            result = analyze(
-                curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max
-            )
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                result = analyze(
+                    curve, error=settings.error, sigma=settings.sigma, fixed=fixed,
+                    k_max=k_max, **extra
+                )
         except (ValueError, TypeError) as e:
             raise InputError(_one_line(e)) from e
+    for w in caught:
+        console.note(f"note: {_one_line(w.message)}")
     return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
 
 
@@ -739,6 +814,7 @@ def _settings_json(run):
     s["frames"] = [int(run.frames[0]), int(run.frames[-1])]
     s["fixed"] = [int(f) for f in s["fixed"]]
     s["n_frames"] = int(run.frames.size)
+    s["method"] = str(getattr(run.result, "method", "exact"))
     s["joints"] = s["joints"] if s["joints"] is not None else list(run.anim.names)
     return s
 
@@ -824,6 +900,9 @@ def _settings_from(args):
         step=args.step,
         frames=args.frames or (None, None),
         fixed=tuple(sorted(set(args.fixed))),
+        method=args.method,
+        window=args.window,
+        band=args.band,
     )
 
 
@@ -904,19 +983,31 @@ def _cmd_select(args, console):
             + (f" (after --step {settings.step})" if settings.step > 1 else "")
         )
     # The DP stops at the largest k asked for; the diagram analyze() adds is cheap.
-    run = _compute(args.file, anim, settings, curve, console, k_max=ks[-1])
+    try:
+        run = _compute(args.file, anim, settings, curve, console, k_max=ks[-1])
+    except InputError as e:
+        # The library speaks of its k_max, which is the largest -k here.
+        raise InputError(str(e).replace("k_max=", "k=")) from e
     sel = run.result.selections
     out = []
+    available = np.asarray(sel.ks, dtype=np.int64)
     for k in ks:
+        if k not in available:
+            raise InputError(
+                f"k={k} is out of reach of the {run.result.method} method here: k from "
+                f"{available.min()} to {available.max()} (its cuts are keyframes)"
+            )
         try:
             idx = np.asarray(sel.keyframes(k), dtype=np.int64)
             err = float(sel.error(k))
         except ValueError as e:
             raise InputError(_one_line(e)) from e
         frames = run.frames[idx]
+        status = run.result.status(k) if hasattr(run.result, "status") else "exact"
         out.append({
             "k": k,
             "error": err if math.isfinite(err) else None,
+            "status": status,
             "keyframes": [
                 {"frame": int(f), "time": round(float(run.time_of(f)), 6)} for f in frames
             ],
@@ -924,7 +1015,8 @@ def _cmd_select(args, console):
     report = []
     for s in out:
         err = "nan" if s["error"] is None else f"{s['error']:.4g}"
-        report.append(f"k={s['k']}  C_k={err}  frames: "
+        flag = "" if s["status"] == "exact" else f" ({s['status']})"
+        report.append(f"k={s['k']}  C_k={err}{flag}  frames: "
                       + " ".join(str(kf["frame"]) for kf in s["keyframes"]))
     if args.plot:
         from keyposes import plot
