@@ -1,0 +1,181 @@
+"""Long-take benchmarks: scaling of the segmented and banded methods, and their quality
+against the exact method.
+
+pytest-benchmark (timings, small set; ``KEYPOSES_BENCH_FULL=1`` adds N = 30,000 and 100,000)::
+
+    pytest benchmarks/bench_longtake.py --benchmark-columns=median,min,max
+
+The table of benchmarks/README.md (each scaling case in a fresh process, for its peak RSS)::
+
+    python benchmarks/bench_longtake.py            # N = 10,000, 30,000, 100,000; quality
+    python benchmarks/bench_longtake.py --quick    # N = 10,000 and 20,000; quality at 2,000
+"""
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import keyposes
+from keyposes.longtake import DEFAULT_BAND, DEFAULT_WINDOW
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _curves import smooth_curve  # noqa: E402
+
+FULL = os.environ.get("KEYPOSES_BENCH_FULL") == "1"
+
+
+def _run(method, X, **kw):
+    if method == "segmented":
+        kw.setdefault("window", DEFAULT_WINDOW)
+    if method == "banded":
+        kw.setdefault("band", DEFAULT_BAND)
+    return keyposes.analyze(X, method=method, **kw)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def warm_jit():
+    X = smooth_curve(400)
+    _run("segmented", X, window=100)
+    _run("banded", X, band=50)
+
+
+SIZES = [10_000] + ([30_000, 100_000] if FULL else [])
+
+
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("method", ["segmented", "banded"])
+def test_scaling(benchmark, method, n):
+    """Whole analysis (selections for every k + diagram); target 100,000 frames <= 60 s."""
+    X = smooth_curve(n)
+    res = benchmark.pedantic(_run, args=(method, X), rounds=1, iterations=1, warmup_rounds=0)
+    assert res.method == method
+
+
+@pytest.mark.parametrize("n", [2000])
+def test_quality(benchmark, n):
+    """Segmented vs exact at the default window: median C_k ratio <= 1.03, corr >= 0.95."""
+    q = benchmark.pedantic(quality, args=(n,), rounds=1, iterations=1)
+    assert q["seg_median"] <= 1.03
+    assert q["seg_corr"] >= 0.95
+
+
+# ----------------------------------------------------------------------------- the table
+
+
+def _ratios(approx, exact, ks):
+    """C_k(approx) / C_k(exact) over ks; 1 where both are 0."""
+    a, e = approx[ks], exact[ks]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(e > 0, a / e, np.where(a > 0, np.inf, 1.0))
+    return r
+
+
+def quality(n, window=DEFAULT_WINDOW, band=DEFAULT_BAND, seed=0):
+    """Quality numbers of both long-take methods against the exact method at N = n."""
+    X = smooth_curve(n, seed=seed)
+    ex = _run("exact", X)
+    sg = _run("segmented", X, window=window)
+    bd = _run("banded", X, band=band, k_max=n)
+    Ce = ex.selections.errors
+    ks = sg.selections.ks
+    r = _ratios(sg.selections.errors, Ce, ks)
+    kb = bd.selections.ks
+    rb = _ratios(bd.selections.errors, Ce, kb)
+    cert = np.flatnonzero(bd.selections.certified)
+    cert_ok = all(
+        bd.selections.errors[k] == Ce[k]
+        or abs(bd.selections.errors[k] - Ce[k]) <= 1e-9 * max(Ce[k], 1.0)
+        for k in cert
+    )
+    ex_d = ex.diagram.values
+    return {
+        "n": n,
+        "window": window,
+        "band": band,
+        "segments": int(sg.selections.cuts.size - 1),
+        "seg_k_from": int(ks[0]),
+        "seg_median": float(np.median(r)),
+        "seg_p90": float(np.percentile(r, 90)),
+        "seg_worst": float(r.max()),
+        "seg_best": float(r.min()),
+        "seg_corr": float(np.corrcoef(sg.diagram.values, ex_d)[0, 1]),
+        "band_k_from": int(kb[0]),
+        "band_cert_frac": float(cert.size / (n - 1)),  # of k = 2..N
+        "band_cert_from": int(cert[0]) if cert.size else None,
+        "band_cert_equal": bool(cert_ok),
+        "band_worst": float(rb.max()),
+        "band_corr": float(np.corrcoef(bd.diagram.values, ex_d)[0, 1]),
+    }
+
+
+def _scale_case(method, n):
+    """One scaling case in this process: wall time (warm JIT) and peak RSS."""
+    _run(method, smooth_curve(400), window=100, band=50)
+    X = smooth_curve(n)
+    t0 = time.perf_counter()
+    res = _run(method, X)
+    dt = time.perf_counter() - t0
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MB (Linux: KiB)
+    sel = res.selections
+    ks = sel.ks
+    return {"method": method, "n": n, "seconds": dt, "peak_rss_mb": rss,
+            "k_from": int(ks[0]), "k_to": int(ks[-1]),
+            "certified": int(sel.certified.sum()), "segments": int(sel.cuts.size - 1)}
+
+
+def _scale_in_subprocess(method, n):
+    out = subprocess.run([sys.executable, __file__, "--case", method, str(n)],
+                         check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--case", nargs=2, metavar=("METHOD", "N"))
+    p.add_argument("--no-scaling", action="store_true")
+    p.add_argument("--no-quality", action="store_true")
+    args = p.parse_args(argv)
+    if args.case:
+        print(json.dumps(_scale_case(args.case[0], int(args.case[1]))))
+        return
+    sizes = [10_000, 20_000] if args.quick else [10_000, 30_000, 100_000]
+    threads = os.environ.get("NUMBA_NUM_THREADS", str(os.cpu_count()))
+    print(f"# {os.cpu_count()} cores, NUMBA_NUM_THREADS={threads}, D = 93 smooth curve\n")
+    if not args.no_scaling:
+        print("| method | N | wall s | peak RSS MB | k range | certified k | segments |")
+        print("|---|---|---|---|---|---|---|")
+        for method in ("segmented", "banded"):
+            prev = None
+            for n in sizes:
+                r = _scale_in_subprocess(method, n)
+                ratio = ""
+                if prev is not None:
+                    ratio = f" (x{r['seconds'] / prev['seconds']:.2f} for x{n / prev['n']:.0f})"
+                print(f"| {method} | {n:,} | {r['seconds']:.1f}{ratio} | "
+                      f"{r['peak_rss_mb']:.0f} | {r['k_from']}..{r['k_to']} | "
+                      f"{r['certified']} | {r['segments']} |", flush=True)
+                prev = r
+        print()
+    if not args.no_quality:
+        print("| N | W | segmented C_k / exact: median, p90, worst | segmented diagram corr "
+              "| L | banded: certified k (fraction of 2..N) | banded diagram corr |")
+        print("|---|---|---|---|---|---|---|")
+        for n in [2000] if args.quick else [2000, 5000]:
+            q = quality(n)
+            print(f"| {n:,} | {q['window']} | {q['seg_median']:.3f}, {q['seg_p90']:.3f}, "
+                  f"{q['seg_worst']:.3f} (k >= {q['seg_k_from']}) | {q['seg_corr']:.3f} | "
+                  f"{q['band']} | k >= {q['band_cert_from']} ({q['band_cert_frac']:.1%}), "
+                  f"equal to exact: {q['band_cert_equal']} | {q['band_corr']:.3f} |",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,348 @@
+"""Long takes: the banded DP with its certificate, the segmented variant, the fast exact
+allocation across segments, and analyze(method=...), against the exact method and brute
+force on curves short enough for both."""
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import keyposes
+import keyposes.longtake as lt
+import naive
+from keyposes._kernels.band import _band_lower_bound, _minmax_convolve_scan
+from keyposes._kernels.dp import _minmax_convolve
+from keyposes.errors import _prepare
+from keyposes.selection import _segment_dp
+
+RTOL = 1e-9  # windows and chunks are detrended on their own frames: rounding differs
+
+
+def smooth(n, d=12, seed=0):
+    """A smooth curve like the benchmarks' (sums of random sinusoids), D = d."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 150.0 * 2 * np.pi
+    X = np.zeros((n, d))
+    for h in (1, 2, 3):
+        X += rng.normal(size=d) / h * np.sin(np.outer(t, rng.uniform(0.5, 1.5, d) * h)
+                                             + rng.uniform(0, 2 * np.pi, d))
+    return 10.0 * X
+
+
+def assert_valid(frames, k, n, required=()):
+    assert frames.dtype == np.int64 and frames.shape == (k,)
+    assert np.all(np.diff(frames) > 0)
+    assert frames[0] == 0 and frames[-1] == n - 1
+    assert np.isin(required, frames).all(), f"{required} not all in {frames}"
+
+
+def cost(E, frames):
+    return float(E[frames[:-1], frames[1:]].max())
+
+
+@pytest.fixture(scope="module")
+def take():
+    X = smooth(900, seed=3)
+    E = keyposes.error_table(X)
+    return X, E, keyposes.salient_poses(E)
+
+
+# ----------------------------------------------------------------------------- band table
+
+
+@pytest.mark.parametrize("kind", ["interp", "line", "spheres"])
+def test_band_table_equals_full_table(kind, rng):
+    n, L = 300, 40
+    X = smooth(n, d=6, seed=1)
+    kw = {}
+    spheres = None
+    if kind == "line":
+        kw["error"] = "line"
+    if kind == "spheres":
+        u = rng.normal(size=(3,))
+        t = np.linspace(0, 3, n)[:, None]
+        sph = np.cos(t) * u / np.linalg.norm(u) + np.sin(t) * np.array([0.0, 0.0, 1.0])
+        spheres = [2.0 * sph / np.linalg.norm(sph, axis=1, keepdims=True)]
+        kw["weights"] = [1.0, 3.0]
+    E = keyposes.error_table(X, spheres, **kw)
+    old = lt.CHUNK
+    lt.CHUNK = 64  # several chunks, each detrended on its own frames
+    try:
+        Ec = lt.band_table(_prepare(X, spheres, kw.get("weights"), kw.get("error", "interp")),
+                           L)
+    finally:
+        lt.CHUNK = old
+    full = np.zeros_like(Ec)
+    for d in range(2, L + 1):
+        full[d:, d] = E[np.arange(n - d), np.arange(d, n)]
+    np.testing.assert_allclose(Ec, full, rtol=1e-9, atol=1e-9 * E.max())
+
+
+# ----------------------------------------------------------------------------- banded
+
+
+def test_banded_certified_equal_exact(take):
+    X, E, ex = take
+    n = X.shape[0]
+    sel = keyposes.banded(X, band=150, k_max=n)
+    assert sel.method == "banded" and np.isfinite(sel.bound)
+    cert = np.flatnonzero(sel.certified)
+    assert cert.size > 0.9 * n, "the certificate should cover most k on a smooth curve"
+    for k in sel.ks:
+        c = sel.error(k)
+        # A band-limited set is a valid set: never better than the optimum.
+        assert c >= ex.error(k) * (1 - RTOL)
+        if sel.certified[k]:
+            assert c < sel.bound
+            np.testing.assert_allclose(c, ex.error(k), rtol=RTOL)
+            np.testing.assert_array_equal(sel.keyframes(k), ex.keyframes(k))
+            assert sel.status(k) == "certified"
+        else:
+            assert sel.status(k) == "approximate"
+
+
+def test_banded_bound_is_a_lower_bound_on_long_intervals(take):
+    X, E, _ = take
+    L = 120
+    bound = _band_lower_bound(lt.band_table(_prepare(X), L), L)
+    n = E.shape[0]
+    i, j = np.triu_indices(n, L + 1)
+    assert E[i, j].min() >= bound * (1 - RTOL)
+
+
+def test_banded_certified_equal_exact_n1500():
+    X = smooth(1500, seed=5)
+    ex = keyposes.salient_poses(keyposes.error_table(X))
+    sel = keyposes.banded(X, band=300, k_max=400)
+    cert = np.flatnonzero(sel.certified)
+    assert cert.size > 300
+    for k in cert:
+        np.testing.assert_allclose(sel.error(k), ex.error(k), rtol=RTOL)
+        np.testing.assert_array_equal(sel.keyframes(k), ex.keyframes(k))
+
+
+def test_banded_with_pins_equals_exact_with_pins(take):
+    X, E, _ = take
+    pins = [200, 450, 451, 700]
+    ex = keyposes.salient_poses(E, fixed=pins)
+    sel = keyposes.banded(X, band=200, k_max=300, fixed=pins)
+    cert = np.flatnonzero(sel.certified)
+    assert cert.size > 200
+    for k in sel.ks[::7]:
+        assert_valid(sel.keyframes(k), k, X.shape[0], pins)
+    for k in cert:
+        np.testing.assert_allclose(sel.error(k), ex.error(k), rtol=RTOL)
+        np.testing.assert_array_equal(sel.keyframes(k), ex.keyframes(k))
+
+
+@pytest.mark.parametrize("kind", ["line", "spheres"])
+def test_banded_certifies_nothing_without_the_bound(kind):
+    n = 200
+    X = smooth(n, d=6)
+    if kind == "line":
+        sel = keyposes.banded(X, error="line", band=40, k_max=n)
+    else:
+        t = np.linspace(0, 2, n)[:, None]
+        u = np.hstack([np.cos(t), np.sin(t), np.zeros_like(t)])
+        sel = keyposes.banded(X, [u], band=40, k_max=n)
+    assert np.isnan(sel.bound)
+    assert not sel.certified.any()
+    assert {sel.status(k) for k in sel.ks} == {"approximate"}
+
+
+def test_banded_k_range():
+    n = 500
+    X = smooth(n)
+    sel = keyposes.banded(X, band=50, k_max=100)
+    k_min = -(-(n - 1) // 50) + 1
+    assert sel.ks[0] == k_min and sel.ks[-1] == 100
+    with pytest.raises(ValueError, match="k must be between"):
+        sel.keyframes(k_min - 1)
+    with pytest.raises(ValueError, match="too small"):
+        keyposes.banded(X, band=50, k_max=k_min - 1)
+
+
+# ----------------------------------------------------------------------------- segmented
+
+
+def test_segmented_valid_for_every_k(take):
+    X, E, ex = take
+    n = X.shape[0]
+    sel = keyposes.segmented(X, window=200)
+    assert sel.method == "segmented"
+    cuts = sel.cuts
+    assert cuts[0] == 0 and cuts[-1] == n - 1 and cuts.size > 4
+    assert np.all(np.diff(cuts)[:-1] >= 200 // 2) and np.all(np.diff(cuts) < 200)
+    assert sel.ks[0] == cuts.size and sel.ks[-1] == n
+    for k in sel.ks:
+        frames = sel.keyframes(k)
+        assert_valid(frames, k, n, cuts)
+        c = sel.error(k)
+        np.testing.assert_allclose(c, cost(E, frames), rtol=RTOL, atol=1e-12)
+        assert c >= ex.error(k) * (1 - RTOL), f"k={k}: segmented beats the optimum"
+        assert sel.status(k) == "approximate"
+    assert not sel.certified.any()
+
+
+def test_segmented_with_pins(take):
+    X, E, _ = take
+    pins = [123, 124, 600]
+    sel = keyposes.segmented(X, window=250, fixed=pins)
+    assert np.isin(pins, sel.cuts).all()
+    for k in sel.ks[::11]:
+        assert_valid(sel.keyframes(k), k, X.shape[0], sel.cuts)
+
+
+def test_segmented_progress():
+    calls = []
+    X = smooth(700)
+    keyposes.segmented(X, window=100, progress=lambda d, t: calls.append((d, t)))
+    done = [d for d, _ in calls]
+    assert len(calls) >= 5 and done == sorted(done) and calls[-1] == (699, 699)
+
+
+def test_banded_progress():
+    calls = []
+    keyposes.banded(smooth(700), band=60, k_max=300, progress=lambda d, t: calls.append((d, t)))
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and calls[-1][0] == calls[-1][1] and len(calls) >= 3
+
+
+def test_long_take_diagram_matches_enumerated_sets(take):
+    X, E, _ = take
+    sel = keyposes.segmented(X, window=200)
+    ks = sel.ks
+    sets = {int(k): sel.keyframes(k).tolist() for k in ks}
+    h = naive.saliency_raw(sets, ks, X.shape[0])
+    diag = keyposes.saliency_diagram(sel, sigma=0)
+    np.testing.assert_allclose(diag.raw, h, rtol=1e-9, atol=1e-15)
+
+
+# ----------------------------------------------------------------------------- allocation
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(5, 11), st.integers(1, 3))
+def test_allocation_equals_brute_force(seed, n, n_pins):
+    """Segments solved apart and allocated by the fast convolution = the best over all
+    subsets containing the segment ends (integer table: ties exercised)."""
+    rng = np.random.default_rng(seed)
+    E = np.triu(rng.integers(0, 6, size=(n, n)).astype(np.float64), 2)
+    cuts = np.union1d(rng.choice(np.arange(1, n - 1), size=min(n_pins, n - 2),
+                                 replace=False), [0, n - 1])
+    segs = [_segment_dp(E, int(a), int(b), int(b - a + 1), True)
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    sel = lt.LongTakeSelections(segs, n, n, cuts[1:-1], method="segmented")
+    C, best = naive.brute_force(E, fixed=cuts[1:-1], return_sets=True)
+    ks = sel.ks
+    np.testing.assert_array_equal(ks, np.flatnonzero(np.isfinite(C)))
+    np.testing.assert_array_equal(sel.errors[ks], C[ks])
+    for k in ks:
+        assert tuple(sel.keyframes(k).tolist()) in best[k]
+    ref = keyposes.salient_poses(E, fixed=cuts[1:-1])
+    for k in ks:
+        np.testing.assert_array_equal(sel.keyframes(k), ref.keyframes(k))
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(1, 60), st.integers(2, 40),
+       st.integers(0, 5), st.integers(0, 5))
+def test_minmax_convolve_scan_equals_reference(seed, nf, nc, inf_f, inf_c):
+    rng = np.random.default_rng(seed)
+    F = rng.integers(0, 8, nf).astype(np.float64) + (rng.random() < 0.5) * rng.random(nf)
+    C = rng.integers(0, 8, nc).astype(np.float64)
+    F[: min(inf_f, nf)] = np.inf
+    C[: min(inf_c, nc) + 1] = np.inf  # C[0] (no interval) is always impossible
+    n_max = nf + nc + 2
+    H0, ch0 = _minmax_convolve(F, C, n_max)
+    H1, ch1 = _minmax_convolve_scan(F, C, n_max)
+    np.testing.assert_array_equal(H1, H0)
+    np.testing.assert_array_equal(ch1, ch0)
+
+
+def test_fast_allocation_equals_selections_on_many_pins():
+    X = np.round(smooth(400, seed=2))  # integer-valued: many exact ties
+    E = keyposes.error_table(X)
+    pins = np.arange(17, 399, 23)
+    ref = keyposes.salient_poses(E, fixed=pins)
+    sel = lt.LongTakeSelections(ref._segments, ref.n_frames, ref.k_max, ref.fixed,
+                                method="exact")
+    np.testing.assert_array_equal(sel.errors, ref.errors)
+    for k in ref.ks:
+        np.testing.assert_array_equal(sel.keyframes(k), ref.keyframes(k))
+    ks = ref.ks
+    np.testing.assert_array_equal(sel._frame_weights(ks), ref._frame_weights(ks))
+
+
+# ----------------------------------------------------------------------------- analyze
+
+
+def test_analyze_methods(take, monkeypatch):
+    X, E, ex = take
+    res = keyposes.analyze(X)
+    assert res.method == "exact" and res.table is not None and res.status(10) == "exact"
+    monkeypatch.setattr(lt, "AUTO_EXACT_MAX", 500)
+    res = keyposes.analyze(X, window=300)
+    assert res.method == "segmented" and res.table is None
+    assert res.status(50) == "approximate"
+    assert res.keyframes(50).shape == (50,)
+    np.testing.assert_allclose(res.diagram.values.sum(), 1.0)
+    res = keyposes.analyze(X, method="banded", band=200, k_max=200)
+    assert res.method == "banded"
+    k = int(np.flatnonzero(res.selections.certified)[0])
+    assert res.status(k) == "certified"
+    np.testing.assert_array_equal(res.keyframes(k), ex.keyframes(k))
+    with pytest.raises(ValueError, match="k must be between"):
+        res.status(201)
+
+
+@pytest.mark.parametrize("how", ["segmented", "banded"])
+def test_fallback_to_exact(how):
+    X = smooth(120)
+    kw = {"window": 120} if how == "segmented" else {"band": 119}
+    with pytest.warns(UserWarning, match="exact method"):
+        res = keyposes.analyze(X, method=how, **kw)
+    assert res.method == "exact" and res.table is not None
+    ref = keyposes.analyze(X, method="exact")
+    np.testing.assert_array_equal(res.selections.errors, ref.selections.errors)
+    fn = keyposes.segmented if how == "segmented" else keyposes.banded
+    with pytest.warns(UserWarning, match="exact method"):
+        sel = fn(X, **kw)
+    assert sel.method == "exact" and sel.status(7) == "exact"
+    np.testing.assert_array_equal(sel.errors, ref.selections.errors)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fn(X, **({"window": 119} if how == "segmented" else {"band": 118}))
+
+
+@pytest.mark.parametrize(
+    ("kw", "exc", "match"),
+    [
+        ({"method": "fast"}, ValueError, "method must be one of"),
+        ({"method": "segmented", "window": 2}, ValueError, "window must be at least 3"),
+        ({"method": "segmented", "window": 50.0}, TypeError, "window must be an integer"),
+        ({"method": "segmented", "threshold": 0}, ValueError, r"threshold must be in \(0, 1\]"),
+        ({"method": "segmented", "threshold": 1.5}, ValueError, "threshold must be in"),
+        ({"method": "segmented", "threshold": float("nan")}, ValueError, "threshold"),
+        ({"method": "segmented", "threshold": "high"}, TypeError, "threshold must be a number"),
+        ({"method": "banded", "band": 1}, ValueError, "band must be at least 2"),
+        ({"method": "banded", "band": True}, TypeError, "band must be an integer"),
+        ({"method": "banded", "progress": 3}, TypeError, "progress must be a callable"),
+        ({"method": "segmented", "k_max": 3, "window": 20}, ValueError, "k_max=3 is less"),
+    ],
+)
+def test_bad_parameters(kw, exc, match):
+    with pytest.raises(exc, match=match):
+        keyposes.analyze(smooth(200), **kw)
+
+
+def test_bad_parameters_direct():
+    X = smooth(100)
+    with pytest.raises(ValueError, match="window must be at least 3"):
+        keyposes.segmented(X, window=1)
+    with pytest.raises(ValueError, match="band must be at least 2"):
+        keyposes.banded(X, band=0)
+    with pytest.raises(ValueError, match="threshold"):
+        keyposes.segmented(X, threshold=-0.1)
+    with pytest.raises(ValueError, match="k_max must be between"):
+        keyposes.banded(X, band=10, k_max=101)
