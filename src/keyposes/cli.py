@@ -64,8 +64,25 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-class _Formatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    pass
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Examples kept as written; a default shown where it says something."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (
+            "default" in text
+            or not action.option_strings
+            or action.default in (None, False, (), [], argparse.SUPPRESS)
+        ):
+            return text
+        return text + " (default: %(default)s)"
+
+
+def _wrap(text):
+    import textwrap
+
+    width = min(shutil.get_terminal_size((80, 24)).columns, 100) - 2
+    return textwrap.fill(" ".join(text.split()), width=max(width, 40))
 
 
 def _positive_float(text):
@@ -172,14 +189,15 @@ def _add_curve_options(p, *, modes=True):
             "--mode",
             choices=("translation", "rotation", "both"),
             default="translation",
-            help="joint positions, joint rotations (rotation locators), or both",
+            help="joint positions, joint rotations (rotation locators), or both "
+            "(default: translation)",
         )
         g.add_argument(
             "--error",
             choices=("interp", "line"),
             default="interp",
             help="value function: distance to the time-matched interpolation, or to the "
-            "straight line through the two keyframes (translation only)",
+            "straight line through the two keyframes (translation only; default: interp)",
         )
     g.add_argument(
         "--frames",
@@ -200,7 +218,7 @@ def _add_curve_options(p, *, modes=True):
         choices=("auto", "exact", "segmented", "banded"),
         default="auto",
         help="exact: the whole error table (time cubic in the frames); segmented, banded: "
-        "the long-take methods (linear); auto: exact up to 5000 analysed frames",
+        "the long-take methods (linear); auto (default): exact up to 5000 analysed frames",
     )
     g.add_argument(
         "--window",
@@ -212,7 +230,7 @@ def _add_curve_options(p, *, modes=True):
         "--band",
         type=_min2_int,
         metavar="L",
-        help="banded method: longest keyframe interval in analysed frames (default 600)",
+        help="banded method: longest keyframe interval in analysed frames (library default 600)",
     )
     g.add_argument(
         "--fixed",
@@ -259,7 +277,9 @@ def _add_output_options(p, *, plot_default=None, figures=True):
             nargs="+",
             choices=("diagram", "errors", "poses", "trail"),
             default=["diagram", "errors", "poses", "trail"],
-            help="which pictures to draw",
+            metavar="NAME",
+            help="which pictures to draw: diagram, errors (the C_k curve), poses (stick "
+            "figures), trail (default: all four)",
         )
         g.add_argument(
             "--separate",
@@ -311,11 +331,12 @@ def build_parser():
     """The argument parser of the ``keyposes`` command (subcommands included)."""
     parser = _Parser(
         prog=PROG,
-        description="Find the poses that matter in a motion: saliency diagrams and exact "
-        "Salient Poses keyframes from BVH files.",
+        description=_wrap("Find the poses that matter in a motion: saliency diagrams and exact "
+        "Salient Poses keyframes from BVH files."),
         epilog="examples:\n  keyposes demo\n  keyposes diagram walk.bvh --plot walk.png\n"
         "  keyposes select walk.bvh -k 8\n"
-        "  keyposes compare walk.bvh --modes translation rotation\n\n"
+        "  keyposes compare walk.bvh --modes translation rotation\n"
+        "  keyposes batch takes/ --out store\n\n"
         "'keyposes COMMAND --help' tells more.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -327,9 +348,9 @@ def build_parser():
     p = sub.add_parser(
         "diagram",
         help="saliency diagram and key poses of a motion file",
-        description="Saliency diagram of a motion: its spikes are the key poses, ranked by "
+        description=_wrap("Saliency diagram of a motion: its spikes are the key poses, ranked by "
         "height. Prints the key poses (rank, frame, time, saliency); --plot, --json and --csv "
-        "write the picture and data.",
+        "write the picture and data."),
         epilog=DIAGRAM_EPILOG,
         formatter_class=_Formatter,
     )
@@ -342,8 +363,8 @@ def build_parser():
     p = sub.add_parser(
         "select",
         help="Salient Poses keyframe sets for given numbers of keyframes",
-        description="The optimal Salient Poses keyframe set for each k given: the k frames "
-        "(both ends included) minimising the largest interpolation error C_k.",
+        description=_wrap("The optimal Salient Poses keyframe set for each k given: the k frames "
+        "(both ends included) minimising the largest interpolation error C_k."),
         epilog=SELECT_EPILOG,
         formatter_class=_Formatter,
     )
@@ -363,9 +384,9 @@ def build_parser():
     p = sub.add_parser(
         "compare",
         help="several diagrams of one take stacked on one time axis",
-        description="Diagrams of the same take under two or more settings, one above the "
+        description=_wrap("Diagrams of the same take under two or more settings, one above the "
         "other on one time axis with their spikes marked. Every combination of the lists "
-        "given is run; the other options are shared.",
+        "given is run; the other options are shared."),
         epilog=COMPARE_EPILOG,
         formatter_class=_Formatter,
     )
@@ -390,8 +411,8 @@ def build_parser():
     p = sub.add_parser(
         "demo",
         help=f"diagram of the bundled CMU clip, written to ./{DEMO_PLOT}",
-        description="Runs 'keyposes diagram' on the bundled CMU motion-capture clip (jumps) "
-        f"and writes the picture to {DEMO_PLOT} in the current folder.",
+        description=_wrap("Runs 'keyposes diagram' on the bundled CMU motion-capture clip (jumps) "
+        f"and writes the picture to {DEMO_PLOT} in the current folder."),
         epilog=DEMO_EPILOG,
         formatter_class=_Formatter,
     )
@@ -399,6 +420,15 @@ def build_parser():
     _add_diagram_options(p)
     _add_output_options(p, plot_default=DEMO_PLOT)
     p.set_defaults(run=_cmd_demo)
+
+    # keyposes batch: many takes on Dask (its parser lives with it; Dask is imported only
+    # when it runs).
+    try:
+        from keyposes.batch import add_batch_parser
+    except ImportError:  # pragma: no cover - a core without batch.py
+        pass
+    else:
+        add_batch_parser(sub)
     return parser
 
 
@@ -1182,7 +1212,8 @@ def main(argv=None):
             return int(e.code or 0)
         if args.command is None:
             raise UsageError(
-                "choose a command: diagram, select, compare or demo (see 'keyposes --help')"
+                "choose a command: diagram, select, compare, demo or batch "
+                "(see 'keyposes --help')"
             )
         console = _Console(args.quiet)
         return args.run(args, console)
