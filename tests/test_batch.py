@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib
 import json
 import os
 import signal
@@ -28,10 +29,13 @@ else:
 
 import pyarrow.dataset as pads  # noqa: E402
 
-from keyposes import batch as kb  # noqa: E402
+import keyposes  # noqa: E402
 from keyposes.analysis import analyze  # noqa: E402
 from keyposes.curve import curve_from_animation  # noqa: E402
 from keyposes.io.bvh import load_bvh  # noqa: E402
+
+# The module; ``keyposes.batch`` itself is the function.
+kb = importlib.import_module("keyposes.batch")
 
 SETTINGS = {"mode": "both", "sigma": 3.0}
 N_GOOD = 18
@@ -214,7 +218,8 @@ def test_store_is_plain_parquet(takes, reference):
 
 KILL_SCRIPT = """
 import os, signal, sys
-import keyposes.batch as kb
+import importlib
+kb = importlib.import_module("keyposes.batch")
 
 takes, store, kill_at = sys.argv[1], sys.argv[2], int(sys.argv[3])
 original = kb._write_atomic
@@ -451,7 +456,9 @@ def test_a_take_that_kills_its_worker_is_an_error_record(takes, cluster, tmp_pat
     class CrashOnName(distributed.WorkerPlugin):
         # Defined here so that cloudpickle ships it by value; also set up on restarted workers.
         def setup(self, worker):
-            import keyposes.batch as batch_module
+            import importlib
+
+            batch_module = importlib.import_module("keyposes.batch")
 
             original = batch_module._analyze_bytes
 
@@ -479,6 +486,11 @@ def test_a_take_that_kills_its_worker_is_an_error_record(takes, cluster, tmp_pat
     assert sorted(res) == sorted(str(folder / Path(p).name) for p in good_paths(takes)[:3])
     err = res.errors[str(folder / "crash.bvh")]
     assert err.error_type == "KilledWorker"
+
+
+def test_public_names():
+    assert keyposes.batch is kb.batch and keyposes.load_batch is kb.load_batch
+    assert {"batch", "load_batch"} <= set(keyposes.__all__)
 
 
 def test_import_keyposes_does_not_import_dask():

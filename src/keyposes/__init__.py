@@ -6,6 +6,7 @@ whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 
 from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
+from keyposes.batch import batch, load_batch  # imports Dask only when a batch run starts
 from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table
@@ -25,8 +26,10 @@ __all__ = [
     "Selections",
     "analyze",
     "banded",
+    "batch",
     "curve_from_animation",
     "error_table",
+    "load_batch",
     "load_bvh",
     "saliency_diagram",
     "salient_poses",
