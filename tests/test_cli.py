@@ -456,6 +456,16 @@ def test_notes_name_the_files_written(tiny, tmp_path, capsys):
     assert f"wrote {tmp_path / 'n.json'}" in err
 
 
+def test_warnings_become_one_line_notes(tiny, capsys):
+    tiny.write_text(tiny_bvh_text().replace(f"Frames: {N_TINY}", f"Frames: {N_TINY + 1}"))
+    code, _, err = run_main(["diagram", tiny, "-n", "2"], capsys)
+    assert code == 0
+    assert err.startswith("keyposes: warning: ") and err.count("\n") == 1
+    assert "41" in err
+    code, _, err = run_main(["diagram", tiny, "-n", "2", "-q"], capsys)
+    assert code == 0 and err == ""
+
+
 class _FakeTTY(io.StringIO):
     def isatty(self):
         return True

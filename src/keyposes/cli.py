@@ -758,16 +758,12 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
         if settings.method in ("segmented", "banded", "auto"):
             extra["progress"] = phase.update
         try:
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                result = analyze(
-                    curve, error=settings.error, sigma=settings.sigma, fixed=fixed,
-                    k_max=k_max, **extra
-                )
+            result = analyze(
+                curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max,
+                **extra
+            )
         except (ValueError, TypeError) as e:
             raise InputError(_one_line(e)) from e
-    for w in caught:
-        console.note(f"note: {_one_line(w.message)}")
     return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
 
 
@@ -1216,7 +1212,18 @@ def main(argv=None):
                 "(see 'keyposes --help')"
             )
         console = _Console(args.quiet)
-        return args.run(args, console)
+        # Warnings (a BVH header's frame count, a window longer than the take, ...) become
+        # one-line notes, silenced by --quiet like the others.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = args.run(args, console)
+        seen = set()
+        for w in caught:
+            text = _one_line(w.message)
+            if text not in seen:
+                seen.add(text)
+                console.note(f"warning: {text}")
+        return code
     except UsageError as e:
         if debug:
             raise
