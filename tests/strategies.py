@@ -97,9 +97,10 @@ def curves(draw, max_n=40, max_spheres=2, positions=True, near_duplicates=True):
 
 @st.composite
 def tables(draw, min_n=2, max_n=40, integer=None):
-    """Synthetic error tables: non-negative, strictly upper triangular above the first
-    superdiagonal (E[i][i+1] = 0). Integer-valued ones have many exact ties. They need not
-    satisfy the inclusion bound, so a DP that prunes must notice and stay exact."""
+    """Synthetic error tables: non-negative, zero on and below the diagonal, and mostly zero on
+    the first superdiagonal too (E[i][i+1] = 0, as error tables are). Integer-valued ones have
+    many exact ties. They need not satisfy the inclusion bound, so a DP that prunes must notice
+    and stay exact."""
     n = draw(st.integers(min_n, max_n))
     if integer is None:
         integer = draw(st.booleans())
@@ -108,7 +109,9 @@ def tables(draw, min_n=2, max_n=40, integer=None):
         E = draw(arrays(np.int64, (n, n), elements=st.integers(0, hi))).astype(np.float64)
     else:
         E = draw(arrays(np.float64, (n, n), elements=st.floats(0.0, 100.0)))
-    return np.triu(E, 2)
+    # the DP is defined on any table; E[i][i+1] is 0 for error tables, but a user's own
+    # table may put a cost on adjacent frames
+    return np.triu(E, 1 if draw(st.booleans()) and n < 12 else 2)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from scipy.signal import peak_prominences
 
 import keyposes
 import naive
@@ -160,3 +161,24 @@ def test_analyze_line_error_and_fixed(rng):
     np.testing.assert_array_equal(res.selections.errors, sel.errors)
     for k in sel.ks:
         assert 10 in res.keyframes(int(k)).tolist()
+
+
+@given(curves(max_n=40, max_spheres=1), st.sampled_from([0.0, 1.0, 3.0]))
+def test_keyposes_by_prominence(curve, sigma):
+    E = _table(curve)
+    diag = keyposes.saliency_diagram(keyposes.salient_poses(E), sigma=sigma)
+    v = np.asarray(diag.values)
+    kp = np.asarray(diag.keyposes(by="prominence"))
+    by_height = np.asarray(diag.keyposes())
+    assert sorted(kp.tolist()) == sorted(by_height.tolist()), "same spikes, other order"
+    if len(kp):
+        prom = peak_prominences(v, kp)[0]
+        assert np.all(np.diff(prom) <= 1e-15 * max(1.0, float(prom.max())))
+
+
+def test_keyposes_n_larger_than_spikes_and_zero():
+    t = np.linspace(0, 4 * np.pi, 100)
+    diag = keyposes.analyze(np.column_stack([t, np.sin(t)])).diagram
+    every = diag.keyposes()
+    assert diag.keyposes(1000).tolist() == every.tolist()
+    assert len(diag.keyposes(0)) == 0

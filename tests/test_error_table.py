@@ -321,3 +321,26 @@ def test_time_reversal_transposes_table(curve):
     E, F = _table(curve), _table(rev)
     # F[i, j] = E[N-1-j, N-1-i]
     assert_table_close(F, E[::-1, ::-1].T, 4 * interp_atol(curve))
+
+
+@pytest.mark.parametrize("gap", [1e-2, 1e-3, 1e-4, 1e-8, 1e-10, 0.0])
+def test_sphere_nearly_antipodal_endpoints(gap):
+    # endpoints pi - gap apart: a well-defined (if sensitive) slerp for gap >= 1e-4, numerically
+    # antipodal (error pi * r on every in-between frame) for gap <= 1e-8
+    r = 1.5
+    a = math.pi - gap
+    U = r * np.array(
+        [
+            [1.0, 0.0, 0.0],
+            [math.cos(a / 3), math.sin(a / 3), 0.0],
+            [0.0, 0.0, 1.0],
+            [math.cos(a), math.sin(a), 0.0],
+        ]
+    )
+    E = keyposes.error_table(None, [U])
+    ref = naive.error_table(None, [U])
+    assert_table_close(E, ref, 1e-9 * r)
+    if gap <= 1e-8:
+        assert E[0, 3] == pytest.approx(math.pi * r, rel=1e-12)
+    else:
+        assert E[0, 3] == pytest.approx(r * math.pi / 2, rel=1e-6)  # frame 2 is off the arc

@@ -315,3 +315,66 @@ def test_fixed_as_numpy_array(rng):
     b = keyposes.salient_poses(E, fixed=[4, 9])
     np.testing.assert_array_equal(a.errors, b.errors)
     assert set(np.asarray(a.fixed).tolist()) >= {4, 9}
+
+
+# ----------------------------------------------------------------------------------------------
+# tie rule where pruning is valid: tables that obey the inclusion bound, with many exact ties
+# ----------------------------------------------------------------------------------------------
+
+
+@st.composite
+def bounded_tables(draw):
+    """E[i][j] = c(j - i) * max(v[i+1:j]) with integer v >= 0 and c = factor for short
+    intervals, 1 otherwise. With factor <= 2, E[a][b] <= 2 E[i][j] for i <= a < b <= j (equality
+    reachable at 2) and ties everywhere: a pruned DP may use the bound and must still follow the
+    tie rule. Factors just above 2 break the bound by a hair, larger ones grossly."""
+    n = draw(st.integers(2, 40))
+    v = np.array(draw(st.lists(st.integers(0, 3), min_size=n, max_size=n)), dtype=np.float64)
+    short = draw(st.integers(2, 5))
+    factor = draw(st.sampled_from([1.0, 2.0, 2.0, 2.0 * (1 + 2.0**-45), 2.5, 4.0]))
+    E = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 2, n):
+            E[i, j] = v[i + 1 : j].max() * (factor if j - i <= short else 1.0)
+    return E
+
+
+@given(bounded_tables())
+def test_tie_rule_kept_under_pruning(E):
+    assert_matches_naive_dp(E, keyposes.salient_poses(E))
+    assert_matches_naive_dp(E, keyposes.salient_poses(E, prune=False))
+
+
+def test_larger_smooth_curve_matches_naive_dp_for_small_k(rng):
+    # N = 300: pruning cuts most of the scan here; compare every k <= 25 with the naive DP
+    n = 300
+    t = np.linspace(0, 5 * np.pi, n)[:, None]
+    X = np.hstack([np.sin(t), np.cos(1.3 * t), 0.2 * t]) + 1e-3 * rng.normal(size=(n, 3))
+    E = keyposes.error_table(X)
+    C, sets = naive.salient_poses_dp(E, 25)
+    for sel in (keyposes.salient_poses(E, k_max=25), keyposes.salient_poses(E)):
+        np.testing.assert_array_equal(sel.errors[2:26], C[2:])
+        for k in range(2, 26):
+            assert_valid_set(sel.keyframes(k), k, n)
+            assert sel.keyframes(k).tolist() == sets[k]
+
+
+def test_larger_integer_curve_with_ties_matches_naive_dp(rng):
+    # long constant runs and integer steps: many exactly-zero and tied errors at N = 200
+    steps = rng.integers(-1, 2, size=(40, 2))
+    X = np.repeat(np.cumsum(steps, axis=0), 5, axis=0)
+    E = keyposes.error_table(X)
+    C, sets = naive.salient_poses_dp(E, 30)
+    sel = keyposes.salient_poses(E)
+    np.testing.assert_array_equal(sel.errors[2:31], C[2:])
+    for k in range(2, 31):
+        assert sel.keyframes(k).tolist() == sets[k]
+
+
+def test_only_the_strict_upper_triangle_is_read(rng):
+    E = np.triu(rng.random((12, 12)), 2)
+    G = E + np.tril(rng.random((12, 12)) * 100.0)  # garbage on and below the diagonal
+    a, b = keyposes.salient_poses(E), keyposes.salient_poses(G)
+    np.testing.assert_array_equal(a.errors, b.errors)
+    for k in a.ks:
+        np.testing.assert_array_equal(a.keyframes(k), b.keyframes(k))

@@ -383,3 +383,13 @@ def test_analyze_validates():
     X[0, 0] = np.nan
     with pytest.raises(ValueError, match="positions"):
         keyposes.analyze(X)
+
+
+def test_keyposes_arguments(sel):
+    diag = keyposes.saliency_diagram(sel)
+    with pytest.raises(ValueError, match=r"\bn\b"):
+        diag.keyposes(-1)
+    with pytest.raises((TypeError, ValueError), match=r"\bn\b"):
+        diag.keyposes(2.5)
+    with pytest.raises(ValueError, match="by"):
+        diag.keyposes(by="width")
