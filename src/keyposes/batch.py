@@ -27,6 +27,7 @@ import json
 import logging
 import os
 import sys
+import textwrap
 import time
 import uuid
 import warnings
@@ -1133,13 +1134,14 @@ def add_batch_parser(subparsers):
     p = subparsers.add_parser(
         "batch",
         help="analyse many BVH takes on Dask into one resumable result store",
-        description=(
+        description=textwrap.fill(
             "Analyse BVH takes (files, folders, glob patterns) on a Dask cluster and store "
             "each take's key poses, C_k curve and saliency diagram in a Parquet result store. "
             "A rerun skips takes already stored with the same content and settings and retries "
             "failed ones. Prints 'N done, N failed, N skipped'; the exit status is 0 when no "
             "take failed, 1 when some did, 2 when the run could not start. "
-            'Needs: pip install "keyposes[dask]".'
+            'Needs: pip install "keyposes[dask]".',
+            width=79,
         ),
         epilog=(
             "examples:\n"
