@@ -346,3 +346,15 @@ def test_bad_parameters_direct():
         keyposes.segmented(X, threshold=-0.1)
     with pytest.raises(ValueError, match="k_max must be between"):
         keyposes.banded(X, band=10, k_max=101)
+
+
+def test_prefix_segment_equals_segment_dp():
+    X = smooth(250, seed=9)
+    E = keyposes.error_table(np.round(X))  # integer data: ties
+    win = keyposes.salient_poses(E)._segments[0]
+    for cut in (1, 2, 57, 180, 249):
+        for k_max in (2, 40, 250):
+            ref = _segment_dp(E, 0, cut, min(cut + 1, k_max), True)
+            seg = lt._prefix_segment(win, E, cut, k_max, 0)
+            np.testing.assert_array_equal(seg.errors, ref.errors)
+            np.testing.assert_array_equal(seg.offsets[2:], ref.offsets[2:])

@@ -31,6 +31,7 @@ from keyposes._kernels.band import (
     _band_lower_bound,
     _band_valid,
     _minmax_convolve_scan,
+    _path_costs,
 )
 from keyposes._kernels.table import _error_table
 from keyposes._validation import as_int, check_frames, check_k
@@ -46,7 +47,7 @@ METHODS = ("auto", "exact", "banded", "segmented")
 AUTO_EXACT_MAX = 5000
 DEFAULT_WINDOW = 600
 DEFAULT_THRESHOLD = 0.5
-DEFAULT_BAND = 600
+DEFAULT_BAND = 300
 # The banded DP keeps 2 bytes of back-pointer per frame and k: by default k <= this many.
 BANDED_K_MAX = 2000
 # Certified when the banded optimum is below the bound by this relative margin (rounding).
@@ -182,6 +183,16 @@ def _shift(seg: _Segment, start: int) -> _Segment:
     return replace(seg, start=seg.start + start, stop=seg.stop + start)
 
 
+def _prefix_segment(win: _Segment, E: np.ndarray, cut: int, k_max: int, start: int):
+    """The segment of window frames 0..cut from the window's own all-k DP (the DP runs
+    forward from frame 0, so its columns up to ``cut`` are the prefix's DP; identical to
+    ``_segment_dp(E, 0, cut, ...)``)."""
+    m_max = min(cut + 1, k_max)
+    C = _path_costs(win.offsets, E, cut, m_max)
+    off = win.offsets[: m_max + 1, : cut + 1].copy()
+    return _Segment(start, start + cut, C, off, 0)
+
+
 def _choose_cut(values: np.ndarray, threshold: float) -> int:
     """Where to cut a window, from its blurred diagram ``values`` (local frame index).
 
@@ -264,9 +275,9 @@ def _segmented(parts: _Parts, pins, window, threshold, sigma, k_max, progress):
         start = a
         while b - start + 1 > window:
             E = _window_table(parts, start, start + window)
-            diag = saliency_diagram(salient_poses(E), sigma=sigma)
-            cut = _choose_cut(diag.values, threshold)
-            segments.append(_shift(_segment_dp(E, 0, cut, min(cut + 1, k_max), True), start))
+            sel = salient_poses(E)
+            cut = _choose_cut(saliency_diagram(sel, sigma=sigma).values, threshold)
+            segments.append(_prefix_segment(sel._segments[0], E, cut, k_max, start))
             start += cut
             if progress is not None:
                 progress(start, n - 1)
@@ -397,7 +408,7 @@ def _banded(parts: _Parts, pins, band, k_max, progress):
                              strict=True):
         a, b = int(a), int(b)
         m = b - a + 1
-        off = np.ones((m_max + 1, m), dtype=np.uint16)
+        off = np.zeros((m_max + 1, m), dtype=np.uint16)
         C = np.full(m_max + 1, np.nan)
         prev = np.full(m, np.inf)
         prev[0] = 0.0

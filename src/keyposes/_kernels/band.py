@@ -191,8 +191,8 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, prev, cur, C, off):
     m0 = 2) and the last level computed on exit; ``cur`` is scratch. Fills ``C[m]`` and
     ``off[m, :]``. Tie rule and pruning as ``dp._minimax_dp`` (smallest predecessor wins;
     stop once half the largest E[i', j] seen exceeds the best, where ``valid[j]``); columns
-    not reachable with m keyframes stay inf. No fastmath: inf sentinels. Returns the inner
-    iterations.
+    not reachable with m keyframes stay inf (their ``off`` untouched). No fastmath: inf
+    sentinels. Returns the inner iterations.
     """
     iters = 0
     for m in range(m0, m1):
@@ -201,7 +201,6 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, prev, cur, C, off):
         for j in range(m - 1, n):
             if j > j_reach:
                 cur[j] = np.inf
-                off[m, j] = 1
                 continue
             col = a + j
             check = prune and valid[col]
@@ -298,3 +297,20 @@ def _minmax_convolve_scan(F, C, n_max):
             choice[n] = arg
         last = arg
     return H, choice
+
+
+@njit(cache=True)
+def _path_costs(off, E, last, m_max):
+    """C[m] = the largest E over the optimal m-set ending at ``last`` (back-pointers ``off``
+    of an all-k DP from frame 0), m = 2..m_max: a prefix's C curve without rerunning the DP.
+    Max is exact, so C[m] is bitwise the DP's own value."""
+    C = np.full(m_max + 1, np.nan)
+    for m in range(2, m_max + 1):
+        j = last
+        c = 0.0
+        for level in range(m, 1, -1):
+            i = j - np.int64(off[level, j])
+            c = max(c, E[i, j])
+            j = i
+        C[m] = c
+    return C
