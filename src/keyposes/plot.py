@@ -748,9 +748,15 @@ def plot_selections(result, ks, *, frame_time=None, first_frame=0, title=None, f
                      markeredgewidth=1.6)
         ax_sets.plot([x_all[0], x_all[-1]], [row, row], color="0.85", linewidth=0.8, zorder=0)
         if idx.size <= 12:
+            # Close neighbours alternate above and below their ticks, so labels stay apart.
+            close = 0.035 * (x_all[-1] - x_all[0])
+            above, last_x = True, -np.inf
             for i in idx:
-                ax_sets.annotate(str(frames[i]), (x_all[i], row), xytext=(0, 9),
-                                 textcoords="offset points", ha="center", va="bottom",
+                above = not above if x_all[i] - last_x < close else True
+                last_x = x_all[i]
+                ax_sets.annotate(str(frames[i]), (x_all[i], row),
+                                 xytext=(0, 9 if above else -9), textcoords="offset points",
+                                 ha="center", va="bottom" if above else "top",
                                  fontsize="x-small", color="0.3")
     ax_sets.set_yticks(range(len(ks)), [f"k={k}" for k in ks])
     ax_sets.set_ylim(len(ks) - 0.5, -0.7)
