@@ -7,6 +7,7 @@ BVH files written into a temporary folder.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import importlib
 import json
@@ -15,6 +16,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -147,7 +149,8 @@ def assert_same_store(results, reference):
     assert sorted(results) == sorted(reference)
     for path in reference:
         assert_same_take(results[path], reference[path])
-    assert set(results.errors) == set(reference.errors)
+    errors = {path: f"{e.error_type}: {e.message}" for path, e in results.errors.items()}
+    assert set(errors) == set(reference.errors), errors
 
 
 # ---------------------------------------------------------------------------------------------
@@ -270,8 +273,9 @@ def test_resume_after_kill(takes, cluster, reference, tmp_path):
     summary = kb.batch(takes, store, scheduler=cluster, quiet=True, **SETTINGS)
     assert (summary.done, summary.failed, summary.skipped) == (N_GOOD - 5, 2, 5)
     after = take_files(store)
-    assert len(after) == N_GOOD  # every take stored exactly once
-    assert {name: after[name] for name in before} == before  # the finished ones untouched
+    assert len(after) == N_GOOD, "every take stored exactly once"
+    touched = sorted(name for name in before if after.get(name) != before[name])
+    assert not touched, "the takes the killed run finished were rewritten"
     assert not list((store / "takes").glob(".*"))  # the dead run's temporary file is gone
     results = kb.load_batch(store)
     assert_same_store(results, reference)
@@ -281,7 +285,47 @@ def test_resume_after_kill(takes, cluster, reference, tmp_path):
     # Nothing changed: everything is skipped, the failures are retried (and fail again).
     summary = kb.batch(takes, store, scheduler="sequential", quiet=True, **SETTINGS)
     assert str(summary) == f"0 done, 2 failed, {N_GOOD} skipped"
-    assert take_files(store) == after
+    assert take_files(store) == after, "a skipped take was rewritten"
+
+
+def test_kill_a_cluster_run_then_resume(cluster, tmp_path):
+    """SIGKILL ``keyposes batch`` (client, scheduler and workers) while it runs, then rerun."""
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    n_takes = 16
+    for i in range(n_takes):
+        (folder / f"long{i:02d}.bvh").write_text(bvh_text(250 + 10 * i, seed=100 + i))
+    store = tmp_path / "store"
+    cmd = [sys.executable, "-m", "keyposes", "batch", str(folder), "--out", str(store),
+           "--workers", "2", "--mode", "translation", "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and time.monotonic() < deadline:
+            if len(list((store / "takes").glob("take-*.parquet"))) >= 3:
+                break
+            time.sleep(0.01)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=60)
+    stored = take_files(store)
+    print(f"killed with {len(stored)} of {n_takes} takes stored")
+    assert len(stored) >= 3, err.decode()
+    partial = kb.load_batch(store)  # every record that shows is complete
+    assert len(partial) == len(stored)
+
+    run = kb.batch(folder, store, scheduler=cluster, quiet=True, mode="translation")
+    assert (run.done, run.failed, run.skipped) == (n_takes - len(stored), 0, len(stored))
+    after = take_files(store)
+    assert len(after) == n_takes
+    assert all(after[name] == mtime for name, mtime in stored.items())
+    results = kb.load_batch(store)
+    for path in sorted(results)[:: n_takes // 2]:
+        res = analyze(curve_from_animation(load_bvh(path), mode="translation"))
+        np.testing.assert_array_equal(results[path].keyposes(), res.keyposes())
+        np.testing.assert_allclose(results[path].diagram.values, res.diagram.values)
 
 
 def test_changed_content_or_settings_are_redone(takes, tmp_path):
