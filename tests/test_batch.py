@@ -187,6 +187,7 @@ def test_store_loads_back_into_the_analysis(takes, reference):
         np.testing.assert_allclose(got.keypose_times, res.keyposes() * anim.frame_time)
         idx = np.searchsorted(res.frames, res.keyposes())
         np.testing.assert_allclose(got.keypose_saliency, res.diagram.values[idx])
+        assert got.method == res.method == "exact"
         assert got.settings["analysis"]["sigma"] == SETTINGS["sigma"]
         assert got.settings["curve"]["mode"] == SETTINGS["mode"]
 
@@ -209,7 +210,7 @@ def test_store_is_plain_parquet(takes, reference):
     assert table.schema.names == [
         "path", "sha256", "settings", "n_frames", "fps", "frame_time", "keypose_frame",
         "keypose_time", "keypose_saliency", "ck", "frame", "raw", "saliency", "sigma", "ks",
-        "warnings", "keyposes_version", "written_at", "seconds",
+        "method", "warnings", "keyposes_version", "written_at", "seconds",
     ]
     assert sorted(table.column("path").to_pylist()) == good_paths(takes)
     settings = json.loads(table.column("settings")[0].as_py())
@@ -457,6 +458,10 @@ def test_bad_arguments(takes, tmp_path):
     store = tmp_path / "store"
     with pytest.raises(TypeError, match="sigmaa"):
         kb.batch(takes, store, scheduler="sequential", sigmaa=2.0)
+    with pytest.raises(TypeError, match="progress"):
+        kb.batch(takes, store, scheduler="sequential", progress=print)
+    with pytest.raises(TypeError, match="joints"):
+        kb.batch(takes, store, scheduler="sequential", joints=object())
     with pytest.raises(ValueError, match="workers"):
         kb.batch(takes, store, workers=0)
     with pytest.raises(TypeError, match="workers"):
@@ -553,3 +558,21 @@ def test_warnings_are_kept_with_the_take(tmp_path):
     assert take.n_frames == 70
     assert len(take.warnings) == 1 and take.warnings[0].startswith("BVHWarning: ")
     assert "75 frames" in take.warnings[0]
+
+
+def test_long_take_methods_pass_through(takes, tmp_path):
+    path = max(good_paths(takes), key=lambda p: load_bvh(p).n_frames)
+    store = tmp_path / "store"
+    args = batch_parser().parse_args(
+        ["batch", path, "--out", str(store), "--scheduler", "sequential", "-q",
+         "--method", "segmented", "--window", "40"]
+    )
+    assert kb.run_batch_cli(args) == 0
+    got = kb.load_batch(store)[path]
+    assert got.method == "segmented"
+    assert got.settings["analysis"]["method"] == "segmented"
+    assert got.settings["analysis"]["window"] == 40
+    res = analyze(curve_from_animation(load_bvh(path), mode="translation"), method="segmented",
+                  window=40)
+    np.testing.assert_array_equal(got.keyposes(), res.keyposes())
+    np.testing.assert_allclose(got.errors, res.selections.errors, equal_nan=True)

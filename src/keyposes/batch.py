@@ -62,10 +62,12 @@ _SCATTER_BYTES = 1 << 20  # send bigger files to the cluster with scatter, not i
 _SEQUENTIAL = "sequential"
 
 # Parameters of curve_from_animation / analyze that a batch run cannot take as settings: the
-# input itself, which the batch supplies per take.
+# input itself, which the batch supplies per take, and analyze's progress hook (a batch run
+# has its own progress bar over takes).
 _INPUT_PARAMS = frozenset(
     {"anim", "animation", "positions", "positions_or_curve", "curve", "spheres"}
 )
+_NOT_SETTINGS = frozenset({"progress"})
 
 
 # ---------------------------------------------------------------------------------------------
@@ -97,7 +99,7 @@ def _keyword_params(func) -> dict[str, Any]:
     """Name -> default of the settings ``func`` accepts (everything but its input)."""
     out = {}
     for i, (name, p) in enumerate(inspect.signature(func).parameters.items()):
-        if i == 0 or name in _INPUT_PARAMS:
+        if i == 0 or name in _INPUT_PARAMS or name in _NOT_SETTINGS:
             continue
         if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD, p.POSITIONAL_ONLY):
             continue
@@ -141,6 +143,12 @@ def _settings(user: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
 
     curve = _keyword_params(curve_from_animation)
     analysis = {k: v for k, v in _keyword_params(analyze).items() if k not in curve}
+    refused = sorted(set(user) & _NOT_SETTINGS)
+    if refused:
+        raise TypeError(
+            f"batch() does not take {', '.join(refused)}: a batch run shows its own progress "
+            f"over takes (quiet=False)"
+        )
     unknown = sorted(set(user) - set(curve) - set(analysis))
     if unknown:
         known = ", ".join(sorted(set(curve) | set(analysis)))
@@ -284,12 +292,15 @@ def _analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any]) -> dict[
         "ks": np.asarray(res.diagram.ks, dtype=np.int64),
         "ck": np.asarray(res.selections.errors, dtype=np.float64),
         "keyposes": np.asarray(res.keyposes(), dtype=np.int64),
+        "method": str(getattr(res, "method", "exact")),
     }
 
 
 def _analyze_take(name: str, data: bytes, settings_json: str, host_threads=None) -> dict:
     """The task run on a worker (or in-process): never raises for a bad take."""
     start = time.perf_counter()
+    # catch_warnings is process-wide: with several threads per worker a warning may be kept
+    # with a neighbouring take (one thread per worker, the default, has no such mix-up).
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -347,6 +358,7 @@ def _take_schema(pa):
             ("saliency", lst(f64)),
             ("sigma", f64),
             ("ks", lst(i64)),
+            ("method", pa.string()),
             ("warnings", lst(pa.string())),
             ("keyposes_version", pa.string()),
             ("written_at", pa.timestamp("us", tz="UTC")),
@@ -498,6 +510,7 @@ class _Store:
             "saliency": _list_array(pa, values, pa.float64()),
             "sigma": pa.array([out["sigma"]], pa.float64()),
             "ks": _list_array(pa, out["ks"], pa.int64()),
+            "method": pa.array([out.get("method", "exact")], pa.string()),
             "warnings": pa.array([list(out.get("warnings", []))], pa.list_(pa.string())),
             "keyposes_version": pa.array([__version__]),
             "written_at": pa.array([_now()], pa.timestamp("us", tz="UTC")),
@@ -939,6 +952,9 @@ class TakeResult:
     diagram : SaliencyDiagram
         The per-frame raw and blurred diagram (``Analysis.diagram``); its ``keyposes()``
         are indices into ``frames``.
+    method : str
+        The method that ran (``Analysis.method``): ``"exact"``, ``"banded"`` or
+        ``"segmented"``; the long-take methods' C_k may be approximate.
     warnings : tuple of str
         Warnings the analysis gave (e.g. a ``BVHWarning`` about the header's frame count).
     keyposes_version, written_at, seconds
@@ -957,6 +973,7 @@ class TakeResult:
     errors: np.ndarray
     frames: np.ndarray
     diagram: Any
+    method: str = "exact"
     warnings: tuple[str, ...] = ()
     keyposes_version: str = ""
     written_at: _dt.datetime | None = None
@@ -1073,7 +1090,8 @@ def load_batch(store) -> BatchResults:
         )
     }
     cols = {name: t.column(name).to_pylist() for name in (
-        "path", "sha256", "settings", "n_frames", "fps", "frame_time", "sigma", "warnings",
+        "path", "sha256", "settings", "n_frames", "fps", "frame_time", "sigma", "method",
+        "warnings",
         "keyposes_version", "written_at", "seconds",
     )}
     takes: dict[str, TakeResult] = {}
@@ -1094,6 +1112,7 @@ def load_batch(store) -> BatchResults:
             errors=lists["ck"][i],
             frames=lists["frame"][i],
             diagram=diagram,
+            method=cols["method"][i],
             warnings=tuple(cols["warnings"][i] or ()),
             keyposes_version=cols["keyposes_version"][i],
             written_at=cols["written_at"][i],
@@ -1185,11 +1204,19 @@ def add_batch_parser(subparsers):
     g.add_argument("--step", type=int, metavar="N", help="analyse every N-th frame (default: 1)")
     g.add_argument("--k-max", type=int, dest="k_max", metavar="K", help="largest k computed")
     g.add_argument("--sigma", type=float, help="Gaussian blur of the diagram (default: 2)")
+    g.add_argument(
+        "--method",
+        choices=("auto", "exact", "segmented", "banded"),
+        help="exact, or the long-take methods segmented and banded; auto (default): exact up "
+        "to 5000 analysed frames",
+    )
+    g.add_argument("--window", type=int, metavar="N", help="segmented method: window length")
+    g.add_argument("--band", type=int, metavar="N", help="banded method: longest interval")
     p.set_defaults(run=_run_from_cli, func=run_batch_cli)
     return p
 
 
-_CLI_SETTINGS = ("joints", "mode", "error", "step", "k_max", "sigma")
+_CLI_SETTINGS = ("joints", "mode", "error", "step", "k_max", "sigma", "method", "window", "band")
 
 
 def _run_from_cli(args, console=None) -> int:
