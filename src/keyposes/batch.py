@@ -7,6 +7,11 @@ into library objects. The schema and layout are documented in ``docs/batch.md``.
 Dask and pyarrow are optional (``pip install "keyposes[dask]"``) and imported only inside the
 functions that need them, so ``import keyposes`` never imports them.
 
+``keyposes.batch`` is the function (re-exported by the package), which hides this module from
+attribute access: ``import keyposes.batch as m`` gives the function too. Reach the module with
+``importlib.import_module("keyposes.batch")`` or ``sys.modules["keyposes.batch"]``;
+``from keyposes.batch import load_batch`` works as usual.
+
 Design, in one paragraph: the client expands the paths, hashes each file (sha256 of its bytes)
 and skips takes whose stored record has the same hash and settings. For the others it reads the
 bytes and sends them to a worker (so a remote cluster needs the keyposes package, not the
