@@ -472,6 +472,13 @@ class _FakeTTY(io.StringIO):
 
 
 def test_progress_only_on_a_terminal(tiny, monkeypatch, capsys):
+    import keyposes.cli
+
+    fake = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", fake)
+    assert main(["diagram", str(tiny)]) == 0
+    assert "analysing" not in fake.getvalue()  # too quick to need a progress line
+    monkeypatch.setattr(keyposes.cli, "PROGRESS_MIN_SECONDS", 0.0)
     fake = _FakeTTY()
     monkeypatch.setattr(sys, "stderr", fake)
     assert main(["diagram", str(tiny)]) == 0

@@ -43,6 +43,9 @@ DEMO_PLOT = "keyposes-demo.png"
 # 344 frames with 62 locators: ~3.5 s).
 AUTO_BUDGET = 1.0e9
 SPHERE_COST = 8.0
+SECONDS_PER_UNIT = 1.5e-9
+# Progress is drawn for steps expected to take at least this long (or that report progress).
+PROGRESS_MIN_SECONDS = 1.0
 
 
 class UsageError(Exception):
@@ -448,8 +451,9 @@ class _Console:
         if not self.quiet:
             print(f"{PROG}: {message}", file=sys.stderr, flush=True)
 
-    def phase(self, label):
-        return _Phase(self, label)
+    def phase(self, label, expected=None):
+        """A progress line for one step; ``expected`` is its estimated time in seconds."""
+        return _Phase(self, label, expected)
 
 
 class _Phase:
@@ -462,13 +466,16 @@ class _Phase:
 
     WIDTH = 24
 
-    def __init__(self, console, label):
+    def __init__(self, console, label, expected=None):
         self.console = console
         self.label = label
         self.last = 0.0
+        # Quick steps draw nothing: shown from the start when expected to take a while, or
+        # as soon as progress reports come in.
+        self.shown = expected is None or expected >= PROGRESS_MIN_SECONDS
 
     def _draw(self, fraction, end=""):
-        if not self.console.tty:
+        if not (self.console.tty and self.shown):
             return
         filled = int(round(self.WIDTH * min(max(fraction, 0.0), 1.0)))
         bar = "#" * filled + "-" * (self.WIDTH - filled)
@@ -486,6 +493,8 @@ class _Phase:
     def update(self, done, total):
         """Progress hook ``(done, total)`` for the library's long-take methods."""
         now = time.perf_counter()
+        if not self.shown and now - self.start >= PROGRESS_MIN_SECONDS:
+            self.shown = True
         if now - self.last >= 0.1 and total:
             self.last = now
             self._draw(done / total)
@@ -493,7 +502,7 @@ class _Phase:
     def __exit__(self, exc_type, exc, tb):
         if exc_type is None:
             self._draw(1.0, "\n")
-        elif self.console.tty:
+        elif self.console.tty and self.shown:
             sys.stderr.write("\n")
         return False
 
@@ -636,29 +645,32 @@ def _ordinal(n):
     return f"{n}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th') }"
 
 
-def _auto_step(n, n_parts, settings):
-    """Smallest step whose estimated table work stays under AUTO_BUDGET."""
+def _work(m, n_parts, settings):
+    """Estimated work of analysing m frames, in units of AUTO_BUDGET (see there)."""
     try:
         from keyposes.longtake import AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW
     except ImportError:  # pragma: no cover - older core without long takes
         AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW = 5000, 600, 600
     n_pos, n_sph = n_parts
     per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
+    method = settings.method
+    if method == "auto":
+        method = "exact" if m <= AUTO_EXACT_MAX else "segmented"
+    if method == "segmented":
+        w = min(settings.window or DEFAULT_WINDOW, m)
+        triples = m * w * w / 3.0  # windows advance by about half their length
+    elif method == "banded":
+        band = min(settings.band or DEFAULT_BAND, m)
+        triples = m * band * band / 2.0
+    else:
+        triples = m**3 / 6.0
+    return triples * per_triple
 
-    def work(m):
-        method = settings.method
-        if method == "auto":
-            method = "exact" if m <= AUTO_EXACT_MAX else "segmented"
-        if method == "segmented":
-            w = min(settings.window or DEFAULT_WINDOW, m)
-            return m * w * w / 3.0  # windows advance by about half their length
-        if method == "banded":
-            band = min(settings.band or DEFAULT_BAND, m)
-            return m * band * band / 2.0
-        return m**3 / 6.0
 
+def _auto_step(n, n_parts, settings):
+    """Smallest step whose estimated work stays under AUTO_BUDGET."""
     step = 1
-    while work(n / step) * per_triple > AUTO_BUDGET and n / step > 3:
+    while _work(n / step, n_parts, settings) > AUTO_BUDGET and n / step > 3:
         step += 1
     return step
 
@@ -747,7 +759,8 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
     fixed = tuple(int(i) for i in np.searchsorted(curve.frames, settings.fixed))
     t0 = time.perf_counter()
     label = f"analysing {n} frames"
-    with console.phase(label) as phase:
+    expected = _work(n, _n_parts(curve), settings) * SECONDS_PER_UNIT
+    with console.phase(label, expected) as phase:
         extra = {}
         if settings.method != "auto":
             extra["method"] = settings.method
@@ -947,7 +960,7 @@ def _diagram(args, anim, source, console):
     if args.plot:
         from keyposes import plot
 
-        with console.phase("pictures"):
+        with console.phase("drawing the pictures", expected=1.5):
             kw = {
                 "animation": run.anim,
                 "frame_time": run.frame_time,
@@ -1047,7 +1060,7 @@ def _cmd_select(args, console):
     if args.plot:
         from keyposes import plot
 
-        with console.phase("pictures"):
+        with console.phase("drawing the pictures", expected=1.5):
             fig = plot.plot_selections(
                 run.result,
                 ks,
@@ -1150,7 +1163,7 @@ def _cmd_compare(args, console):
     if args.plot:
         from keyposes import plot
 
-        with console.phase("pictures"):
+        with console.phase("drawing the pictures", expected=1.5):
             fig = plot.plot_compare(
                 [r.result for r in runs],
                 labels=[r.settings.label() for r in runs],
