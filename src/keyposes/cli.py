@@ -816,7 +816,12 @@ def _check_outputs(args, inputs):
             if other == resolved:
                 raise UsageError(f"--{opt} and --{other_opt} name the same file {path}")
         outs.append((opt, resolved))
-    if getattr(args, "plot", None) is not None:
+    if getattr(args, "plot", None) is None:
+        for opt, given in (("--separate", getattr(args, "separate", False)),
+                           ("--trail-joint", getattr(args, "trail_joint", None))):
+            if given:
+                raise UsageError(f"{opt} is about the picture; give --plot PATH too")
+    else:
         _require_matplotlib()
 
 
