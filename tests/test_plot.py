@@ -144,6 +144,14 @@ def test_summary_layout_has_no_overlapping_panels(result, anim, tmp_path):
             assert overlap_w <= 1 or overlap_h <= 1
 
 
+def test_summary_of_a_diagram_without_spikes_says_so(anim):
+    flat = keyposes.analyze(anim.positions.reshape(N, -1), sigma=30)
+    assert flat.keyposes(5).size == 0
+    fig = plot.plot_summary(flat, anim)
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert any("no key poses" in t for t in texts)
+
+
 def test_summary_without_animation_keeps_the_number_panels(result):
     fig = plot.plot_summary(result, frame_time=FRAME_TIME)
     titles = [ax.get_title() for ax in fig.axes if ax.get_title()]

@@ -369,6 +369,9 @@ def plot_poses(
     parents = np.asarray(animation.parents)
     if pos.shape[0] == 0:
         ax.set_axis_off()
+        ax.text(0.5, 0.5, "no key poses to draw: the diagram has no spikes besides its ends "
+                "(a smaller sigma finds some)", transform=ax.transAxes, ha="center",
+                va="center", color="0.4")
         return ax
     up, h = _view_axes(pos)
     hh = pos @ h
