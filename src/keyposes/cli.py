@@ -1252,6 +1252,12 @@ def main(argv=None):
             raise
         _fail(f"error: {e}", console)
         return 1
+    except MemoryError:
+        if debug:
+            raise
+        _fail("error: out of memory: the exact method holds an N x N table; analyse fewer "
+              "frames (--step, --frames) or use --method segmented", console)
+        return 1
     except KeyboardInterrupt:
         _fail("interrupted", console)
         return 130
