@@ -86,7 +86,7 @@ def test_band_table_equals_full_table(kind, rng):
 def test_banded_certified_equal_exact(take):
     X, E, ex = take
     n = X.shape[0]
-    sel = keyposes.banded(X, band=150, k_max=n)
+    sel = keyposes.banded(X, band=150, k_max=n, uncertified=True)
     assert sel.method == "banded" and np.isfinite(sel.bound)
     cert = np.flatnonzero(sel.certified)
     assert cert.size > 0.9 * n, "the certificate should cover most k on a smooth curve"
@@ -155,13 +155,24 @@ def test_banded_certifies_nothing_without_the_bound(kind):
 def test_banded_k_range():
     n = 500
     X = smooth(n)
-    sel = keyposes.banded(X, band=50, k_max=100)
     k_min = -(-(n - 1) // 50) + 1
-    assert sel.ks[0] == k_min and sel.ks[-1] == 100
+    full = keyposes.banded(X, band=50, k_max=100, uncertified=True)
+    assert full.ks[0] == k_min and full.ks[-1] == 100
+    assert np.isfinite(full.errors[k_min:]).all()
+    sel = keyposes.banded(X, band=50, k_max=100)  # only what the certificate proves
+    assert sel.ks[0] > k_min and sel.certified[sel.ks].all()
+    np.testing.assert_array_equal(sel.certified, full.certified)
+    for k in sel.ks:
+        assert sel.error(k) == full.error(k)
+        np.testing.assert_array_equal(sel.keyframes(k), full.keyframes(k))
+    for k in range(k_min, sel.ks[0]):
+        assert full.status(k) == "approximate"
     with pytest.raises(ValueError, match="k must be between"):
-        sel.keyframes(k_min - 1)
+        sel.keyframes(k_min)
     with pytest.raises(ValueError, match="too small"):
         keyposes.banded(X, band=50, k_max=k_min - 1)
+    with pytest.raises(ValueError, match="could be certified"):
+        keyposes.banded(X, band=50, k_max=k_min + 1)
 
 
 # ----------------------------------------------------------------------------- segmented

@@ -48,7 +48,8 @@ AUTO_EXACT_MAX = 5000
 DEFAULT_WINDOW = 600
 DEFAULT_THRESHOLD = 0.5
 DEFAULT_BAND = 300
-# The banded DP keeps 2 bytes of back-pointer per frame and k: by default k <= this many.
+# The banded DP keeps 2 bytes of back-pointer per frame and k: by default k <= this many
+# (or 6 times the fewest keyframes the band can reach).
 BANDED_K_MAX = 2000
 # Certified when the banded optimum is below the bound by this relative margin (rounding).
 CERT_RTOL = 1e-6
@@ -120,6 +121,13 @@ class LongTakeSelections(Selections):
         errors = np.full(self.k_max + 1, np.nan)
         errors[1:] = F
         return errors, choices
+
+    def _check_k(self, k) -> int:
+        k = super()._check_k(k)
+        if not np.isfinite(self.errors[k]):
+            raise ValueError(f"k={k} has no result: the banded DP keeps only certified "
+                             "values; pass uncertified=True for the band's optimum")
+        return k
 
     def status(self, k: int) -> str:
         """``"exact"``, ``"certified"`` or ``"approximate"`` for the result with k keyframes.
@@ -390,7 +398,7 @@ def _bound_applies(parts: _Parts) -> bool:
     return not parts.line and not (parts.P.shape[0] and (parts.wr > 0).any())
 
 
-def _banded(parts: _Parts, pins, band, k_max, progress):
+def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
     n = parts.n_frames
     n_chunks = len(range(0, max(n - 2, 0), CHUNK))
     anchors = _pieces(n, pins)
@@ -402,6 +410,7 @@ def _banded(parts: _Parts, pins, band, k_max, progress):
     Ec = band_table(parts, band, progress, (0, n_steps))
     valid = _band_valid(Ec, band)
     bound = float(_band_lower_bound(Ec, band)) if _bound_applies(parts) else math.nan
+    cap = bound * (1.0 - CERT_RTOL) if np.isfinite(bound) and not uncertified else np.inf
     step = n_chunks
     segments = []
     for (a, b), m_max in zip(zip(anchors[:-1], anchors[1:], strict=True), m_caps,
@@ -416,12 +425,16 @@ def _banded(parts: _Parts, pins, band, k_max, progress):
         iters = 0
         for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
             m1 = min(m0 + LEVELS_PER_STEP, m_max + 1)
-            iters += _band_dp(Ec, a, m, band, m0, m1, True, valid, prev, cur, C, off)
+            iters += _band_dp(Ec, a, m, band, m0, m1, True, valid, cap, prev, cur, C, off)
             step += 1
             if progress is not None:
                 progress(step, n_steps)
         segments.append(_Segment(a, b, C, off, int(iters)))
     del Ec
+    if np.isfinite(cap) and not any(np.isfinite(seg.errors).any() for seg in segments):
+        raise ValueError(f"no k up to k_max={k_max} could be certified with band={band} "
+                         f"(bound {bound:.4g}); raise k_max or band, or pass "
+                         "uncertified=True for the band's unproven optimum")
     sel = LongTakeSelections(segments, n, k_max, pins, method="banded", bound=bound,
                              band=band)
     if np.isfinite(bound):
@@ -442,6 +455,7 @@ def banded(
     band: int = DEFAULT_BAND,
     k_max: int | None = None,
     fixed: Sequence[int] | np.ndarray = (),
+    uncertified: bool = False,
     progress: Progress = None,
 ) -> LongTakeSelections:
     """Keyframes of a long take for every k by the band-limited DP, certified where proven.
@@ -452,7 +466,12 @@ def banded(
     of the band over a window of band + 1 frames. Every k whose banded optimum C_k is below
     ``bound`` is therefore the exact optimum, with the same set (tie rule included):
     ``status(k) == "certified"``. The bound holds for interpolation error on position parts
-    only; with sphere parts or line error nothing is certified.
+    only; with sphere parts or line error nothing is certified and every k the band can
+    reach gets the band's optimum (``"approximate"``).
+
+    Where the bound applies, the DP keeps only values below it, which proves the same k and
+    makes the scans short: k that cannot be certified then have no result (unless
+    ``uncertified=True``).
 
     Parameters
     ----------
@@ -463,11 +482,15 @@ def banded(
         warning). Larger bands certify more k (smaller k) at O(N L^2) time and 8 N L bytes.
         Default 600.
     k_max : int, optional
-        Largest k. Default min(N, 2000) (at least the smallest feasible k + 500): the DP
-        costs O(k_max N) steps (pruned scans of at most L) and 2 N k_max bytes.
-        k < (N - 1) / L + 1 cannot be reached within the band and has no result.
+        Largest k. Default min(N, max(2000, 6 k_min)) with k_min = ceil((N - 1) / L) + 1,
+        the fewest keyframes the band can reach. The DP costs O(k_max N) steps (scans
+        pruned by the inclusion bound, short below the certificate's bound) and
+        2 N k_max bytes of back-pointers.
     fixed : sequence of int, optional
         Frames that must be keyframes (exact allocation across the pieces between them).
+    uncertified : bool
+        Also give the band's optimum for the k the certificate cannot prove (status
+        ``"approximate"``). Slower: the small k scan the whole band, O(N L) per k.
     progress : callable(done, total), optional
         Called after each chunk of the table and each block of DP levels.
 
@@ -500,7 +523,7 @@ def banded(
     k_min = anchors.size + sum(-(-int(b - a) // band) - 1
                                for a, b in zip(anchors[:-1], anchors[1:], strict=True))
     if k_max is None:
-        k_max = min(n, max(BANDED_K_MAX, k_min + 500))
+        k_max = min(n, max(BANDED_K_MAX, 6 * k_min))
     else:
         k_max = check_k(k_max, n, "k_max")
     if band >= n - 1:
@@ -509,7 +532,7 @@ def banded(
     if k_max < k_min:
         raise ValueError(f"k_max={k_max} is too small: with band={band} (and the pins) no set "
                          f"has fewer than {k_min} keyframes; raise k_max or band")
-    return _banded(parts, pins, band, k_max, progress)
+    return _banded(parts, pins, band, k_max, bool(uncertified), progress)
 
 
 # ----------------------------------------------------------------------------- dispatch

@@ -184,20 +184,30 @@ def _band_lower_bound(Ec, L):
 
 
 @njit(cache=True)
-def _band_dp(Ec, a, n, L, m0, m1, prune, valid, prev, cur, C, off):
+def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
     m0 = 2) and the last level computed on exit; ``cur`` is scratch. Fills ``C[m]`` and
     ``off[m, :]``. Tie rule and pruning as ``dp._minimax_dp`` (smallest predecessor wins;
-    stop once half the largest E[i', j] seen exceeds the best, where ``valid[j]``); columns
-    not reachable with m keyframes stay inf (their ``off`` untouched). No fastmath: inf
-    sentinels. Returns the inner iterations.
+    stop once half the largest E[i', j] seen exceeds the best, where ``valid[j]``).
+
+    Values >= ``cap`` are dropped (inf): with ``cap`` at most the certificate's bound, every
+    result below ``cap`` is unchanged (its whole path is below ``cap``), and the scans stop
+    once half the largest E seen reaches ``cap``; columns farther than L from every value
+    below ``cap`` are skipped. ``cap = inf`` gives the plain banded DP. Unreachable columns
+    stay inf (their ``off`` untouched). No fastmath: inf sentinels. Returns the inner
+    iterations.
     """
     iters = 0
+    hi = -1  # last column of prev below cap
+    for j in range(n):
+        if prev[j] < cap:
+            hi = j
     for m in range(m0, m1):
         lo = m - 2
-        j_reach = min(n - 1, (m - 1) * L)
+        j_reach = min(n - 1, (m - 1) * L, hi + L)
+        new_hi = -1
         for j in range(m - 1, n):
             if j > j_reach:
                 cur[j] = np.inf
@@ -209,23 +219,26 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, prev, cur, C, off):
             seen = 0.0
             for i in range(j - 1, max(lo, j - L) - 1, -1):
                 e = Ec[col, j - i]
-                if check and 0.5 * seen > best:
+                if check and (0.5 * seen > best or 0.5 * seen >= cap):
                     break
                 iters += 1
                 p = prev[i]
                 v = p if p > e else e
-                if v <= best:
+                if v <= best and v < cap:
                     best = v
                     arg = i
                 if e > seen:
                     seen = e
             cur[j] = best
             off[m, j] = j - arg
+            if best < cap:
+                new_hi = j
         for j in range(m - 1):
             cur[j] = np.inf
         C[m] = cur[n - 1]
         for j in range(n):
             prev[j] = cur[j]
+        hi = new_hi
     return iters
 
 
