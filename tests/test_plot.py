@@ -112,6 +112,19 @@ def test_poses_stand_upright_whatever_the_up_axis(up):
     assert abs(horizontal[0]) > 0.9  # the figure hops along x: seen from the side
 
 
+def test_poses_draw_end_sites_rotated_with_their_joint():
+    anim = stick_animation(n=3)
+    quarter = np.array([0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)])  # 90 deg about z
+    anim.rotations = np.tile(quarter, (3, 5, 1))
+    anim.end_sites = ((2, np.array([0.0, 4.0, 0.0])),)  # head top, 4 up in the head's frame
+    pos, parents = plot._skeleton_points(anim, np.array([0, 2]))
+    assert pos.shape == (2, 6, 3) and parents.tolist() == [-1, 0, 1, 0, 0, 2]
+    np.testing.assert_allclose(pos[:, 5] - pos[:, 2], [[-4.0, 0.0, 0.0]] * 2, atol=1e-12)
+    ax = plot.plot_poses(anim, [0, 2])
+    segments = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2]
+    assert len(segments) == 2 * 5 + 1  # 4 bones + the head top, twice; the ground line
+
+
 def test_trail_marks_key_poses_by_rank(anim):
     ax = plot.plot_trail(anim, [30, 10], joint="Hips")
     assert ax.get_title().startswith("trail of Hips")

@@ -365,8 +365,8 @@ def plot_poses(
     ax = _new_ax(ax, figsize=(max(4, 1.2 * frames.size), 3))
     order = np.argsort(frames, kind="stable")
     frames, ranks = frames[order], ranks[order]
-    pos = np.asarray(animation.positions, dtype=float)[_frame_indices(animation, frames)]
-    parents = np.asarray(animation.parents)
+    rows = _frame_indices(animation, frames)
+    pos, parents = _skeleton_points(animation, rows)
     if pos.shape[0] == 0:
         ax.set_axis_off()
         ax.text(0.5, 0.5, "no key poses to draw: the diagram has no spikes besides its ends "
@@ -385,6 +385,8 @@ def plot_poses(
     n_rank = max(int(ranks.max()), 1)
     # Right-side limbs drawn fainter than left ones: a depth cue in the side view.
     right = _right_side(getattr(animation, "names", ()), parents)
+    if right.size < parents.size:  # end sites take the side of their joint
+        right = np.concatenate([right, right[parents[right.size:]]])
     for slot in range(pos.shape[0]):
         x0 = slot * gap
         colour = cmap(_rank_shade(ranks[slot], n_rank))
@@ -418,6 +420,24 @@ def plot_poses(
         ax.spines[side].set_visible(False)
     ax.set_title(title or "key poses in time order (#rank), side view", fontsize="medium")
     return ax
+
+
+def _skeleton_points(animation, rows):
+    """Joint positions of the frames at ``rows``, plus the end sites where the animation has
+    them (head top, finger and toe tips): ((M, J + E, 3), parents (J + E,))."""
+    pos = np.asarray(animation.positions, dtype=float)[rows]
+    parents = np.asarray(animation.parents, dtype=np.int64)
+    ends = getattr(animation, "end_sites", ())
+    rotations = getattr(animation, "rotations", None)
+    if not len(ends) or rotations is None:
+        return pos, parents
+    joint = np.array([int(j) for j, _ in ends], dtype=np.int64)
+    offset = np.array([np.asarray(o, dtype=float) for _, o in ends])  # (E, 3)
+    q = np.asarray(rotations, dtype=float)[rows][:, joint]  # (M, E, 4), scalar last
+    u, w = q[..., :3], q[..., 3:]
+    t = 2.0 * np.cross(u, offset)
+    tips = pos[:, joint] + offset + w * t + np.cross(u, t)
+    return np.concatenate([pos, tips], axis=1), np.concatenate([parents, joint])
 
 
 def _right_side(names, parents):
