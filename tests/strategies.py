@@ -125,9 +125,20 @@ def part_weights(curve):
     return [1.0] * n_parts if w is None else [float(x) for x in w]
 
 
+def detrend(X):
+    """X minus its least-squares line in the frame number (interpolation residuals do not
+    change under X + p + f v, so this is the scale that matters for their rounding)."""
+    X = np.asarray(X, dtype=np.float64)
+    f = np.arange(X.shape[0], dtype=np.float64)
+    A = np.column_stack([np.ones_like(f), f - f.mean()])
+    coef, *_ = np.linalg.lstsq(A, X, rcond=None)
+    return X - A @ coef
+
+
 def interp_atol(curve):
     """Absolute tolerance for an interpolation-error table: 1e-9 of each part's extent
-    (bounding-box diagonal of a position part, the diameter 2r of a sphere part), plus the
+    (bounding-box diagonal of a detrended position part, the diameter 2r of a sphere part),
+    plus the
     float64 rounding of the input itself (a few ulps of its largest coordinate, e.g. for an
     offset of 1e4), each weighted like its part."""
     w = part_weights(curve)
@@ -138,7 +149,7 @@ def interp_atol(curve):
     parts += [("sph", u) for u in curve["spheres"] or []]
     for (kind, a), wp in zip(parts, w, strict=True):
         if kind == "pos":
-            extent = float(np.linalg.norm(np.ptp(a, axis=0)))
+            extent = float(np.linalg.norm(np.ptp(detrend(a), axis=0)))
             mag = float(np.max(np.abs(a))) * math.sqrt(a.shape[1])
             atol += wp * (1e-9 * extent + 1e-14 * mag)
         else:

@@ -344,3 +344,17 @@ def test_sphere_nearly_antipodal_endpoints(gap):
         assert E[0, 3] == pytest.approx(math.pi * r, rel=1e-12)
     else:
         assert E[0, 3] == pytest.approx(r * math.pi / 2, rel=1e-6)  # frame 2 is off the arc
+
+
+@pytest.mark.parametrize("error", ["interp", "line"])
+def test_walker_sized_curve_matches_naive(rng, error):
+    # D = 93 (31 joints x 3) in centimetres, far from the origin, with a still stretch
+    n, d = 40, 93
+    t = np.linspace(0, 2 * np.pi, n)[:, None]
+    X = 30.0 * np.sin(t * rng.uniform(0.5, 2.0, d) + rng.uniform(0, 6, d)) + 1e4
+    X += 150.0 * t  # walking forward
+    X[15:25] = X[15] + 1e-6 * rng.normal(size=(10, d))
+    E = keyposes.error_table(X, error=error)
+    ref = naive.error_table(X, error=error)
+    curve = {"positions": X, "spheres": None, "weights": None}
+    assert_table_close(E, ref, interp_atol(curve) if error == "interp" else line_atol(X))

@@ -267,6 +267,13 @@ def _check_fixed(E, pins, k_max=None):
     for k in range(2, max(2, need)):
         with pytest.raises(ValueError):
             sel.keyframes(k)
+    # pins can only make things worse
+    free, _ = naive.salient_poses_dp(E, k_max)
+    assert np.all(errors[max(2, need) :] >= free[max(2, need) :])
+    # mirrored pins on the time-reversed table give the same C_k
+    R = E[::-1, ::-1].T.copy()
+    mirrored = keyposes.salient_poses(R, fixed=[n - 1 - p for p in pins], k_max=k_max)
+    np.testing.assert_array_equal(mirrored.errors, errors)
 
 
 @given(st.one_of(tables(max_n=10), curves(max_n=10, max_spheres=1).map(_table)), st.data())
