@@ -522,7 +522,9 @@ def _load(path):
     try:
         return load_bvh(p)
     except BVHError as e:
-        raise InputError(f"{path}: not a readable BVH file: {_one_line(e)}") from e
+        text = _one_line(e)  # the reader names the file and the line
+        where = "" if str(path) in text else f"{path}: "
+        raise InputError(f"not a readable BVH file: {where}{text}") from e
     except (OSError, EOFError, UnicodeDecodeError) as e:
         raise InputError(f"{path}: cannot read: {_one_line(e)}") from e
 
