@@ -82,7 +82,8 @@ def quality(n, window=DEFAULT_WINDOW, band=DEFAULT_BAND, seed=0):
     X = smooth_curve(n, seed=seed)
     ex = _run("exact", X)
     sg = _run("segmented", X, window=window)
-    bd = _run("banded", X, band=band, k_max=n)
+    bsel = keyposes.banded(X, band=band, k_max=n, uncertified=True)  # every k of the band
+    bd = keyposes.Analysis(None, bsel, keyposes.saliency_diagram(bsel), np.arange(n), "banded")
     Ce = ex.selections.errors
     ks = sg.selections.ks
     r = _ratios(sg.selections.errors, Ce, ks)
@@ -95,6 +96,9 @@ def quality(n, window=DEFAULT_WINDOW, band=DEFAULT_BAND, seed=0):
         for k in cert
     )
     ex_d = ex.diagram.values
+    off_cuts = np.ones(n, dtype=bool)  # frames farther than 4 sigma from an inner cut
+    for c in sg.selections.cuts[1:-1]:
+        off_cuts[max(c - 8, 0) : c + 9] = False
     return {
         "n": n,
         "window": window,
@@ -106,6 +110,7 @@ def quality(n, window=DEFAULT_WINDOW, band=DEFAULT_BAND, seed=0):
         "seg_worst": float(r.max()),
         "seg_best": float(r.min()),
         "seg_corr": float(np.corrcoef(sg.diagram.values, ex_d)[0, 1]),
+        "seg_corr_off_cuts": float(np.corrcoef(sg.diagram.values[off_cuts], ex_d[off_cuts])[0, 1]),
         "band_k_from": int(kb[0]),
         "band_cert_frac": float(cert.size / (n - 1)),  # of k = 2..N
         "band_cert_from": int(cert[0]) if cert.size else None,
@@ -158,7 +163,8 @@ def main(argv=None):
                 r = _scale_in_subprocess(method, n)
                 ratio = ""
                 if prev is not None:
-                    ratio = f" (x{r['seconds'] / prev['seconds']:.2f} for x{n / prev['n']:.0f})"
+                    per2 = (r['seconds'] / prev['seconds']) ** (np.log(2) / np.log(n / prev['n']))
+                    ratio = f" (t(2N)/t(N) = {per2:.2f})"
                 print(f"| {method} | {n:,} | {r['seconds']:.1f}{ratio} | "
                       f"{r['peak_rss_mb']:.0f} | {r['k_from']}..{r['k_to']} | "
                       f"{r['certified']} | {r['segments']} |", flush=True)
@@ -166,12 +172,14 @@ def main(argv=None):
         print()
     if not args.no_quality:
         print("| N | W | segmented C_k / exact: median, p90, worst | segmented diagram corr "
-              "| L | banded: certified k (fraction of 2..N) | banded diagram corr |")
+              "(away from cuts) | L | banded: certified k (fraction of 2..N) | banded diagram "
+              "corr |")
         print("|---|---|---|---|---|---|---|")
         for n in [2000] if args.quick else [2000, 5000]:
             q = quality(n)
             print(f"| {n:,} | {q['window']} | {q['seg_median']:.3f}, {q['seg_p90']:.3f}, "
-                  f"{q['seg_worst']:.3f} (k >= {q['seg_k_from']}) | {q['seg_corr']:.3f} | "
+                  f"{q['seg_worst']:.3f} (k >= {q['seg_k_from']}) | {q['seg_corr']:.3f} "
+                  f"({q['seg_corr_off_cuts']:.3f}) | "
                   f"{q['band']} | k >= {q['band_cert_from']} ({q['band_cert_frac']:.1%}), "
                   f"equal to exact: {q['band_cert_equal']} | {q['band_corr']:.3f} |",
                   flush=True)

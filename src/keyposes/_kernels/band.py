@@ -200,6 +200,9 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
     iterations.
     """
     iters = 0
+    # Stop a scan once 0.5 * seen > lim = min(best, the largest float below cap): that is
+    # 0.5 * seen > best or 0.5 * seen >= cap, as every accepted best is below cap.
+    cap_below = np.nextafter(cap, -np.inf) if cap < np.inf else np.inf
     hi = -1  # last column of prev below cap
     for j in range(n):
         if prev[j] < cap:
@@ -215,11 +218,12 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
             col = a + j
             check = prune and valid[col]
             best = np.inf
+            lim = cap_below if check else np.inf
             arg = j - 1
             seen = 0.0
             for i in range(j - 1, max(lo, j - L) - 1, -1):
                 e = Ec[col, j - i]
-                if check and (0.5 * seen > best or 0.5 * seen >= cap):
+                if 0.5 * seen > lim:
                     break
                 iters += 1
                 p = prev[i]
@@ -227,6 +231,8 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
                 if v <= best and v < cap:
                     best = v
                     arg = i
+                    if check:
+                        lim = v
                 if e > seen:
                     seen = e
             cur[j] = best
