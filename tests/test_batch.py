@@ -576,3 +576,19 @@ def test_long_take_methods_pass_through(takes, tmp_path):
                   window=40)
     np.testing.assert_array_equal(got.keyposes(), res.keyposes())
     np.testing.assert_allclose(got.errors, res.selections.errors, equal_nan=True)
+
+
+def test_an_unreadable_record_is_redone(takes, tmp_path):
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    for p in good_paths(takes)[:3]:
+        (folder / Path(p).name).write_bytes(Path(p).read_bytes())
+    store = tmp_path / "store"
+    kb.batch(folder, store, scheduler="sequential", quiet=True)
+    record = sorted((store / "takes").glob("take-*.parquet"))[1]
+    record.write_bytes(b"not parquet")  # e.g. a disk error; batch itself never leaves this
+    with pytest.raises(ValueError, match="not a readable record"):
+        kb.load_batch(store)
+    run = kb.batch(folder, store, scheduler="sequential", quiet=True)
+    assert (run.done, run.failed, run.skipped) == (1, 0, 2)
+    assert len(kb.load_batch(store)) == 3

@@ -481,6 +481,24 @@ class _Store:
                 with contextlib.suppress(OSError):
                     tmp.unlink()
 
+    def done_index(self) -> dict[str, tuple[str, str]] | None:
+        """path -> (sha256, settings) of every stored take, read in one scan; None if some
+        record cannot be read (then :meth:`is_done` checks take by take)."""
+        _import_pyarrow()
+        import pyarrow.dataset as ds
+
+        files = [str(p) for p in self.takes.glob("take-*.parquet")]
+        if not files:
+            return {}
+        try:
+            table = ds.dataset(files, format="parquet").to_table(
+                columns=["path", "sha256", "settings"]
+            )
+        except Exception:
+            return None
+        cols = [table.column(name).to_pylist() for name in ("path", "sha256", "settings")]
+        return {path: (digest, settings) for path, digest, settings in zip(*cols, strict=True)}
+
     def is_done(self, key: str, path: str, digest: str, settings_json: str) -> bool:
         _, pq = _import_pyarrow()
         dest = self.take_file(key)
@@ -900,13 +918,18 @@ def batch(
         for path in missing:
             fail(path, None, "FileNotFoundError", "no such file, folder or glob match")
         todo = []
+        index = store.done_index()
         for path in files:
             try:
                 digest = _sha256_file(path)
             except OSError as exc:
                 handle(path, None, _error_dict(exc))
                 continue
-            if store.is_done(_take_key(path), path, digest, settings_json):
+            if index is not None:
+                done = index.get(path) == (digest, settings_json)
+            else:
+                done = store.is_done(_take_key(path), path, digest, settings_json)
+            if done:
                 store.drop_error(_take_key(path))
                 counts.skipped += 1
                 progress.update(counts.done, counts.failed, counts.skipped)
@@ -1043,7 +1066,15 @@ def _read_folder(folder: Path, schema):
         return schema.empty_table()
     import pyarrow as pa
 
-    return pa.concat_tables([pq.read_table(p, schema=schema) for p in files])
+    tables = []
+    for p in files:
+        try:
+            tables.append(pq.read_table(p, schema=schema))
+        except Exception as exc:
+            raise ValueError(
+                f"store: {p} is not a readable record ({exc}); rerun the batch to redo its take"
+            ) from exc
+    return pa.concat_tables(tables)
 
 
 def _split_list(column) -> list[np.ndarray]:
