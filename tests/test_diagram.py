@@ -1,5 +1,7 @@
 """keyposes.saliency_diagram and keyposes.analyze against the naive saliency of DESIGN.md §2."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -182,3 +184,15 @@ def test_keyposes_n_larger_than_spikes_and_zero():
     every = diag.keyposes()
     assert diag.keyposes(1000).tolist() == every.tolist()
     assert len(diag.keyposes(0)) == 0
+
+
+def test_analyze_curve_like_object_maps_to_file_frames(rng):
+    X = np.cumsum(rng.normal(size=(20, 3)), axis=0)
+    frames = 100 + 2 * np.arange(20)
+    curve = SimpleNamespace(positions=X, spheres=[], weights=np.array([1.0]), frames=frames)
+    res = keyposes.analyze(curve, sigma=1.0)
+    np.testing.assert_array_equal(res.table, keyposes.error_table(X))
+    np.testing.assert_array_equal(res.frames, frames)
+    for k in (2, 4, 7):
+        np.testing.assert_array_equal(res.keyframes(k), frames[res.selections.keyframes(k)])
+    np.testing.assert_array_equal(res.keyposes(3), frames[res.diagram.keyposes(3)])
