@@ -274,6 +274,11 @@ def _check_fixed(E, pins, k_max=None):
     R = E[::-1, ::-1].T.copy()
     mirrored = keyposes.salient_poses(R, fixed=[n - 1 - p for p in pins], k_max=k_max)
     np.testing.assert_array_equal(mirrored.errors, errors)
+    # pruning does not change the pinned result either
+    unpruned = keyposes.salient_poses(E, fixed=pins, k_max=k_max, prune=False)
+    np.testing.assert_array_equal(unpruned.errors, errors)
+    for k in sel.ks:
+        np.testing.assert_array_equal(unpruned.keyframes(int(k)), sel.keyframes(int(k)))
 
 
 @given(st.one_of(tables(max_n=10), curves(max_n=10, max_spheres=1).map(_table)), st.data())
@@ -385,3 +390,9 @@ def test_only_the_strict_upper_triangle_is_read(rng):
     np.testing.assert_array_equal(a.errors, b.errors)
     for k in a.ks:
         np.testing.assert_array_equal(a.keyframes(k), b.keyframes(k))
+
+
+def test_float32_table_is_accepted_and_ties_kept(rng):
+    X = rng.integers(-2, 3, size=(25, 2))
+    E32 = keyposes.error_table(X).astype(np.float32)
+    assert_matches_naive_dp(E32.astype(np.float64), keyposes.salient_poses(E32))
