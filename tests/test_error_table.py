@@ -205,6 +205,11 @@ def test_curve_like_object_is_accepted(rng):
     np.testing.assert_array_equal(
         keyposes.error_table(curve), keyposes.error_table(X, [U], weights=[2.0, 0.5])
     )
+    only_spheres = SimpleNamespace(positions=None, spheres=[U, U[::-1]], weights=[1.0, 3.0])
+    np.testing.assert_array_equal(
+        keyposes.error_table(only_spheres),
+        keyposes.error_table(None, [U, U[::-1]], weights=[1.0, 3.0]),
+    )
 
 
 def test_input_arrays_are_not_modified(rng):
