@@ -184,7 +184,36 @@ def _band_lower_bound(Ec, L):
 
 
 @njit(cache=True)
-def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
+def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev):
+    """Best predecessor of local column j (value, index, scan steps); see ``_band_dp``."""
+    col = a + j
+    best = np.inf
+    lim = cap_below if check else np.inf
+    arg = j - 1
+    # Predecessors above hi have prev >= cap: skip them, keeping their largest E for the
+    # stop test (the bound is E[i, j] >= E[i', j] / 2 for any i < i' < j).
+    top = min(j - 1, hi)
+    seen = _max_range(Ec[col], 1, j - top)
+    steps = 0
+    for i in range(top, max(lo, j - L) - 1, -1):
+        e = Ec[col, j - i]
+        if 0.5 * seen > lim:
+            break
+        steps += 1
+        p = prev[i]
+        v = p if p > e else e
+        if v <= best and v < cap:
+            best = v
+            arg = i
+            if check:
+                lim = v
+        if e > seen:
+            seen = e
+    return best, arg, steps
+
+
+@njit(cache=True, parallel=True)
+def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off, n_tasks):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
@@ -196,56 +225,40 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
     result below ``cap`` is unchanged (its whole path is below ``cap``), and the scans stop
     once half the largest E seen reaches ``cap``; columns farther than L from every value
     below ``cap`` are skipped. ``cap = inf`` gives the plain banded DP. Unreachable columns
-    stay inf (their ``off`` untouched). No fastmath: inf sentinels. Returns the inner
-    iterations.
+    stay inf (their ``off`` untouched). Within a level the columns are independent (they
+    read ``prev`` only) and run in ``n_tasks`` parallel slices; a level is O(N) work, so
+    the per-level join is cheap. No fastmath: inf sentinels. Returns the inner iterations.
     """
-    iters = 0
     # Stop a scan once 0.5 * seen > lim = min(best, the largest float below cap): that is
     # 0.5 * seen > best or 0.5 * seen >= cap, as every accepted best is below cap.
     cap_below = np.nextafter(cap, -np.inf) if cap < np.inf else np.inf
+    steps = np.zeros(n_tasks, dtype=np.int64)
     hi = -1  # last column of prev below cap
     for j in range(n):
         if prev[j] < cap:
             hi = j
     for m in range(m0, m1):
         lo = m - 2
+        j0 = m - 1
         j_reach = min(n - 1, (m - 1) * L, hi + L)
-        new_hi = -1
-        for j in range(m - 1, n):
-            if j > j_reach:
+        width = max(j_reach - j0 + 1, 0)
+        for task in prange(n_tasks):
+            for j in range(j0 + task * width // n_tasks, j0 + (task + 1) * width // n_tasks):
+                best, arg, k = _band_column(Ec, a, j, lo, L, prune and valid[a + j], cap,
+                                            cap_below, hi, prev)
+                cur[j] = best
+                off[m, j] = j - arg
+                steps[task] += k
+        hi = -1
+        for j in range(n):
+            if j < j0 or j > j_reach:
                 cur[j] = np.inf
-                continue
-            col = a + j
-            check = prune and valid[col]
-            best = np.inf
-            lim = cap_below if check else np.inf
-            arg = j - 1
-            seen = 0.0
-            for i in range(j - 1, max(lo, j - L) - 1, -1):
-                e = Ec[col, j - i]
-                if 0.5 * seen > lim:
-                    break
-                iters += 1
-                p = prev[i]
-                v = p if p > e else e
-                if v <= best and v < cap:
-                    best = v
-                    arg = i
-                    if check:
-                        lim = v
-                if e > seen:
-                    seen = e
-            cur[j] = best
-            off[m, j] = j - arg
-            if best < cap:
-                new_hi = j
-        for j in range(m - 1):
-            cur[j] = np.inf
+            elif cur[j] < cap:
+                hi = j
         C[m] = cur[n - 1]
         for j in range(n):
             prev[j] = cur[j]
-        hi = new_hi
-    return iters
+    return steps.sum()
 
 
 @njit(cache=True)
