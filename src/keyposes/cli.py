@@ -132,6 +132,16 @@ def _min2_int(text):
     return value
 
 
+def _fraction(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}") from None
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}")
+    return value
+
+
 def _k_value(text):
     try:
         value = int(text)
@@ -230,10 +240,17 @@ def _add_curve_options(p, *, modes=True):
         help="segmented method: window length in analysed frames (library default 600)",
     )
     g.add_argument(
+        "--threshold",
+        type=_fraction,
+        metavar="T",
+        help="segmented method: cut at the latest spike of the window's later half at least T "
+        "times as high as the highest there (library default 0.5)",
+    )
+    g.add_argument(
         "--band",
         type=_min2_int,
         metavar="L",
-        help="banded method: longest keyframe interval in analysed frames (library default 600)",
+        help="banded method: longest keyframe interval in analysed frames (library default 300)",
     )
     g.add_argument(
         "--fixed",
@@ -569,6 +586,7 @@ class Settings:
     method: str = "auto"
     window: int | None = None
     band: int | None = None
+    threshold: float | None = None
 
     def label(self, *, sigma=True):
         parts = [self.mode]
@@ -652,7 +670,7 @@ def _work(m, n_parts, settings):
     try:
         from keyposes.longtake import AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW
     except ImportError:  # pragma: no cover - older core without long takes
-        AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW = 5000, 600, 600
+        AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW = 5000, 300, 600
     n_pos, n_sph = n_parts
     per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
     method = settings.method
@@ -770,6 +788,8 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
             extra["window"] = settings.window
         if settings.band is not None:
             extra["band"] = settings.band
+        if settings.threshold is not None:
+            extra["threshold"] = settings.threshold
         if settings.method in ("segmented", "banded", "auto"):
             extra["progress"] = phase.update
         try:
@@ -949,6 +969,7 @@ def _settings_from(args):
         method=args.method,
         window=args.window,
         band=args.band,
+        threshold=getattr(args, "threshold", None),
     )
 
 
