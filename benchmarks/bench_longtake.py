@@ -147,6 +147,8 @@ def main(argv=None):
     p.add_argument("--case", nargs=2, metavar=("METHOD", "N"))
     p.add_argument("--no-scaling", action="store_true")
     p.add_argument("--no-quality", action="store_true")
+    p.add_argument("--methods", nargs="+", default=["segmented", "banded"],
+                   choices=["segmented", "banded"])
     args = p.parse_args(argv)
     if args.case:
         print(json.dumps(_scale_case(args.case[0], int(args.case[1]))))
@@ -157,7 +159,7 @@ def main(argv=None):
     if not args.no_scaling:
         print("| method | N | wall s | peak RSS MB | k range | certified k | segments |")
         print("|---|---|---|---|---|---|---|")
-        for method in ("segmented", "banded"):
+        for method in args.methods:
             prev = None
             for n in sizes:
                 r = _scale_in_subprocess(method, n)
