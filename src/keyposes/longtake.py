@@ -425,8 +425,7 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
         iters = 0
         for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
             m1 = min(m0 + LEVELS_PER_STEP, m_max + 1)
-            iters += _band_dp(Ec, a, m, band, m0, m1, True, valid, cap, prev, cur, C, off,
-                              numba.get_num_threads())
+            iters += _band_dp(Ec, a, m, band, m0, m1, True, valid, cap, prev, cur, C, off)
             step += 1
             if progress is not None:
                 progress(step, n_steps)

@@ -212,8 +212,8 @@ def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev):
     return best, arg, steps
 
 
-@njit(cache=True, parallel=True)
-def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off, n_tasks):
+@njit(cache=True)
+def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
@@ -225,14 +225,14 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off, n_tasks)
     result below ``cap`` is unchanged (its whole path is below ``cap``), and the scans stop
     once half the largest E seen reaches ``cap``; columns farther than L from every value
     below ``cap`` are skipped. ``cap = inf`` gives the plain banded DP. Unreachable columns
-    stay inf (their ``off`` untouched). Within a level the columns are independent (they
-    read ``prev`` only) and run in ``n_tasks`` parallel slices; a level is O(N) work, so
-    the per-level join is cheap. No fastmath: inf sentinels. Returns the inner iterations.
+    stay inf (their ``off`` untouched). Serial: a parallel loop over each level's columns
+    was 3x slower on a loaded 2-core machine (one join per level). No fastmath: inf
+    sentinels. Returns the inner iterations.
     """
     # Stop a scan once 0.5 * seen > lim = min(best, the largest float below cap): that is
     # 0.5 * seen > best or 0.5 * seen >= cap, as every accepted best is below cap.
     cap_below = np.nextafter(cap, -np.inf) if cap < np.inf else np.inf
-    steps = np.zeros(n_tasks, dtype=np.int64)
+    iters = 0
     hi = -1  # last column of prev below cap
     for j in range(n):
         if prev[j] < cap:
@@ -241,24 +241,25 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off, n_tasks)
         lo = m - 2
         j0 = m - 1
         j_reach = min(n - 1, (m - 1) * L, hi + L)
-        width = max(j_reach - j0 + 1, 0)
-        for task in prange(n_tasks):
-            for j in range(j0 + task * width // n_tasks, j0 + (task + 1) * width // n_tasks):
-                best, arg, k = _band_column(Ec, a, j, lo, L, prune and valid[a + j], cap,
-                                            cap_below, hi, prev)
-                cur[j] = best
-                off[m, j] = j - arg
-                steps[task] += k
-        hi = -1
-        for j in range(n):
-            if j < j0 or j > j_reach:
+        new_hi = -1
+        for j in range(j0, n):
+            if j > j_reach:
                 cur[j] = np.inf
-            elif cur[j] < cap:
-                hi = j
+                continue
+            best, arg, k = _band_column(Ec, a, j, lo, L, prune and valid[a + j], cap,
+                                        cap_below, hi, prev)
+            cur[j] = best
+            off[m, j] = j - arg
+            iters += k
+            if best < cap:
+                new_hi = j
+        for j in range(j0):
+            cur[j] = np.inf
         C[m] = cur[n - 1]
         for j in range(n):
             prev[j] = cur[j]
-    return steps.sum()
+        hi = new_hi
+    return iters
 
 
 @njit(cache=True)
