@@ -29,6 +29,7 @@ from keyposes._kernels.band import (
     _band_chunk,
     _band_dp,
     _band_lower_bound,
+    _band_reach,
     _band_valid,
     _minmax_convolve_scan,
     _path_costs,
@@ -423,9 +424,11 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
         prev[0] = 0.0
         cur = np.full(m, np.inf)
         iters = 0
+        reach = _band_reach(Ec, a, m, band, cap)
         for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
             m1 = min(m0 + LEVELS_PER_STEP, m_max + 1)
-            iters += _band_dp(Ec, a, m, band, m0, m1, True, valid, cap, prev, cur, C, off)
+            iters += _band_dp(Ec, a, m, band, m0, m1, m_max, True, valid, cap, reach, prev,
+                              cur, C, off)
             step += 1
             if progress is not None:
                 progress(step, n_steps)

@@ -213,7 +213,7 @@ def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev):
 
 
 @njit(cache=True)
-def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
+def _band_dp(Ec, a, n, L, m0, m1, m_max, prune, valid, cap, reach, prev, cur, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
@@ -224,8 +224,12 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
     Values >= ``cap`` are dropped (inf): with ``cap`` at most the certificate's bound, every
     result below ``cap`` is unchanged (its whole path is below ``cap``), and the scans stop
     once half the largest E seen reaches ``cap``; columns farther than L from every value
-    below ``cap`` are skipped. ``cap = inf`` gives the plain banded DP. Unreachable columns
-    stay inf (their ``off`` untouched). Serial: a parallel loop over each level's columns
+    below ``cap`` are skipped. ``cap = inf`` gives the plain banded DP. Column j is also
+    skipped at levels m > m_max - reach[j] (``reach[j]``: fewest intervals below ``cap``
+    from j to the last frame, see ``_band_reach``): no set of at most m_max keyframes
+    through it exists, and every predecessor that could give a value below ``cap`` to a
+    column that is kept is kept too, so nothing else changes. Skipped columns stay inf
+    (their ``off`` untouched). Serial: a parallel loop over each level's columns
     was 3x slower on a loaded 2-core machine (one join per level). No fastmath: inf
     sentinels. Returns the inner iterations.
     """
@@ -243,7 +247,7 @@ def _band_dp(Ec, a, n, L, m0, m1, prune, valid, cap, prev, cur, C, off):
         j_reach = min(n - 1, (m - 1) * L, hi + L)
         new_hi = -1
         for j in range(j0, n):
-            if j > j_reach:
+            if j > j_reach or reach[j] > m_max - m:
                 cur[j] = np.inf
                 continue
             best, arg, k = _band_column(Ec, a, j, lo, L, prune and valid[a + j], cap,
@@ -347,3 +351,20 @@ def _path_costs(off, E, last, m_max):
             j = i
         C[m] = c
     return C
+
+
+@njit(cache=True)
+def _band_reach(Ec, a, n, L, cap):
+    """reach[j] = fewest intervals (i, i') of the band with E < ``cap`` leading from local
+    frame j to the last frame n - 1 (a large number where there is none): a backward
+    shortest path over the band, O(n L)."""
+    big = np.int64(1) << 40
+    reach = np.full(n, big, dtype=np.int64)
+    reach[n - 1] = 0
+    for i in range(n - 2, -1, -1):
+        best = big
+        for j in range(i + 1, min(i + L, n - 1) + 1):
+            if reach[j] + 1 < best and Ec[a + j, j - i] < cap:
+                best = reach[j] + 1
+        reach[i] = best
+    return reach
