@@ -82,7 +82,8 @@ def _prepare(positions, spheres=None, weights=None, error="interp", time_weight=
             raise ValueError(f"spheres[{s}] must have shape (N, 3) = ({n}, 3) to match the "
                              f"other parts, got {u.shape}")
     if n < 2:
-        raise ValueError(f"the curve needs at least 2 frames, got {n}")
+        name, shape = ("positions", X.shape) if X is not None else ("spheres[0]", parts[0].shape)
+        raise ValueError(f"{name} must have at least 2 frames (rows), got shape {shape}")
 
     n_parts = (X is not None) + len(parts)
     if weights is None:
