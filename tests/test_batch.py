@@ -115,7 +115,6 @@ def cluster():
         host="127.0.0.1",
         dashboard_address=":0",  # the HTTP server always starts: a free loopback port
         env={"NUMBA_NUM_THREADS": "1"},
-        scheduler_kwargs={"allowed_failures": 0},  # a take that kills its worker fails at once
     ) as c:
         yield c.scheduler_address
 
@@ -499,7 +498,7 @@ def test_numba_threads_share_the_cores(cluster):
     assert got == max(1, min(1, cores // 2))  # NUMBA_NUM_THREADS=1 in the fixture caps it
 
 
-def test_a_take_that_kills_its_worker_is_an_error_record(takes, cluster, tmp_path):
+def test_a_take_that_kills_its_worker_is_an_error_record(takes, tmp_path):
     """A worker process that dies (segfault, out of memory) fails its take, not the run."""
 
     class CrashOnName(distributed.WorkerPlugin):
@@ -523,13 +522,19 @@ def test_a_take_that_kills_its_worker_is_an_error_record(takes, cluster, tmp_pat
     for p in good_paths(takes)[:3]:
         (folder / Path(p).name).write_bytes(Path(p).read_bytes())
     (folder / "crash.bvh").write_bytes(Path(good_paths(takes)[3]).read_bytes())
-    with distributed.Client(cluster, set_as_default=False) as client:
+    with (
+        distributed.LocalCluster(
+            n_workers=1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",
+            scheduler_kwargs={"allowed_failures": 0},  # a worker death fails its tasks at once
+        ) as crashing,
+        distributed.Client(crashing, set_as_default=False) as client,
+    ):
         client.register_plugin(CrashOnName(), name="crash-on-name")
-        try:
-            run = kb.batch(folder, tmp_path / "store", scheduler=client, quiet=True)
-        finally:
-            client.unregister_worker_plugin("crash-on-name")
-            client.wait_for_workers(2, timeout=60)
+        run = kb.batch(folder, tmp_path / "store", scheduler=client, quiet=True)
     assert (run.done, run.failed, run.skipped) == (3, 1, 0)
     res = kb.load_batch(tmp_path / "store")
     assert sorted(res) == sorted(str(folder / Path(p).name) for p in good_paths(takes)[:3])
