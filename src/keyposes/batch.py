@@ -621,8 +621,9 @@ class _Progress:
     def message(self, text: str) -> None:
         if not self.enabled:
             return
-        if self.tty:
-            self.stream.write("\r\x1b[K" + text + "\n" + ("\r" + self.line if self.line else ""))
+        if self.tty:  # the bar is drawn again, with fresh counts, by the next update
+            self.stream.write("\r\x1b[K" + text + "\n")
+            self.last_draw = 0.0
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
