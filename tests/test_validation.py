@@ -94,12 +94,13 @@ def test_spheres_frame_count_differs_from_positions():
 
 @pytest.mark.parametrize("n", [0, 1])
 def test_fewer_than_two_frames(n):
+    # DEVELOPING.md: the message names the parameter (positions / spheres), not just "curve"
     X, U = _curve()
-    with pytest.raises(ValueError, match="positions|frames"):
+    with pytest.raises(ValueError, match="positions"):
         keyposes.error_table(X[:n])
-    with pytest.raises(ValueError, match="positions|frames"):
+    with pytest.raises(ValueError, match="positions"):
         keyposes.error_table(X[:n], error="line")
-    with pytest.raises(ValueError, match="spheres|frames"):
+    with pytest.raises(ValueError, match="spheres"):
         keyposes.error_table(None, [U[:n]])
 
 
