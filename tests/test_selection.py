@@ -396,3 +396,13 @@ def test_float32_table_is_accepted_and_ties_kept(rng):
     X = rng.integers(-2, 3, size=(25, 2))
     E32 = keyposes.error_table(X).astype(np.float32)
     assert_matches_naive_dp(E32.astype(np.float64), keyposes.salient_poses(E32))
+
+
+def test_every_frame_pinned(rng):
+    E = np.triu(rng.random((6, 6)), 2)
+    sel = keyposes.salient_poses(E, fixed=[4, 1, 3, 2])
+    np.testing.assert_array_equal(sel.ks, [6])
+    assert sel.keyframes(6).tolist() == list(range(6))
+    assert sel.error(6) == 0.0
+    diag = keyposes.saliency_diagram(sel, sigma=0.0)
+    np.testing.assert_allclose(diag.raw, np.full(6, 1 / 6), rtol=1e-14)
