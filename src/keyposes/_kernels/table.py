@@ -92,9 +92,32 @@ def _max_range(a, lo, hi):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out):
-    """Squared position residuals of i < f < j into ``out[f]``, from the Gram matrix; returns
-    their maximum (>= 0).
+def _interp_max(gi, gj, pf, i, j, c1, c2):
+    """max over i < f < j of |X_f - lerp(X_i, X_j, t)|^2 from Gram rows, in four chains."""
+    inv = 1.0 / (j - i)
+    e0 = e1 = e2 = e3 = 0.0
+    f = i + 1
+    while f + 3 < j:
+        t = (f - i) * inv
+        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2))
+        t = (f + 1 - i) * inv
+        e1 = max(e1, pf[f + 1] + t * (2.0 * gi[f + 1] - 2.0 * gj[f + 1] + c1 + t * c2))
+        t = (f + 2 - i) * inv
+        e2 = max(e2, pf[f + 2] + t * (2.0 * gi[f + 2] - 2.0 * gj[f + 2] + c1 + t * c2))
+        t = (f + 3 - i) * inv
+        e3 = max(e3, pf[f + 3] + t * (2.0 * gi[f + 3] - 2.0 * gj[f + 3] + c1 + t * c2))
+        f += 4
+    while f < j:
+        t = (f - i) * inv
+        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2))
+        f += 1
+    return max(max(e0, e1), max(e2, e3))
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out, store):
+    """Largest squared position residual over i < f < j (>= 0), from the Gram matrix; with
+    ``store`` (or for line error) the residuals themselves go into ``out[f]``.
 
     Intervals whose residuals are all tiny compared with the data (where the Gram form has
     cancelled) are recomputed directly from ``X``.
@@ -111,13 +134,15 @@ def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out):
                 uv = gj[f] - gi[f] - gij + gii
                 out[f] = pf[f] - uv * uv * inv_c2
             emax = _max_range(out, i + 1, j)
-    else:
+    elif store:
         inv = 1.0 / (j - i)
         c1 = 2.0 * gij - 2.0 * gii
         for f in range(i + 1, j):
             t = (f - i) * inv
             out[f] = pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2)
         emax = _max_range(out, i + 1, j)
+    else:
+        emax = _interp_max(gi, gj, pf, i, j, 2.0 * gij - 2.0 * gii, c2)
     if emax <= TINY * scale2:
         if line:
             _line_sq_direct(X, i, j, out)
@@ -294,7 +319,7 @@ def _error_table(GE, X, wp, P, wr, line, n_tasks):
                     emax = 0.0
                     if has_pos:
                         emax = _gram_interval(GE, X, gd, i, j, line, scale2, gi[i - i0],
-                                              pf[i - i0], out)
+                                              pf[i - i0], out, has_sph)
                     if has_sph:
                         for f in range(i + 1, j):
                             out[f] = w2 * max(out[f], 0.0) if has_pos else 0.0
