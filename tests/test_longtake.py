@@ -12,8 +12,14 @@ from hypothesis import strategies as st
 import keyposes
 import keyposes.longtake as lt
 import naive
-from keyposes._kernels.band import _band_lower_bound, _minmax_convolve_scan
-from keyposes._kernels.dp import _minmax_convolve
+from keyposes._kernels.band import (
+    _band_dp,
+    _band_lower_bound,
+    _band_reach,
+    _band_valid,
+    _minmax_convolve_scan,
+)
+from keyposes._kernels.dp import _backtrack, _minmax_convolve
 from keyposes.errors import _prepare
 from keyposes.selection import _segment_dp
 
@@ -369,3 +375,36 @@ def test_prefix_segment_equals_segment_dp():
             seg = lt._prefix_segment(win, E, cut, k_max, 0)
             np.testing.assert_array_equal(seg.errors, ref.errors)
             np.testing.assert_array_equal(seg.offsets[2:], ref.offsets[2:])
+
+
+@pytest.mark.parametrize("integer", [False, True])
+def test_banded_dp_equals_core_dp_on_a_masked_table(integer):
+    """The band DP kernel on a band taken from a table = the core DP on that table with
+    every interval longer than the band made prohibitive: same C_k bitwise and same sets
+    (tie rule), with and without the certificate's cap."""
+    n, L = 260, 37
+    X = smooth(n, seed=11)
+    E = keyposes.error_table(np.round(X) if integer else X)
+    Ec = np.zeros((n, L + 1))
+    for d in range(2, L + 1):
+        Ec[d:, d] = E[np.arange(n - d), np.arange(d, n)]
+    big = 1e300
+    i, j = np.triu_indices(n, L + 1)
+    Em = E.copy()
+    Em[i, j] = big
+    ref = keyposes.salient_poses(Em)
+    valid = _band_valid(Ec, L)
+    for cap in (np.inf, float(np.median(E[E > 0]))):
+        reach = _band_reach(Ec, 0, n, L, cap)
+        off = np.zeros((n + 1, n), dtype=np.uint16)
+        C = np.full(n + 1, np.nan)
+        prev = np.full(n, np.inf)
+        prev[0] = 0.0
+        for m0 in range(2, n + 1, 50):
+            _band_dp(Ec, 0, n, L, m0, min(m0 + 50, n + 1), n, True, valid, cap, reach, prev,
+                     np.full(n, np.inf), C, off)
+        ks = ref.ks[ref.errors[ref.ks] < min(big, cap)]
+        np.testing.assert_array_equal(np.flatnonzero(np.isfinite(C)), ks)
+        np.testing.assert_array_equal(C[ks], ref.errors[ks])
+        for k in ks:
+            np.testing.assert_array_equal(_backtrack(off, k, n - 1), ref.keyframes(k))

@@ -30,6 +30,8 @@ from keyposes._kernels.table import (
 
 # Rows of one chunk computed together, sharing each later column's pass through memory.
 BLOCK = 16
+# The DP skips predecessors in blocks of 2**BLOCK_SHIFT by their smallest previous value.
+BLOCK_SHIFT = 4
 
 
 @njit(cache=True, fastmath=FASTMATH_FINITE, parallel=True)
@@ -184,21 +186,47 @@ def _band_lower_bound(Ec, L):
 
 
 @njit(cache=True)
-def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev):
-    """Best predecessor of local column j (value, index, scan steps); see ``_band_dp``."""
+def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev, bmin, guess):
+    """Best predecessor of local column j (value, index, scan steps); see ``_band_dp``.
+
+    The candidate ``guess`` (the previous column's choice, shifted) is tried first, so the
+    best value is known early; then the scan runs down from the top as usual, but jumps
+    over blocks of ``BLOCK_DP`` predecessors whose smallest ``prev`` (``bmin``) already
+    exceeds the best (every value there is strictly worse: ties are not lost).
+    """
     col = a + j
-    best = np.inf
-    lim = cap_below if check else np.inf
-    arg = j - 1
+    ilo = max(lo, j - L)
     # Predecessors above hi have prev >= cap: skip them, keeping their largest E for the
     # stop test (the bound is E[i, j] >= E[i', j] / 2 for any i < i' < j).
     top = min(j - 1, hi)
-    seen = _max_range(Ec[col], 1, j - top)
+    best = np.inf
+    arg = j - 1
+    lim = cap_below if check else np.inf
+    if top < ilo:
+        return best, arg, 0
+    if ilo <= guess <= top:
+        e = Ec[col, j - guess]
+        p = prev[guess]
+        v = p if p > e else e
+        if v < cap:
+            best = v
+            arg = guess
+            if check:
+                lim = v
+    seen = 0.0
+    for d in range(1, j - top):
+        if Ec[col, d] > seen:
+            seen = Ec[col, d]
     steps = 0
-    for i in range(top, max(lo, j - L) - 1, -1):
-        e = Ec[col, j - i]
+    i = top
+    while i >= ilo:
         if 0.5 * seen > lim:
             break
+        b = i >> BLOCK_SHIFT
+        if bmin[b] > best:
+            i = (b << BLOCK_SHIFT) - 1
+            continue
+        e = Ec[col, j - i]
         steps += 1
         p = prev[i]
         v = p if p > e else e
@@ -209,6 +237,7 @@ def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev):
                 lim = v
         if e > seen:
             seen = e
+        i -= 1
     return best, arg, steps
 
 
@@ -241,19 +270,27 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, prune, valid, cap, reach, prev, cur, C,
     for j in range(n):
         if prev[j] < cap:
             hi = j
+    bmin = np.empty((n >> BLOCK_SHIFT) + 1)
     for m in range(m0, m1):
         lo = m - 2
         j0 = m - 1
         j_reach = min(n - 1, (m - 1) * L, hi + L)
         new_hi = -1
+        bmin[:] = np.inf
+        for i in range(n):
+            b = i >> BLOCK_SHIFT
+            if prev[i] < bmin[b]:
+                bmin[b] = prev[i]
+        d_last = 1
         for j in range(j0, n):
             if j > j_reach or reach[j] > m_max - m:
                 cur[j] = np.inf
                 continue
             best, arg, k = _band_column(Ec, a, j, lo, L, prune and valid[a + j], cap,
-                                        cap_below, hi, prev)
+                                        cap_below, hi, prev, bmin, j - d_last)
             cur[j] = best
             off[m, j] = j - arg
+            d_last = j - arg
             iters += k
             if best < cap:
                 new_hi = j
