@@ -76,19 +76,24 @@ def _gram_row_prepare(GE, gd, i, gi, pf):
 
 @njit(cache=True, fastmath=FASTMATH)
 def _max_range(a, lo, hi):
-    """max(0, a[lo:hi]) with four independent chains (LLVM does not vectorise max)."""
-    e0 = e1 = e2 = e3 = 0.0
+    """max(0, a[lo:hi]) in eight independent chains: LLVM does not vectorise a max
+    reduction, and one chain would wait on each comparison."""
+    e0 = e1 = e2 = e3 = e4 = e5 = e6 = e7 = 0.0
     f = lo
-    while f + 3 < hi:
+    while f + 7 < hi:
         e0 = max(e0, a[f])
         e1 = max(e1, a[f + 1])
         e2 = max(e2, a[f + 2])
         e3 = max(e3, a[f + 3])
-        f += 4
+        e4 = max(e4, a[f + 4])
+        e5 = max(e5, a[f + 5])
+        e6 = max(e6, a[f + 6])
+        e7 = max(e7, a[f + 7])
+        f += 8
     while f < hi:
         e0 = max(e0, a[f])
         f += 1
-    return max(max(e0, e1), max(e2, e3))
+    return max(max(max(e0, e1), max(e2, e3)), max(max(e4, e5), max(e6, e7)))
 
 
 @njit(cache=True, fastmath=FASTMATH)
