@@ -22,7 +22,6 @@ analysis raises, or whose worker dies, becomes an error record; the other takes 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import datetime as _dt
 import glob
@@ -1187,6 +1186,8 @@ def add_batch_parser(subparsers):
     ``run(args, console)`` (the convention of ``keyposes.cli``) and ``func(args)`` both run
     :func:`run_batch_cli`. Nothing here imports Dask.
     """
+    import argparse  # the command line's machinery, kept out of `import keyposes`
+
     p = subparsers.add_parser(
         "batch",
         help="analyse many BVH takes on Dask into one resumable result store",
