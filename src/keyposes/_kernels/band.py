@@ -185,7 +185,7 @@ def _band_lower_bound(Ec, L):
     return 0.5 * mu
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev, bmin, guess):
     """Best predecessor of local column j (value, index, scan steps); see ``_band_dp``.
 
