@@ -23,7 +23,6 @@ from dataclasses import replace
 
 import numba
 import numpy as np
-from scipy.signal import find_peaks
 
 from keyposes._kernels.band import (
     _band_chunk,
@@ -210,6 +209,8 @@ def _choose_cut(values: np.ndarray, threshold: float) -> int:
     at least ``threshold`` times as high as the highest; the latest candidate wins. Without a
     spike, the most salient frame of that part.
     """
+    from scipy.signal import find_peaks  # imported on first use: scipy.signal is slow
+
     w = values.shape[0]
     lo = w // 2
     hi = w - 1 - max(w // 8, 1)
