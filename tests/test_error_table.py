@@ -363,3 +363,22 @@ def test_walker_sized_curve_matches_naive(rng, error):
     ref = naive.error_table(X, error=error)
     curve = {"positions": X, "spheres": None, "weights": None}
     assert_table_close(E, ref, interp_atol(curve) if error == "interp" else line_atol(X))
+
+
+@pytest.mark.parametrize("n", [97, 150])
+def test_multi_block_table_matches_direct(rng, n):
+    # Longer than the kernel's row blocks (with a partial last block), so the vector-lane path
+    # runs; a near-still stretch makes intervals whose residuals cancel in the Gram form.
+    d = 7
+    t = np.linspace(0, 3 * np.pi, n)[:, None]
+    X = 20.0 * np.sin(t * rng.uniform(0.5, 2.0, d) + rng.uniform(0, 6, d)) + 1e4 + 40.0 * t
+    X[40:60] = X[40] + 1e-7 * rng.normal(size=(20, d))
+    E = keyposes.error_table(X)
+    ref = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 2, n):
+            s = ((np.arange(i + 1, j) - i) / (j - i))[:, None]
+            r = X[i + 1 : j] - ((1 - s) * X[i] + s * X[j])
+            ref[i, j] = np.sqrt((r * r).sum(axis=1).max())
+    curve = {"positions": X, "spheres": None, "weights": None}
+    assert_table_close(E, ref, interp_atol(curve))

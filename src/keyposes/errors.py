@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from keyposes._kernels.table import _error_table
+from keyposes._kernels.table import BLOCK, _error_table
 from keyposes._validation import as_float_array
 
 __all__ = ["error_table"]
@@ -218,7 +218,7 @@ def error_table(
         GE = parts.X @ parts.X.T
     else:
         GE = np.zeros((n, n))
-    n_tasks = min((n + 15) // 16, 8 * numba.get_num_threads())
+    n_tasks = min((n + BLOCK - 1) // BLOCK, 4 * numba.get_num_threads())
     _error_table(GE, parts.X, parts.wp, parts.P, parts.wr, parts.line, n_tasks)
     if parts.scale != 1.0:
         GE *= parts.scale

@@ -24,8 +24,9 @@ TINY = 1e-8
 # the part gets its largest possible error, pi * r, on every in-between frame.
 LERP_EPS = 1e-12
 ANTIPODAL_EPS = 1e-6
-# Rows computed together, sharing each later row's pass through memory.
-BLOCK = 16
+# Rows computed together: they share each later row's pass through memory and form the
+# vector lanes of the interpolation kernel.
+BLOCK = 32
 # Sphere parts: frames whose upper bound is within this relative margin of the largest lower
 # bound are evaluated exactly (the margin covers rounding in the bounds).
 BOUND_MARGIN = 1e-9
@@ -287,13 +288,53 @@ def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
     return emax
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def _interp_lanes(GE, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
+    """E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
+
+    The lanes b are independent maxima, so the inner loop over b vectorises where a single
+    max reduction over f would not. ``gT[f, b] = G[i0 + b, f]`` and ``pT[f, b] =
+    |X_f - X_{i0+b}|^2`` hold the block's rows transposed; ``lanes[b] = b`` as floats.
+    """
+    gj = GE[j]
+    for b in range(BLOCK):
+        i = i0 + b
+        gij = gT[j, b]
+        inv[b] = 1.0 / (j - i)
+        c2[b] = gd[i] + gd[j] - 2.0 * gij
+        c1[b] = 2.0 * gij - 2.0 * gd[i]
+        e[b] = 0.0
+    # frames inside the block: only the lanes with i < f
+    for f in range(i0 + 1, i0 + BLOCK):
+        for b in range(f - i0):
+            t = (f - i0 - b) * inv[b]
+            v = pT[f, b] + t * (2.0 * gT[f, b] - 2.0 * gj[f] + c1[b] + t * c2[b])
+            e[b] = max(e[b], v)
+    for f in range(i0 + BLOCK, j):
+        m = float(f - i0)
+        g2 = 2.0 * gj[f]
+        for b in range(BLOCK):
+            t = (m - lanes[b]) * inv[b]
+            v = pT[f, b] + t * (2.0 * gT[f, b] - g2 + c1[b] + t * c2[b])
+            e[b] = max(e[b], v)
+    for b in range(BLOCK):
+        i = i0 + b
+        emax = e[b]
+        if emax <= TINY * scale2:  # cancelled: recompute directly (gT's column is spare)
+            out = pT[:, BLOCK]
+            _interp_sq_direct(X, i, j, out)
+            emax = _max_range(out, i + 1, j)
+        GE[i, j] = math.sqrt(w2 * max(emax, 0.0))
+
+
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
 def _error_table(GE, X, wp, P, wr, line, n_tasks):
     """Fill ``GE`` (Gram matrix of ``X`` on entry, or zeros when D == 0) with the table.
 
-    Rows go in blocks of ``BLOCK`` so that each later row ``GE[j]`` is read from memory once
-    per block rather than once per row (the kernel is bound by that traffic); blocks are dealt
-    round-robin to ``n_tasks`` tasks (a few per thread), which balances the triangle.
+    Rows go in blocks of ``BLOCK``: each later row ``GE[j]`` is read once per block rather
+    than once per row, and (interpolation error on positions only) the block's rows are
+    computed as vector lanes by :func:`_interp_lanes`. Blocks are dealt round-robin to
+    ``n_tasks`` tasks (a few per thread), which balances the triangle.
     """
     N = GE.shape[0]
     has_pos = X.shape[1] > 0 and wp > 0.0
@@ -313,13 +354,29 @@ def _error_table(GE, X, wp, P, wr, line, n_tasks):
         lo = np.empty(N)
         hi = np.empty(N)
         arc = np.empty((P.shape[0], 3))
+        gT = np.zeros((N, BLOCK + 1))
+        pT = np.zeros((N, BLOCK + 1))
+        lanes = np.arange(BLOCK).astype(np.float64)
+        inv = np.empty(BLOCK)
+        c1 = np.empty(BLOCK)
+        c2 = np.empty(BLOCK)
+        e = np.empty(BLOCK)
         for blk in range(task, n_blocks, n_tasks):
             i0 = blk * BLOCK
             i1 = min(i0 + BLOCK, N)
             if has_pos:
                 for i in range(i0, i1):
                     _gram_row_prepare(GE, gd, i, gi[i - i0], pf[i - i0])
+            lanes_ok = has_pos and not has_sph and not line and i1 - i0 == BLOCK
+            if lanes_ok:
+                for b in range(BLOCK):
+                    for f in range(i0 + b, N):
+                        gT[f, b] = gi[b, f]
+                        pT[f, b] = pf[b, f]
             for j in range(i0 + 2, N):
+                if lanes_ok and j >= i1:
+                    _interp_lanes(GE, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2)
+                    continue
                 for i in range(i0, min(i1, j - 1)):
                     emax = 0.0
                     if has_pos:
