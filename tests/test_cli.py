@@ -233,7 +233,8 @@ def test_diagram_on_the_bundled_clip(sample_file, tmp_path, capsys):
 
 def test_auto_step_is_announced_and_recorded(sample_file, tmp_path, capsys):
     out_json = tmp_path / "a.json"
-    code, _, err = run_main(["diagram", sample_file, "--json", out_json], capsys)
+    # rotation locators on every joint: far too dear for every frame, so auto steps
+    code, _, err = run_main(["diagram", sample_file, "-m", "both", "--json", out_json], capsys)
     assert code == 0
     step = json.loads(out_json.read_text())["settings"]["step"]
     assert step > 1

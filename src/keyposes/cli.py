@@ -38,12 +38,12 @@ PLOT_SUFFIXES = (".png", ".svg", ".pdf")
 DEMO_PLOT = "keyposes-demo.png"
 # --step auto keeps the estimated error-table work below this many units: one unit is one
 # (interval, in-between frame) triple of the position part (N^3 / 6 in all), and each sphere
-# part costs SPHERE_COST units per triple (slerp trigonometry is dearer than a Gram update).
-# Measured on a 2-core machine: 1e9 units is about 1.5 s (2752 frames, positions only: ~5 s;
-# 344 frames with 62 locators: ~3.5 s).
-AUTO_BUDGET = 1.0e9
-SPHERE_COST = 8.0
-SECONDS_PER_UNIT = 1.5e-9
+# part costs SPHERE_COST units per triple (slerp trigonometry is dearer than a Gram update,
+# whose rows run as vector lanes). Measured on a 2-core machine: 1e9 units is about 0.7 s
+# (2752 frames, positions only: ~2.5 s, so the demo analyses every frame).
+AUTO_BUDGET = 4.0e9
+SPHERE_COST = 20.0
+SECONDS_PER_UNIT = 0.7e-9
 # Progress is drawn for steps expected to take at least this long (or that report progress).
 PROGRESS_MIN_SECONDS = 1.0
 
