@@ -196,3 +196,17 @@ def test_analyze_curve_like_object_maps_to_file_frames(rng):
     for k in (2, 4, 7):
         np.testing.assert_array_equal(res.keyframes(k), frames[res.selections.keyframes(k)])
     np.testing.assert_array_equal(res.keyposes(3), frames[res.diagram.keyposes(3)])
+
+
+@pytest.mark.parametrize("sigma", [40.0, 1e6, 1e300])
+def test_blur_wider_than_the_take_is_quick_and_mass_preserving(sigma):
+    # kernel radius beyond the take (no padding of size sigma); a huge sigma leaves the mean
+    t = np.linspace(0, 6, 60)
+    sel = keyposes.salient_poses(keyposes.error_table(np.column_stack([t, np.sin(t)])))
+    diag = keyposes.saliency_diagram(sel, sigma=sigma)
+    assert diag.values.sum() == pytest.approx(1.0, abs=1e-12)
+    assert (diag.values >= 0).all()
+    narrower = keyposes.saliency_diagram(sel, sigma=10.0).values
+    assert np.ptp(diag.values) < np.ptp(narrower)  # wider blur, flatter diagram
+    if sigma > 1e5:
+        np.testing.assert_allclose(diag.values, 1 / 60, rtol=1e-12)

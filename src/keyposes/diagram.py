@@ -103,10 +103,20 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     """Gaussian blur that keeps every frame's mass inside the take (tails fold back)."""
     if sigma == 0:
         return h.copy()
-    from scipy.ndimage import gaussian_filter1d  # imported on first use: slow to import
-
     n = h.shape[0]
     radius = int(TRUNCATE * sigma + 0.5)
+    if radius > n:
+        # Wider than the take: the mirrored signal is 2N-periodic, so the blur is diagonal in
+        # the DCT-II basis (exact for the untruncated Gaussian; no padding of size sigma).
+        from scipy.fft import dct, idct
+
+        with np.errstate(over="ignore"):  # a huge sigma leaves only the mean
+            gain = np.exp(-0.5 * (np.pi * sigma * np.arange(n) / n) ** 2)
+        out = idct(dct(h, norm="ortho") * gain, norm="ortho")
+        out = np.maximum(out, 0.0)
+        return out / out.sum()
+    from scipy.ndimage import gaussian_filter1d  # imported on first use: slow to import
+
     y = gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
                           truncate=TRUNCATE)
     out = y[radius : radius + n].copy()
