@@ -36,8 +36,8 @@ from keyposes.analysis import analyze  # noqa: E402
 from keyposes.curve import curve_from_animation  # noqa: E402
 from keyposes.io.bvh import load_bvh  # noqa: E402
 
-# The module; ``keyposes.batch`` itself is the function.
-kb = importlib.import_module("keyposes.batch")
+# The module (private name: ``keyposes.batch`` is the function).
+kb = importlib.import_module("keyposes._batch")
 
 SETTINGS = {"mode": "both", "sigma": 3.0}
 N_GOOD = 18
@@ -222,7 +222,7 @@ def test_store_is_plain_parquet(takes, reference):
 KILL_SCRIPT = """
 import os, signal, sys
 import importlib
-kb = importlib.import_module("keyposes.batch")
+kb = importlib.import_module("keyposes._batch")
 
 takes, store, kill_at = sys.argv[1], sys.argv[2], int(sys.argv[3])
 original = kb._write_atomic
@@ -506,7 +506,7 @@ def test_a_take_that_kills_its_worker_is_an_error_record(takes, tmp_path):
         def setup(self, worker):
             import importlib
 
-            batch_module = importlib.import_module("keyposes.batch")
+            batch_module = importlib.import_module("keyposes._batch")
 
             original = batch_module._analyze_bytes
 
@@ -548,7 +548,7 @@ def test_public_names():
 
 
 def test_import_keyposes_does_not_import_dask():
-    code = "import keyposes, keyposes.batch, sys; assert 'dask' not in sys.modules; " \
+    code = "import keyposes, keyposes._batch, sys; assert 'dask' not in sys.modules; " \
            "assert 'distributed' not in sys.modules; assert 'pyarrow' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 

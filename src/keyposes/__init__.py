@@ -4,9 +4,9 @@ Exact Salient Poses keyframe selection for every number of keyframes, and salien
 whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 """
 
+from keyposes._batch import batch, load_batch  # imports Dask only when a batch run starts
 from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
-from keyposes.batch import batch, load_batch  # imports Dask only when a batch run starts
 from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table

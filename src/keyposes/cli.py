@@ -444,7 +444,7 @@ def build_parser():
     # keyposes batch: many takes on Dask (its parser lives with it; Dask is imported only
     # when it runs).
     try:
-        from keyposes.batch import add_batch_parser
+        from keyposes._batch import add_batch_parser
     except ImportError:  # pragma: no cover - a core without batch.py
         pass
     else:

@@ -7,10 +7,8 @@ into library objects. The schema and layout are documented in ``docs/batch.md``.
 Dask and pyarrow are optional (``pip install "keyposes[dask]"``) and imported only inside the
 functions that need them, so ``import keyposes`` never imports them.
 
-``keyposes.batch`` is the function (re-exported by the package), which hides this module from
-attribute access: ``import keyposes.batch as m`` gives the function too. Reach the module with
-``importlib.import_module("keyposes.batch")`` or ``sys.modules["keyposes.batch"]``;
-``from keyposes.batch import load_batch`` works as usual.
+The module is private (``keyposes._batch``) so that ``keyposes.batch`` is plainly the
+function; the package re-exports ``batch`` and ``load_batch``.
 
 Design, in one paragraph: the client expands the paths, hashes each file (sha256 of its bytes)
 and skips takes whose stored record has the same hash and settings. For the others it reads the
