@@ -210,3 +210,17 @@ def test_blur_wider_than_the_take_is_quick_and_mass_preserving(sigma):
     assert np.ptp(diag.values) < np.ptp(narrower)  # wider blur, flatter diagram
     if sigma > 1e5:
         np.testing.assert_allclose(diag.values, 1 / 60, rtol=1e-12)
+
+
+@pytest.mark.parametrize(("n", "sigma"), [(5, 1.0), (17, 2.0), (100, 24.0)])
+def test_blur_is_the_mass_keeping_adjoint_of_reflected_filtering(rng, n, sigma):
+    # Each frame's Gaussian folds back at the half-sample borders: the blurred value is
+    # A^T h for A the "reflect"-mode filter, so every frame's mass stays inside.
+    from scipy.ndimage import gaussian_filter1d
+
+    from keyposes.diagram import _blur
+
+    h = rng.random(n)
+    h /= h.sum()
+    A = np.stack([gaussian_filter1d(np.eye(n)[k], sigma, mode="reflect") for k in range(n)])
+    np.testing.assert_allclose(_blur(h, sigma), A @ h, atol=1e-15)

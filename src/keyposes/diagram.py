@@ -120,16 +120,9 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     y = gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
                           truncate=TRUNCATE)
     out = y[radius : radius + n].copy()
-    left = y[:radius][::-1]  # mass that spilled before frame 0, nearest first
-    right = y[radius + n :]  # after frame N - 1, nearest first
-    # Fold the spill back in as a mirror at the half-sample border, bouncing if needed.
-    for spill, forward in ((left, True), (right, False)):
-        for q in range(0, spill.shape[0], n):
-            chunk = spill[q : q + n]
-            bounce = (q // n) % 2 == 0
-            idx = np.arange(chunk.shape[0])
-            idx = idx if bounce == forward else n - 1 - idx
-            np.add.at(out, idx, chunk)
+    # Fold the spill (at most n frames each side) back in, mirrored at the half-sample borders.
+    out[:radius] += y[:radius][::-1]
+    out[n - radius :] += y[radius + n :][::-1]
     return out / out.sum()
 
 
