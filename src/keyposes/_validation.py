@@ -7,8 +7,9 @@ import operator
 import numpy as np
 
 
-def as_float_array(x, name: str, ndim: int, *, shape_hint: str = "") -> np.ndarray:
-    """``x`` as a C-contiguous float64 array of ``ndim`` dimensions, finite and non-empty.
+def as_float_array(x, name: str, ndim: int | None = None, *, shape_hint: str = "") -> np.ndarray:
+    """``x`` as a C-contiguous float64 array, finite and non-empty, of ``ndim`` dimensions
+    (any when None).
 
     Integer and unsigned input is converted; bool, complex, object and string input is refused
     with a TypeError, everything else that is wrong with a ValueError naming ``name``.
@@ -24,7 +25,7 @@ def as_float_array(x, name: str, ndim: int, *, shape_hint: str = "") -> np.ndarr
         raise TypeError(
             f"{name} must hold real numbers (float or integer dtype), got {got} dtype {arr.dtype}"
         )
-    if arr.ndim != ndim:
+    if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must be a {ndim}-D array{hint}, got {arr.ndim}-D of shape "
                          f"{arr.shape}")
     if arr.size == 0:

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from keyposes._validation import as_float_array
 from keyposes.io.bvh import Animation, _qrotate
 
 __all__ = ["Curve", "curve_from_animation", "locator_positions"]
@@ -65,7 +66,7 @@ class Curve:
 
     def __init__(self, positions=None, spheres=(), *, weights=None, frames=None, labels=None):
         if positions is not None:
-            positions = _as_float_array(positions, "positions")
+            positions = as_float_array(positions, "positions")
             if positions.ndim != 2:
                 raise ValueError(
                     f"positions: expected a 2-D array (N, D), got shape {positions.shape}"
@@ -74,7 +75,7 @@ class Curve:
             raise TypeError(
                 "spheres: expected a sequence of (N, 3) arrays, got one array; wrap it in a list"
             )
-        spheres = [_as_float_array(s, f"spheres[{i}]") for i, s in enumerate(spheres)]
+        spheres = [as_float_array(s, f"spheres[{i}]") for i, s in enumerate(spheres)]
         n = None if positions is None else positions.shape[0]
         for i, s in enumerate(spheres):
             if s.ndim != 2 or s.shape[1] != 3:
@@ -100,7 +101,7 @@ class Curve:
         if weights is None:
             weights = np.ones(n_parts)
         else:
-            weights = _as_float_array(weights, "weights").ravel()
+            weights = as_float_array(weights, "weights").ravel()
             if weights.shape != (n_parts,):
                 raise ValueError(
                     f"weights: expected {n_parts} weights (one per part, positions first), "
@@ -147,16 +148,6 @@ class Curve:
             f"Curve({self.n_frames} frames, positions D={d}, {len(self.spheres)} sphere "
             f"part(s), frames {self.frames[0]}..{self.frames[-1]})"
         )
-
-
-def _as_float_array(x, name: str) -> np.ndarray:
-    arr = np.asarray(x)
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{name}: expected real numbers, got dtype {arr.dtype}")
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name}: expected finite values, got NaN or inf")
-    return arr
 
 
 def _resolve_joints(anim: Animation, joints, param: str) -> np.ndarray:
@@ -226,7 +217,7 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
     ((2752, 3), True)
     """
     (j,) = _resolve_joints(anim, [joint], "joint")
-    o = _as_float_array(offset, "offset").ravel()
+    o = as_float_array(offset, "offset").ravel()
     if o.shape != (3,):
         raise ValueError(f"offset: expected 3 numbers, got {o.size}")
     q = anim.rotations[:, j] if frames is None else anim.rotations[np.asarray(frames), j]
@@ -419,7 +410,7 @@ def _locator_offsets(anim, locators, radius, seed, n_joints):
             "radius: not used when locators is an array of offsets (their norms "
             "are the radii); give one or the other"
         )
-    offs = _as_float_array(locators, "locators")
+    offs = as_float_array(locators, "locators")
     if offs.ndim == 1:
         offs = offs[None]
     if offs.ndim != 2 or offs.shape[1] != 3 or offs.shape[0] == 0:
