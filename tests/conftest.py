@@ -19,7 +19,12 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 settings.register_profile("thorough", parent=settings.get_profile("keyposes"), max_examples=400)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "keyposes"))
+# CI: the same examples on every run, so a submission's result does not depend on luck.
+settings.register_profile("keyposes-ci", parent=settings.get_profile("keyposes"),
+                          derandomize=True, database=None)
+settings.load_profile(
+    os.environ.get("HYPOTHESIS_PROFILE", "keyposes-ci" if os.environ.get("CI") else "keyposes")
+)
 
 
 @pytest.fixture
