@@ -228,13 +228,42 @@ def test_banded_progress():
 
 
 def test_long_take_diagram_matches_enumerated_sets(take):
+    # Off the inner cuts the diagram is the mean of the enumerated sets (up to the
+    # normalisation); at a cut, which every set contains, it is the estimate from the cut's
+    # window, never more than the count.
     X, E, _ = take
     sel = keyposes.segmented(X, window=200)
     ks = sel.ks
     sets = {int(k): sel.keyframes(k).tolist() for k in ks}
     h = naive.saliency_raw(sets, ks, X.shape[0])
     diag = keyposes.saliency_diagram(sel, sigma=0)
-    np.testing.assert_allclose(diag.raw, h, rtol=1e-9, atol=1e-15)
+    inner_cuts = sel.cuts[1:-1]
+    assert inner_cuts.size
+    off = np.ones(X.shape[0], dtype=bool)
+    off[inner_cuts] = False
+    scale = diag.raw[off].sum() / h[off].sum()
+    np.testing.assert_allclose(diag.raw[off], scale * h[off], rtol=1e-9, atol=1e-15)
+    assert np.all(diag.raw[inner_cuts] <= scale * h[inner_cuts] * (1 + 1e-12))
+    assert np.all(diag.raw[inner_cuts] < scale * h[0])  # no longer an end frame's weight
+
+
+def test_cut_inclusion_counts_the_windows_sets(take):
+    from keyposes._kernels.dp import _cut_inclusion
+
+    X, E, _ = take
+    n, cut = 120, 70
+    sel = keyposes.salient_poses(E[:n, :n])
+    num, den = {}, {}
+    for k in sel.ks:
+        frames = sel.keyframes(k)
+        m = int((frames < cut).sum()) + 1
+        den[m] = den.get(m, 0) + 1
+        num[m] = num.get(m, 0) + int(cut in frames)
+    seg = sel._segments[0]
+    q = _cut_inclusion(seg.offsets, n - 1, cut, seg.m_max)
+    for m in range(q.shape[0]):
+        expected = num[m] / den[m] if m in den else 1.0
+        assert q[m] == pytest.approx(expected, abs=1e-15), m
 
 
 # ----------------------------------------------------------------------------- allocation

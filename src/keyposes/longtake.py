@@ -11,7 +11,7 @@ The exact method is cubic in the number of frames N. Two ways past it, both line
   longer intervals is *certified*: it equals the exact method's result.
 
 Neither materialises a keyframe set per k: sets are composed on demand and the diagram is
-accumulated per segment.
+accumulated per segment (the segmented variant estimates its cuts' weights from their windows).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from keyposes._kernels.band import (
     _minmax_convolve_scan,
     _path_costs,
 )
+from keyposes._kernels.dp import _allocation_weights, _cut_inclusion
 from keyposes._kernels.table import _error_table
 from keyposes._validation import as_int, check_frames, check_k
 from keyposes.diagram import saliency_diagram
@@ -85,8 +86,9 @@ class LongTakeSelections(Selections):
     """
 
     def __init__(self, segments, n_frames, k_max, fixed, *, method, certified=None,
-                 bound=math.nan, band=None, window=None):
+                 bound=math.nan, band=None, window=None, cut_inclusion=None):
         super().__init__(segments, n_frames, k_max, fixed)
+        self._cut_inclusion = cut_inclusion or {}
         self.method = method
         self.cuts = np.array([segments[0].start] + [s.stop for s in segments], dtype=np.int64)
         cert = np.zeros(self.k_max + 1, dtype=bool)
@@ -121,6 +123,25 @@ class LongTakeSelections(Selections):
         errors = np.full(self.k_max + 1, np.nan)
         errors[1:] = F
         return errors, choices
+
+    def _frame_weights(self, ks: np.ndarray) -> np.ndarray:
+        """As for Selections, but a cut's weight is estimated rather than counted.
+
+        Every set contains the cuts, which would give each cut the weight of an end frame
+        (sum of 1/K over all K) and a spike the exact diagram does not have. A cut instead
+        gets 1/K times how often its window's own optimal sets, with as many keyframes
+        before the cut, contain it (:func:`_cut_inclusion`). Pins keep their full weight.
+        """
+        h = super()._frame_weights(ks)
+        if not self._cut_inclusion:
+            return h
+        ks = np.asarray(ks, dtype=np.int64)
+        lens = np.array([seg.n for seg in self._segments], dtype=np.int64)
+        W = _allocation_weights(self._choices, ks, lens)
+        for s, q in self._cut_inclusion.items():
+            m = np.arange(min(W.shape[1], q.shape[0]))
+            h[self._segments[s].stop] -= float((W[s, m] * (1.0 - q[m])).sum())
+        return np.maximum(h, 0.0)
 
     def _check_k(self, k) -> int:
         k = super()._check_k(k)
@@ -280,6 +301,7 @@ def _segmented(parts: _Parts, pins, window, threshold, sigma, k_max, progress):
     anchors = _pieces(n, pins)
     n_seg_min = anchors.size - 1
     segments = []
+    inclusion = {}  # segment index -> q of the cut that ends it (see _cut_inclusion)
     for a, b in zip(anchors[:-1], anchors[1:], strict=True):
         a, b = int(a), int(b)
         start = a
@@ -287,7 +309,9 @@ def _segmented(parts: _Parts, pins, window, threshold, sigma, k_max, progress):
             E = _window_table(parts, start, start + window)
             sel = salient_poses(E)
             cut = _choose_cut(saliency_diagram(sel, sigma=sigma).values, threshold)
-            segments.append(_prefix_segment(sel._segments[0], E, cut, k_max, start))
+            win = sel._segments[0]
+            segments.append(_prefix_segment(win, E, cut, k_max, start))
+            inclusion[len(segments) - 1] = _cut_inclusion(win.offsets, win.n - 1, cut, win.m_max)
             start += cut
             if progress is not None:
                 progress(start, n - 1)
@@ -299,7 +323,7 @@ def _segmented(parts: _Parts, pins, window, threshold, sigma, k_max, progress):
     if k_max < len(segments) + 1:
         raise ValueError(f"k_max={k_max} is less than the {len(segments) + 1} keyframes the "
                          f"{len(segments) - n_seg_min} cuts, the pins and both ends need")
-    return segments
+    return segments, inclusion
 
 
 def segmented(
@@ -325,6 +349,12 @@ def segmented(
     windows overlap. Cuts (and pins) are keyframes. Each segment between cuts is solved
     exactly for every number of keyframes, and keyframes are allocated across segments
     optimally for every total k (the exact (max, min) convolution used for pinned frames).
+
+    The saliency diagram counts every frame of every set with weight 1/K, except the cuts:
+    every set contains them, which would give each the weight of an end frame and a spike
+    the exact diagram lacks. A cut's weight is instead estimated from its window: 1/K times
+    the fraction of the window's own optimal sets, with as many keyframes before the cut,
+    that contain it. Pins keep their full weight.
 
     Parameters
     ----------
@@ -388,8 +418,9 @@ def segmented(
     if window >= n:
         return _fallback((positions, spheres, weights, error, time_weight), n, k_max, pins,
                          f"window={window} >= the {n} frames of the take", window=window)
-    segments = _segmented(parts, pins, window, threshold, sigma, k_max, progress)
-    return LongTakeSelections(segments, n, k_max, pins, method="segmented", window=window)
+    segments, inclusion = _segmented(parts, pins, window, threshold, sigma, k_max, progress)
+    return LongTakeSelections(segments, n, k_max, pins, method="segmented", window=window,
+                              cut_inclusion=inclusion)
 
 
 # ----------------------------------------------------------------------------- banded

@@ -148,3 +148,36 @@ def _allocation_weights(choices, ks, counts):
             n -= c
         W[0, n + 1] += 1.0 / K
     return W
+
+
+@njit(cache=True)
+def _cut_inclusion(off, last, cut, k_max):
+    """How often a window's optimal sets contain frame ``cut``, by what precedes it.
+
+    For each optimal k-set of the window (k = 2..k_max, ending at local frame ``last``), m =
+    1 + its number of frames before ``cut``. Returns q with q[m] = the fraction of those sets
+    with that m that contain ``cut`` (1 where no set has that m): an estimate of how often
+    the exact method would choose ``cut`` when the part up to it has m keyframes.
+    """
+    num = np.zeros(cut + 2)
+    den = np.zeros(cut + 2)
+    for k in range(2, k_max + 1):
+        j = last
+        before = 0
+        has_cut = False
+        for level in range(k, 0, -1):
+            if j < cut:
+                before += 1
+            elif j == cut:
+                has_cut = True
+            if level > 1:
+                j -= np.int64(off[level, j])
+        m = before + 1
+        den[m] += 1.0
+        if has_cut:
+            num[m] += 1.0
+    q = np.ones(cut + 2)
+    for m in range(cut + 2):
+        if den[m] > 0:
+            q[m] = num[m] / den[m]
+    return q
