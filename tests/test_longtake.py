@@ -13,10 +13,10 @@ import keyposes
 import keyposes.longtake as lt
 import naive
 from keyposes._kernels.band import (
+    _band_block_bounds,
     _band_dp,
     _band_lower_bound,
     _band_reach,
-    _band_valid,
     _minmax_convolve_scan,
 )
 from keyposes._kernels.dp import _backtrack, _minmax_convolve
@@ -406,34 +406,65 @@ def test_prefix_segment_equals_segment_dp():
             np.testing.assert_array_equal(seg.offsets[2:], ref.offsets[2:])
 
 
-@pytest.mark.parametrize("integer", [False, True])
-def test_banded_dp_equals_core_dp_on_a_masked_table(integer):
+def _masked_table(kind, n):
+    """An error table of one of three kinds, for the band DP tests."""
+    X = smooth(n, seed=11)
+    if kind == "smooth":
+        return keyposes.error_table(X)
+    if kind == "integer":  # many exact ties
+        return keyposes.error_table(np.round(X))
+    # no structure at all: the inclusion bound fails almost everywhere
+    rng = np.random.default_rng(5)
+    return np.triu(rng.integers(0, 6, size=(n, n)).astype(float), 2)
+
+
+@pytest.mark.parametrize("kind", ["smooth", "integer", "random"])
+@pytest.mark.parametrize("a", [0, 21])
+def test_banded_dp_equals_core_dp_on_a_masked_table(kind, a):
     """The band DP kernel on a band taken from a table = the core DP on that table with
     every interval longer than the band made prohibitive: same C_k bitwise and same sets
-    (tie rule), with and without the certificate's cap."""
+    (tie rule), with and without the certificate's cap, for a piece that starts at frame
+    ``a`` of the band (as after a pin), on tables with ties and without any structure."""
     n, L = 260, 37
-    X = smooth(n, seed=11)
-    E = keyposes.error_table(np.round(X) if integer else X)
-    Ec = np.zeros((n, L + 1))
+    Eall = _masked_table(kind, n + a)
+    Ec = np.zeros((n + a, L + 1))
     for d in range(2, L + 1):
-        Ec[d:, d] = E[np.arange(n - d), np.arange(d, n)]
+        Ec[d:, d] = Eall[np.arange(n + a - d), np.arange(d, n + a)]
+    E = Eall[a:, a:]
     big = 1e300
     i, j = np.triu_indices(n, L + 1)
     Em = E.copy()
     Em[i, j] = big
     ref = keyposes.salient_poses(Em)
-    valid = _band_valid(Ec, L)
+    Emin, Tail = _band_block_bounds(Ec, a, n, L)
     for cap in (np.inf, float(np.median(E[E > 0]))):
-        reach = _band_reach(Ec, 0, n, L, cap)
+        reach = _band_reach(Ec, a, n, L, cap)
         off = np.zeros((n + 1, n), dtype=np.uint16)
         C = np.full(n + 1, np.nan)
         prev = np.full(n, np.inf)
         prev[0] = 0.0
         for m0 in range(2, n + 1, 50):
-            _band_dp(Ec, 0, n, L, m0, min(m0 + 50, n + 1), n, True, valid, cap, reach, prev,
+            _band_dp(Ec, a, n, L, m0, min(m0 + 50, n + 1), n, cap, reach, Emin, Tail, prev,
                      np.full(n, np.inf), C, off)
         ks = ref.ks[ref.errors[ref.ks] < min(big, cap)]
+        assert ks.size > 20
         np.testing.assert_array_equal(np.flatnonzero(np.isfinite(C)), ks)
         np.testing.assert_array_equal(C[ks], ref.errors[ks])
         for k in ks:
             np.testing.assert_array_equal(_backtrack(off, k, n - 1), ref.keyframes(k))
+
+
+def test_band_block_bounds_against_numpy():
+    """Emin / Tail: block minima of each column's band entries and their running minimum
+    over the farther blocks, inf where a block has no predecessor in the band."""
+    n, L, a, S = 90, 23, 7, 4
+    rng = np.random.default_rng(2)
+    Ec = rng.random((n + a, L + 1))
+    Emin, Tail = _band_block_bounds(Ec, a, n, L)
+    for j in range(1, n):
+        for r in range(Emin.shape[1]):
+            b = (j >> S) - r
+            i = np.arange(max(b << S, j - L, 0), min((b + 1) << S, j))
+            want = Ec[a + j, j - i].min() if i.size else np.inf
+            assert Emin[j, r] == want
+            assert Tail[j, r] == Emin[j, r:].min()

@@ -25,11 +25,11 @@ import numba
 import numpy as np
 
 from keyposes._kernels.band import (
+    _band_block_bounds,
     _band_chunk,
     _band_dp,
     _band_lower_bound,
     _band_reach,
-    _band_valid,
     _minmax_convolve_scan,
     _path_costs,
 )
@@ -441,7 +441,6 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
                                                          strict=True)]
     n_steps = n_chunks + sum(-(-(m - 1) // LEVELS_PER_STEP) for m in m_caps)
     Ec = band_table(parts, band, progress, (0, n_steps))
-    valid = _band_valid(Ec, band)
     bound = float(_band_lower_bound(Ec, band)) if _bound_applies(parts) else math.nan
     cap = bound * (1.0 - CERT_RTOL) if np.isfinite(bound) and not uncertified else np.inf
     step = n_chunks
@@ -457,9 +456,10 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
         cur = np.full(m, np.inf)
         iters = 0
         reach = _band_reach(Ec, a, m, band, cap)
+        Emin, Tail = _band_block_bounds(Ec, a, m, band)
         for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
             m1 = min(m0 + LEVELS_PER_STEP, m_max + 1)
-            iters += _band_dp(Ec, a, m, band, m0, m1, m_max, True, valid, cap, reach, prev,
+            iters += _band_dp(Ec, a, m, band, m0, m1, m_max, cap, reach, Emin, Tail, prev,
                               cur, C, off)
             step += 1
             if progress is not None:

@@ -30,7 +30,7 @@ from keyposes._kernels.table import (
 
 # Rows of one chunk computed together, sharing each later column's pass through memory.
 BLOCK = 16
-# The DP skips predecessors in blocks of 2**BLOCK_SHIFT by their smallest previous value.
+# The DP bounds predecessors in blocks of 2**BLOCK_SHIFT (see _band_block_bounds).
 BLOCK_SHIFT = 4
 
 
@@ -135,25 +135,6 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
-def _band_valid(Ec, L):
-    """``valid[j]``: E[i, j] >= E[i', j] / 2 for every i < i' < j in the band (the
-    inclusion bound the DP's pruning needs), checked exactly per column."""
-    N = Ec.shape[0]
-    valid = np.zeros(N, dtype=np.bool_)
-    for j in prange(1, N):
-        ok = True
-        run_max = 0.0
-        for d in range(1, min(L, j) + 1):
-            e = Ec[j, d]
-            if e < 0.5 * run_max:
-                ok = False
-                break
-            run_max = max(run_max, e)
-        valid[j] = ok
-    return valid
-
-
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
 def _band_lower_bound(Ec, L):
     """Half the smallest window maximum: a lower bound on E[i, j] for every j - i > L.
 
@@ -185,92 +166,123 @@ def _band_lower_bound(Ec, L):
     return 0.5 * mu
 
 
-@njit(cache=True, inline="always")
-def _band_column(Ec, a, j, lo, L, check, cap, cap_below, hi, prev, bmin, guess):
-    """Best predecessor of local column j (value, index, scan steps); see ``_band_dp``.
+@njit(cache=True, fastmath=FASTMATH, parallel=True)
+def _band_block_bounds(Ec, a, n, L):
+    """(Emin, Tail): lower bounds on a column's errors by blocks of predecessors.
 
-    The candidate ``guess`` (the previous column's choice, shifted) is tried first, so the
-    best value is known early; then the scan runs down from the top as usual, but jumps
-    over blocks of ``BLOCK_DP`` predecessors whose smallest ``prev`` (``bmin``) already
-    exceeds the best (every value there is strictly worse: ties are not lost).
+    Predecessors of local column j are grouped by block ``b = i >> BLOCK_SHIFT`` and
+    addressed by the block distance ``r = (j >> BLOCK_SHIFT) - b``. ``Emin[j, r]`` is the
+    smallest E[i, j] of block b inside the band (0 <= i, j - L <= i < j), inf if none;
+    ``Tail[j, r]`` the smallest over blocks r, r + 1, ... (block b and every block before
+    it). Frames a .. a + n - 1 of ``Ec``; O(n L), 2 n (L / 16 + 2) float64.
+    """
+    nb = (L >> BLOCK_SHIFT) + 2
+    Emin = np.full((n, nb), np.inf)
+    Tail = np.full((n, nb), np.inf)
+    for j in prange(1, n):
+        col = a + j
+        bj = j >> BLOCK_SHIFT
+        for i in range(max(0, j - L), j):
+            r = bj - (i >> BLOCK_SHIFT)
+            e = Ec[col, j - i]
+            if e < Emin[j, r]:
+                Emin[j, r] = e
+        run = np.inf
+        for r in range(nb - 1, -1, -1):
+            run = min(run, Emin[j, r])
+            Tail[j, r] = run
+    return Emin, Tail
+
+
+@njit(cache=True, inline="always")
+def _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf, Emin, Tail, guess):
+    """Best predecessor of local column j: (value, index, predecessors scanned).
+
+    Exact for any table: blocks of predecessors are visited only while a lower bound says
+    they might hold a value <= the best so far. The previous column's choice, shifted
+    (``guess``), is tried first; from its block the walk goes up while some later block's
+    smallest ``prev`` (``bsuf``) is low enough, and down while the column's smallest E at or
+    below the block (``Tail``) is; a block is scanned only if neither its smallest ``prev``
+    (``bmin``) nor its smallest E (``Emin``) exceeds the best. Every test is strict and ties
+    go to the smaller index explicitly, so the tie rule holds whatever the visiting order.
+    Values >= ``cap`` are never accepted; ``cap_below`` is the largest float below it.
     """
     col = a + j
     ilo = max(lo, j - L)
-    # Predecessors above hi have prev >= cap: skip them, keeping their largest E for the
-    # stop test (the bound is E[i, j] >= E[i', j] / 2 for any i < i' < j).
     top = min(j - 1, hi)
     best = np.inf
     arg = j - 1
-    lim = cap_below if check else np.inf
     if top < ilo:
         return best, arg, 0
-    if ilo <= guess <= top:
-        e = Ec[col, j - guess]
-        p = prev[guess]
-        v = p if p > e else e
-        if v < cap:
-            best = v
-            arg = guess
-            if check:
-                lim = v
-    seen = 0.0
-    for d in range(1, j - top):
-        if Ec[col, d] > seen:
-            seen = Ec[col, d]
-    steps = 0
-    i = top
-    while i >= ilo:
-        if 0.5 * seen > lim:
-            break
-        b = i >> BLOCK_SHIFT
-        if bmin[b] > best:
-            i = (b << BLOCK_SHIFT) - 1
-            continue
-        e = Ec[col, j - i]
-        steps += 1
-        p = prev[i]
-        v = p if p > e else e
-        if v <= best and v < cap:
-            best = v
-            arg = i
-            if check:
-                lim = v
-        if e > seen:
-            seen = e
-        i -= 1
+    if guess < ilo or guess > top:
+        guess = top
+    e = Ec[col, j - guess]
+    p = prev[guess]
+    v = p if p > e else e
+    if v < cap:
+        best = v
+        arg = guess
+    steps = 1
+    bj = j >> BLOCK_SHIFT
+    bg = guess >> BLOCK_SHIFT
+    size = 1 << BLOCK_SHIFT
+    for direction in range(2):
+        if direction == 0:
+            b, b_end, step = bg + 1, (top >> BLOCK_SHIFT) + 1, 1
+        else:
+            b, b_end, step = bg, (ilo >> BLOCK_SHIFT) - 1, -1
+        while b != b_end:
+            thr = min(best, cap_below)
+            if direction == 0 and bsuf[b] > thr:
+                break
+            if direction == 1 and Tail[j, bj - b] > thr:
+                break
+            if bmin[b] <= thr and Emin[j, bj - b] <= thr:
+                i0 = max(b * size, ilo)
+                i1 = min(b * size + size - 1, top)
+                for i in range(i0, i1 + 1):
+                    e = Ec[col, j - i]
+                    p = prev[i]
+                    v = p if p > e else e
+                    if (v < best or (v == best and i < arg)) and v < cap:
+                        best = v
+                        arg = i
+                steps += i1 - i0 + 1
+            b += step
     return best, arg, steps
 
 
 @njit(cache=True)
-def _band_dp(Ec, a, n, L, m0, m1, m_max, prune, valid, cap, reach, prev, cur, C, off):
+def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Tail, prev, cur, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
     m0 = 2) and the last level computed on exit; ``cur`` is scratch. Fills ``C[m]`` and
-    ``off[m, :]``. Tie rule and pruning as ``dp._minimax_dp`` (smallest predecessor wins;
-    stop once half the largest E[i', j] seen exceeds the best, where ``valid[j]``).
+    ``off[m, :]``. Tie rule as ``dp._minimax_dp`` (smallest predecessor wins); each column
+    is solved by ``_band_column`` from the block bounds ``Emin``, ``Tail`` of
+    ``_band_block_bounds``, so the work per column does not grow with the spacing of the
+    keyframes and no property of the table is assumed.
 
     Values >= ``cap`` are dropped (inf): with ``cap`` at most the certificate's bound, every
-    result below ``cap`` is unchanged (its whole path is below ``cap``), and the scans stop
-    once half the largest E seen reaches ``cap``; columns farther than L from every value
-    below ``cap`` are skipped. ``cap = inf`` gives the plain banded DP. Column j is also
-    skipped at levels m > m_max - reach[j] (``reach[j]``: fewest intervals below ``cap``
-    from j to the last frame, see ``_band_reach``): no set of at most m_max keyframes
-    through it exists, and every predecessor that could give a value below ``cap`` to a
-    column that is kept is kept too, so nothing else changes. Skipped columns stay inf
-    (their ``off`` untouched). Serial: a parallel loop over each level's columns
-    was 3x slower on a loaded 2-core machine (one join per level). No fastmath: inf
-    sentinels. Returns the inner iterations.
+    result below ``cap`` is unchanged (its whole path is below ``cap``); columns farther
+    than L from every value below ``cap`` are skipped. ``cap = inf`` gives the plain banded
+    DP. Column j is also skipped at levels m > m_max - reach[j] (``reach[j]``: fewest
+    intervals below ``cap`` from j to the last frame, see ``_band_reach``): no set of at
+    most m_max keyframes through it exists, and every predecessor that could give a value
+    below ``cap`` to a column that is kept is kept too, so nothing else changes. Skipped
+    columns stay inf (their ``off`` untouched). Serial: a parallel loop over each level's
+    columns was 3x slower on a loaded 2-core machine (one join per level). No fastmath: inf
+    sentinels. Returns the predecessors scanned.
     """
-    # Stop a scan once 0.5 * seen > lim = min(best, the largest float below cap): that is
-    # 0.5 * seen > best or 0.5 * seen >= cap, as every accepted best is below cap.
     cap_below = np.nextafter(cap, -np.inf) if cap < np.inf else np.inf
     iters = 0
     hi = -1  # last column of prev below cap
     for j in range(n):
         if prev[j] < cap:
             hi = j
-    bmin = np.empty((n >> BLOCK_SHIFT) + 1)
+    nbk = (n >> BLOCK_SHIFT) + 1
+    bmin = np.empty(nbk)
+    bsuf = np.empty(nbk)
     for m in range(m0, m1):
         lo = m - 2
         j0 = m - 1
@@ -281,13 +293,17 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, prune, valid, cap, reach, prev, cur, C,
             b = i >> BLOCK_SHIFT
             if prev[i] < bmin[b]:
                 bmin[b] = prev[i]
+        run = np.inf
+        for b in range(nbk - 1, -1, -1):
+            run = min(run, bmin[b])
+            bsuf[b] = run
         d_last = 1
         for j in range(j0, n):
             if j > j_reach or reach[j] > m_max - m:
                 cur[j] = np.inf
                 continue
-            best, arg, k = _band_column(Ec, a, j, lo, L, prune and valid[a + j], cap,
-                                        cap_below, hi, prev, bmin, j - d_last)
+            best, arg, k = _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf,
+                                        Emin, Tail, j - d_last)
             cur[j] = best
             off[m, j] = j - arg
             d_last = j - arg
