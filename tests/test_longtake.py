@@ -436,7 +436,7 @@ def test_banded_dp_equals_core_dp_on_a_masked_table(kind, a):
     Em = E.copy()
     Em[i, j] = big
     ref = keyposes.salient_poses(Em)
-    Emin, Tail = _band_block_bounds(Ec, a, n, L)
+    Emin, Emax, Tail = _band_block_bounds(Ec, a, n, L)
     for cap in (np.inf, float(np.median(E[E > 0]))):
         reach = _band_reach(Ec, a, n, L, cap)
         off = np.zeros((n + 1, n), dtype=np.uint16)
@@ -444,8 +444,8 @@ def test_banded_dp_equals_core_dp_on_a_masked_table(kind, a):
         prev = np.full(n, np.inf)
         prev[0] = 0.0
         for m0 in range(2, n + 1, 50):
-            _band_dp(Ec, a, n, L, m0, min(m0 + 50, n + 1), n, cap, reach, Emin, Tail, prev,
-                     np.full(n, np.inf), C, off)
+            _band_dp(Ec, a, n, L, m0, min(m0 + 50, n + 1), n, cap, reach, Emin, Emax, Tail,
+                     prev, C, off)
         ks = ref.ks[ref.errors[ref.ks] < min(big, cap)]
         assert ks.size > 20
         np.testing.assert_array_equal(np.flatnonzero(np.isfinite(C)), ks)
@@ -455,16 +455,18 @@ def test_banded_dp_equals_core_dp_on_a_masked_table(kind, a):
 
 
 def test_band_block_bounds_against_numpy():
-    """Emin / Tail: block minima of each column's band entries and their running minimum
-    over the farther blocks, inf where a block has no predecessor in the band."""
+    """Emin / Emax / Tail: block minima and maxima of each column's band entries and the
+    running minimum over the farther blocks, +-inf where a block has no predecessor in the
+    band."""
     n, L, a, S = 90, 23, 7, 4
     rng = np.random.default_rng(2)
     Ec = rng.random((n + a, L + 1))
-    Emin, Tail = _band_block_bounds(Ec, a, n, L)
+    Emin, Emax, Tail = _band_block_bounds(Ec, a, n, L)
     for j in range(1, n):
         for r in range(Emin.shape[1]):
             b = (j >> S) - r
             i = np.arange(max(b << S, j - L, 0), min((b + 1) << S, j))
-            want = Ec[a + j, j - i].min() if i.size else np.inf
-            assert Emin[j, r] == want
+            e = Ec[a + j, j - i]
+            assert Emin[j, r] == (e.min() if i.size else np.inf)
+            assert Emax[j, r] == (e.max() if i.size else -np.inf)
             assert Tail[j, r] == Emin[j, r:].min()

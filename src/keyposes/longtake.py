@@ -453,14 +453,13 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
         C = np.full(m_max + 1, np.nan)
         prev = np.full(m, np.inf)
         prev[0] = 0.0
-        cur = np.full(m, np.inf)
         iters = 0
         reach = _band_reach(Ec, a, m, band, cap)
-        Emin, Tail = _band_block_bounds(Ec, a, m, band)
+        Emin, Emax, Tail = _band_block_bounds(Ec, a, m, band)
         for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
             m1 = min(m0 + LEVELS_PER_STEP, m_max + 1)
-            iters += _band_dp(Ec, a, m, band, m0, m1, m_max, cap, reach, Emin, Tail, prev,
-                              cur, C, off)
+            iters += _band_dp(Ec, a, m, band, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev,
+                              C, off)
             step += 1
             if progress is not None:
                 progress(step, n_steps)

@@ -168,16 +168,18 @@ def _band_lower_bound(Ec, L):
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
 def _band_block_bounds(Ec, a, n, L):
-    """(Emin, Tail): lower bounds on a column's errors by blocks of predecessors.
+    """(Emin, Emax, Tail): bounds on a column's errors by blocks of predecessors.
 
     Predecessors of local column j are grouped by block ``b = i >> BLOCK_SHIFT`` and
-    addressed by the block distance ``r = (j >> BLOCK_SHIFT) - b``. ``Emin[j, r]`` is the
-    smallest E[i, j] of block b inside the band (0 <= i, j - L <= i < j), inf if none;
-    ``Tail[j, r]`` the smallest over blocks r, r + 1, ... (block b and every block before
-    it). Frames a .. a + n - 1 of ``Ec``; O(n L), 2 n (L / 16 + 2) float64.
+    addressed by the block distance ``r = (j >> BLOCK_SHIFT) - b``. ``Emin[j, r]`` and
+    ``Emax[j, r]`` are the smallest and largest E[i, j] of block b inside the band
+    (0 <= i, j - L <= i < j), inf and -inf if there is none; ``Tail[j, r]`` is the smallest
+    over blocks r, r + 1, ... (block b and every block before it). Frames a .. a + n - 1
+    of ``Ec``; O(n L), 3 n (L / 16 + 2) float64.
     """
     nb = (L >> BLOCK_SHIFT) + 2
     Emin = np.full((n, nb), np.inf)
+    Emax = np.full((n, nb), -np.inf)
     Tail = np.full((n, nb), np.inf)
     for j in prange(1, n):
         col = a + j
@@ -185,31 +187,36 @@ def _band_block_bounds(Ec, a, n, L):
         for i in range(max(0, j - L), j):
             r = bj - (i >> BLOCK_SHIFT)
             e = Ec[col, j - i]
-            if e < Emin[j, r]:
-                Emin[j, r] = e
+            Emin[j, r] = min(Emin[j, r], e)
+            Emax[j, r] = max(Emax[j, r], e)
         run = np.inf
         for r in range(nb - 1, -1, -1):
             run = min(run, Emin[j, r])
             Tail[j, r] = run
-    return Emin, Tail
+    return Emin, Emax, Tail
 
 
 @njit(cache=True, inline="always")
-def _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf, Emin, Tail, guess):
-    """Best predecessor of local column j: (value, index, predecessors scanned).
+def _band_column(Ec, a, j, lo, L, cap, cap_below, top, V, t, bmin, bmax, Emin, Emax, Tail,
+                 guess):
+    """Best predecessor of local column j at level t + 1 from level t (row ``V[t]``):
+    (value, index, predecessors scanned).
 
     Exact for any table: blocks of predecessors are visited only while a lower bound says
     they might hold a value <= the best so far. The previous column's choice, shifted
-    (``guess``), is tried first; from its block the walk goes up while some later block's
-    smallest ``prev`` (``bsuf``) is low enough, and down while the column's smallest E at or
-    below the block (``Tail``) is; a block is scanned only if neither its smallest ``prev``
-    (``bmin``) nor its smallest E (``Emin``) exceeds the best. Every test is strict and ties
-    go to the smaller index explicitly, so the tie rule holds whatever the visiting order.
-    Values >= ``cap`` are never accepted; ``cap_below`` is the largest float below it.
+    (``guess``), is tried first; from its block the walk goes up to ``top``, and down while
+    the column's smallest E at or below the block (``Tail``) is low enough; a block is
+    scanned only if neither its smallest previous value (``bmin[t]``) nor its smallest E
+    (``Emin``) exceeds the best. Every test is strict and ties go to the smaller index
+    explicitly, so the tie rule holds whatever the visiting order. A block whose lower
+    bound equals the best holds ties at most: it is passed over if it starts after the
+    best index, and if its upper bounds (``bmax[t]``, ``Emax``) say every entry ties, its
+    first index is taken without a scan (plateaus of the previous level, where many
+    predecessors tie, cost O(1) per block). Values >= ``cap`` are never accepted;
+    ``cap_below`` is the largest float below it.
     """
     col = a + j
     ilo = max(lo, j - L)
-    top = min(j - 1, hi)
     best = np.inf
     arg = j - 1
     if top < ilo:
@@ -217,7 +224,7 @@ def _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf, Emin, Ta
     if guess < ilo or guess > top:
         guess = top
     e = Ec[col, j - guess]
-    p = prev[guess]
+    p = V[t, guess]
     v = p if p > e else e
     if v < cap:
         best = v
@@ -233,16 +240,20 @@ def _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf, Emin, Ta
             b, b_end, step = bg, (ilo >> BLOCK_SHIFT) - 1, -1
         while b != b_end:
             thr = min(best, cap_below)
-            if direction == 0 and bsuf[b] > thr:
-                break
             if direction == 1 and Tail[j, bj - b] > thr:
                 break
-            if bmin[b] <= thr and Emin[j, bj - b] <= thr:
-                i0 = max(b * size, ilo)
+            r = bj - b
+            lb = max(bmin[t, b], Emin[j, r])
+            i0 = max(b * size, ilo)
+            if lb > thr or (lb >= best and i0 >= arg):
+                pass  # nothing to accept here: all worse, or ties after the best index
+            elif lb >= best and max(bmax[t, b], Emax[j, r]) <= best:
+                arg = i0  # every entry ties with the best: the first one wins
+            else:
                 i1 = min(b * size + size - 1, top)
                 for i in range(i0, i1 + 1):
                     e = Ec[col, j - i]
-                    p = prev[i]
+                    p = V[t, i]
                     v = p if p > e else e
                     if (v < best or (v == best and i < arg)) and v < cap:
                         best = v
@@ -253,69 +264,73 @@ def _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf, Emin, Ta
 
 
 @njit(cache=True)
-def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Tail, prev, cur, C, off):
+def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
-    m0 = 2) and the last level computed on exit; ``cur`` is scratch. Fills ``C[m]`` and
-    ``off[m, :]``. Tie rule as ``dp._minimax_dp`` (smallest predecessor wins); each column
-    is solved by ``_band_column`` from the block bounds ``Emin``, ``Tail`` of
-    ``_band_block_bounds``, so the work per column does not grow with the spacing of the
-    keyframes and no property of the table is assumed.
+    m0 = 2) and level m1 - 1 on exit. Fills ``C[m]`` and ``off[m, :]``. Tie rule as
+    ``dp._minimax_dp`` (smallest predecessor wins); each column is solved by
+    ``_band_column`` from the block bounds ``Emin``, ``Emax``, ``Tail`` of ``_band_block_bounds``, so
+    the work per column does not grow with the spacing of the keyframes and no property of
+    the table is assumed.
+
+    One sweep over the columns computes all the levels: column j of level m needs level
+    m - 1 at columns j - L .. j - 1 only, which the sweep has already passed, so each band
+    row is read from memory once per call instead of once per level.
 
     Values >= ``cap`` are dropped (inf): with ``cap`` at most the certificate's bound, every
-    result below ``cap`` is unchanged (its whole path is below ``cap``); columns farther
-    than L from every value below ``cap`` are skipped. ``cap = inf`` gives the plain banded
-    DP. Column j is also skipped at levels m > m_max - reach[j] (``reach[j]``: fewest
-    intervals below ``cap`` from j to the last frame, see ``_band_reach``): no set of at
-    most m_max keyframes through it exists, and every predecessor that could give a value
-    below ``cap`` to a column that is kept is kept too, so nothing else changes. Skipped
-    columns stay inf (their ``off`` untouched). Serial: a parallel loop over each level's
-    columns was 3x slower on a loaded 2-core machine (one join per level). No fastmath: inf
-    sentinels. Returns the predecessors scanned.
+    result below ``cap`` is unchanged (its whole path is below ``cap``); a column farther
+    than L from every value below ``cap`` of the level before is skipped. ``cap = inf``
+    gives the plain banded DP. Column j is also skipped at levels m > m_max - reach[j]
+    (``reach[j]``: fewest intervals below ``cap`` from j to the last frame, see
+    ``_band_reach``): no set of at most m_max keyframes through it exists, and every
+    predecessor that could give a value below ``cap`` to a column that is kept is kept
+    too, so nothing else changes. Skipped columns stay inf (their ``off`` untouched).
+    Serial (one core). No fastmath: inf sentinels. Returns the predecessors scanned.
     """
+    T = m1 - m0
+    if T <= 0:
+        return 0
     cap_below = np.nextafter(cap, -np.inf) if cap < np.inf else np.inf
-    iters = 0
-    hi = -1  # last column of prev below cap
-    for j in range(n):
-        if prev[j] < cap:
-            hi = j
     nbk = (n >> BLOCK_SHIFT) + 1
-    bmin = np.empty(nbk)
-    bsuf = np.empty(nbk)
-    for m in range(m0, m1):
-        lo = m - 2
-        j0 = m - 1
-        j_reach = min(n - 1, (m - 1) * L, hi + L)
-        new_hi = -1
-        bmin[:] = np.inf
-        for i in range(n):
-            b = i >> BLOCK_SHIFT
-            if prev[i] < bmin[b]:
-                bmin[b] = prev[i]
-        run = np.inf
-        for b in range(nbk - 1, -1, -1):
-            run = min(run, bmin[b])
-            bsuf[b] = run
-        d_last = 1
-        for j in range(j0, n):
-            if j > j_reach or reach[j] > m_max - m:
-                cur[j] = np.inf
+    V = np.full((T + 1, n), np.inf)  # V[t]: level m0 - 1 + t
+    bmin = np.full((T + 1, nbk), np.inf)  # block minima and maxima of V[t] over the
+    bmax = np.full((T + 1, nbk), -np.inf)  # columns the sweep has passed
+    hi = np.full(T + 1, -1, dtype=np.int64)  # last column so far of V[t] below cap
+    guess_d = np.ones(T + 1, dtype=np.int64)  # j - (the previous column's choice)
+    for j in range(n):
+        v = prev[j]
+        V[0, j] = v
+        b = j >> BLOCK_SHIFT
+        bmin[0, b] = min(bmin[0, b], v)
+        bmax[0, b] = max(bmax[0, b], v)
+        if v < cap:
+            hi[0] = j
+    iters = 0
+    for j in range(n):
+        b = j >> BLOCK_SHIFT
+        for t in range(T):
+            m = m0 + t
+            if j < m - 1 or j > (m - 1) * L or j > hi[t] + L or reach[j] > m_max - m:
+                bmax[t + 1, b] = np.inf
                 continue
-            best, arg, k = _band_column(Ec, a, j, lo, L, cap, cap_below, hi, prev, bmin, bsuf,
-                                        Emin, Tail, j - d_last)
-            cur[j] = best
-            off[m, j] = j - arg
-            d_last = j - arg
+            top = min(j - 1, hi[t])
+            best, arg, k = _band_column(Ec, a, j, m - 2, L, cap, cap_below, top, V, t, bmin,
+                                        bmax, Emin, Emax, Tail, j - guess_d[t + 1])
             iters += k
+            off[m, j] = j - arg
+            guess_d[t + 1] = j - arg
             if best < cap:
-                new_hi = j
-        for j in range(j0):
-            cur[j] = np.inf
-        C[m] = cur[n - 1]
-        for j in range(n):
-            prev[j] = cur[j]
-        hi = new_hi
+                V[t + 1, j] = best
+                hi[t + 1] = j
+                bmin[t + 1, b] = min(bmin[t + 1, b], best)
+                bmax[t + 1, b] = max(bmax[t + 1, b], best)
+            else:
+                bmax[t + 1, b] = np.inf
+    for t in range(T):
+        C[m0 + t] = V[t + 1, n - 1]
+    for j in range(n):
+        prev[j] = V[T, j]
     return iters
 
 
