@@ -9,6 +9,7 @@ The table of benchmarks/README.md (each scaling case in a fresh process, for its
 
     python benchmarks/bench_longtake.py            # N = 10,000, 30,000, 100,000; quality
     python benchmarks/bench_longtake.py --quick    # N = 10,000 and 20,000; quality at 2,000
+    python benchmarks/bench_longtake.py --split    # banded: table / bounds / DP, kernels alone
 """
 
 import argparse
@@ -139,6 +140,34 @@ def _scale_case(method, n):
             "certified": int(sel.certified.sum()), "segments": int(sel.cuts.size - 1)}
 
 
+def banded_split(n, band=DEFAULT_BAND):
+    """Seconds of the banded method's stages at N = n (kernels alone, one piece, no
+    diagram): band table, block bounds + reach, DP over the default k range."""
+    from keyposes._kernels import band as kb
+    from keyposes.errors import _prepare
+    from keyposes.longtake import BANDED_K_MAX, CERT_RTOL, LEVELS_PER_STEP, band_table
+
+    parts = _prepare(smooth_curve(n), None, None, "interp", 0.0)
+    t0 = time.perf_counter()
+    Ec = band_table(parts, band)
+    t1 = time.perf_counter()
+    cap = float(kb._band_lower_bound(Ec, band)) * (1.0 - CERT_RTOL)
+    reach = kb._band_reach(Ec, 0, n, band, cap)
+    Emin, Emax, Tail = kb._band_block_bounds(Ec, 0, n, band)
+    t2 = time.perf_counter()
+    m_max = min(n, max(BANDED_K_MAX, 6 * (-(-(n - 1) // band) + 1)))
+    prev = np.full(n, np.inf)
+    prev[0] = 0.0
+    off = np.zeros((m_max + 1, n), dtype=np.uint16)
+    C = np.full(m_max + 1, np.nan)
+    steps = 0
+    for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
+        steps += kb._band_dp(Ec, 0, n, band, m0, min(m0 + LEVELS_PER_STEP, m_max + 1), m_max,
+                             cap, reach, Emin, Emax, Tail, prev, C, off)
+    t3 = time.perf_counter()
+    return {"n": n, "table": t1 - t0, "bounds": t2 - t1, "dp": t3 - t2, "scanned": steps}
+
+
 def _scale_in_subprocess(method, n):
     out = subprocess.run([sys.executable, __file__, "--case", method, str(n)],
                          check=True, capture_output=True, text=True)
@@ -151,6 +180,7 @@ def main(argv=None):
     p.add_argument("--case", nargs=2, metavar=("METHOD", "N"))
     p.add_argument("--no-scaling", action="store_true")
     p.add_argument("--no-quality", action="store_true")
+    p.add_argument("--split", action="store_true", help="banded stages only")
     p.add_argument("--methods", nargs="+", default=["segmented", "banded"],
                    choices=["segmented", "banded"])
     args = p.parse_args(argv)
@@ -160,6 +190,15 @@ def main(argv=None):
     sizes = [10_000, 20_000] if args.quick else [10_000, 30_000, 100_000]
     threads = os.environ.get("NUMBA_NUM_THREADS", str(os.cpu_count()))
     print(f"# {os.cpu_count()} cores, NUMBA_NUM_THREADS={threads}, D = 93 smooth curve\n")
+    if args.split:
+        _run("banded", smooth_curve(400), band=50)
+        print("| N | band table s | block bounds + reach s | DP s | predecessors scanned |")
+        print("|---|---|---|---|---|")
+        for n in sizes:
+            r = banded_split(n)
+            print(f"| {n:,} | {r['table']:.2f} | {r['bounds']:.2f} | {r['dp']:.2f} | "
+                  f"{r['scanned']:.3g} |", flush=True)
+        return
     if not args.no_scaling:
         print("| method | N | wall s | peak RSS MB | k range | certified k | segments |")
         print("|---|---|---|---|---|---|---|")

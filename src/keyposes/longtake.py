@@ -504,8 +504,8 @@ def banded(
     reach gets the band's optimum (``"approximate"``).
 
     Where the bound applies, the DP keeps only values below it, which proves the same k and
-    makes the scans short: k that cannot be certified then have no result (unless
-    ``uncertified=True``).
+    skips the columns no such value reaches: k that cannot be certified then have no result
+    (unless ``uncertified=True``).
 
     Parameters
     ----------
@@ -514,17 +514,17 @@ def banded(
     band : int
         Longest interval L in frames, >= 2; L >= N - 1 runs the exact method (with a
         warning). Larger bands certify more k (smaller k) at O(N L^2) time and 8 N L bytes.
-        Default 600.
+        Default 300.
     k_max : int, optional
         Largest k. Default min(N, max(2000, 6 k_min)) with k_min = ceil((N - 1) / L) + 1,
-        the fewest keyframes the band can reach. The DP costs O(k_max N) steps (scans
-        pruned by the inclusion bound, short below the certificate's bound) and
-        2 N k_max bytes of back-pointers.
+        the fewest keyframes the band can reach. The DP costs O(k_max N) column steps of
+        O(1) typical work each (exact block bounds pick the few predecessors worth a look)
+        and 2 N k_max bytes of back-pointers.
     fixed : sequence of int, optional
         Frames that must be keyframes (exact allocation across the pieces between them).
     uncertified : bool
         Also give the band's optimum for the k the certificate cannot prove (status
-        ``"approximate"``). Slower: the small k scan the whole band, O(N L) per k.
+        ``"approximate"``).
     progress : callable(done, total), optional
         Called after each chunk of the table and each block of DP levels.
 

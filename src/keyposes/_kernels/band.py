@@ -270,9 +270,9 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
     m0 = 2) and level m1 - 1 on exit. Fills ``C[m]`` and ``off[m, :]``. Tie rule as
     ``dp._minimax_dp`` (smallest predecessor wins); each column is solved by
-    ``_band_column`` from the block bounds ``Emin``, ``Emax``, ``Tail`` of ``_band_block_bounds``, so
-    the work per column does not grow with the spacing of the keyframes and no property of
-    the table is assumed.
+    ``_band_column`` from the block bounds ``Emin``, ``Emax``, ``Tail`` of
+    ``_band_block_bounds``, so the work per column does not grow with the spacing of the
+    keyframes and no property of the table is assumed.
 
     One sweep over the columns computes all the levels: column j of level m needs level
     m - 1 at columns j - L .. j - 1 only, which the sweep has already passed, so each band
