@@ -58,10 +58,15 @@ def take():
 # ----------------------------------------------------------------------------- band table
 
 
-@pytest.mark.parametrize("kind", ["interp", "line", "spheres"])
+@pytest.mark.parametrize("kind", ["interp", "line", "spheres", "still"])
 def test_band_table_equals_full_table(kind, rng):
+    """Band entries = full-table entries, over several chunks, with the vector-lane path
+    (interp, L > 32), the per-row path, and ("still": the pose holds for 120 frames, so
+    residuals cancel) the direct recomputation inside lanes."""
     n, L = 300, 40
     X = smooth(n, d=6, seed=1)
+    if kind == "still":
+        X[90:210] = X[90]
     kw = {}
     spheres = None
     if kind == "line":

@@ -21,15 +21,15 @@ from numba import njit, prange
 
 from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
 from keyposes._kernels.table import (
+    BLOCK,
     TINY,
+    _interp_lanes,
     _interp_sq_direct,
     _line_sq_direct,
     _max_range,
     _sphere_interval,
 )
 
-# Rows of one chunk computed together, sharing each later column's pass through memory.
-BLOCK = 16
 # The DP bounds predecessors in blocks of 2**BLOCK_SHIFT (see _band_block_bounds).
 BLOCK_SHIFT = 4
 
@@ -83,6 +83,13 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
         lo = np.empty(M)
         hi = np.empty(M)
         arc = np.empty((Ps.shape[0], 3))
+        gT = np.zeros((M, BLOCK + 1))
+        pT = np.zeros((M, BLOCK + 1))
+        lanes = np.arange(BLOCK).astype(np.float64)
+        inv = np.empty(BLOCK)
+        c1 = np.empty(BLOCK)
+        c2 = np.empty(BLOCK)
+        e = np.empty(BLOCK)
         for blk in range(task, n_blocks, n_tasks):
             i0 = blk * BLOCK
             i1 = min(i0 + BLOCK, n_rows)
@@ -93,7 +100,20 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
                         g = Gb[i, f - i]
                         gi[i - i0, f] = g
                         pf[i - i0, f] = gd[f] - 2.0 * g + gii
+            # Columns every row of the block reaches inside the band go as vector lanes.
+            lanes_ok = has_pos and not has_sph and not line and i1 - i0 == BLOCK
+            if lanes_ok:
+                for b in range(BLOCK):
+                    for f in range(i0 + b, min(i0 + b + L + 1, M)):
+                        gT[f, b] = gi[b, f]
+                        pT[f, b] = pf[b, f]
             for j in range(i0 + 2, min(i1 - 1 + L, M - 1) + 1):
+                if lanes_ok and i1 <= j <= i0 + L:
+                    _interp_lanes(Gr[j], L - j, Xs, gd, i0, j, scale2, gT, pT, lanes, inv,
+                                  c1, c2, e, w2)
+                    for b in range(BLOCK):
+                        Ec[c0 + j, j - i0 - b] = e[b]
+                    continue
                 base = L - j
                 for i in range(max(i0, j - L), min(i1, j - 1)):
                     emax = 0.0
@@ -103,21 +123,21 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
                         pfr = pf[i - i0]
                         gii = gd[i]
                         gij = gir[j]
-                        c2 = gii + gd[j] - 2.0 * gij
+                        c2s = gii + gd[j] - 2.0 * gij
                         if line:
-                            if c2 > TINY * scale2:
-                                inv_c2 = 1.0 / c2
+                            if c2s > TINY * scale2:
+                                inv_c2 = 1.0 / c2s
                                 for f in range(i + 1, j):
                                     uv = Gr[j, f + base] - gir[f] - gij + gii
                                     out[f] = pfr[f] - uv * uv * inv_c2
                                 emax = _max_range(out, i + 1, j)
                         else:
-                            inv = 1.0 / (j - i)
-                            c1 = 2.0 * gij - 2.0 * gii
+                            invl = 1.0 / (j - i)
+                            c1s = 2.0 * gij - 2.0 * gii
                             for f in range(i + 1, j):
-                                t = (f - i) * inv
+                                t = (f - i) * invl
                                 out[f] = pfr[f] + t * (2.0 * gir[f] - 2.0 * Gr[j, f + base]
-                                                       + c1 + t * c2)
+                                                       + c1s + t * c2s)
                             emax = _max_range(out, i + 1, j)
                         if emax <= TINY * scale2:
                             if line:

@@ -289,14 +289,15 @@ def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _interp_lanes(GE, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
-    """E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
+def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
+    """e[b] = E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
 
     The lanes b are independent maxima, so the inner loop over b vectorises where a single
-    max reduction over f would not. ``gT[f, b] = G[i0 + b, f]`` and ``pT[f, b] =
-    |X_f - X_{i0+b}|^2`` hold the block's rows transposed; ``lanes[b] = b`` as floats.
+    max reduction over f would not. ``gj[f + goff] = G[f, j]`` (a row of the full Gram
+    matrix with ``goff = 0``, or of a band layout), ``gT[f, b] = G[i0 + b, f]`` and
+    ``pT[f, b] = |X_f - X_{i0+b}|^2`` hold the block's rows transposed; ``lanes[b] = b`` as
+    floats.
     """
-    gj = GE[j]
     for b in range(BLOCK):
         i = i0 + b
         gij = gT[j, b]
@@ -306,13 +307,14 @@ def _interp_lanes(GE, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
         e[b] = 0.0
     # frames inside the block: only the lanes with i < f
     for f in range(i0 + 1, i0 + BLOCK):
+        g2 = 2.0 * gj[f + goff]
         for b in range(f - i0):
             t = (f - i0 - b) * inv[b]
-            v = pT[f, b] + t * (2.0 * gT[f, b] - 2.0 * gj[f] + c1[b] + t * c2[b])
+            v = pT[f, b] + t * (2.0 * gT[f, b] - g2 + c1[b] + t * c2[b])
             e[b] = max(e[b], v)
     for f in range(i0 + BLOCK, j):
         m = float(f - i0)
-        g2 = 2.0 * gj[f]
+        g2 = 2.0 * gj[f + goff]
         for b in range(BLOCK):
             t = (m - lanes[b]) * inv[b]
             v = pT[f, b] + t * (2.0 * gT[f, b] - g2 + c1[b] + t * c2[b])
@@ -324,7 +326,7 @@ def _interp_lanes(GE, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
             out = pT[:, BLOCK]
             _interp_sq_direct(X, i, j, out)
             emax = _max_range(out, i + 1, j)
-        GE[i, j] = math.sqrt(w2 * max(emax, 0.0))
+        e[b] = math.sqrt(w2 * max(emax, 0.0))
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)
@@ -375,7 +377,10 @@ def _error_table(GE, X, wp, P, wr, line, n_tasks):
                         pT[f, b] = pf[b, f]
             for j in range(i0 + 2, N):
                 if lanes_ok and j >= i1:
-                    _interp_lanes(GE, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2)
+                    _interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
+                                  e, w2)
+                    for b in range(BLOCK):
+                        GE[i0 + b, j] = e[b]
                     continue
                 for i in range(i0, min(i1, j - 1)):
                     emax = 0.0
