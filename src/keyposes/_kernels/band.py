@@ -216,7 +216,7 @@ def _band_block_bounds(Ec, a, n, L):
     return Emin, Emax, Tail
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=FASTMATH, inline="always")
 def _band_column(Ec, a, j, lo, L, cap, cap_below, top, V, t, bmin, bmax, Emin, Emax, Tail,
                  guess):
     """Best predecessor of local column j at level t + 1 from level t (row ``V[t]``):
@@ -271,19 +271,30 @@ def _band_column(Ec, a, j, lo, L, cap, cap_below, top, V, t, bmin, bmax, Emin, E
                 arg = i0  # every entry ties with the best: the first one wins
             else:
                 i1 = min(b * size + size - 1, top)
+                # the block's smallest value first (a branch-free, vectorisable pass) ...
+                bm = np.inf
                 for i in range(i0, i1 + 1):
                     e = Ec[col, j - i]
                     p = V[t, i]
                     v = p if p > e else e
-                    if (v < best or (v == best and i < arg)) and v < cap:
-                        best = v
-                        arg = i
+                    bm = v if v < bm else bm
                 steps += i1 - i0 + 1
+                # ... then its first index, only if it beats or may tie the best
+                if bm < cap and (bm < best or (bm == best and i0 < arg)):
+                    for i in range(i0, i1 + 1):
+                        e = Ec[col, j - i]
+                        p = V[t, i]
+                        v = p if p > e else e
+                        if v == bm:
+                            if bm < best or i < arg:
+                                best = bm
+                                arg = i
+                            break
             b += step
     return best, arg, steps
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
@@ -306,7 +317,8 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, 
     ``_band_reach``): no set of at most m_max keyframes through it exists, and every
     predecessor that could give a value below ``cap`` to a column that is kept is kept
     too, so nothing else changes. Skipped columns stay inf (their ``off`` untouched).
-    Serial (one core). No fastmath: inf sentinels. Returns the predecessors scanned.
+    Serial (one core). ``FASTMATH`` flags (no nnan/ninf): the inf sentinels compare
+    exactly. Returns the predecessors scanned.
     """
     T = m1 - m0
     if T <= 0:
