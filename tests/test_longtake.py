@@ -186,6 +186,23 @@ def test_banded_k_range():
         keyposes.banded(X, band=50, k_max=k_min + 1)
 
 
+
+def test_banded_with_a_pin_refuses_a_result_with_no_k():
+    """A pin between a quiet half (certified) and a noisy half (nothing certifiable in the
+    k range): no total k has a certified value, which must be an error, not an empty
+    result whose every method fails."""
+    X = np.zeros((400, 2))
+    X[:, 0] = np.arange(400) * 0.01
+    X[200:, 1] = np.random.default_rng(0).standard_normal(200)
+    X[:200, 1] = 1e-6 * np.sin(np.arange(200) / 10)
+    for call in (keyposes.banded, lambda X, **kw: keyposes.analyze(X, method="banded", **kw)):
+        with pytest.raises(ValueError, match="could be certified"):
+            call(X, band=30, k_max=150, fixed=[200])
+    sel = keyposes.banded(X, band=30, k_max=150, fixed=[200], uncertified=True)
+    k = int(sel.ks[0])
+    assert 200 in sel.keyframes(k) and sel.status(k) == "approximate"
+
+
 # ----------------------------------------------------------------------------- segmented
 
 

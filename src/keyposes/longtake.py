@@ -465,12 +465,13 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
                 progress(step, n_steps)
         segments.append(_Segment(a, b, C, off, int(iters)))
     del Ec
-    if np.isfinite(cap) and not any(np.isfinite(seg.errors).any() for seg in segments):
+    sel = LongTakeSelections(segments, n, k_max, pins, method="banded", bound=bound,
+                             band=band)
+    if np.isfinite(cap) and not np.isfinite(sel.errors).any():
+        # With pins, every piece between them needs a certified value for some total k.
         raise ValueError(f"no k up to k_max={k_max} could be certified with band={band} "
                          f"(bound {bound:.4g}); raise k_max or band, or pass "
                          "uncertified=True for the band's unproven optimum")
-    sel = LongTakeSelections(segments, n, k_max, pins, method="banded", bound=bound,
-                             band=band)
     if np.isfinite(bound):
         cert = np.isfinite(sel.errors) & (np.nan_to_num(sel.errors, nan=np.inf)
                                           < bound * (1.0 - CERT_RTOL))
