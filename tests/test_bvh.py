@@ -317,6 +317,11 @@ def test_crlf_tabs_spaces_odd_indentation_inline_braces():
     np.testing.assert_array_equal(mac.positions, a.positions)
     blank = parse_bvh(text.replace("90 0 0\n", "90 0 0\n\n  \n").encode() + b"\n\n")
     np.testing.assert_array_equal(blank.positions, a.positions)
+    # A UTF-8 byte-order mark (Windows exporters), also inside gzip.
+    bom = parse_bvh(b"\xef\xbb\xbf" + messy.encode())
+    np.testing.assert_array_equal(bom.positions, a.positions)
+    np.testing.assert_array_equal(parse_bvh(gzip.compress(b"\xef\xbb\xbf" + CLEAN)).positions,
+                                  a.positions)
 
 
 def test_joint_names_with_spaces_and_lowercase_channels():
@@ -531,6 +536,7 @@ MALFORMED = {
     "negative frame time": (_replace_line(18, "Frame Time: -0.1"), 18, "positive"),
     "NaN frame time": (_replace_line(18, "Frame Time: nan"), 18, "positive"),
     "text frame time": (_replace_line(18, "Frame Time: fast"), 18, "positive"),
+    "subnormal frame time": (_replace_line(18, "Frame Time: 1e-320"), 18, "frame rate"),
     "no frames": (GOOD.split("\n1 2 3")[0] + "\n", 19, "no frames"),
     "row too short": (_replace_line(20, "4 5 6 0 90"), 20, "expected 6 values"),
     "row too long": (_replace_line(21, "0 0 0 0 0 90 1"), 21, "expected 6 values"),

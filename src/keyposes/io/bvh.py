@@ -257,6 +257,8 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>") -> Animation:
             data = gzip.decompress(data)
         except (OSError, EOFError, zlib.error) as exc:
             raise BVHError(f"{source}: not a readable gzip file ({exc})") from None
+    if data.startswith(b"\xef\xbb\xbf"):  # UTF-8 byte-order mark (some Windows exporters)
+        data = data[3:]
     if b"\n" not in data and b"\r" in data:  # classic Mac line endings
         data = data.replace(b"\r", b"\n")
     header = _parse_header(data, source)
@@ -411,8 +413,9 @@ def _parse_header(data: bytes, source: str) -> _Header:
         ft = float(words[3])
     except ValueError:
         ft = math.nan
-    if not (math.isfinite(ft) and ft > 0):
-        fail("a positive, finite frame time in seconds", words[3])
+    if not (math.isfinite(ft) and ft > 0 and math.isfinite(1.0 / ft)):
+        fail("a positive, finite frame time in seconds (whose frame rate is finite)",
+             words[3])
     h.frame_time = ft
     h.body_start = ts.pos
     h.body_line = ts.line + 1
