@@ -1,6 +1,7 @@
 """The command line through its real entry points: ``main(argv)`` and ``python -m keyposes``."""
 
 import csv
+import dataclasses
 import io
 import json
 import os
@@ -505,3 +506,292 @@ def test_importing_keyposes_loads_neither_cli_nor_matplotlib():
                           timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+
+
+# ---------------------------------------------------------------------------------------------
+# outputs: never the input, never each other, never half-written
+
+
+def _bvh_with_frames(path, n):
+    """A valid BVH file of ``n`` frames (the tiny skeleton's first ``n`` rows)."""
+    head, motion = tiny_bvh_text().split("MOTION\n")
+    rows = motion.splitlines()[2:2 + n]
+    path.write_text(head + f"MOTION\nFrames: {n}\nFrame Time: {TINY_FRAME_TIME:.7f}\n"
+                    + "".join(r + "\n" for r in rows))
+    return path
+
+
+def test_separate_pictures_never_overwrite_the_input(tiny, tmp_path, capsys):
+    # The input happens to have the name --separate derives from --plot.
+    victim = tmp_path / "take-diagram.pdf"
+    victim.write_text(tiny_bvh_text())
+    code, _, err = run_main(
+        ["diagram", victim, "--plot", tmp_path / "take.pdf", "--separate", "--panels",
+         "diagram"],
+        capsys,
+    )
+    assert code == 2 and err.count("\n") == 1
+    assert "input file" in err and "take-diagram.pdf" in err
+    assert victim.read_text() == tiny_bvh_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["take-diagram.pdf", "tiny.bvh"]
+
+
+@pytest.mark.parametrize(
+    "outputs",
+    [
+        ["--plot", "{tmp}/o.png", "--separate", "--json", "{tmp}/o-diagram.png"],
+        ["--plot", "{tmp}/o.png", "--separate", "--panels", "poses", "--csv", "{tmp}/o-poses.png"],
+        ["--json", "{tmp}/same", "--csv", "{tmp}/same"],
+        ["--json", "{tmp}/a/../same", "--csv", "{tmp}/same"],
+        ["--plot", "{tmp}/o.png", "--json", "{tmp}/o.png"],
+    ],
+)
+def test_two_outputs_on_one_file_are_a_usage_error(outputs, tiny, tmp_path, capsys):
+    (tmp_path / "a").mkdir()
+    argv = ["diagram", tiny, *[a.format(tmp=tmp_path) for a in outputs]]
+    code, out, err = run_main(argv, capsys)
+    assert code == 2 and err.count("\n") == 1 and "same file" in err
+    assert out == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "tiny.bvh"]  # nothing written
+
+
+def test_outputs_that_name_the_input_are_refused_for_every_command(tiny, tmp_path, capsys):
+    link = tmp_path / "link.json"
+    link.symlink_to(tiny)
+    for argv in (
+        ["select", tiny, "-k", "3", "--csv", tiny],
+        ["compare", tiny, "--sigmas", "1", "2", "--json", link],
+        ["diagram", tiny, "--csv", link],
+    ):
+        code, _, err = run_main(argv, capsys)
+        assert code == 2 and "input file" in err and err.count("\n") == 1
+    assert tiny.read_text() == tiny_bvh_text()
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+@pytest.mark.parametrize("opt", ["--json", "--csv"])
+def test_a_full_disk_is_one_line_exit_1(opt, tiny, capsys):
+    code, out, err = run_main(["diagram", tiny, "-q", opt, "/dev/full"], capsys)
+    assert code == 1
+    assert err == "keyposes: error: cannot write /dev/full: No space left on device\n"
+    assert out == ""
+
+
+class _FullDisk:
+    """A file that takes a few characters, then fails as a full disk does."""
+
+    def __init__(self, f):
+        self._f = f
+
+    def write(self, data):
+        self._f.write(data[:7])
+        raise OSError(28, "No space left on device")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._f.close()
+        return False
+
+
+@pytest.mark.parametrize("opt", ["--json", "--csv", "--plot"])
+def test_a_failed_write_leaves_the_old_file_and_no_half_file(opt, tiny, tmp_path, capsys,
+                                                             monkeypatch):
+    import builtins
+
+    import matplotlib.figure
+
+    import keyposes.cli as cli
+
+    name = {"--json": "out.json", "--csv": "out.csv", "--plot": "out.png"}[opt]
+    target = tmp_path / "out" / name
+    target.parent.mkdir()
+    target.write_bytes(b"the previous run's output")
+    if opt == "--plot":
+        def savefig(self, fh, **kwargs):
+            _FullDisk(fh).write(b"\x89PNG half a picture")
+
+        monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    else:
+        monkeypatch.setattr(cli, "open", lambda *a, **k: _FullDisk(builtins.open(*a, **k)),
+                            raising=False)
+    code, _, err = run_main(["diagram", tiny, "-q", opt, target], capsys)
+    assert code == 1
+    assert err == f"keyposes: error: cannot write {target}: No space left on device\n"
+    assert target.read_bytes() == b"the previous run's output"
+    assert sorted(p.name for p in target.parent.iterdir()) == [name]  # no temporary left
+
+
+def test_outputs_keep_links_and_permissions(tiny, tmp_path, capsys):
+    real = tmp_path / "real.json"
+    real.write_text("{}")
+    real.chmod(0o640)
+    link = tmp_path / "link.json"
+    link.symlink_to(real)
+    code, _, err = run_main(["diagram", tiny, "-q", "--json", link], capsys)
+    assert code == 0, err
+    assert link.is_symlink() and json.loads(real.read_text())["keyposes"]
+    assert real.stat().st_mode & 0o777 == 0o640
+    new = tmp_path / "new.csv"
+    old_umask = os.umask(0o022)
+    try:
+        assert run_main(["diagram", tiny, "-q", "--csv", new], capsys)[0] == 0
+    finally:
+        os.umask(old_umask)
+    assert new.stat().st_mode & 0o777 == 0o644  # as open() makes it, not a private temp file
+
+
+# ---------------------------------------------------------------------------------------------
+# analysis errors: one line, in the command line's words
+
+
+def _strict_json(path):
+    def refuse(token):
+        raise AssertionError(f"{token} in the JSON")
+
+    return json.loads(Path(path).read_text(), parse_constant=refuse)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["diagram", "{tiny}", "--sigma", "1e-300", "--json", "{tmp}/s.json"],
+        ["diagram", "{tiny}", "--sigma", "1e-160", "--json", "{tmp}/s.json"],
+        ["diagram", "{tiny}", "--sigma", "1e308", "--json", "{tmp}/s.json"],
+        ["compare", "{tiny}", "--sigmas", "1", "1e-300", "--json", "{tmp}/s.json"],
+    ],
+)
+def test_extreme_sigma_never_gives_a_traceback_or_bad_json(argv, tiny, tmp_path, capsys):
+    code, _, err = run_main([a.format(tiny=tiny, tmp=tmp_path) for a in argv], capsys)
+    assert code in (0, 1), err
+    out_json = tmp_path / "s.json"
+    if code == 1:
+        assert err.startswith("keyposes: error: ") and err.count("\n") == 1
+        assert "unexpected" not in err
+        assert not out_json.exists()
+    else:
+        _strict_json(out_json)  # null where the library gave NaN, never NaN
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+@pytest.mark.parametrize("value", ["inf", "-inf", "nan", "1e999", "0", "abc"])
+def test_sigma_must_be_finite_and_positive(value, tiny, capsys):
+    code, _, err = run_main(["diagram", tiny, "--sigma", value], capsys)
+    assert code == 2 and "--sigma" in err and err.count("\n") == 1
+    code, _, err = run_main(["compare", tiny, "--sigmas", "1", value], capsys)
+    assert code == 2 and err.count("\n") == 1  # "-inf" reads as an option: still usage
+    assert "--sigmas" in err or value == "-inf"
+
+
+def test_nan_in_the_results_is_written_as_null(tiny, tmp_path, capsys, monkeypatch):
+    import keyposes.cli as cli
+    from keyposes.diagram import SaliencyDiagram
+
+    real = keyposes.analyze
+
+    def nan_diagram(*args, **kwargs):
+        res = real(*args, **kwargs)
+        d = res.diagram
+        raw = d.raw.copy()
+        raw[5] = np.nan
+        diag = SaliencyDiagram(raw, np.full_like(d.values, np.nan), d.sigma, d.ks)
+        return dataclasses.replace(res, diagram=diag)
+
+    monkeypatch.setattr(keyposes, "analyze", nan_diagram)
+    code, _, err = run_main(["diagram", tiny, "-q", "--json", tmp_path / "n.json",
+                             "--csv", tmp_path / "n.csv"], capsys)
+    assert code == 0, err
+    data = _strict_json(tmp_path / "n.json")
+    assert data["saliency"] == [None] * N_TINY and data["raw"][5] is None
+    assert cli._json_safe({"a": [1.0, float("inf"), (2, float("nan"))]}) == {
+        "a": [1.0, None, [2, None]]
+    }
+
+
+@pytest.mark.parametrize("error", [ValueError("sigma must be fine"), TypeError("bad type"),
+                                   ZeroDivisionError("float division by zero"),
+                                   OverflowError("cannot convert float infinity to integer")])
+def test_any_analysis_error_is_one_line_exit_1(error, tiny, tmp_path, capsys, monkeypatch):
+    def fail(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(keyposes, "analyze", fail)
+    for argv in (["diagram", tiny], ["select", tiny, "-k", "3"],
+                 ["compare", tiny, "--sigmas", "1", "2"]):
+        code, out, err = run_main(argv, capsys)
+        assert code == 1 and out == "" and err.count("\n") == 1, err
+        assert err.startswith("keyposes: error: ") and str(error) in err
+    monkeypatch.undo()
+    monkeypatch.setattr("keyposes.diagram.saliency_diagram", fail)  # compare's re-blur
+    code, _, err = run_main(["compare", tiny, "--sigmas", "1", "2"], capsys)
+    assert code == 1 and err.count("\n") == 1 and str(error) in err
+
+
+def test_an_unexpected_exception_is_still_one_line(tiny, capsys, monkeypatch):
+    import keyposes.cli as cli
+
+    def bug(*args, **kwargs):
+        raise KeyError("oops")
+
+    monkeypatch.setattr(cli, "_table", bug)
+    code, _, err = run_main(["diagram", tiny], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert "unexpected KeyError" in err and "KEYPOSES_DEBUG=1" in err
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_too_few_frames_is_said_in_frames(n, tmp_path, capsys):
+    short = _bvh_with_frames(tmp_path / "short.bvh", n)
+    for argv in (["diagram", short], ["select", short, "-k", "2"]):
+        code, _, err = run_main(argv, capsys)
+        assert code == 1 and err.count("\n") == 1
+        assert f"has {n} frame(s); need at least 3 frames" in err
+        assert "start, stop" not in err and "at least 2" not in err
+
+
+def test_frame_range_and_step_messages_name_their_options(tiny, capsys):
+    code, _, err = run_main(["diagram", tiny, "--frames", "5:6"], capsys)
+    assert code == 1 and "--frames 5:6 selects 2" in err and "at least 3 frames" in err
+    code, _, err = run_main(["diagram", tiny, "--frames", "38:"], capsys)
+    assert code == 1 and "--frames 38: selects 2" in err
+    code, _, err = run_main(["diagram", tiny, "--step", "30"], capsys)
+    assert code == 1 and "--step 30 leaves 2 of the 40 frames" in err
+    assert "at least 3 frames" in err
+
+
+def test_banded_messages_name_command_line_options(tmp_path, capsys):
+    walk = tmp_path / "walk.bvh"
+    walk.write_text(tiny_bvh_text(200))
+    code, _, err = run_main(["select", walk, "-k", "11", "--method", "banded", "--band", "20"],
+                            capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert "--band" in err and "-k" in err
+    for library_word in ("uncertified", "k_max", "band="):
+        assert library_word not in err
+    code, _, err = run_main(["select", walk, "-k", "11", "150", "--method", "banded",
+                             "--band", "20"], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert "k=11 is out of reach of the banded method" in err and "--band" in err
+    assert "cuts" not in err  # the banded method has none
+
+
+def test_rotation_joints_need_locators(tiny, capsys):
+    code, _, err = run_main(["diagram", tiny, "-r", "Head"], capsys)
+    assert code == 2 and "--rotation-joints" in err and "--mode" in err
+    code, _, err = run_main(["select", tiny, "-k", "3", "-m", "translation", "-r", "Head"],
+                            capsys)
+    assert code == 2 and "--rotation-joints" in err
+    code, _, err = run_main(["compare", tiny, "--sigmas", "1", "2", "-r", "Head"], capsys)
+    assert code == 2 and "--rotation-joints" in err
+    # With a mode that has locators among the runs, -r is for those runs.
+    code, out, err = run_main(["compare", tiny, "--modes", "translation", "rotation", "-r",
+                               "Head", "-q"], capsys)
+    assert code == 0, err
+    assert "run 1: translation, sigma 2\n" in out and "locators on Head" in out
+
+
+def test_compare_refuses_joints_with_joint_sets(tiny, capsys):
+    code, out, err = run_main(["compare", tiny, "--joint-sets", "Hips,Head", "Spine", "-j",
+                               "Head"], capsys)
+    assert code == 2 and "--joint-sets" in err and "--joints" in err and out == ""

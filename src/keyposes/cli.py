@@ -19,6 +19,7 @@ the file's frame time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import difflib
 import itertools
@@ -44,6 +45,8 @@ DEMO_PLOT = "keyposes-demo.png"
 AUTO_BUDGET = 4.0e9
 SPHERE_COST = 20.0
 SECONDS_PER_UNIT = 0.7e-9
+# The fewest frames an analysis takes (both ends and one frame between them).
+MIN_FRAMES = 3
 # Progress is drawn for steps expected to take at least this long (or that report progress).
 PROGRESS_MIN_SECONDS = 1.0
 
@@ -612,10 +615,11 @@ def _frame_indices(all_frames, settings, n_parts, console):
     lo = all_frames[0] if settings.frames[0] is None else settings.frames[0]
     hi = all_frames[-1] if settings.frames[1] is None else settings.frames[1]
     inside = np.flatnonzero((all_frames >= lo) & (all_frames <= hi))
-    if inside.size < 3:
+    if inside.size < MIN_FRAMES:
+        given = ":".join("" if f is None else str(f) for f in settings.frames)
         raise InputError(
-            f"frames {lo}:{hi} select {inside.size} frame(s) of the file's "
-            f"{all_frames[0]}..{all_frames[-1]}; need at least 3"
+            f"--frames {given} selects {inside.size} of the file's frames "
+            f"{all_frames[0]}..{all_frames[-1]}; need at least {MIN_FRAMES} frames"
         )
     for f in settings.fixed:
         if not (all_frames[inside[0]] <= f <= all_frames[inside[-1]]):
@@ -635,14 +639,25 @@ def _frame_indices(all_frames, settings, n_parts, console):
         if bad:
             raise InputError(f"pinned frame {bad[0]} is not a frame of the file")
         idx = np.union1d(idx, pins)
-    if idx.size < 3:
-        raise InputError(f"--step {settings.step} leaves {idx.size} frames; need at least 3")
+    if idx.size < MIN_FRAMES:
+        raise InputError(
+            f"--step {settings.step} leaves {idx.size} of the {inside.size} frames; need at "
+            f"least {MIN_FRAMES} frames (give a smaller --step)"
+        )
     if auto and settings.step > 1:
         console.note(
             f"analysing every {_ordinal(settings.step)} frame ({idx.size} of {inside.size}) "
             "to stay quick; --step 1 analyses all"
         )
     return idx
+
+
+def _band(settings):
+    if settings.band is not None:
+        return settings.band
+    from keyposes.longtake import DEFAULT_BAND
+
+    return DEFAULT_BAND
 
 
 def _ordinal(n):
@@ -738,10 +753,26 @@ def _file_frames(anim):
     return np.asarray(frames)
 
 
+def _check_length(anim):
+    """The file has enough frames to analyse (said in frames, not in library words)."""
+    n = len(_file_frames(anim))
+    if n < MIN_FRAMES:
+        raise InputError(
+            f"{getattr(anim, 'source', 'the file')} has {n} frame(s); need at least "
+            f"{MIN_FRAMES} frames to analyse"
+        )
+
+
 def _prepare(anim, settings, console, *, curve_cache=None):
     """Check the settings against the file, build the curve and subsample it."""
+    _check_length(anim)
     settings.joints = _joint_names(anim, settings.joints)
     settings.rotation_joints = _joint_names(anim, settings.rotation_joints)
+    if settings.rotation_joints and settings.mode == "translation":
+        raise UsageError(
+            "--rotation-joints places rotation locators, which --mode translation does not "
+            "use; give --mode rotation or both, or drop --rotation-joints"
+        )
     if settings.error == "line" and settings.mode != "translation":
         raise UsageError(
             "--error line works on joint positions only; use it with --mode translation"
@@ -783,9 +814,42 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
                 curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max,
                 **extra
             )
-        except (ValueError, TypeError) as e:
-            raise InputError(_one_line(e)) from e
+        except (ValueError, TypeError, ArithmeticError) as e:
+            raise _analysis_failed(e, k_option=k_max is not None) from e
     return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
+
+
+# Library phrases that name Python parameters, and what the command line calls them.
+_LIBRARY_TERMS = (
+    (", or pass uncertified=True for the band's unproven optimum", ""),
+    ("; pass uncertified=True for the band's optimum", ""),
+    ("band=", "--band "),
+    ("window=", "--window "),
+    ("threshold=", "--threshold "),
+    ("sigma=", "--sigma "),
+)
+
+
+def _cli_terms(e, *, k_option):
+    """A library error as one line in the command line's words (options, not parameters).
+
+    ``k_option``: the largest -k is the library's k_max (select); elsewhere there is no such
+    option and "raise k_max" is dropped.
+    """
+    text = _one_line(e)
+    for old, new in _LIBRARY_TERMS:
+        text = text.replace(old, new)
+    more = "raise the largest -k or --band" if k_option else "raise --band"
+    text = text.replace("raise k_max or band", more).replace("raise k_max or --band", more)
+    return text.replace("k_max=", "k=")
+
+
+def _analysis_failed(e, *, k_option):
+    """The InputError for an error the library raised while analysing."""
+    if isinstance(e, ArithmeticError):  # a numerical failure, not a refusal: say so
+        return InputError(f"the analysis failed with these settings ({type(e).__name__}: "
+                          f"{_one_line(e)}); try other values, e.g. of --sigma")
+    return InputError(_cli_terms(e, k_option=k_option))
 
 
 def _analyse(source, anim, settings, console, *, curve_cache=None, k_max=None):
@@ -802,29 +866,60 @@ def _one_line(e):
     return " ".join(text.split())
 
 
+def _picture_paths(args):
+    """(panel name or None, path) of every picture the command writes: the --plot file, or
+    with --separate one file per panel, named PLOT's stem + '-panel' + its suffix."""
+    path = getattr(args, "plot", None)
+    if path is None:
+        return []
+    if not getattr(args, "separate", False):
+        return [(None, Path(path))]
+    p = Path(path)
+    return [(name, p.with_name(f"{p.stem}-{name}{p.suffix}")) for name in args.panels]
+
+
+def _same_file(a, b):
+    """True when paths ``a`` and ``b`` name one file (links and spellings included)."""
+    ra, rb = Path(a).expanduser().resolve(), Path(b).expanduser().resolve()
+    if ra == rb:
+        return True
+    try:
+        return ra.exists() and rb.exists() and os.path.samefile(ra, rb)
+    except OSError:
+        return False
+
+
 def _check_outputs(args, inputs):
-    """Usage checks on output paths, before any work: suffixes, input not overwritten."""
-    outs = []
-    for opt in ("plot", "json", "csv"):
+    """Usage checks on output paths, before any work: suffixes, no output that is an input
+    file, no two outputs on one file."""
+    plot = getattr(args, "plot", None)
+    if plot is not None and Path(plot).suffix.lower() not in PLOT_SUFFIXES:
+        raise UsageError(
+            f"--plot {plot}: expected a .png, .svg or .pdf file name "
+            f"(the extension picks the format)"
+        )
+    if getattr(args, "panels", None):
+        args.panels = list(dict.fromkeys(args.panels))  # a panel named twice is drawn once
+    outs = []  # (what the user gave, path)
+    for name, path in _picture_paths(args):
+        given = f"--plot {plot}" if name is None else f"--separate picture {path} (from --plot)"
+        outs.append((given, path))
+    for opt in ("json", "csv"):
         path = getattr(args, opt, None)
-        if path is None:
-            continue
-        if opt == "plot" and Path(path).suffix.lower() not in PLOT_SUFFIXES:
-            raise UsageError(
-                f"--plot {path}: expected a .png, .svg or .pdf file name "
-                f"(the extension picks the format)"
-            )
-        resolved = Path(path).expanduser().resolve()
+        if path is not None:
+            outs.append((f"--{opt} {path}", Path(path)))
+    for i, (given, path) in enumerate(outs):
+        if Path(path).expanduser().is_dir():
+            raise UsageError(f"{given} is a folder; give a file name")
         for inp in inputs:
-            if resolved == Path(inp).expanduser().resolve() or (
-                resolved.exists() and Path(inp).exists() and os.path.samefile(resolved, inp)
-            ):
-                raise UsageError(f"--{opt} {path} is the input file; refusing to overwrite it")
-        for other_opt, other in outs:
-            if other == resolved:
-                raise UsageError(f"--{opt} and --{other_opt} name the same file {path}")
-        outs.append((opt, resolved))
-    if getattr(args, "plot", None) is None:
+            if _same_file(path, inp):
+                raise UsageError(f"{given} is the input file; refusing to overwrite it")
+        for other_given, other in outs[:i]:
+            if _same_file(path, other):
+                raise UsageError(
+                    f"{given} and {other_given} name the same file; give different names"
+                )
+    if plot is None:
         for opt, given in (("--separate", getattr(args, "separate", False)),
                            ("--trail-joint", getattr(args, "trail_joint", None))):
             if given:
@@ -842,13 +937,59 @@ def _require_matplotlib():
         ) from None
 
 
-def _open_out(path):
+def _write_failed(path, e):
+    return InputError(f"cannot write {path}: {e.strerror or _one_line(e)}")
+
+
+def write_atomically(path, write, *, binary=False):
+    """Write a file through ``write(f)`` so that ``path`` is either complete or untouched.
+
+    The data goes to a hidden temporary file in the same folder, which is renamed over
+    ``path`` once written; on any failure the temporary file is removed and ``path`` keeps
+    what it held. A destination that exists and is not a regular file (a device such as
+    /dev/stdout, a pipe) is written directly. The folder is created. Raises
+    :class:`InputError` for an ``OSError`` (disk full, no permission, ...).
+    """
     p = Path(path).expanduser()
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
-        return open(p, "w", encoding="utf-8", newline="")
+        real = Path(os.path.realpath(p))  # a link keeps pointing at the file written
+        mode = "wb" if binary else "w"
+        kw = {} if binary else {"encoding": "utf-8", "newline": ""}
+        if real.exists() and not real.is_file():
+            with open(real, mode, **kw) as f:
+                write(f)
+            return
+        tmp = real.with_name(f".{real.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
+        try:
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            with open(fd, mode, **kw) as f:
+                write(f)
+            if real.exists():
+                shutil.copymode(real, tmp)
+            os.replace(tmp, real)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise
     except OSError as e:
-        raise InputError(f"cannot write {path}: {e.strerror or _one_line(e)}") from e
+        raise _write_failed(path, e) from e
+
+
+def _json_safe(obj):
+    """``obj`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def _csv_number(value):
+    """A float for CSV: its repr, or empty when it is not finite."""
+    return repr(float(value)) if math.isfinite(value) else ""
 
 
 def _finite_or_none(values):
@@ -886,19 +1027,20 @@ def _run_json(run, n):
 
 
 def _write_json(path, obj, console):
-    with _open_out(path) as f:
-        json.dump(obj, f, indent=1, allow_nan=False)
-        f.write("\n")
+    text = json.dumps(_json_safe(obj), indent=1, allow_nan=False) + "\n"
+    write_atomically(path, lambda f: f.write(text))
     console.note(f"wrote {path}")
 
 
 def _write_csv(path, header, rows, console):
     import csv
 
-    with _open_out(path) as f:
+    def write(f):
         w = csv.writer(f)
         w.writerow(header)
         w.writerows(rows)
+
+    write_atomically(path, write)
     console.note(f"wrote {path}")
 
 
@@ -920,17 +1062,14 @@ def _emit(text):
     print(text, flush=True)
 
 
-def _save_figures(figs, path, console):
+def _save_figures(figs, console):
     from keyposes.plot import save_figure
 
-    for suffix, fig in figs:
-        p = Path(path)
-        if suffix:
-            p = p.with_name(f"{p.stem}-{suffix}{p.suffix}")
+    for fig, p in figs:
         try:
             save_figure(fig, p)
         except OSError as e:
-            raise InputError(f"cannot write {p}: {e.strerror or _one_line(e)}") from e
+            raise _write_failed(p, e) from e
         console.note(f"wrote {p}")
 
 
@@ -984,14 +1123,12 @@ def _diagram(args, anim, source, console):
                 "trail_joint": args.trail_joint,
                 "title": _title(run),
             }
-            if args.separate:
-                figs = [
-                    (name, plot.plot_summary(run.result, panels=(name,), **kw))
-                    for name in args.panels
-                ]
-            else:
-                figs = [(None, plot.plot_summary(run.result, panels=tuple(args.panels), **kw))]
-        _save_figures(figs, args.plot, console)
+            figs = [
+                (plot.plot_summary(run.result, panels=(name,) if name else tuple(args.panels),
+                                   **kw), path)
+                for name, path in _picture_paths(args)
+            ]
+        _save_figures(figs, console)
     if args.json:
         obj = {"file": str(source), "frame_time": run.frame_time, **_run_json(run, args.keyposes)}
         _write_json(args.json, obj, console)
@@ -999,7 +1136,7 @@ def _diagram(args, anim, source, console):
         _write_csv(
             args.csv,
             ["rank", "frame", "time", "saliency"],
-            [(r["rank"], r["frame"], r["time"], repr(r["saliency"])) for r in rows],
+            [(r["rank"], r["frame"], r["time"], _csv_number(r["saliency"])) for r in rows],
             console,
         )
     _emit(report)
@@ -1035,21 +1172,24 @@ def _cmd_select(args, console):
             f"k={ks[-1]} is more than the {n} analysed frames"
             + (f" (after --step {settings.step})" if settings.step > 1 else "")
         )
-    # The DP stops at the largest k asked for; the diagram analyze() adds is cheap.
-    try:
-        run = _compute(args.file, anim, settings, curve, console, k_max=ks[-1])
-    except InputError as e:
-        # The library speaks of its k_max, which is the largest -k here.
-        raise InputError(str(e).replace("k_max=", "k=")) from e
+    # The DP stops at the largest -k (the library's k_max); the diagram analyze() adds is
+    # cheap.
+    run = _compute(args.file, anim, settings, curve, console, k_max=ks[-1])
     sel = run.result.selections
     out = []
     available = np.asarray(sel.ks, dtype=np.int64)
     for k in ks:
         if k not in available:
-            raise InputError(
-                f"k={k} is out of reach of the {run.result.method} method here: k from "
-                f"{available.min()} to {available.max()} (its cuts are keyframes)"
-            )
+            span = f"k from {available.min()} to {available.max()}"
+            if run.result.method == "banded":
+                why = (f"it proves optimal sets for {span} with --band {_band(settings)}; "
+                       "raise --band for fewer keyframes")
+            elif run.result.method == "segmented":
+                why = f"{span} (its cuts between windows are keyframes)"
+            else:
+                why = span
+            raise InputError(f"k={k} is out of reach of the {run.result.method} method here: "
+                             f"{why}")
         try:
             idx = np.asarray(sel.keyframes(k), dtype=np.int64)
             err = float(sel.error(k))
@@ -1082,7 +1222,7 @@ def _cmd_select(args, console):
                 first_frame=run.first_frame,
                 title=f"{args.file}  ({run.settings.label(sigma=False)})",
             )
-        _save_figures([(None, fig)], args.plot, console)
+        _save_figures([(fig, Path(args.plot))], console)
     if args.json:
         settings_json = _settings_json(run)
         settings_json.pop("sigma", None)
@@ -1110,6 +1250,16 @@ def _cmd_compare(args, console):
     modes = args.modes or [base.mode]
     errors = args.errors or [base.error]
     sigmas = args.sigmas or [base.sigma]
+    if args.joint_sets and args.joints:
+        raise UsageError(
+            "--joints and --joint-sets both choose the joints; give --joint-sets only "
+            "(one comma-separated list per run)"
+        )
+    if args.rotation_joints and set(modes) == {"translation"}:
+        raise UsageError(
+            "--rotation-joints places rotation locators, which --mode translation does not "
+            "use; compare --modes rotation or both, or drop --rotation-joints"
+        )
     if args.joint_sets:
         joint_sets = [[j for j in s.split(",") if j] or None for s in args.joint_sets]
     else:
@@ -1127,7 +1277,11 @@ def _cmd_compare(args, console):
             _check_joint(anim, j)
     curve_cache = {}
     settings = [
-        dataclasses.replace(base, mode=mode, error=error, sigma=sigma, joints=joint_sets[js])
+        dataclasses.replace(
+            base, mode=mode, error=error, sigma=sigma, joints=joint_sets[js],
+            # the locators' joints are for the runs that have locators
+            rotation_joints=None if mode == "translation" else base.rotation_joints,
+        )
         for mode, error, sigma, js in combos
     ]
     if base.step is None:
@@ -1156,7 +1310,10 @@ def _cmd_compare(args, console):
             from keyposes.diagram import saliency_diagram
 
             first = done[key]
-            diag = saliency_diagram(first.result.selections, sigma=s.sigma)
+            try:
+                diag = saliency_diagram(first.result.selections, sigma=s.sigma)
+            except (ValueError, TypeError, ArithmeticError) as e:
+                raise _analysis_failed(e, k_option=False) from e
             result = dataclasses.replace(first.result, diagram=diag)
             runs.append(Run(args.file, anim, s, curve, result, 0.0))
             continue
@@ -1186,7 +1343,7 @@ def _cmd_compare(args, console):
                 n=args.keyposes,
                 title=str(args.file),
             )
-        _save_figures([(None, fig)], args.plot, console)
+        _save_figures([(fig, Path(args.plot))], console)
     if args.json:
         obj = {
             "file": str(args.file),
@@ -1198,7 +1355,7 @@ def _cmd_compare(args, console):
         _write_csv(
             args.csv,
             ["run", "settings", "rank", "frame", "time", "saliency"],
-            [(*r[:5], repr(r[5])) for r in rows],
+            [(*r[:5], _csv_number(r[5])) for r in rows],
             console,
         )
     _emit("\n".join(report))
@@ -1279,6 +1436,12 @@ def main(argv=None):
         except (OSError, ValueError, AttributeError):
             pass
         return 0
+    except Exception as e:  # a bug: still one line, with the way to see where it happened
+        if debug:
+            raise
+        _fail(f"error: unexpected {type(e).__name__}: {_one_line(e)} (please report it; "
+              "KEYPOSES_DEBUG=1 shows the traceback)", console)
+        return 1
 
 
 def _fail(message, console):
