@@ -253,3 +253,64 @@ def test_curve_validation():
         Curve(np.zeros((4, 2)), frames=[0.5, 1, 2, 3])
     with pytest.raises(TypeError, match="wrap it in a list"):
         Curve(None, s)
+
+
+@pytest.mark.parametrize("r", [1e-300, 1e-200, 1e-160, 1e160, 1e200, 1e300])
+def test_curve_accepts_any_finite_positive_radius(r):
+    # norms are taken after a power-of-two rescale: r^2 neither underflows nor overflows
+    c = Curve(None, [np.tile([r, 0.0, 0.0], (5, 1)), np.tile([0.0, 0.6 * r, 0.8 * r], (5, 1))])
+    assert len(c.spheres) == 2
+
+
+def test_curve_and_error_table_share_the_radius_tolerance():
+    # one constant (SPHERE_RTOL) for both: 5e-5 is accepted by both, 2e-4 refused by both
+    from keyposes import error_table
+    from keyposes._validation import SPHERE_RTOL
+
+    assert SPHERE_RTOL == 1e-4
+    t = np.linspace(0, 2, 6)
+    U = np.column_stack([np.cos(t), np.sin(t), 0 * t])
+    ok, bad = U.copy(), U.copy()
+    ok[2] *= 1 + 5e-5
+    bad[2] *= 1 + 2e-4
+    Curve(None, [ok])
+    error_table(None, [ok])
+    for f in (lambda: Curve(None, [bad]), lambda: error_table(None, [bad])):
+        with pytest.raises(ValueError, match=r"spheres\[0\]: expected rows of one constant norm"
+                           r".*relative variation of 0\.0002"):
+            f()
+
+
+def test_curve_zero_row_names_the_frame():
+    s = np.tile([0.0, 0.0, 2.0], (4, 1))
+    s[2] = 0.0
+    with pytest.raises(ValueError, match=r"spheres\[0\].*zero row \(radius 0\) at frame 2"):
+        Curve(None, [s])
+
+
+def test_curve_spheres_none_is_no_spheres():
+    c = Curve(np.zeros((4, 2)), None)
+    assert c.spheres == [] and c.n_parts == 1
+    with pytest.raises(ValueError, match="neither"):
+        Curve(None, None)
+
+
+@pytest.mark.parametrize("r", [1e-200, 1e200])
+def test_extreme_locator_radius(jumps, r):
+    # the radius scales the rotation part's errors exactly, however large or small
+    kw = dict(mode="rotation", rotation_joints=["Head"], stop=40)
+    from keyposes import error_table
+
+    E = error_table(curve_from_animation(jumps, radius=1.0, **kw))
+    F = error_table(curve_from_animation(jumps, radius=r, **kw))
+    assert E.max() > 0
+    np.testing.assert_allclose(F / r, E, rtol=1e-12, atol=1e-15 * E.max())
+
+
+@pytest.mark.parametrize(
+    "seed, exc", [("x", TypeError), (-1, ValueError), (1.5, TypeError), (True, TypeError)]
+)
+def test_bad_seed_names_seed(jumps, seed, exc):
+    with pytest.raises(exc, match="seed"):
+        curve_from_animation(jumps, locators="random", seed=seed, stop=10)
+    assert len(curve_from_animation(jumps, locators="random", seed=np.int64(3), stop=10).spheres)

@@ -236,11 +236,14 @@ def test_non_contiguous_and_float32_input(rng):
     assert_table_close(keyposes.error_table(X32), ref, interp_atol(curve))
 
 
-@pytest.mark.parametrize("s", [1e-150, 1e-100, 1e-60, 1e60, 1e100, 1e150])
+@pytest.mark.parametrize(
+    "s", [1e-305, 1e-300, 1e-150, 1e-100, 1e-60, 1e60, 1e100, 1e150, 1e300, 1e305]
+)
 @pytest.mark.parametrize("error", ["interp", "line"])
 def test_scale_extremes(rng, s, error):
     # E(s X) = s E(X) for any representable data scale: no squared intermediates that
-    # underflow (|X| ~ 1e-100) or overflow (|X| ~ 1e100) in the kernels
+    # underflow (|X| ~ 1e-100) or overflow (|X| ~ 1e100) in the kernels, and no sums in the
+    # detrending that overflow (|X| ~ 1e305)
     X = np.cumsum(rng.normal(size=(12, 3)), axis=0)
     E = keyposes.error_table(X, error=error)
     F = keyposes.error_table(s * X, error=error)
@@ -382,3 +385,94 @@ def test_multi_block_table_matches_direct(rng, n):
             ref[i, j] = np.sqrt((r * r).sum(axis=1).max())
     curve = {"positions": X, "spheres": None, "weights": None}
     assert_table_close(E, ref, interp_atol(curve))
+
+
+# ----------------------------------------------------------------------------------------------
+# extreme weights and radii: the table is right whenever its true values are finite floats
+# ----------------------------------------------------------------------------------------------
+
+
+def _wiggle(n=20):
+    t = np.linspace(0, 4 * np.pi, n)
+    return np.column_stack([t, np.sin(t), 0.3 * np.cos(3 * t)])
+
+
+def _sphere_path(n=20):
+    # an uneven path on the unit sphere (not a uniform arc, so intervals have errors)
+    t = np.linspace(0, 2.0, n)
+    V = np.column_stack([np.cos(t), np.sin(t) * np.cos(0.7 * t**2), np.sin(t) * np.sin(t**2)])
+    return V / np.linalg.norm(V, axis=1)[:, None]
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("w", [1e-300, 1e-170, 1e-100, 1e100, 1e160, 1e300])
+def test_position_weight_extremes(w):
+    # w^2 under- or overflows; the table does not (it is w times the unit-weight table)
+    X = _wiggle()
+    E = keyposes.error_table(X)
+    F = keyposes.error_table(X, weights=[w])
+    np.testing.assert_allclose(F / w, E, rtol=1e-12, atol=1e-15 * E.max())
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("r", [1e-300, 1e-200, 1e-160, 1e155, 1e160, 1e200, 1e300])
+def test_sphere_radius_extremes(r):
+    # norms of rows of 1e200 or 1e-200 must not square into inf or 0
+    U = _sphere_path()
+    E = keyposes.error_table(None, [U])
+    assert E.max() > 0.1
+    F = keyposes.error_table(None, [r * U])
+    np.testing.assert_allclose(F / r, E, rtol=1e-12, atol=1e-15 * E.max())
+    G = keyposes.error_table(_wiggle(), [r * U], weights=[0.0, 1.0])
+    np.testing.assert_allclose(G / r, E, rtol=1e-12, atol=1e-15 * E.max())
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("r", [1e-200, 1e160, 1e300])
+def test_sphere_radius_extremes_banded(r):
+    # longtake.band_table shares the parts (and their scale) with error_table
+    U = _sphere_path(30)
+    E = keyposes.error_table(None, [r * U])
+    sel = keyposes.banded(None, [r * U], band=8, uncertified=True)
+    ref = keyposes.banded(None, [U], band=8, uncertified=True)
+    ks = sel.ks
+    assert ks.size and np.array_equal(ks, ref.ks)
+    np.testing.assert_allclose(sel.errors[ks] / r, ref.errors[ks], rtol=1e-12)
+    for k in ks[:3]:
+        f = sel.keyframes(k)
+        assert max(E[a, b] for a, b in zip(f[:-1], f[1:], strict=True)) == sel.error(k)
+
+
+@pytest.mark.filterwarnings("error")
+def test_weights_and_scales_combined():
+    # the parts' scales differ by 2^1000; each contributes where it dominates
+    X, U = _wiggle(), _sphere_path()
+    E = keyposes.error_table(X)
+    F = keyposes.error_table(X * 1e-200, [U], weights=[1e200, 1e-300])
+    np.testing.assert_allclose(F, E, rtol=1e-12, atol=1e-15 * E.max())
+    S = keyposes.error_table(None, [U])
+    G = keyposes.error_table(X * 1e200, [U * 1e-100], weights=[1e-300, 1e200])
+    H = np.sqrt((E * 1e-100) ** 2 + (S * 1e100) ** 2)
+    np.testing.assert_allclose(G, H, rtol=1e-12, atol=1e-15 * H.max())
+
+
+@pytest.mark.filterwarnings("error")
+def test_huge_weighted_extent_with_finite_errors():
+    # weight * extent is ~1e310 (not a float), but the curve is nearly straight: its errors
+    # (~1e300) are finite and must come out right (to the table's accuracy, ~1e-9 of the
+    # data's extent, here 1e-19 of it)
+    t = np.linspace(0, 4 * np.pi, 30)
+    Y = np.column_stack([t * 1e300, 1e290 * np.sin(t)])
+    ref = naive.error_table(np.column_stack([t * 1e10, np.sin(t)]), None)
+    assert 0.5 < ref.max() < 10.0
+    F = keyposes.error_table(Y, weights=[1e10])
+    np.testing.assert_allclose(F / 1e300, ref, rtol=0, atol=1e-7 * ref.max())
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize(("scale", "w"), [(1e305, [1e160]), (1e300, [1e10]), (1.0, [1e308])])
+def test_table_overflow_is_a_clear_error(scale, w):
+    with pytest.raises(ValueError, match="overflows float64.*weights"):
+        keyposes.error_table(_wiggle() * scale, weights=w)
+    with pytest.raises(ValueError, match="overflows float64"):
+        keyposes.error_table(None, [_sphere_path() * 1e300], weights=[1e10])

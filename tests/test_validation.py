@@ -394,3 +394,81 @@ def test_keyposes_arguments(sel):
         diag.keyposes(2.5)
     with pytest.raises(ValueError, match="by"):
         diag.keyposes(by="width")
+
+
+@pytest.mark.parametrize("r", [1e-300, 1e-200, 1e-160])
+def test_tiny_sphere_radius_is_accepted(r):
+    # was refused as "radius 0" (1e-200) or "varies by 0.00025" (1e-160): squares underflowed
+    _, U = _curve()
+    E = keyposes.error_table(None, [U])
+    F = keyposes.error_table(None, [r * U])
+    np.testing.assert_allclose(F / r, E, rtol=1e-12, atol=1e-15 * E.max())
+
+
+def test_sphere_radius_messages_name_the_reason():
+    _, U = _curve()
+    U[4] = 0.0
+    with pytest.raises(ValueError, match=r"spheres\[0\].*zero row \(radius 0\) at frame 4"):
+        keyposes.error_table(None, [U])
+    _, U = _curve()
+    U[5] *= 1.5
+    with pytest.raises(ValueError, match=r"spheres\[0\].*from 1 to 1\.5.*variation of 0\.4"):
+        keyposes.error_table(None, [1e-200 * U * 1e200])
+    with pytest.raises(ValueError, match=r"spheres\[0\].*from 1e-200 to 1\.5e-200"):
+        keyposes.error_table(None, [1e-200 * U])
+
+
+@pytest.mark.parametrize(("value", "kind"), [("abc", "str"), (None, "NoneType"),
+                                             ([1.0], "list"), (True, "bool")])
+def test_time_weight_wrong_kind(value, kind):
+    X, _ = _curve()
+    with pytest.raises(TypeError, match=f"time_weight must be a real number, got {kind}"):
+        keyposes.error_table(X, error="line", time_weight=value)
+
+
+def test_time_weight_numpy_scalar_is_accepted():
+    X, _ = _curve()
+    E = keyposes.error_table(X, error="line", time_weight=np.float32(0.5))
+    np.testing.assert_array_equal(E, keyposes.error_table(X, error="line", time_weight=0.5))
+    np.testing.assert_array_equal(
+        E, keyposes.error_table(X, error="line", time_weight=np.array(0.5)))
+
+
+@pytest.mark.parametrize("tw", [1e300, 1e-300])
+def test_time_weight_extremes(tw):
+    # the time coordinate dominates (1e300) or vanishes (1e-300); no overflow on the way
+    X, _ = _curve()
+    with np.errstate(over="raise", invalid="raise", divide="raise"):  # underflow is harmless
+        E = keyposes.error_table(X, error="line", time_weight=tw)
+    assert np.isfinite(E).all()
+    if tw < 1:
+        np.testing.assert_allclose(E, keyposes.error_table(X, error="line"), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("fixed", "shown"),
+    [([1e20], r"1e\+20"), (np.array([2**63], dtype=np.uint64), "9223372036854775808"),
+     (np.array([2**64 - 1], dtype=np.uint64), "18446744073709551615"), ([-3.0], "-3.0")],
+)
+def test_fixed_out_of_range_shows_the_real_value(fixed, shown):
+    # a cast to int64 first would wrap 1e20 or 2**63 to -9223372036854775808
+    with pytest.raises(ValueError, match=rf"fixed must lie in 0\.\.{N - 1} .*got {shown}$"):
+        keyposes.salient_poses(_E(), fixed=fixed)
+
+
+def test_fixed_as_a_set_is_sorted():
+    # pins have no order: a set is accepted, the same as its sorted list
+    E = _E()
+    sel = keyposes.salient_poses(E, fixed={5, 2})
+    assert sel.fixed.tolist() == [2, 5]
+    np.testing.assert_array_equal(sel.errors, keyposes.salient_poses(E, fixed=[2, 5]).errors)
+    assert keyposes.salient_poses(E, fixed=frozenset()).fixed.size == 0
+
+
+@pytest.mark.parametrize(("fixed", "match"), [
+    ({"a": 1}, "got dict"), ([1, None], "got dtype object"), ({1, "a"}, "fixed"),
+    (3, r"for one frame write \[3\]"), ([True, False], "dtype bool"), ([np.inf], "inf"),
+])
+def test_fixed_wrong_kind_names_fixed(fixed, match):
+    with pytest.raises((TypeError, ValueError), match=match):
+        keyposes.salient_poses(_E(), fixed=fixed)

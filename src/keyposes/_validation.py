@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import numbers
 import operator
+import reprlib
 
 import numpy as np
+
+#: Rows of one sphere part may differ in norm by this much, relative to their mean norm,
+#: before the part is refused (shared by :class:`~keyposes.Curve` and ``error_table``). Loose
+#: enough for float32 data and accumulated rotation rounding, tight enough that the geodesic
+#: error ``r * angle`` is well defined to about this relative accuracy.
+SPHERE_RTOL = 1e-4
 
 
 def as_float_array(x, name: str, ndim: int | None = None, *, shape_hint: str = "") -> np.ndarray:
@@ -48,6 +56,19 @@ def as_int(x, name: str) -> int:
     raise TypeError(f"{name} must be an integer, got {type(x).__name__} {x!r}")
 
 
+def as_real(x, name: str) -> float:
+    """``x`` (a real number: int, float or a NumPy scalar / 0-d array of one) as a float.
+
+    Strings, bools, None and other objects raise a TypeError naming ``name``; range and
+    finiteness are the caller's to check.
+    """
+    if isinstance(x, np.ndarray) and x.ndim == 0 and x.dtype.kind in "iuf":
+        x = x[()]
+    if isinstance(x, bool | np.bool_) or not isinstance(x, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(x).__name__} {x!r}")
+    return float(x)
+
+
 def check_k(k, n: int, name: str = "k", lo: int = 2) -> int:
     """An integer k with lo <= k <= n."""
     k = as_int(k, name)
@@ -57,24 +78,75 @@ def check_k(k, n: int, name: str = "k", lo: int = 2) -> int:
 
 
 def check_frames(frames, n: int, name: str) -> np.ndarray:
-    """Sorted unique int64 frame indices, each in 0..n-1; repeats are an error."""
-    arr = np.asarray(frames if frames is not None else [])
+    """Sorted unique int64 frame indices, each in 0..n-1; repeats are an error.
+
+    Accepts a sequence or 1-D array of integers (floats only when integral), or a set of them
+    (order does not matter: the result is sorted anyway).
+    """
+    if frames is None:
+        frames = []
+    elif isinstance(frames, set | frozenset):
+        try:
+            frames = sorted(frames)
+        except TypeError:  # mixed types: the dtype check below names the problem
+            frames = list(frames)
+    try:
+        arr = np.asarray(frames)
+    except Exception:  # ragged sequences and the like
+        raise TypeError(f"{name} must be a sequence of integer frame indices, got "
+                        f"{reprlib.repr(frames)}") from None
     if arr.size == 0:
         return np.zeros(0, dtype=np.int64)
-    if arr.dtype.kind not in "iu":
-        if arr.dtype.kind == "f" and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
-            arr = arr.astype(np.int64)
-        else:
-            raise TypeError(f"{name} must be integer frame indices, got dtype {arr.dtype}")
+    if arr.dtype.kind not in "iuf":
+        what = f"dtype {arr.dtype}" if arr.ndim else type(frames).__name__
+        raise TypeError(f"{name} must be a sequence of integer frame indices, got {what}: "
+                        f"{reprlib.repr(frames)}")
     if arr.ndim != 1:
+        hint = f"; for one frame write [{frames!r}]" if arr.ndim == 0 else ""
         raise ValueError(f"{name} must be a flat sequence of frame indices, got shape "
-                         f"{arr.shape}")
+                         f"{arr.shape}{hint}")
+    if arr.dtype.kind == "f":
+        frac = ~np.isfinite(arr) | (arr != np.round(arr))
+        if frac.any():
+            raise TypeError(f"{name} must be integer frame indices, got {arr[frac][0].item()!r}")
+    # Range on the values as given: a cast of 1e20 or 2**63 to int64 would wrap around.
+    bad = (arr < 0) | (arr > n - 1)
+    if bad.any():
+        raise ValueError(f"{name} must lie in 0..{n - 1} (the frames of the take), got "
+                         f"{arr[bad][0].item()!r}")
     arr = arr.astype(np.int64)
-    out = arr[(arr < 0) | (arr >= n)]
-    if out.size:
-        raise ValueError(f"{name} must lie in 0..{n - 1} (the frames of the take), got {out[0]}")
     uniq, counts = np.unique(arr, return_counts=True)
     if (counts > 1).any():
         raise ValueError(f"{name} must not repeat a frame; frame {uniq[counts > 1][0]} is given "
                          f"{counts.max()} times")
     return uniq
+
+
+def sphere_part(u: np.ndarray, name: str) -> tuple[np.ndarray, float, int]:
+    """Unit rows of a sphere part and its radius ``r * 2**e``, without overflow or underflow.
+
+    ``u`` is a finite float64 (N, 3) array. Norms are taken after scaling ``u`` by a power of
+    two so its largest component is in [0.5, 1): exact, and neither the squares of 1e200 nor
+    those of 1e-200 leave the float range. Returns ``(P, r, e)`` with ``P`` the rows divided
+    by their norms, ``r`` in [0.5, 1.8) the mean scaled norm and ``e`` the exponent. Raises a
+    ValueError naming ``name`` for a zero row or a norm that varies by more than
+    :data:`SPHERE_RTOL` (relative to the mean).
+    """
+    big = np.abs(u).max(axis=1)
+    zero = np.flatnonzero(big == 0.0)
+    if zero.size:
+        raise ValueError(f"{name}: expected rows of one constant norm r > 0 (a sphere part), "
+                         f"got a zero row (radius 0) at frame {int(zero[0])}")
+    e = int(np.frexp(big.max())[1])
+    us = np.ldexp(u, -e)
+    norms = np.sqrt(np.einsum("ij,ij->i", us, us))
+    r = float(norms.mean())
+    spread = float(norms.max() - norms.min()) / r
+    if spread > SPHERE_RTOL:
+        with np.errstate(over="ignore", under="ignore"):
+            lo, hi = (float(np.ldexp(v, e)) for v in (norms.min(), norms.max()))
+        raise ValueError(f"{name}: expected rows of one constant norm r > 0 (a sphere part), "
+                         f"got norms from {lo:.6g} to {hi:.6g}, a relative variation of "
+                         f"{spread:.2g} > {SPHERE_RTOL:g}; pass such data as a position part "
+                         "instead")
+    return us / norms[:, None], r, e

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from keyposes._validation import as_float_array
+from keyposes._validation import as_float_array, sphere_part
 from keyposes.io.bvh import Animation, _qrotate
 
 __all__ = ["Curve", "curve_from_animation", "locator_positions"]
@@ -39,8 +39,9 @@ class Curve:
     ----------
     positions : array_like, shape (N, D), or None
         The position part (e.g. joint positions concatenated per frame), or None.
-    spheres : sequence of array_like, each of shape (N, 3)
-        Sphere parts: rows of one part all have the same norm r > 0.
+    spheres : sequence of array_like, each of shape (N, 3), or None
+        Sphere parts: rows of one part all have the same norm r > 0 (to a relative
+        ``SPHERE_RTOL`` = 1e-4, as in :func:`~keyposes.error_table`). None: no sphere parts.
     weights : array_like, shape (P,), optional
         One non-negative weight per part present, the position part first. Default all ones.
     frames : array_like of int, shape (N,), optional
@@ -71,6 +72,8 @@ class Curve:
                 raise ValueError(
                     f"positions: expected a 2-D array (N, D), got shape {positions.shape}"
                 )
+        if spheres is None:
+            spheres = ()
         if isinstance(spheres, np.ndarray) and spheres.ndim == 2:
             raise TypeError(
                 "spheres: expected a sequence of (N, 3) arrays, got one array; wrap it in a list"
@@ -86,12 +89,7 @@ class Curve:
                 raise ValueError(
                     f"spheres[{i}]: expected {n} rows (one per frame), got {s.shape[0]}"
                 )
-            norms = np.linalg.norm(s, axis=1)
-            if n and (norms[0] <= 0 or np.ptp(norms) > 1e-6 * norms[0]):
-                raise ValueError(
-                    f"spheres[{i}]: expected rows of one constant norm r > 0, got norms "
-                    f"from {norms.min():g} to {norms.max():g}"
-                )
+            sphere_part(s, f"spheres[{i}]")  # one norm r > 0 (to SPHERE_RTOL), any scale
         if n is None:
             raise ValueError(
                 "positions, spheres: expected a position part or at least one "
@@ -274,7 +272,7 @@ def curve_from_animation(
         per joint on a random direction (as in the saliency paper), drawn with `seed`. An
         array: these K offsets (used as given, so their norms are the radii) on every joint;
         then `radius` must not be given.
-    seed : int, optional
+    seed : int >= 0, optional
         Seed of :func:`numpy.random.default_rng` for ``locators="random"``.
     start, stop, step : int
         Frame range ``range(start, stop, step)`` of the file's frames (default all frames).
@@ -339,8 +337,10 @@ def curve_from_animation(
         ):
             raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
 
-    if seed is not None and not (isinstance(locators, str) and locators == "random"):
-        raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
+    if seed is not None:
+        seed = _check_int(seed, "seed", 0)
+        if not (isinstance(locators, str) and locators == "random"):
+            raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
     if rotation_joints is not None and mode == "translation":
         raise ValueError("rotation_joints: not used with mode='translation'")
     joint_idx = _resolve_joints(anim, joints, "joints")

@@ -9,25 +9,37 @@ import numba
 import numpy as np
 
 from keyposes._kernels.table import BLOCK, _error_table
-from keyposes._validation import as_float_array
+from keyposes._validation import SPHERE_RTOL, as_float_array, as_real, sphere_part
 
 __all__ = ["error_table"]
 
 ERRORS = ("interp", "line")
-# Sphere parts may vary in radius along the take by this much (relative) before being refused.
-RADIUS_RTOL = 1e-4
+# Sphere parts may vary in radius along the take by this much (relative) before being refused
+# (shared with Curve).
+RADIUS_RTOL = SPHERE_RTOL
+# The common power-of-two factor of the weighted parts (see _prepare) is applied to the
+# finished table as a float, so its exponent is kept within the float range; a larger factor
+# stays in the kernel weights, up to 2**HEADROOM (their squares must stay finite).
+MAX_EXPONENT = 1023
+MIN_EXPONENT = -1074
+HEADROOM = 400
+SMALLEST = 5e-324  # the smallest positive float (a subnormal)
+# Tables multiplied back by a scale at least this large are checked for overflow.
+OVERFLOW_CHECK = 2.0**900
 
 
 @dataclass(frozen=True)
 class _Parts:
     """Validated curve parts, ready for the kernels."""
 
-    X: np.ndarray  # (N, D) float64, detrended (interp) or centred (line); D may be 0
-    wp: float  # weight of the position part
+    # E = scale * (the kernels' table of X, wp, P, wr). X is the data scaled by a power of two
+    # to a largest |component| in [0.5, 1); wp and wr hold the rest of the true factors.
+    X: np.ndarray  # (N, D) float64, detrended (interp) or centred (line), unit scale; D may be 0
+    wp: float  # weight of the position part * data scale / scale
     P: np.ndarray  # (S, N, 3) unit vectors of the sphere parts
-    wr: np.ndarray  # (S,) weight * radius of each sphere part
+    wr: np.ndarray  # (S,) weight * radius / scale of each sphere part
     line: bool
-    scale: float  # a power of two: X and wr are divided by it, the table multiplied back
+    scale: float  # a power of two: the kernels' table is multiplied by it (see _unscale)
 
     @property
     def n_frames(self) -> int:
@@ -51,7 +63,7 @@ def _prepare(positions, spheres=None, weights=None, error="interp", time_weight=
     if error not in ERRORS:
         raise ValueError(f"error must be one of {ERRORS}, got {error!r}")
     line = error == "line"
-    time_weight = float(time_weight)
+    time_weight = as_real(time_weight, "time_weight")
     if not np.isfinite(time_weight) or time_weight < 0:
         raise ValueError(f"time_weight must be a finite number >= 0, got {time_weight}")
     if time_weight and not line:
@@ -100,41 +112,74 @@ def _prepare(positions, spheres=None, weights=None, error="interp", time_weight=
         if not np.isfinite(w).all() or (w < 0).any():
             raise ValueError(f"weights must be finite and non-negative, got {w}")
 
+    # Every part is brought to unit scale by a power of two (exact: every rounding stays the
+    # same) and its weight takes the factor: the weighted part is m * 2**e with m <= 1. The
+    # largest e over the parts is factored out of all weights and multiplied back into the
+    # finished table (_unscale), so no square in the kernels under- or overflows whatever
+    # the data's scale, the radii or the weights.
+    mags = []  # (mantissa, exponent) of each weighted part, before the common factor
     if X is None:
         X = np.zeros((n, 0))
-        wp = 0.0
         ws = w
     else:
-        wp = float(w[0])
         ws = w[1:]
+        ex = _exponent(max(float(np.abs(X).max()), time_weight))
+        X = np.ldexp(X, -ex)
         if line:
             if time_weight:
-                X = np.hstack([X, time_weight * np.arange(n, dtype=np.float64)[:, None]])
+                t = np.ldexp(time_weight, -ex) * np.arange(n, dtype=np.float64)
+                X = np.hstack([X, t[:, None]])
             X = X - X.mean(axis=0)
         else:
             X = _detrend(X)
-        X = np.ascontiguousarray(X)
+        e1 = _exponent(float(np.abs(X).max(initial=0.0)))
+        X = np.ascontiguousarray(np.ldexp(X, -e1))
+        mp, ep = np.frexp(w[0])
+        mags.append((float(mp), int(ep) + ex + e1))
 
     P = np.empty((len(parts), n, 3))
-    wr = np.empty(len(parts))
     for s, u in enumerate(parts):
-        norms = np.sqrt(np.einsum("ij,ij->i", u, u))
-        r = float(norms.mean())
-        if norms.min() <= 0 or r == 0:
-            raise ValueError(f"spheres[{s}] has radius 0 at frame {int(norms.argmin())}; a "
-                             "sphere part needs rows of one positive norm")
-        spread = float(norms.max() - norms.min()) / r
-        if spread > RADIUS_RTOL:
-            raise ValueError(f"spheres[{s}] rows must all have the same norm (radius); it "
-                             f"varies by a relative {spread:.2g} > {RADIUS_RTOL:g} along the "
-                             "take. Pass such data as a position part instead")
-        P[s] = u / norms[:, None]
-        wr[s] = ws[s] * r
-    # Work at unit scale so squares neither underflow nor overflow; a power of two keeps
-    # every rounding the same.
-    big = max(float(np.abs(X).max(initial=0.0)) * (wp > 0), float(wr.max(initial=0.0)))
-    scale = 2.0 ** np.frexp(big)[1] if big > 0 else 1.0
-    return _Parts(X / scale, wp, P, wr / scale, line, scale)
+        P[s], r, e = sphere_part(u, f"spheres[{s}]")
+        mw, ew = np.frexp(ws[s])
+        mags.append((float(mw) * r, int(ew) + e))
+    top = max((e for m, e in mags if m > 0), default=0)
+    if top > MAX_EXPONENT + HEADROOM:
+        raise ValueError(_overflow_message(top))
+    top = max(min(top, MAX_EXPONENT), MIN_EXPONENT)
+    k = [float(np.ldexp(m, e - top)) for m, e in mags]
+    if positions is not None:
+        wp, wr = k[0], np.array(k[1:])
+    else:
+        wp, wr = 0.0, np.array(k)
+    # A sphere part far below the others still counts (its weight must not become 0: the
+    # long-take methods treat a zero-weight sphere part as absent).
+    wr[(wr == 0) & (ws > 0)] = SMALLEST
+    return _Parts(X, wp, P, wr, line, float(np.ldexp(1.0, top)))
+
+
+def _exponent(x: float) -> int:
+    """e with x = m * 2**e, 0.5 <= m < 1 (0 for x == 0)."""
+    return int(np.frexp(x)[1]) if x > 0 else 0
+
+
+def _overflow_message(top: int | None = None) -> str:
+    size = f" (a weighted part's extent is about 2**{top})" if top is not None else ""
+    return ("the error table overflows float64: the weights times the positions' extent or "
+            f"the spheres' radii give errors above the largest float, ~1.8e308{size}; scale "
+            "the data or the weights down")
+
+
+def _unscale(parts: _Parts, E: np.ndarray) -> np.ndarray:
+    """Multiply a finished table (or band table) from the kernels by the parts' scale, in
+    place; a ValueError if a value overflows float64."""
+    if parts.scale != 1.0:
+        with np.errstate(over="ignore"):
+            E *= parts.scale
+        # Kernel values are at most ~2 sqrt(D) + pi sqrt(S) times the largest kernel weight,
+        # so only scales near the top of the range can overflow.
+        if parts.scale >= OVERFLOW_CHECK and not np.isfinite(E).all():
+            raise ValueError(_overflow_message())
+    return E
 
 
 def _detrend(X: np.ndarray) -> np.ndarray:
@@ -189,7 +234,9 @@ def error_table(
     ------
     ValueError, TypeError
         For NaN/inf, wrong shapes, fewer than 2 frames, non-real dtypes, sphere parts whose
-        radius is 0 or varies, negative or misplaced weights, unknown ``error``.
+        radius is 0 or varies by more than a relative ``SPHERE_RTOL`` = 1e-4, negative or
+        misplaced weights, unknown ``error``, a non-number ``time_weight``; and a ValueError
+        when the true errors exceed the float64 range (weights times extent beyond ~1e308).
 
     Notes
     -----
@@ -197,6 +244,11 @@ def error_table(
     intervals whose residuals are tiny compared with the data are recomputed directly, so the
     table matches a direct computation to ~1e-9 of the data's extent. Sphere parts cost
     O(N^3) trigonometric evaluations each. Rows run in parallel (Numba threads).
+
+    Any finite data scale, radius and weight works: every part is brought to unit scale by a
+    power of two and a common power of two is factored out of the weights and multiplied back
+    into the table (exact), so no square under- or overflows; the table is right whenever its
+    values are finite floats.
 
     Examples
     --------
@@ -220,6 +272,4 @@ def error_table(
         GE = np.zeros((n, n))
     n_tasks = min((n + BLOCK - 1) // BLOCK, 4 * numba.get_num_threads())
     _error_table(GE, parts.X, parts.wp, parts.P, parts.wr, parts.line, n_tasks)
-    if parts.scale != 1.0:
-        GE *= parts.scale
-    return GE
+    return _unscale(parts, GE)
