@@ -224,3 +224,57 @@ def test_blur_is_the_mass_keeping_adjoint_of_reflected_filtering(rng, n, sigma):
     h /= h.sum()
     A = np.stack([gaussian_filter1d(np.eye(n)[k], sigma, mode="reflect") for k in range(n)])
     np.testing.assert_allclose(_blur(h, sigma), A @ h, atol=1e-15)
+
+
+def _sine_selections(n=50):
+    t = np.linspace(0, 4 * np.pi, n)
+    X = np.column_stack([t, np.sin(t), 0.3 * np.cos(3 * t)])
+    return keyposes.salient_poses(keyposes.error_table(X))
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("sigma", [5e-324, 1e-300, 1.5e-162, 1e-160, 1.5e-155, 1e-20, 0.1,
+                                   0.1249])
+def test_blur_narrower_than_a_frame_is_no_blur(sigma):
+    # the truncated kernel has radius 0 below 1/8 of a frame: exactly the unblurred diagram
+    # (sigma = 0), not NaN from 1 / sigma^2 nor a ZeroDivisionError
+    sel = _sine_selections()
+    diag = keyposes.saliency_diagram(sel, sigma=sigma)
+    np.testing.assert_array_equal(diag.values, keyposes.saliency_diagram(sel, sigma=0).values)
+    np.testing.assert_array_equal(diag.values, diag.raw)
+    assert diag.values.sum() == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("sigma", [1e6, 1e200, 4.5e307, 1.7976931348623157e308])
+def test_blur_of_huge_sigma_is_flat(sigma):
+    # the flat (DCT) limit: only the mean is left; no int(inf) and no 0 * inf
+    sel = _sine_selections()
+    diag = keyposes.saliency_diagram(sel, sigma=sigma)
+    np.testing.assert_allclose(diag.values, 1.0 / sel.n_frames, rtol=1e-12)
+    assert diag.values.sum() == pytest.approx(1.0, abs=1e-12)
+    assert diag.sigma == sigma
+
+
+def test_blur_is_continuous_at_the_no_blur_threshold():
+    from keyposes.diagram import SIGMA_NONE
+
+    sel = _sine_selections()
+    below = keyposes.saliency_diagram(sel, sigma=np.nextafter(SIGMA_NONE, 0)).values
+    at = keyposes.saliency_diagram(sel, sigma=SIGMA_NONE).values
+    np.testing.assert_allclose(below, at, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("k_range", [5, np.int64(5), 2.5, "23", None.__class__])
+def test_k_range_not_iterable_names_k_range(k_range):
+    sel = _sine_selections()
+    with pytest.raises(TypeError, match=r"k_range must be an iterable of ints \(e\.g\. range"):
+        keyposes.saliency_diagram(sel, k_range=k_range)
+    d = keyposes.saliency_diagram(sel, k_range=[5])
+    assert d.ks.tolist() == [5]
+
+
+@pytest.mark.parametrize("sigma", ["2", None, [2.0], True])
+def test_sigma_not_a_number_names_sigma(sigma):
+    with pytest.raises(TypeError, match="sigma must be a real number"):
+        keyposes.saliency_diagram(_sine_selections(), sigma=sigma)

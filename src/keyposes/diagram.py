@@ -6,12 +6,15 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from keyposes._validation import as_int
+from keyposes._validation import as_int, as_real
 from keyposes.selection import Selections
 
 __all__ = ["SaliencyDiagram", "saliency_diagram"]
 
 TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
+# Below this sigma the kernel's radius, int(TRUNCATE * sigma + 0.5), is 0 frames: the blur is
+# the identity (as scipy.ndimage would do for such sigma, but without its 1 / sigma^2).
+SIGMA_NONE = 0.5 / TRUNCATE
 
 
 class SaliencyDiagram:
@@ -24,7 +27,7 @@ class SaliencyDiagram:
     values : ndarray of shape (N,)
         ``raw`` blurred by a Gaussian of ``sigma`` frames, mass kept at the borders; sums to 1.
     sigma : float
-        Blur in frames (0: none).
+        Blur in frames (0, or anything below 1/8 of a frame: none).
     ks : ndarray of int
         The k values averaged.
     """
@@ -100,21 +103,28 @@ class SaliencyDiagram:
 
 
 def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
-    """Gaussian blur that keeps every frame's mass inside the take (tails fold back)."""
-    if sigma == 0:
+    """Gaussian blur that keeps every frame's mass inside the take (tails fold back).
+
+    ``sigma < SIGMA_NONE`` (a kernel of radius 0) is no blur; a kernel wider than the take
+    is applied in the DCT-II basis, where any finite sigma is safe (a huge one leaves the
+    flat diagram 1/N).
+    """
+    if sigma < SIGMA_NONE:
         return h.copy()
     n = h.shape[0]
-    radius = int(TRUNCATE * sigma + 0.5)
-    if radius > n:
+    if TRUNCATE * sigma + 0.5 >= n + 1:  # radius > n, decided before int() (inf at 5e307)
         # Wider than the take: the mirrored signal is 2N-periodic, so the blur is diagonal in
         # the DCT-II basis (exact for the untruncated Gaussian; no padding of size sigma).
         from scipy.fft import dct, idct
 
-        with np.errstate(over="ignore"):  # a huge sigma leaves only the mean
-            gain = np.exp(-0.5 * (np.pi * sigma * np.arange(n) / n) ** 2)
+        # frequency first, then sigma: the 0 frequency stays 0 (not 0 * inf) for any sigma
+        with np.errstate(over="ignore", under="ignore"):  # a huge sigma leaves the mean
+            x = (np.pi / n) * np.arange(n) * sigma
+            gain = np.exp(-0.5 * x * x)
         out = idct(dct(h, norm="ortho") * gain, norm="ortho")
         out = np.maximum(out, 0.0)
         return out / out.sum()
+    radius = int(TRUNCATE * sigma + 0.5)
     from scipy.ndimage import gaussian_filter1d  # imported on first use: slow to import
 
     y = gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
@@ -142,9 +152,11 @@ def saliency_diagram(
     selections : Selections
         From :func:`salient_poses`.
     sigma : float
-        Standard deviation of the blur in frames, >= 0 (0: no blur).
+        Standard deviation of the blur in frames, any finite number >= 0. Below 1/8 of a
+        frame (``SIGMA_NONE``, where the truncated kernel has radius 0) there is no blur, as
+        for 0; a sigma much wider than the take gives the flat diagram 1/N.
     k_range : iterable of int, optional
-        The k values to average; default every computed k.
+        The k values to average (e.g. ``range(2, 20)`` or ``[5]``); default every computed k.
 
     Returns
     -------
@@ -165,16 +177,16 @@ def saliency_diagram(
     if not isinstance(selections, Selections) and not hasattr(selections, "_frame_weights"):
         raise TypeError(f"selections must come from salient_poses(), got "
                         f"{type(selections).__name__}")
-    try:
-        sigma = float(sigma)
-    except (TypeError, ValueError):
-        raise TypeError(f"sigma must be a number of frames, got {sigma!r}") from None
+    sigma = as_real(sigma, "sigma")
     if not np.isfinite(sigma) or sigma < 0:
         raise ValueError(f"sigma must be a finite number of frames >= 0, got {sigma}")
     computed = selections.ks
     if k_range is None:
         ks = computed
     else:
+        if isinstance(k_range, str | bytes) or not isinstance(k_range, Iterable):
+            raise TypeError(f"k_range must be an iterable of ints (e.g. range(2, 20) or "
+                            f"[{k_range!r}]), got {type(k_range).__name__} {k_range!r}")
         ks = np.unique(np.asarray([as_int(k, "k_range") for k in k_range], dtype=np.int64))
         if ks.size == 0:
             raise ValueError("k_range is empty; give at least one k")
