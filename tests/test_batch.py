@@ -597,3 +597,137 @@ def test_an_unreadable_record_is_redone(takes, tmp_path):
     run = kb.batch(folder, store, scheduler="sequential", quiet=True)
     assert (run.done, run.failed, run.skipped) == (1, 0, 2)
     assert len(kb.load_batch(store)) == 3
+
+
+# ---------------------------------------------------------------------------------------------
+# settings refused up front, messages
+
+
+BAD_SETTINGS = [
+    ({"step": 0}, ValueError, "step"),
+    ({"step": 1.5}, TypeError, "step"),
+    ({"start": -1}, ValueError, "start"),
+    ({"window": 2}, ValueError, "window"),
+    ({"band": 1}, ValueError, "band"),
+    ({"threshold": 2.0}, ValueError, "threshold"),
+    ({"method": "fast"}, ValueError, "method"),
+    ({"sigma": "abc"}, TypeError, "sigma"),
+    ({"sigma": -1.0}, ValueError, "sigma"),
+    ({"error": "chord"}, ValueError, "error"),
+    ({"error": "line", "mode": "both"}, ValueError, "line"),
+    ({"time_weight": 1.0}, ValueError, "time_weight"),
+    ({"mode": "sideways"}, ValueError, "mode"),
+    ({"mode": "translation", "rotation_joints": ["Head"]}, ValueError, "rotation_joints"),
+    ({"locators": "weird", "mode": "both"}, ValueError, "locators"),
+    ({"seed": 3}, ValueError, "seed"),
+    ({"k_max": 1}, ValueError, "k_max"),
+    ({"k_max": 2.5}, TypeError, "k_max"),
+    ({"fixed": [-1]}, ValueError, "fixed"),
+    ({"k_range": []}, ValueError, "k_range"),
+]
+
+
+@pytest.mark.parametrize(("settings", "error", "word"), BAD_SETTINGS)
+def test_malformed_settings_are_refused_before_any_take_runs(settings, error, word, takes,
+                                                             tmp_path, monkeypatch):
+    def no_take(*args, **kwargs):
+        raise AssertionError("a take ran")
+
+    monkeypatch.setattr(kb, "_analyze_take", no_take)
+    store = tmp_path / "store"
+    with pytest.raises(error, match=word) as info:
+        kb.batch(takes, store, scheduler="sequential", quiet=True, **settings)
+    assert str(sys.maxsize) not in str(info.value)
+    assert not store.exists()  # nothing created either
+
+
+def test_good_settings_pass_the_check(takes, tmp_path):
+    """The dry run accepts what a take accepts, whatever the take's length or skeleton."""
+    for settings in ({"k_max": 40, "fixed": [30], "step": 2, "start": 5, "stop": 59},
+                     {"mode": "rotation", "rotation_joints": ["Head"], "method": "banded",
+                      "band": 1000, "window": 4000},
+                     {"error": "line", "mode": "translation", "time_weight": 0.5, "sigma": 0.0},
+                     {"locators": "random", "seed": 1, "radius": 3.0, "k_range": [2, 3, 4]}):
+        kb._check_settings(kb._settings(settings))
+
+
+@pytest.mark.parametrize(
+    ("options", "word"),
+    [
+        (["--step", "0"], "--step"),
+        (["--step", "auto"], "--step"),
+        (["--sigma", "abc"], "--sigma"),
+        (["--sigma", "inf"], "--sigma"),
+        (["--window", "2"], "--window"),
+        (["--band", "1"], "--band"),
+        (["--k-max", "1"], "--k-max"),
+        (["--method", "fast"], "--method"),
+        (["--threshold", "0"], "--threshold"),
+        (["--rotation-joints", "Head"], "--rotation-joints"),
+    ],
+)
+def test_command_line_settings_are_usage_errors(options, word, tmp_path, capsys):
+    from keyposes import cli
+
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    (folder / "a.bvh").write_text(bvh_text(60, seed=3))
+    store = tmp_path / "s"
+    status = cli.main(["batch", str(folder), "--out", str(store), "--scheduler", "sequential",
+                       *options])
+    captured = capsys.readouterr()
+    assert status == 2, captured.err
+    assert captured.err.startswith("keyposes: error: ") and captured.err.count("\n") == 1
+    assert word in captured.err and captured.out == ""
+    assert not store.exists()
+
+
+def test_batch_shares_the_analysis_options_of_the_other_commands():
+    from keyposes import cli
+
+    sub = next(a for a in cli.build_parser()._actions
+               if isinstance(a, argparse._SubParsersAction))
+
+    def analysis_options(parser):
+        group = next(g for g in parser._action_groups
+                     if g.title in ("what to analyse", "analysis settings (the same for every "
+                                    "take)"))
+        return {s for a in group._group_actions for s in a.option_strings}
+
+    shared = analysis_options(sub.choices["diagram"]) - {"-r", "--frames", "--fixed"}
+    assert shared <= analysis_options(sub.choices["batch"])
+    args = sub.choices["batch"].parse_args(["x", "--out", "s", "--threshold", "0.3",
+                                            "--rotation-joints", "Head", "-m", "both"])
+    assert (args.threshold, args.rotation_joints, args.step) == (0.3, ["Head"], None)
+    assert "default: 1" in sub.choices["batch"].format_help()
+    assert sub.choices["batch"].parse_args(["x", "--out", "s", "-r"]).recursive
+
+
+def test_failure_lines_name_the_path_first(takes, tmp_path, capsys):
+    missing = tmp_path / "gone.bvh"
+    corrupt = takes / "corrupt.bvh"
+    kb.batch([corrupt, takes / "empty.bvh", missing], tmp_path / "store",
+             scheduler="sequential")
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "failed:" in ln]
+    assert len(lines) == 3
+    for line in lines:
+        path = line.split("failed: ", 1)[1].split(": ", 1)[0]
+        assert path in (str(corrupt), str(takes / "empty.bvh"), str(missing))
+        assert line.count(path) == 1
+    assert any(f"failed: {corrupt}: BVHError: line " in ln for ln in lines)
+    assert any(f"failed: {missing}: FileNotFoundError: " in ln for ln in lines)
+    # The stored message keeps the reader's full text.
+    assert kb.load_batch(tmp_path / "store").errors[str(corrupt)].message.startswith(
+        str(corrupt))
+
+
+def test_load_batch_names_its_parameter(tmp_path):
+    take = tmp_path / "file.bvh"
+    take.write_text(bvh_text(60, seed=1))
+    with pytest.raises(ValueError, match=r"^store must be a folder") as info:
+        kb.load_batch(take)
+    assert "out" not in str(info.value).split(",")[0]
+    with pytest.raises(TypeError, match=r"^store must be a folder path"):
+        kb.load_batch(3)
+    with pytest.raises(ValueError, match=r"^out must be a folder"):
+        kb.batch(take, take, scheduler="sequential")

@@ -167,6 +167,79 @@ def _settings(user: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     }
 
 
+# A tiny take for the dry run of the settings: a root that moves and a joint that turns.
+_DRY_BVH = (
+    "HIERARCHY\nROOT Root\n{\n OFFSET 0 0 0\n"
+    " CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    " JOINT Arm\n {\n  OFFSET 0 1 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "  End Site\n  {\n   OFFSET 0 1 0\n  }\n }\n}\nMOTION\nFrames: 8\n"
+    "Frame Time: 0.03333333\n"
+    + "".join(
+        f"{f} {(f * f) % 5} 0 {10 * f} 0 0 {(37 * f) % 90} {(11 * f * f) % 45} 0\n"
+        for f in range(8)
+    )
+)
+
+
+def _check_settings(settings: Mapping[str, Mapping[str, Any]]) -> None:
+    """Refuse malformed settings once, before any take runs, with the library's own checks.
+
+    The settings that do not depend on the take are checked by a dry run of
+    ``curve_from_animation`` and ``analyze`` on a tiny synthetic take, so the checks (and
+    their messages) are exactly the analysis'. The rest is checked by the validators the
+    analysis calls, with no upper limit: ``k_max``, ``fixed``, ``k_range``, ``start``,
+    ``stop`` and ``step`` are whole numbers of the right sign. What only a take can tell
+    (joint names, frames past its end, a k larger than it, one weight per part) is checked
+    per take: such a take becomes an error record.
+    """
+    from keyposes._validation import as_int, check_frames, check_k
+    from keyposes.analysis import analyze
+    from keyposes.curve import _check_int, curve_from_animation
+    from keyposes.io.bvh import parse_bvh
+
+    c, a = settings["curve"], settings["analysis"]
+    for name, low in (("start", 0), ("stop", 1), ("step", 1)):
+        if c.get(name) is not None:
+            _check_int(c[name], name, low)
+    huge = sys.maxsize  # no take is longer: only the take-free part of the checks can fail
+    try:
+        if a.get("k_max") is not None:
+            check_k(a["k_max"], huge, "k_max")
+        check_frames(a.get("fixed"), huge, "fixed")
+    except ValueError as exc:
+        raise ValueError(
+            str(exc).replace(f"0..{huge - 1} (the frames of the take)", "0..N-1 (N: the "
+                             "analysed frames of each take)")
+            .replace(f"the number of frames {huge}", "the analysed frames of each take")
+        ) from None
+    if a.get("k_range") is not None:
+        try:
+            ks = [as_int(k, "k_range") for k in a["k_range"]]
+        except TypeError:
+            if isinstance(a["k_range"], list):
+                raise
+            raise TypeError(f"k_range must be a sequence of whole numbers, got "
+                            f"{a['k_range']!r}") from None
+        if not ks:
+            raise ValueError("k_range is empty; give at least one k")
+    dry = parse_bvh(_DRY_BVH.encode(), source="<batch settings check>")
+    take_free = {k: v for k, v in c.items()
+                 if k not in ("joints", "rotation_joints", "start", "stop", "step")}
+    if c.get("rotation_joints") is not None:
+        take_free["rotation_joints"] = [0]  # the joints are the take's; the mode check is not
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # e.g. "window longer than the take": about the dummy
+        curve = curve_from_animation(dry, **take_free)
+        free = {k: v for k, v in a.items() if k not in ("k_max", "fixed", "k_range", "weights")}
+        try:
+            analyze(curve, **free)
+        except ArithmeticError as exc:
+            raise ValueError(
+                f"the settings {_settings_json({'analysis': free})} fail on a test take "
+                f"({type(exc).__name__}: {exc})"
+            ) from exc
+
+
 def _settings_json(settings: Mapping[str, Any]) -> str:
     return json.dumps(settings, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
@@ -320,6 +393,16 @@ def _analyze_take(name: str, data: bytes, settings_json: str, host_threads=None)
     return out
 
 
+def _without_path(message: str, path: str) -> str:
+    """``message`` without a leading ``path`` (the BVH reader starts with the file's name),
+    so that a failure line names the path once, in front."""
+    if message.startswith(path):
+        rest = message[len(path):].lstrip(",:").lstrip()
+        if rest:
+            return rest
+    return message
+
+
 def _error_dict(exc: BaseException) -> dict[str, Any]:
     return {
         "status": "error",
@@ -425,16 +508,18 @@ class _Store:
         self.errors = root / _ERRORS
 
     @classmethod
-    def open(cls, out, *, create: bool) -> _Store:
+    def open(cls, out, *, create: bool, name: str = "out") -> _Store:
+        """The store in folder ``out``; ``name`` is the caller's parameter, for messages."""
         try:
             root = Path(os.fspath(out))
         except TypeError:
             raise TypeError(
-                f"out must be a folder path (str or os.PathLike), got {out!r}"
+                f"{name} must be a folder path (str or os.PathLike), got {out!r}"
             ) from None
         marker = root / _MARKER
         if root.exists() and not root.is_dir():
-            raise ValueError(f"out must be a folder for the result store, but {root} is a file")
+            what = "for the result store" if create else "holding a batch store"
+            raise ValueError(f"{name} must be a folder {what}, but {root} is a file")
         if not marker.is_file():
             if not create:
                 raise FileNotFoundError(
@@ -443,7 +528,7 @@ class _Store:
                 )
             if root.exists() and any(root.iterdir()):
                 raise ValueError(
-                    f"out: {root} is a folder with other files in it and not a keyposes batch "
+                    f"{name}: {root} is a folder with other files in it and not a keyposes batch "
                     f"store; give a new or empty folder"
                 )
         else:
@@ -890,7 +975,9 @@ def batch(
                 )
     elif not sequential:
         _import_distributed()
-    settings_json = _settings_json(_settings(settings))
+    complete = _settings(settings)
+    _check_settings(complete)
+    settings_json = _settings_json(complete)
     files, missing = _expand(paths, recursive)
     store = _Store.open(out, create=True)
     store.clean_temporaries()
@@ -901,8 +988,9 @@ def batch(
     def fail(path: str, digest, error_type: str, message: str) -> None:
         store.write_error(path, digest, settings_json, error_type, message)
         counts.failed += 1
-        where = "" if message.startswith(path) else f"{path}: "
-        progress.message(f"keyposes batch: failed: {where}{error_type}: {message}")
+        progress.message(
+            f"keyposes batch: failed: {path}: {error_type}: {_without_path(message, path)}"
+        )
 
     def handle(path: str, digest, result: Mapping) -> None:
         if result["status"] == "ok":
@@ -1112,7 +1200,7 @@ def load_batch(store) -> BatchResults:
     pa, _ = _import_pyarrow()
     from keyposes.diagram import SaliencyDiagram
 
-    st = _Store.open(store, create=False)
+    st = _Store.open(store, create=False, name="store")
     t = _read_folder(st.takes, _take_schema(pa))
     e = _read_folder(st.errors, _error_schema(pa))
 
@@ -1221,38 +1309,31 @@ def add_batch_parser(subparsers):
         metavar="N",
         help="worker processes of the local cluster (default: one per core)",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar on stderr")
-    g = p.add_argument_group("analysis settings (the same for every take)")
+    p.add_argument(
+        "-q", "--quiet", action="store_true",
+        help="no progress bar and no per-failure lines on stderr",
+    )
+    # The analysis options and their argument types are the other commands' (one definition,
+    # one set of checks); --step defaults to 1, the library's, not to an automatic step.
+    from keyposes.cli import _add_curve_options, _int_at_least, _positive_float
+
+    g = _add_curve_options(p, batch=True)
     g.add_argument(
-        "-j", "--joints", nargs="+", metavar="NAME", help="joints to use (default: all joints)"
+        "--k-max", type=_int_at_least(2), dest="k_max", metavar="K",
+        help="largest k computed (default: every k the method reaches)",
     )
     g.add_argument(
-        "-m",
-        "--mode",
-        choices=("translation", "rotation", "both"),
-        default="translation",
-        help="joint positions, joint rotations (rotation locators), or both "
-        "(default: translation, as in the other commands)",
+        "--sigma", type=_positive_float,
+        help="Gaussian blur of the diagram, in analysed frames (default: 2)",
     )
-    g.add_argument(
-        "--error", choices=("interp", "line"), help="value function (default: interp)"
-    )
-    g.add_argument("--step", type=int, metavar="N", help="analyse every N-th frame (default: 1)")
-    g.add_argument("--k-max", type=int, dest="k_max", metavar="K", help="largest k computed")
-    g.add_argument("--sigma", type=float, help="Gaussian blur of the diagram (default: 2)")
-    g.add_argument(
-        "--method",
-        choices=("auto", "exact", "segmented", "banded"),
-        help="exact, or the long-take methods segmented and banded; auto (default): exact up "
-        "to 5000 analysed frames",
-    )
-    g.add_argument("--window", type=int, metavar="N", help="segmented method: window length")
-    g.add_argument("--band", type=int, metavar="N", help="banded method: longest interval")
     p.set_defaults(run=_run_from_cli, func=run_batch_cli)
     return p
 
 
-_CLI_SETTINGS = ("joints", "mode", "error", "step", "k_max", "sigma", "method", "window", "band")
+_CLI_SETTINGS = (
+    "joints", "rotation_joints", "mode", "error", "step", "k_max", "sigma", "method", "window",
+    "threshold", "band",
+)
 
 
 def _run_from_cli(args, console=None) -> int:
@@ -1272,6 +1353,12 @@ def run_batch_cli(args) -> int:
         if value is not None:
             settings[name] = value
     try:
+        from keyposes.cli import UsageError, _check_locator_joints
+
+        try:
+            _check_locator_joints(settings.get("rotation_joints"), [settings.get("mode")])
+        except UsageError as exc:
+            raise ValueError(str(exc)) from None
         summary = batch(
             args.paths,
             args.out,
@@ -1282,7 +1369,7 @@ def run_batch_cli(args) -> int:
             **settings,
         )
     except (ImportError, TypeError, ValueError, OSError) as exc:
-        print(f"keyposes batch: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        print(f"keyposes: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
     print(summary, flush=True)
     return summary.exit_status

@@ -168,8 +168,16 @@ def _add_input(p):
     p.add_argument("file", metavar="FILE", help="motion file: .bvh or .bvh.gz")
 
 
-def _add_curve_options(p, *, modes=True):
-    g = p.add_argument_group("what to analyse")
+def _add_curve_options(p, *, modes=True, batch=False):
+    """The analysis options ("what to analyse"), shared by every command.
+
+    ``batch``: the variant of ``keyposes batch``, whose settings are the same for every take:
+    no --frames and --fixed (file frame numbers of one take), --step is a number (default 1,
+    the library's), and --rotation-joints has no -r (there it is --recursive).
+    """
+    g = p.add_argument_group(
+        "analysis settings (the same for every take)" if batch else "what to analyse"
+    )
     g.add_argument(
         "-j",
         "--joints",
@@ -178,7 +186,7 @@ def _add_curve_options(p, *, modes=True):
         help="joints to use (default: all joints)",
     )
     g.add_argument(
-        "-r",
+        *(() if batch else ("-r",)),
         "--rotation-joints",
         nargs="+",
         metavar="NAME",
@@ -201,20 +209,32 @@ def _add_curve_options(p, *, modes=True):
             help="value function: distance to the time-matched interpolation, or to the "
             "straight line through the two keyframes (translation only; default: interp)",
         )
-    g.add_argument(
-        "--frames",
-        type=_frame_range,
-        metavar="START:END",
-        help="analyse only these file frame numbers (END included; either side may be empty)",
-    )
-    g.add_argument(
-        "--step",
-        type=_step,
-        default=None,
-        metavar="N|auto",
-        help="analyse every N-th frame; 'auto' picks the smallest step that keeps the run "
-        "to a few seconds (default: auto)",
-    )
+    if not batch:
+        g.add_argument(
+            "--frames",
+            type=_frame_range,
+            metavar="START:END",
+            help="analyse only these file frame numbers (END included; either side may be "
+            "empty)",
+        )
+    if batch:
+        g.add_argument(
+            "--step",
+            type=_positive_int,
+            default=None,
+            metavar="N",
+            help="analyse every N-th frame of each take (default: 1, every frame; there is "
+            "no automatic step in batch runs)",
+        )
+    else:
+        g.add_argument(
+            "--step",
+            type=_step,
+            default=None,
+            metavar="N|auto",
+            help="analyse every N-th frame; 'auto' picks the smallest step that keeps the run "
+            "to a few seconds (default: auto)",
+        )
     g.add_argument(
         "--method",
         choices=("auto", "exact", "segmented", "banded"),
@@ -241,14 +261,16 @@ def _add_curve_options(p, *, modes=True):
         metavar="L",
         help="banded method: longest keyframe interval in analysed frames (library default 300)",
     )
-    g.add_argument(
-        "--fixed",
-        nargs="+",
-        type=int,
-        default=(),
-        metavar="FRAME",
-        help="frame numbers that must be keyframes (pinned)",
-    )
+    if not batch:
+        g.add_argument(
+            "--fixed",
+            nargs="+",
+            type=int,
+            default=(),
+            metavar="FRAME",
+            help="frame numbers that must be keyframes (pinned)",
+        )
+    return g
 
 
 def _add_diagram_options(p, *, sigma=True):
@@ -763,16 +785,22 @@ def _check_length(anim):
         )
 
 
+def _check_locator_joints(rotation_joints, modes):
+    """--rotation-joints only with a mode that has rotation locators (the library refuses
+    rotation_joints with mode='translation')."""
+    if rotation_joints and set(modes) == {"translation"}:
+        raise UsageError(
+            "--rotation-joints places rotation locators, which --mode translation does not "
+            "use; give --mode rotation or both, or drop --rotation-joints"
+        )
+
+
 def _prepare(anim, settings, console, *, curve_cache=None):
     """Check the settings against the file, build the curve and subsample it."""
     _check_length(anim)
     settings.joints = _joint_names(anim, settings.joints)
     settings.rotation_joints = _joint_names(anim, settings.rotation_joints)
-    if settings.rotation_joints and settings.mode == "translation":
-        raise UsageError(
-            "--rotation-joints places rotation locators, which --mode translation does not "
-            "use; give --mode rotation or both, or drop --rotation-joints"
-        )
+    _check_locator_joints(settings.rotation_joints, [settings.mode])
     if settings.error == "line" and settings.mode != "translation":
         raise UsageError(
             "--error line works on joint positions only; use it with --mode translation"
@@ -1255,11 +1283,7 @@ def _cmd_compare(args, console):
             "--joints and --joint-sets both choose the joints; give --joint-sets only "
             "(one comma-separated list per run)"
         )
-    if args.rotation_joints and set(modes) == {"translation"}:
-        raise UsageError(
-            "--rotation-joints places rotation locators, which --mode translation does not "
-            "use; compare --modes rotation or both, or drop --rotation-joints"
-        )
+    _check_locator_joints(args.rotation_joints, modes)
     if args.joint_sets:
         joint_sets = [[j for j in s.split(",") if j] or None for s in args.joint_sets]
     else:
