@@ -406,3 +406,54 @@ def test_every_frame_pinned(rng):
     assert sel.error(6) == 0.0
     diag = keyposes.saliency_diagram(sel, sigma=0.0)
     np.testing.assert_allclose(diag.raw, np.full(6, 1 / 6), rtol=1e-14)
+
+
+def _sine_table(n=50):
+    t = np.linspace(0, 4 * np.pi, n)
+    return keyposes.error_table(np.column_stack([t, np.sin(t), 0.3 * np.cos(3 * t)]))
+
+
+@pytest.mark.parametrize(("i", "j", "value"), [(0, 49, -5.0), (10, 12, -1e-300), (0, 1, -2.0),
+                                               (20, 49, -np.inf)])
+def test_negative_entries_above_the_diagonal_are_refused(i, j, value):
+    # error tables are distances: a negative entry would silently win every minimax
+    E = _sine_table()
+    E[i, j] = value
+    E[30, 40] = -7.0  # a later offender: the first in row-major order is named
+    what = "finite" if np.isinf(value) else "non-negative"
+    with pytest.raises(ValueError, match=rf"E must be {what} above the diagonal.*E\[{i}, {j}\]"):
+        keyposes.salient_poses(E)
+
+
+def test_negative_entries_on_or_below_the_diagonal_are_ignored():
+    E = _sine_table()
+    F = E.copy()
+    F[np.tril_indices(50)] = -3.0
+    F[5, 2] = np.nan
+    np.testing.assert_array_equal(keyposes.salient_poses(F).errors,
+                                  keyposes.salient_poses(E).errors)
+    G = E.copy()
+    G[0, -1] = -0.0  # a negative zero is a zero
+    assert keyposes.salient_poses(G).error(2) == 0.0
+
+
+def test_k_out_of_range_hints_only_what_helps():
+    E = _sine_table()
+    pins = list(range(0, 50, 3))  # 17 pins; with the last frame 18 keyframes
+    sel = keyposes.salient_poses(E, fixed=pins)
+    with pytest.raises(ValueError, match=r"between 18 and 50 with 17 pinned frames, got 2; "
+                       r"the 17 pinned frames and both ends are 18 keyframes$"):
+        sel.keyframes(2)
+    sel = keyposes.salient_poses(E, k_max=10)
+    with pytest.raises(ValueError, match=r"between 2 and 10, got 11; pass a larger k_max "
+                       r"\(now 10\) for larger k$"):
+        sel.error(11)
+    with pytest.raises(ValueError, match=r"between 2 and 10, got 1$"):
+        sel.keyframes(1)
+    sel = keyposes.salient_poses(E)
+    with pytest.raises(ValueError, match=r"got 51; a take of 50 frames has at most 50$"):
+        sel.keyframes(51)
+    for s in (sel, keyposes.salient_poses(E, k_max=10)):
+        with pytest.raises(ValueError) as info:
+            s.keyframes(0)
+        assert "salient_poses()" not in str(info.value)  # long-take results share the check

@@ -108,11 +108,28 @@ class Selections:
     def _check_k(self, k) -> int:
         k = as_int(k, "k")
         ks = self.ks
+        if not ks.size:
+            raise ValueError(f"k={k} has no result: no k was computed")
         if k < ks[0] or k > ks[-1]:
             extra = f" with {self.fixed.size} pinned frames" if self.fixed.size else ""
-            raise ValueError(f"k must be between {ks[0]} and k_max={ks[-1]}{extra}, got {k}; "
-                             "raise k_max in salient_poses() for larger k")
+            if k < ks[0]:
+                hint = self._fewest_k_hint()
+            elif k > self.n_frames:
+                hint = f"; a take of {self.n_frames} frames has at most {self.n_frames}"
+            elif ks[-1] == self.k_max:
+                hint = f"; pass a larger k_max (now {self.k_max}) for larger k"
+            else:
+                hint = ""
+            raise ValueError(f"k must be between {ks[0]} and {ks[-1]}{extra}, got {k}{hint}")
         return k
+
+    def _fewest_k_hint(self) -> str:
+        """Why no k below ``ks[0]`` has a result ("; ..." or ""), for the k range error.
+        Subclasses whose smallest k has another cause override it."""
+        need = np.union1d(self.fixed, [0, self.n_frames - 1]).size
+        if self.fixed.size and self.ks[0] == need:
+            return f"; the {self.fixed.size} pinned frames and both ends are {need} keyframes"
+        return ""
 
     def _allocation(self, k: int) -> list[int]:
         """Keyframes of each segment for the total k (shared pins counted in both)."""
@@ -192,10 +209,19 @@ def _as_table(E) -> np.ndarray:
     if arr.shape[0] < 2:
         raise ValueError(f"E needs at least 2 frames, got shape {arr.shape}")
     arr = np.asarray(arr, dtype=np.float64)
-    if not np.isfinite(arr).all() and any(
-        not np.isfinite(arr[i, i + 1 :]).all() for i in range(arr.shape[0] - 1)
-    ):
-        raise ValueError("E must be finite above the diagonal; it has NaN or inf")
+    # Fast path: two reductions; min >= 0 and max < inf also rule out NaN (min would be NaN).
+    lo, hi = arr.min(), arr.max()
+    if not (lo >= 0.0 and hi < np.inf):  # only the strict upper triangle is read: by rows
+        for i in range(arr.shape[0] - 1):
+            row = arr[i, i + 1 :]
+            if row.min() >= 0.0 and row.max() < np.inf:
+                continue
+            j = i + 1 + int(np.argmax(~((row >= 0.0) & (row < np.inf))))
+            if not np.isfinite(arr[i, j]):
+                raise ValueError(f"E must be finite above the diagonal; E[{i}, {j}] is "
+                                 f"{arr[i, j]}")
+            raise ValueError(f"E must be non-negative above the diagonal (an error table "
+                             f"holds distances); E[{i}, {j}] is {arr[i, j]:g}")
     return arr
 
 
@@ -235,7 +261,8 @@ def salient_poses(
     Raises
     ------
     ValueError, TypeError
-        For a table that is not square, has fewer than 2 frames, or is not finite; k_max
+        For a table that is not square, has fewer than 2 frames, or is not finite or has a
+        negative entry above the diagonal (naming the first such (i, j)); k_max
         outside 2..N; pinned frames out of range or repeated.
 
     Notes
