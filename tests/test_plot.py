@@ -205,3 +205,76 @@ def test_missing_matplotlib_names_the_extra(monkeypatch, result):
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
     with pytest.raises(ImportError, match=r'pip install "keyposes\[plot\]"'):
         plot.plot_compare([result, result])
+
+
+# ---------------------------------------------------------------------------------------------
+# bad arguments: a clear error naming the argument
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "words"),
+    [
+        (lambda a, r: plot.plot_poses(a, [500]), ValueError, "frames: frame 500"),
+        (lambda a, r: plot.plot_poses(a, [-1]), ValueError, "frames: frame -1"),
+        (lambda a, r: plot.plot_poses(a, [N]), ValueError, f"frames: frame {N}"),
+        (lambda a, r: plot.plot_poses(a, [1.5]), TypeError, "frames"),
+        (lambda a, r: plot.plot_poses(a, ["10"]), TypeError, "frames"),
+        (lambda a, r: plot.plot_poses(a, [[1, 2]]), ValueError, "frames"),
+        (lambda a, r: plot.plot_poses(a, [1, 2], ranks=[1]), ValueError, "ranks"),
+        (lambda a, r: plot.plot_poses(np.zeros(3), [1]), TypeError, "animation"),
+        (lambda a, r: plot.plot_trail(a, [500]), ValueError, "frames: frame 500"),
+        (lambda a, r: plot.plot_trail(a, [-1]), ValueError, "frames"),
+        (lambda a, r: plot.plot_trail(a, [5], frame_range=(10, 20)), ValueError, "frames"),
+        (lambda a, r: plot.plot_trail(a, [5], ranks=[1, 2]), ValueError, "ranks"),
+        (lambda a, r: plot.plot_trail(a, joint=9), ValueError, "joint"),
+        (lambda a, r: plot.plot_trail(a, joint=1.0), TypeError, "joint"),
+        (lambda a, r: plot.plot_trail(a, frame_range=(20, 10)), ValueError, "frame_range"),
+        (lambda a, r: plot.plot_errors(r, mark=[1]), ValueError, "mark: k=1"),
+        (lambda a, r: plot.plot_errors(r, mark=[500]), ValueError, "mark: k=500"),
+        (lambda a, r: plot.plot_errors(r, mark=[2.5]), TypeError, "mark"),
+        (lambda a, r: plot.plot_errors(np.zeros(4)), TypeError, "result"),
+        (lambda a, r: plot.plot_compare([], []), ValueError, "results"),
+        (lambda a, r: plot.plot_compare([r, r], ["a"]), ValueError, "labels"),
+        (lambda a, r: plot.plot_compare([r, r], "ab"), TypeError, "labels"),
+        (lambda a, r: plot.plot_compare([r, np.zeros(3)]), TypeError, r"results\[1\]"),
+        (lambda a, r: plot.plot_diagram(np.zeros(5)), TypeError, "result"),
+        (lambda a, r: plot.plot_diagram(r, keyposes=[N]), ValueError, "keyposes"),
+        (lambda a, r: plot.plot_summary(np.zeros(5)), TypeError, "result"),
+    ],
+)
+def test_bad_arguments_name_themselves(call, error, words, anim, result):
+    with pytest.raises(error, match=words):
+        call(anim, result)
+
+
+def test_frames_are_file_frame_numbers(anim, result):
+    # Whole floats are whole frame numbers; the pose drawn is the one asked for.
+    ax = plot.plot_poses(anim, np.array([10.0, 40.0]))
+    assert [t.get_text() for t in ax.texts if t.get_text().startswith("frame")] == [
+        "frame 10", "frame 40"]
+    ax = plot.plot_trail(anim, [10], frame_range=(10, 20))
+    assert [t.get_text() for t in ax.texts] == ["1"]
+    ax = plot.plot_errors(result, mark=np.array([4]))
+    assert any(t.get_text() == "k=4" for t in ax.texts)
+
+
+def test_save_figure_leaves_no_half_file(result, tmp_path, monkeypatch):
+    import matplotlib.figure
+
+    fig = plot.plot_compare([result, result])
+    out = plot.save_figure(fig, tmp_path / "c.png")
+    good = out.read_bytes()
+
+    def full_disk(self, fh, **kwargs):
+        fh.write(b"\x89PNG half")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        plot.save_figure(fig, tmp_path / "c.png")
+    assert out.read_bytes() == good  # the earlier picture is kept
+    with pytest.raises(OSError):
+        plot.save_figure(fig, tmp_path / "new.svg")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.png"]  # no temporary files
+    with pytest.raises(TypeError, match="fig"):
+        plot.save_figure(None, tmp_path / "x.png")

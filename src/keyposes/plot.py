@@ -65,8 +65,12 @@ def _new_ax(ax, figsize=(8, 3)):
     return ax
 
 
-def _parts(result):
+def _parts(result, name="result"):
     """(diagram, selections or None, frame numbers) of an Analysis or a SaliencyDiagram."""
+    diag = getattr(result, "diagram", result)
+    if not (hasattr(diag, "values") and callable(getattr(diag, "keyposes", None))):
+        raise TypeError(f"{name}: expected an Analysis (from keyposes.analyze) or a "
+                        f"SaliencyDiagram, got {type(result).__name__}")
     if hasattr(result, "diagram"):
         diag = result.diagram
         sel = getattr(result, "selections", None)
@@ -75,6 +79,55 @@ def _parts(result):
         diag, sel = result, None
         frames = np.arange(len(diag.values))
     return diag, sel, frames
+
+
+def _whole_numbers(values, name, what):
+    """``values`` as a flat int64 array; integral floats are accepted, others refused."""
+    arr = np.asarray(values)
+    if arr.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    if arr.ndim != 1:
+        raise ValueError(f"{name}: expected a flat sequence of {what}, got shape {arr.shape}")
+    if arr.dtype.kind not in "iu":
+        whole = (arr.dtype.kind == "f" and np.isfinite(arr).all()
+                 and (arr == np.round(arr)).all())
+        if not whole:
+            raise TypeError(f"{name}: expected whole {what}, got {arr[:4].tolist()}")
+    return arr.astype(np.int64)
+
+
+def _check_frames(frames, valid, name="frames"):
+    """File frame numbers, each one of ``valid`` (the sorted frames there are)."""
+    arr = _whole_numbers(frames, name, "file frame numbers")
+    valid = np.asarray(valid)
+    bad = arr[~np.isin(arr, valid)]
+    if bad.size:
+        span = f"{valid[0]}..{valid[-1]}" if valid.size else "none"
+        raise ValueError(f"{name}: frame {bad[0]} is not among the frames {span} (file frame "
+                         f"numbers, the first frame is {valid[0] if valid.size else 0})")
+    return arr
+
+
+def _check_ranks(ranks, n, name="ranks"):
+    """One positive whole rank per pose (default 1, 2, ...)."""
+    if ranks is None:
+        return np.arange(1, n + 1)
+    arr = _whole_numbers(ranks, name, "ranks")
+    if arr.size != n:
+        raise ValueError(f"{name}: expected one rank per frame ({n}), got {arr.size}")
+    if arr.size and arr.min() < 1:
+        raise ValueError(f"{name}: ranks start at 1, got {arr.min()}")
+    return arr
+
+
+def _animation_frames(animation):
+    """The file frame numbers of an animation's rows (its ``frames``, or 0..N-1)."""
+    if not hasattr(animation, "positions") or not hasattr(animation, "parents"):
+        raise TypeError(f"animation: expected an Animation (from keyposes.load_bvh), got "
+                        f"{type(animation).__name__}")
+    n = np.asarray(animation.positions).shape[0]
+    return np.asarray(getattr(animation, "frames", None)
+                      if getattr(animation, "frames", None) is not None else np.arange(n))
 
 
 def _xaxis(frames, frame_time, first_frame):
@@ -158,7 +211,11 @@ def plot_diagram(
     x, xlabel = _xaxis(frames, frame_time, first_frame)
     if keyposes is None:
         keyposes = diag.keyposes(n)
-    kp = np.asarray(keyposes, dtype=np.int64)[: n if n is not None else None]
+    kp = _whole_numbers(keyposes, "keyposes", "curve indices")[: n if n is not None else None]
+    if kp.size and not (0 <= kp.min() and kp.max() < values.size):
+        bad = kp[(kp < 0) | (kp >= values.size)][0]
+        raise ValueError(f"keyposes: curve index {bad} is outside 0..{values.size - 1} (indices "
+                         f"into the diagram, not file frame numbers)")
 
     if show_raw:
         raw = np.asarray(diag.raw, dtype=float)
@@ -223,7 +280,8 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
     result : Analysis or Selections
         The output of `keyposes.analyze` or `keyposes.salient_poses`.
     mark : sequence of int, optional
-        Values of k to highlight (e.g. the ones `keyposes select` printed).
+        Values of k to highlight (e.g. the ones `keyposes select` printed); each must be a
+        computed k (``selections.ks``).
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure if omitted.
     log : bool, optional
@@ -245,9 +303,17 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
     >>> sel = keyposes.salient_poses(keyposes.error_table(np.c_[np.cos(t), np.sin(3 * t)]))
     >>> ax = plot_errors(sel, mark=[5, 10])
     """
-    ax = _new_ax(ax, figsize=(5, 3.5))
     sel = getattr(result, "selections", result)
+    if not (hasattr(sel, "ks") and hasattr(sel, "errors")):
+        raise TypeError(f"result: expected an Analysis or Selections, got "
+                        f"{type(result).__name__}")
     ks = np.asarray(sel.ks, dtype=np.int64)
+    mark = _whole_numbers(mark, "mark", "numbers of keyframes k")
+    missing = mark[~np.isin(mark, ks)]
+    if missing.size:
+        span = f"{ks.min()}..{ks.max()}" if ks.size else "none"
+        raise ValueError(f"mark: k={missing[0]} was not computed (computed k: {span})")
+    ax = _new_ax(ax, figsize=(5, 3.5))
     errs = np.asarray(sel.errors, dtype=float)[ks]
     ok = np.isfinite(errs)
     ks, errs = ks[ok], errs[ok]
@@ -261,7 +327,7 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
     else:
         ks_plot, errs_plot = ks, errs
     ax.plot(ks_plot, errs_plot, color=LINE, linewidth=1.2, marker="." if ks.size < 60 else None)
-    for k in mark:
+    for k in mark.tolist():
         hit = np.flatnonzero(ks_plot == k)
         if hit.size:
             e = errs_plot[hit[0]]
@@ -333,7 +399,9 @@ def plot_poses(
     animation : Animation
         From `keyposes.load_bvh` (uses ``positions`` (N, J, 3) and ``parents`` (J,)).
     frames : array_like of int
-        File frame numbers of the poses (any order; drawn in time order).
+        File frame numbers of the poses (any order; drawn in time order). For an animation
+        from `keyposes.load_bvh` they run from 0 to ``n_frames - 1``; others raise a
+        ValueError.
     ranks : array_like of int, optional
         Rank of each pose (same order as ``frames``), printed above it. Default: 1, 2, ...
         in the order given (most salient first, as ``Analysis.keyposes`` returns them).
@@ -361,10 +429,8 @@ def plot_poses(
     >>> anim = keyposes.sample("jumps")
     >>> ax = plot_poses(anim, [100, 400, 900], frame_time=anim.frame_time)
     """
-    frames = np.asarray(frames, dtype=np.int64)
-    if ranks is None:
-        ranks = np.arange(1, frames.size + 1)
-    ranks = np.asarray(ranks)
+    frames = _check_frames(frames, _animation_frames(animation))
+    ranks = _check_ranks(ranks, frames.size)
     ax = _new_ax(ax, figsize=(max(4, 1.2 * frames.size), 3))
     order = np.argsort(frames, kind="stable")
     frames, ranks = frames[order], ranks[order]
@@ -483,7 +549,8 @@ def plot_trail(
     animation : Animation
         From `keyposes.load_bvh` (uses ``positions``, ``names``).
     frames : array_like of int, optional
-        File frame numbers of key poses to mark on the path, coloured and labelled by rank.
+        File frame numbers of key poses to mark on the path, coloured and labelled by rank;
+        each must be on the path drawn (inside ``frame_range``).
     joint : str or int, optional
         Joint name or index (default: the root, joint 0).
     ranks : array_like of int, optional
@@ -504,24 +571,39 @@ def plot_trail(
     >>> anim = keyposes.sample("jumps")
     >>> ax = plot_trail(anim, [100, 400, 900])
     """
-    ax = _new_ax(ax, figsize=(5, 4))
+    all_frames = _animation_frames(animation)
     names = list(getattr(animation, "names", []))
+    n_joints = np.asarray(animation.positions).shape[1]
     if joint is None:
         j = 0
     elif isinstance(joint, str):
         if joint not in names:
             raise ValueError(f"joint: expected one of the animation's joints, got {joint!r}")
         j = names.index(joint)
-    else:
+    elif isinstance(joint, int | np.integer) and not isinstance(joint, bool | np.bool_):
         j = int(joint)
+        if not 0 <= j < n_joints:
+            raise ValueError(f"joint: index {j} is outside 0..{n_joints - 1}")
+    else:
+        raise TypeError(f"joint: expected a joint name or index, got {type(joint).__name__}")
     name = names[j] if j < len(names) else f"joint {j}"
     pos = np.asarray(animation.positions, dtype=float)[:, j, :]
-    all_frames = np.asarray(getattr(animation, "frames", np.arange(pos.shape[0])))
     if frame_range is not None:
-        keep = (all_frames >= frame_range[0]) & (all_frames <= frame_range[1])
+        span = _whole_numbers(frame_range, "frame_range", "file frame numbers")
+        if span.size != 2 or span[1] <= span[0]:
+            raise ValueError(f"frame_range: expected (first, last) with last > first, got "
+                             f"{frame_range!r}")
+        lo, hi = span.tolist()
+        keep = (all_frames >= lo) & (all_frames <= hi)
         path, path_frames = pos[keep], all_frames[keep]
+        if path_frames.size < 2:
+            raise ValueError(f"frame_range: {lo}..{hi} holds {path_frames.size} of the frames "
+                             f"{all_frames[0]}..{all_frames[-1]}; a trail needs 2")
     else:
         path, path_frames = pos, all_frames
+    frames = _check_frames(frames, path_frames)
+    ranks = _check_ranks(ranks, frames.size)
+    ax = _new_ax(ax, figsize=(5, 4))
     centre = path.mean(axis=0)
     _, s, vt = np.linalg.svd(path - centre, full_matrices=False)
     share = s**2 / max((s**2).sum(), 1e-300)
@@ -538,12 +620,8 @@ def plot_trail(
     ax.autoscale_view()
     ax.plot(*proj[0], "o", color="0.35", markersize=5, zorder=2, label="start")
     ax.plot(*proj[-1], "s", color="0.35", markersize=5, zorder=2, label="end")
-    frames = np.asarray(frames, dtype=np.int64)
     if frames.size:
-        if ranks is None:
-            ranks = np.arange(1, frames.size + 1)
-        ranks = np.asarray(ranks)
-        idx = np.searchsorted(path_frames, frames).clip(0, len(path_frames) - 1)
+        idx = np.searchsorted(path_frames, frames)
         pts = proj[idx]
         cmap = _cmap()
         n_rank = max(int(ranks.max()), 1)
@@ -622,6 +700,9 @@ def plot_summary(
     >>> save_figure(fig, "jumps.png")  # doctest: +SKIP
     """
     Figure = _mpl()
+    _parts(result)
+    if isinstance(panels, str):
+        panels = (panels,)
     unknown = [p for p in panels if p not in PANELS]
     if unknown:
         raise ValueError(f"panels: expected names from {PANELS}, got {unknown}")
@@ -685,7 +766,7 @@ def plot_compare(
     Parameters
     ----------
     results : sequence of Analysis
-        Two or more analyses of the same take (their frames may differ, e.g. by step).
+        Analyses of the same take, one or more (their frames may differ, e.g. by step).
     labels : sequence of str, optional
         One label per analysis (its settings), shown on its panel.
     n : int, default 10
@@ -713,8 +794,18 @@ def plot_compare(
     """
     Figure = _mpl()
     results = list(results)
+    if not results:
+        raise ValueError("results: expected one or more analyses, got none")
+    for i, res in enumerate(results):
+        _parts(res, f"results[{i}]")
     if labels is None:
         labels = [f"run {i}" for i in range(1, len(results) + 1)]
+    elif isinstance(labels, str):
+        raise TypeError(f"labels: expected one label per result, got the string {labels!r}")
+    labels = [str(label) for label in labels]
+    if len(labels) != len(results):
+        raise ValueError(f"labels: expected one label per result ({len(results)}), got "
+                         f"{len(labels)}")
     if figsize is None:
         figsize = (12, 2.4 * len(results) + 1.0)
     fig = Figure(figsize=figsize, layout="constrained")
