@@ -314,3 +314,16 @@ def test_bad_seed_names_seed(jumps, seed, exc):
     with pytest.raises(exc, match="seed"):
         curve_from_animation(jumps, locators="random", seed=seed, stop=10)
     assert len(curve_from_animation(jumps, locators="random", seed=np.int64(3), stop=10).spheres)
+
+
+def test_curve_frames_are_integers_never_truncated():
+    from keyposes._validation import check_frame_numbers
+
+    s = np.tile([0.0, 0.0, 2.0], (3, 1))
+    for bad in ([0.5, 1.5, 2.5], [0.0, 1.0, 2.0], [True, False, True], [0, 1],
+                np.array([0, 1, 2**63], dtype=np.uint64)):
+        with pytest.raises(ValueError, match="frames: "):
+            Curve(None, [s], frames=bad)
+        with pytest.raises(ValueError, match="frames: "):
+            check_frame_numbers(bad, 3)
+    assert Curve(None, [s], frames=np.array([4, 5, 6], dtype=np.uint8)).frames.dtype == np.int64

@@ -150,3 +150,18 @@ def sphere_part(u: np.ndarray, name: str) -> tuple[np.ndarray, float, int]:
                          f"{spread:.2g} > {SPHERE_RTOL:g}; pass such data as a position part "
                          "instead")
     return us / norms[:, None], r, e
+
+
+def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
+    """``frames`` as an int64 array of shape (n,): one integer file frame number per row.
+
+    Float (even integral), bool and other dtypes are refused rather than truncated; the
+    ValueError names ``name``. Used by :class:`~keyposes.Curve` and for Curve-like objects.
+    """
+    arr = np.asarray(frames)
+    if arr.dtype.kind not in "iu" or arr.shape != (n,):
+        raise ValueError(f"{name}: expected {n} integer frame numbers, got dtype {arr.dtype} "
+                         f"and shape {arr.shape}")
+    if arr.dtype.kind == "u" and n and arr.max() > np.iinfo(np.int64).max:
+        raise ValueError(f"{name}: frame numbers must fit in int64, got {arr.max()}")
+    return arr.astype(np.int64)

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from keyposes._validation import as_float_array, sphere_part
+from keyposes._validation import as_float_array, check_frame_numbers, sphere_part
 from keyposes.io.bvh import Animation, _qrotate
 
 __all__ = ["Curve", "curve_from_animation", "locator_positions"]
@@ -110,13 +110,7 @@ class Curve:
         if frames is None:
             frames = np.arange(n, dtype=np.int64)
         else:
-            frames = np.asarray(frames)
-            if frames.dtype.kind not in "iu" or frames.shape != (n,):
-                raise ValueError(
-                    f"frames: expected {n} integer frame numbers, got dtype {frames.dtype} "
-                    f"and shape {frames.shape}"
-                )
-            frames = frames.astype(np.int64)
+            frames = check_frame_numbers(frames, n)
         if labels is None:
             labels = (["positions"] if positions is not None else []) + [
                 f"sphere {i}" for i in range(len(spheres))
