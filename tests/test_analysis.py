@@ -27,10 +27,10 @@ def test_whole_frame_numbers_of_any_dtype_are_kept(frames):
                                     np.full(30, 2**64 - 1, dtype=np.uint64),
                                     np.array(["a"] * 30)])
 def test_frame_numbers_that_are_not_whole_are_refused(frames):
-    with pytest.raises(ValueError, match="whole frame numbers"):
+    with pytest.raises(ValueError, match="the curve's frames: .*(whole|int64)"):
         keyposes.analyze(_curve(frames))
 
 
 def test_frames_of_the_wrong_length_are_refused():
-    with pytest.raises(ValueError, match=r"shape \(30,\)"):
+    with pytest.raises(ValueError, match=r"expected 30 frame numbers, got shape \(29,\)"):
         keyposes.analyze(_curve(np.arange(29)))

@@ -320,10 +320,25 @@ def test_curve_frames_are_integers_never_truncated():
     from keyposes._validation import check_frame_numbers
 
     s = np.tile([0.0, 0.0, 2.0], (3, 1))
-    for bad in ([0.5, 1.5, 2.5], [0.0, 1.0, 2.0], [True, False, True], [0, 1],
-                np.array([0, 1, 2**63], dtype=np.uint64)):
+    for bad in ([0.5, 1.5, 2.5], [0.0, np.nan, 2.0], [True, False, True], [0, 1],
+                np.array([0, 1, 2**63], dtype=np.uint64), ["a", "b", "c"]):
         with pytest.raises(ValueError, match="frames: "):
             Curve(None, [s], frames=bad)
         with pytest.raises(ValueError, match="frames: "):
             check_frame_numbers(bad, 3)
     assert Curve(None, [s], frames=np.array([4, 5, 6], dtype=np.uint8)).frames.dtype == np.int64
+    np.testing.assert_array_equal(Curve(None, [s], frames=[4.0, 5.0, 6.0]).frames, [4, 5, 6])
+
+
+def test_locator_positions_frames_are_checked(jumps):
+    """frames are the animation's file frame numbers, in any order, repeats allowed; out of
+    range, fractional or nested ones are a ValueError naming frames (was IndexError)."""
+    full = locator_positions(jumps, "Head", [1, 0, 0])
+    some = locator_positions(jumps, "Head", [1, 0, 0], frames=[5, 2, 5, 2751])
+    np.testing.assert_array_equal(some, full[[5, 2, 5, 2751]])
+    np.testing.assert_array_equal(locator_positions(jumps, "Head", [1, 0, 0], frames=[3.0]),
+                                  full[[3]])
+    for bad, msg in (([2752], "frames 0..2751, got 2752"), ([-1], "got -1"),
+                     ([1.5], "whole file frame numbers"), ([[1, 2]], "flat sequence")):
+        with pytest.raises(ValueError, match=msg):
+            locator_positions(jumps, "Head", [1, 0, 0], frames=bad)

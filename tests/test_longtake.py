@@ -492,3 +492,24 @@ def test_band_block_bounds_against_numpy():
             assert Emin[j, r] == (e.min() if i.size else np.inf)
             assert Emax[j, r] == (e.max() if i.size else -np.inf)
             assert Tail[j, r] == Emin[j, r:].min()
+
+
+def test_smallest_k_errors_say_why():
+    """k below a long-take result's smallest k: the message gives that method's reason."""
+    t = np.linspace(0, 40 * np.pi, 3000)
+    X = np.column_stack([t, np.sin(t), np.cos(0.5 * t)])
+    cases = [(keyposes.banded(X, band=100), "could not be certified with band=100"),
+             (keyposes.banded(X, band=100, uncertified=True), "longer than band=100"),
+             (keyposes.segmented(X, window=400), "inner cuts")]
+    for sel, why in cases:
+        with pytest.raises(ValueError, match=f"k must be between {sel.ks[0]} .*{why}"):
+            sel.keyframes(2)
+
+
+@pytest.mark.parametrize("method", ["banded", "segmented"])
+def test_long_take_table_overflow_is_a_clear_error(method):
+    """Weights times extent beyond float64: the same clear error as error_table, not inf
+    values or an error that blames E."""
+    X = smooth(600, seed=2) * 1e300
+    with pytest.raises(ValueError, match="overflows float64"):
+        keyposes.analyze(X, method=method, weights=[1e10], band=10, window=100)

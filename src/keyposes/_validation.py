@@ -153,15 +153,25 @@ def sphere_part(u: np.ndarray, name: str) -> tuple[np.ndarray, float, int]:
 
 
 def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
-    """``frames`` as an int64 array of shape (n,): one integer file frame number per row.
+    """``frames`` as an int64 array of shape (n,): one whole file frame number per row.
 
-    Float (even integral), bool and other dtypes are refused rather than truncated; the
-    ValueError names ``name``. Used by :class:`~keyposes.Curve` and for Curve-like objects.
+    Integer dtypes, and floats whose values are all whole numbers (0.0, 1.0, ...), are
+    accepted; fractions, NaN, bool and other dtypes are refused rather than truncated, with a
+    ValueError that names ``name``. Used by :class:`~keyposes.Curve` and for Curve-like
+    objects in :func:`~keyposes.analyze`.
     """
     arr = np.asarray(frames)
-    if arr.dtype.kind not in "iu" or arr.shape != (n,):
-        raise ValueError(f"{name}: expected {n} integer frame numbers, got dtype {arr.dtype} "
-                         f"and shape {arr.shape}")
-    if arr.dtype.kind == "u" and n and arr.max() > np.iinfo(np.int64).max:
+    if arr.shape != (n,):
+        raise ValueError(f"{name}: expected {n} frame numbers, got shape {arr.shape}")
+    limit = float(np.iinfo(np.int64).max)
+    if arr.dtype.kind == "f":
+        if n and not (np.isfinite(arr).all() and (arr == np.round(arr)).all()
+                      and np.abs(arr).max() < limit):
+            bad = arr[~(np.isfinite(arr) & (arr == np.round(arr)))]
+            shown = bad[0] if bad.size else arr[np.argmax(np.abs(arr))]
+            raise ValueError(f"{name}: frame numbers must be whole numbers, got {shown}")
+    elif arr.dtype.kind not in "iu":
+        raise ValueError(f"{name}: expected whole frame numbers, got dtype {arr.dtype}")
+    elif arr.dtype.kind == "u" and n and arr.max() > np.iinfo(np.int64).max:
         raise ValueError(f"{name}: frame numbers must fit in int64, got {arr.max()}")
     return arr.astype(np.int64)

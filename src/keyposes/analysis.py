@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from keyposes._validation import check_frame_numbers
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import _prepare, error_table
 from keyposes.longtake import (
@@ -148,17 +149,7 @@ def analyze(
     if frames is None or isinstance(positions, np.ndarray):
         frames = np.arange(n, dtype=np.int64)
     else:
-        raw = np.asarray(frames)
-        if raw.shape != (n,):
-            raise ValueError(f"the curve's frames must have shape ({n},), got {raw.shape}")
-        whole = (raw.dtype.kind == "i"
-                 or (raw.dtype.kind == "u" and raw.max(initial=0) < 2**63)
-                 or (raw.dtype.kind == "f" and np.isfinite(raw).all()
-                     and (raw == np.round(raw)).all() and np.abs(raw).max(initial=0) < 2.0**63))
-        if not whole:
-            raise ValueError("the curve's frames must be whole frame numbers, got "
-                             f"dtype {raw.dtype} ({raw[:3].tolist()}...)")
-        frames = raw.astype(np.int64)
+        frames = check_frame_numbers(frames, n, "the curve's frames")
     curve = dict(weights=weights, error=error, time_weight=time_weight, k_max=k_max,
                  fixed=fixed, progress=progress)
     if chosen == "segmented":

@@ -19,6 +19,7 @@ O(N^3) with trigonometry, so many locators on long clips are slow. Choose ``rota
 from __future__ import annotations
 
 import difflib
+import reprlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -212,7 +213,20 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
     o = as_float_array(offset, "offset").ravel()
     if o.shape != (3,):
         raise ValueError(f"offset: expected 3 numbers, got {o.size}")
-    q = anim.rotations[:, j] if frames is None else anim.rotations[np.asarray(frames), j]
+    if frames is None:
+        q = anim.rotations[:, j]
+    else:
+        idx = np.asarray(frames)
+        if idx.ndim != 1 or not (idx.dtype.kind in "iu" or (
+                idx.dtype.kind == "f" and np.isfinite(idx).all()
+                and (idx == np.round(idx)).all())):
+            raise ValueError("frames: expected a flat sequence of whole file frame numbers, "
+                             f"got {reprlib.repr(frames)}")
+        if idx.size and (idx.min() < 0 or idx.max() >= anim.n_frames):
+            bad = idx[(idx < 0) | (idx >= anim.n_frames)][0]
+            raise ValueError(f"frames: the animation has frames 0..{anim.n_frames - 1}, "
+                             f"got {bad}")
+        q = anim.rotations[idx.astype(np.int64), j]
     return np.ascontiguousarray(_qrotate(q, np.broadcast_to(o, q.shape[:-1] + (3,))))
 
 

@@ -37,7 +37,7 @@ from keyposes._kernels.dp import _allocation_weights, _cut_inclusion
 from keyposes._kernels.table import _error_table
 from keyposes._validation import as_int, check_frames, check_k
 from keyposes.diagram import saliency_diagram
-from keyposes.errors import _detrend, _Parts, _prepare
+from keyposes.errors import _detrend, _Parts, _prepare, _unscale
 from keyposes.selection import Selections, _Segment, _segment_dp, salient_poses
 
 __all__ = ["LongTakeSelections", "banded", "segmented"]
@@ -101,6 +101,7 @@ class LongTakeSelections(Selections):
         self.bound = float(bound)
         self.band = band
         self.window = window
+        self._capped = False  # banded: only values below the certificate's bound were kept
 
     def _allocate(self):
         """The exact optimal allocation across segments (as Selections), with a faster
@@ -150,6 +151,19 @@ class LongTakeSelections(Selections):
                              "values; pass uncertified=True for the band's optimum")
         return k
 
+    def _fewest_k_hint(self) -> str:
+        if self.method == "segmented" and self.cuts.size > 2:
+            inner = self.cuts.size - 2
+            return (f"; the segmented method's {inner} inner cuts (and pins) and both ends are "
+                    "keyframes of every set")
+        if self.method == "banded" and self._capped:
+            return (f"; smaller k could not be certified with band={self.band} (a larger band "
+                    "certifies smaller k), or pass uncertified=True for the band's unproven "
+                    "optimum")
+        if self.method == "banded":
+            return f"; fewer keyframes need intervals longer than band={self.band}"
+        return super()._fewest_k_hint()
+
     def status(self, k: int) -> str:
         """``"exact"``, ``"certified"`` or ``"approximate"`` for the result with k keyframes.
 
@@ -185,9 +199,7 @@ def _window_table(parts: _Parts, a: int, b: int) -> np.ndarray:
     GE = X @ X.T if X.shape[1] and parts.wp > 0 else np.zeros((n, n))
     n_tasks = min((n + 15) // 16, 8 * numba.get_num_threads())
     _error_table(GE, X, parts.wp, P, parts.wr, parts.line, n_tasks)
-    if parts.scale != 1.0:
-        GE *= parts.scale
-    return GE
+    return _unscale(parts, GE)
 
 
 def band_table(parts: _Parts, band: int, progress: Progress = None, steps=(0, 1)):
@@ -203,9 +215,7 @@ def band_table(parts: _Parts, band: int, progress: Progress = None, steps=(0, 1)
                     min(n_tasks, (c1 - c0 + 15) // 16))
         if progress is not None:
             progress(steps[0] + q + 1, steps[1])
-    if parts.scale != 1.0:
-        Ec *= parts.scale
-    return Ec
+    return _unscale(parts, Ec)
 
 
 def _shift(seg: _Segment, start: int) -> _Segment:
@@ -467,6 +477,7 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
     del Ec
     sel = LongTakeSelections(segments, n, k_max, pins, method="banded", bound=bound,
                              band=band)
+    sel._capped = bool(np.isfinite(cap))
     if np.isfinite(cap) and not np.isfinite(sel.errors).any():
         # With pins, every piece between them needs a certified value for some total k.
         raise ValueError(f"no k up to k_max={k_max} could be certified with band={band} "
