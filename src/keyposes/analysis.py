@@ -150,18 +150,16 @@ def analyze(
         frames = np.arange(n, dtype=np.int64)
     else:
         frames = check_frame_numbers(frames, n, "the curve's frames")
-    curve = dict(weights=weights, error=error, time_weight=time_weight, k_max=k_max,
-                 fixed=fixed, progress=progress)
+    # The methods take the prepared parts in place of the curve (validated once).
     if chosen == "segmented":
         E = None
-        sel = segmented(positions, spheres, window=window, threshold=threshold, sigma=sigma,
-                        **curve)
+        sel = segmented(parts, window=window, threshold=threshold, sigma=sigma, k_max=k_max,
+                        fixed=fixed, progress=progress)
     elif chosen == "banded":
         E = None
-        sel = banded(positions, spheres, band=band, **curve)
+        sel = banded(parts, band=band, k_max=k_max, fixed=fixed, progress=progress)
     else:
-        E = error_table(positions, spheres, weights=weights, error=error,
-                        time_weight=time_weight)
+        E = error_table(parts)
         sel = salient_poses(E, k_max=k_max, fixed=fixed)
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range)
     return Analysis(E, sel, diag, frames, chosen)

@@ -59,6 +59,8 @@ def _unpack_curve(positions, spheres, weights):
 
 
 def _prepare(positions, spheres=None, weights=None, error="interp", time_weight=0.0) -> _Parts:
+    if isinstance(positions, _Parts):  # prepared once by analyze() for the method it runs
+        return positions
     positions, spheres, weights = _unpack_curve(positions, spheres, weights)
     if error not in ERRORS:
         raise ValueError(f"error must be one of {ERRORS}, got {error!r}")
