@@ -7,14 +7,17 @@ of local frame ``j`` in the optimal ``m``-set ending at ``j``.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from keyposes._kernels._config import FASTMATH
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, fastmath=FASTMATH)
 def _pack_columns(E, a, n):
     """Pack the table of frames a..a+n-1 by columns and test the inclusion bound per column.
+
+    Serial: O(n^2) against the table's O(n^3), and a parallel launch costs a scheduler time
+    slice (~15 ms) whenever the other core is busy, 50x the work of a 600-frame window.
 
     ``valid[j]`` is True when E[i, j] >= E[i', j] / 2 for every i < i' < j: the condition
     under which the DP may stop scanning column j early. It holds for interpolation error on
@@ -22,7 +25,7 @@ def _pack_columns(E, a, n):
     """
     T = np.empty(n * (n - 1) // 2)
     valid = np.zeros(n, dtype=np.bool_)
-    for j in prange(1, n):
+    for j in range(1, n):
         base = j * (j - 1) // 2
         ok = True
         run_max = 0.0
