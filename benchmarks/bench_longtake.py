@@ -7,7 +7,8 @@ pytest-benchmark (timings, small set; ``KEYPOSES_BENCH_FULL=1`` adds N = 30,000 
 
 The table of benchmarks/README.md (each scaling case in a fresh process, for its peak RSS)::
 
-    python benchmarks/bench_longtake.py            # N = 10,000, 30,000, 100,000; quality
+    python benchmarks/bench_longtake.py            # N = 10,000, 30,000, 100,000 (median of
+                                                   # 3 fresh processes each); quality
     python benchmarks/bench_longtake.py --quick    # N = 10,000 and 20,000; quality at 2,000
     python benchmarks/bench_longtake.py --split    # banded: table / bounds / DP, kernels alone
 """
@@ -168,10 +169,17 @@ def banded_split(n, band=DEFAULT_BAND):
     return {"n": n, "table": t1 - t0, "bounds": t2 - t1, "dp": t3 - t2, "scanned": steps}
 
 
-def _scale_in_subprocess(method, n):
-    out = subprocess.run([sys.executable, __file__, "--case", method, str(n)],
-                         check=True, capture_output=True, text=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def _scale_in_subprocess(method, n, repeat=1):
+    """The case in ``repeat`` fresh processes: median seconds, largest peak RSS."""
+    runs = []
+    for _ in range(repeat):
+        out = subprocess.run([sys.executable, __file__, "--case", method, str(n)],
+                             check=True, capture_output=True, text=True)
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    r = dict(runs[0])
+    r["seconds"] = float(np.median([x["seconds"] for x in runs]))
+    r["peak_rss_mb"] = max(x["peak_rss_mb"] for x in runs)
+    return r
 
 
 def main(argv=None):
@@ -181,6 +189,8 @@ def main(argv=None):
     p.add_argument("--no-scaling", action="store_true")
     p.add_argument("--no-quality", action="store_true")
     p.add_argument("--split", action="store_true", help="banded stages only")
+    p.add_argument("--repeat", type=int, default=3,
+                   help="fresh processes per scaling case; the median time is shown")
     p.add_argument("--methods", nargs="+", default=["segmented", "banded"],
                    choices=["segmented", "banded"])
     args = p.parse_args(argv)
@@ -189,7 +199,8 @@ def main(argv=None):
         return
     sizes = [10_000, 20_000] if args.quick else [10_000, 30_000, 100_000]
     threads = os.environ.get("NUMBA_NUM_THREADS", str(os.cpu_count()))
-    print(f"# {os.cpu_count()} cores, NUMBA_NUM_THREADS={threads}, D = 93 smooth curve\n")
+    print(f"# {os.cpu_count()} cores, NUMBA_NUM_THREADS={threads}, D = 93 smooth curve; "
+          f"scaling: median of {args.repeat} fresh processes\n")
     if args.split:
         _run("banded", smooth_curve(400), band=50)
         print("| N | band table s | block bounds + reach s | DP s | predecessors scanned |")
@@ -205,7 +216,7 @@ def main(argv=None):
         for method in args.methods:
             prev = None
             for n in sizes:
-                r = _scale_in_subprocess(method, n)
+                r = _scale_in_subprocess(method, n, args.repeat)
                 ratio = ""
                 if prev is not None:
                     per2 = (r['seconds'] / prev['seconds']) ** (np.log(2) / np.log(n / prev['n']))
