@@ -10,25 +10,16 @@ inside the chunk frames are numbered locally. The chunk's Gram band is kept twic
 ``G[i, f]`` and ``G[f, j]`` are contiguous in ``f``. Back-pointers ``off[m, j] = j - i`` fit
 uint16 for every L < 65,536.
 
-The numerics are those of ``table.py`` (same Gram formula, same tiny-interval recomputation,
-same sphere kernels), so a band entry equals the full table's entry to rounding.
+The entries come from ``table.py``'s own kernels (``_interval``, ``_interp_lanes``) on the
+band's Gram rows, so a band entry equals the full table's entry to rounding.
 """
 
-import math
 
 import numpy as np
 from numba import njit, prange
 
 from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
-from keyposes._kernels.table import (
-    BLOCK,
-    TINY,
-    _interp_lanes,
-    _interp_sq_direct,
-    _line_sq_direct,
-    _max_range,
-    _sphere_interval,
-)
+from keyposes._kernels.table import BLOCK, _interp_lanes, _interval, _row_scratch
 
 # The DP bounds predecessors in blocks of 2**BLOCK_SHIFT (see _band_block_bounds).
 BLOCK_SHIFT = 4
@@ -77,19 +68,8 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
     w2 = wp * wp
     n_blocks = (n_rows + BLOCK - 1) // BLOCK
     for task in prange(n_tasks):
-        gi = np.zeros((BLOCK, M))
-        pf = np.zeros((BLOCK, M))
-        out = np.zeros(M)
-        lo = np.empty(M)
-        hi = np.empty(M)
-        arc = np.empty((Ps.shape[0], 3))
-        gT = np.zeros((M, BLOCK + 1))
-        pT = np.zeros((M, BLOCK + 1))
-        lanes = np.arange(BLOCK).astype(np.float64)
-        inv = np.empty(BLOCK)
-        c1 = np.empty(BLOCK)
-        c2 = np.empty(BLOCK)
-        e = np.empty(BLOCK)
+        gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(
+            M, Ps.shape[0])
         for blk in range(task, n_blocks, n_tasks):
             i0 = blk * BLOCK
             i1 = min(i0 + BLOCK, n_rows)
@@ -114,44 +94,11 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
                     for b in range(BLOCK):
                         Ec[c0 + j, j - i0 - b] = e[b]
                     continue
-                base = L - j
                 for i in range(max(i0, j - L), min(i1, j - 1)):
-                    emax = 0.0
-                    if has_pos:
-                        # Same formula and order as table._gram_interval, on the band.
-                        gir = gi[i - i0]
-                        pfr = pf[i - i0]
-                        gii = gd[i]
-                        gij = gir[j]
-                        c2s = gii + gd[j] - 2.0 * gij
-                        if line:
-                            if c2s > TINY * scale2:
-                                inv_c2 = 1.0 / c2s
-                                for f in range(i + 1, j):
-                                    uv = Gr[j, f + base] - gir[f] - gij + gii
-                                    out[f] = pfr[f] - uv * uv * inv_c2
-                                emax = _max_range(out, i + 1, j)
-                        else:
-                            invl = 1.0 / (j - i)
-                            c1s = 2.0 * gij - 2.0 * gii
-                            for f in range(i + 1, j):
-                                t = (f - i) * invl
-                                out[f] = pfr[f] + t * (2.0 * gir[f] - 2.0 * Gr[j, f + base]
-                                                       + c1s + t * c2s)
-                            emax = _max_range(out, i + 1, j)
-                        if emax <= TINY * scale2:
-                            if line:
-                                _line_sq_direct(Xs, i, j, out)
-                            else:
-                                _interp_sq_direct(Xs, i, j, out)
-                            emax = _max_range(out, i + 1, j)
-                    if has_sph:
-                        for f in range(i + 1, j):
-                            out[f] = w2 * max(out[f], 0.0) if has_pos else 0.0
-                        emax = _sphere_interval(Ps, wr, i, j, out, arc, lo, hi)
-                        Ec[c0 + j, j - i] = math.sqrt(emax)
-                    else:
-                        Ec[c0 + j, j - i] = math.sqrt(w2 * emax)
+                    # Gr[j, f + L - j] = G[f, j]: the core kernel on the band layout
+                    Ec[c0 + j, j - i] = _interval(Gr[j], L - j, Xs, gd, i, j, line, scale2,
+                                                  gi[i - i0], pf[i - i0], out, has_pos, Ps,
+                                                  wr, w2, arc, lo, hi)
 
 
 @njit(cache=True, fastmath=FASTMATH, parallel=True)

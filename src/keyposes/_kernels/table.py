@@ -98,37 +98,39 @@ def _max_range(a, lo, hi):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _interp_max(gi, gj, pf, i, j, c1, c2):
-    """max over i < f < j of |X_f - lerp(X_i, X_j, t)|^2 from Gram rows, in four chains."""
+def _interp_max(gi, gj, goff, pf, i, j, c1, c2):
+    """max over i < f < j of |X_f - lerp(X_i, X_j, t)|^2 from Gram rows (``gj[f + goff] =
+    G[f, j]``), in four chains."""
     inv = 1.0 / (j - i)
     e0 = e1 = e2 = e3 = 0.0
     f = i + 1
     while f + 3 < j:
         t = (f - i) * inv
-        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2))
+        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f + goff] + c1 + t * c2))
         t = (f + 1 - i) * inv
-        e1 = max(e1, pf[f + 1] + t * (2.0 * gi[f + 1] - 2.0 * gj[f + 1] + c1 + t * c2))
+        e1 = max(e1, pf[f + 1] + t * (2.0 * gi[f + 1] - 2.0 * gj[f + 1 + goff] + c1 + t * c2))
         t = (f + 2 - i) * inv
-        e2 = max(e2, pf[f + 2] + t * (2.0 * gi[f + 2] - 2.0 * gj[f + 2] + c1 + t * c2))
+        e2 = max(e2, pf[f + 2] + t * (2.0 * gi[f + 2] - 2.0 * gj[f + 2 + goff] + c1 + t * c2))
         t = (f + 3 - i) * inv
-        e3 = max(e3, pf[f + 3] + t * (2.0 * gi[f + 3] - 2.0 * gj[f + 3] + c1 + t * c2))
+        e3 = max(e3, pf[f + 3] + t * (2.0 * gi[f + 3] - 2.0 * gj[f + 3 + goff] + c1 + t * c2))
         f += 4
     while f < j:
         t = (f - i) * inv
-        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2))
+        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f + goff] + c1 + t * c2))
         f += 1
     return max(max(e0, e1), max(e2, e3))
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out, store):
+def _gram_interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, store):
     """Largest squared position residual over i < f < j (>= 0), from the Gram matrix; with
     ``store`` (or for line error) the residuals themselves go into ``out[f]``.
 
-    Intervals whose residuals are all tiny compared with the data (where the Gram form has
-    cancelled) are recomputed directly from ``X``.
+    ``gi[f] = G[i, f]``, ``pf[f] = |X_f - X_i|^2`` and ``gj[f + goff] = G[f, j]``: a row of
+    the full Gram matrix (``goff = 0``) or of a band layout. Intervals whose residuals are
+    all tiny compared with the data (where the Gram form has cancelled) are recomputed
+    directly from ``X``.
     """
-    gj = GE[j]
     gii = gd[i]
     gij = gi[j]
     c2 = gii + gd[j] - 2.0 * gij  # |X_j - X_i|^2
@@ -137,7 +139,7 @@ def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out, store):
         if c2 > TINY * scale2:
             inv_c2 = 1.0 / c2
             for f in range(i + 1, j):
-                uv = gj[f] - gi[f] - gij + gii
+                uv = gj[f + goff] - gi[f] - gij + gii
                 out[f] = pf[f] - uv * uv * inv_c2
             emax = _max_range(out, i + 1, j)
     elif store:
@@ -145,10 +147,10 @@ def _gram_interval(GE, X, gd, i, j, line, scale2, gi, pf, out, store):
         c1 = 2.0 * gij - 2.0 * gii
         for f in range(i + 1, j):
             t = (f - i) * inv
-            out[f] = pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f] + c1 + t * c2)
+            out[f] = pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f + goff] + c1 + t * c2)
         emax = _max_range(out, i + 1, j)
     else:
-        emax = _interp_max(gi, gj, pf, i, j, 2.0 * gij - 2.0 * gii, c2)
+        emax = _interp_max(gi, gj, goff, pf, i, j, 2.0 * gij - 2.0 * gii, c2)
     if emax <= TINY * scale2:
         if line:
             _line_sq_direct(X, i, j, out)
@@ -289,6 +291,32 @@ def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
 
 
 @njit(cache=True, fastmath=FASTMATH)
+def _interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
+              lo, hi):
+    """E[i, j]: the position part from Gram rows (see :func:`_gram_interval`) and the sphere
+    parts ``P`` (weights ``wr``), combined; ``w2`` is the squared position weight."""
+    has_sph = P.shape[0] > 0
+    emax = 0.0
+    if has_pos:
+        emax = _gram_interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_sph)
+    if not has_sph:
+        return math.sqrt(w2 * emax)
+    for f in range(i + 1, j):
+        out[f] = w2 * max(out[f], 0.0) if has_pos else 0.0
+    return math.sqrt(_sphere_interval(P, wr, i, j, out, arc, lo, hi))
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _row_scratch(M, S):
+    """Per-task scratch of the table kernels for M frames and S sphere parts: (gi, pf, out,
+    lo, hi, arc, gT, pT, lanes, inv, c1, c2, e); see _error_table and _interp_lanes."""
+    return (np.zeros((BLOCK, M)), np.zeros((BLOCK, M)), np.zeros(M), np.empty(M),
+            np.empty(M), np.empty((S, 3)), np.zeros((M, BLOCK + 1)), np.zeros((M, BLOCK + 1)),
+            np.arange(BLOCK).astype(np.float64), np.empty(BLOCK), np.empty(BLOCK),
+            np.empty(BLOCK), np.empty(BLOCK))
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
     """e[b] = E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
 
@@ -350,19 +378,7 @@ def _error_table(GE, X, wp, P, wr, line, n_tasks):
     w2 = wp * wp
     n_blocks = (N + BLOCK - 1) // BLOCK
     for task in prange(n_tasks):
-        gi = np.empty((BLOCK, N))
-        pf = np.empty((BLOCK, N))
-        out = np.zeros(N)
-        lo = np.empty(N)
-        hi = np.empty(N)
-        arc = np.empty((P.shape[0], 3))
-        gT = np.zeros((N, BLOCK + 1))
-        pT = np.zeros((N, BLOCK + 1))
-        lanes = np.arange(BLOCK).astype(np.float64)
-        inv = np.empty(BLOCK)
-        c1 = np.empty(BLOCK)
-        c2 = np.empty(BLOCK)
-        e = np.empty(BLOCK)
+        gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(N, P.shape[0])
         for blk in range(task, n_blocks, n_tasks):
             i0 = blk * BLOCK
             i1 = min(i0 + BLOCK, N)
@@ -383,17 +399,8 @@ def _error_table(GE, X, wp, P, wr, line, n_tasks):
                         GE[i0 + b, j] = e[b]
                     continue
                 for i in range(i0, min(i1, j - 1)):
-                    emax = 0.0
-                    if has_pos:
-                        emax = _gram_interval(GE, X, gd, i, j, line, scale2, gi[i - i0],
-                                              pf[i - i0], out, has_sph)
-                    if has_sph:
-                        for f in range(i + 1, j):
-                            out[f] = w2 * max(out[f], 0.0) if has_pos else 0.0
-                        emax = _sphere_interval(P, wr, i, j, out, arc, lo, hi)
-                        GE[i, j] = math.sqrt(emax)
-                    else:
-                        GE[i, j] = math.sqrt(w2 * emax)
+                    GE[i, j] = _interval(GE[j], 0, X, gd, i, j, line, scale2, gi[i - i0],
+                                         pf[i - i0], out, has_pos, P, wr, w2, arc, lo, hi)
     # Everything but the strict upper triangle is zero; E[i, i+1] = 0 by definition.
     for i in prange(N):
         for f in range(i + 1):
