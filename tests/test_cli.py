@@ -602,7 +602,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_half_file(opt, tiny, tmp_path
 
     import matplotlib.figure
 
-    import keyposes.cli as cli
+    import keyposes._files as files
 
     name = {"--json": "out.json", "--csv": "out.csv", "--plot": "out.png"}[opt]
     target = tmp_path / "out" / name
@@ -614,7 +614,7 @@ def test_a_failed_write_leaves_the_old_file_and_no_half_file(opt, tiny, tmp_path
 
         monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
     else:
-        monkeypatch.setattr(cli, "open", lambda *a, **k: _FullDisk(builtins.open(*a, **k)),
+        monkeypatch.setattr(files, "open", lambda *a, **k: _FullDisk(builtins.open(*a, **k)),
                             raising=False)
     code, _, err = run_main(["diagram", tiny, "-q", opt, target], capsys)
     assert code == 1

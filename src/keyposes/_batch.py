@@ -40,6 +40,8 @@ from typing import Any
 
 import numpy as np
 
+from keyposes._files import replace_atomically
+
 __all__ = [
     "BatchResults",
     "BatchSummary",
@@ -485,17 +487,7 @@ def _write_atomic(table, dest: Path) -> None:
     ``dest`` in one step.
     """
     _, pq = _import_pyarrow()
-    tmp = dest.with_name(f".{dest.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            pq.write_table(table, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, dest)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
+    replace_atomically(dest, lambda fh: pq.write_table(table, fh), binary=True, fsync=True)
     _fsync_dir(dest.parent)
 
 

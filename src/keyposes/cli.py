@@ -19,7 +19,6 @@ the file's frame time.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import difflib
 import itertools
@@ -33,6 +32,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+
+from keyposes._files import replace_atomically
 
 PROG = "keyposes"
 PLOT_SUFFIXES = (".png", ".svg", ".pdf")
@@ -981,25 +982,7 @@ def write_atomically(path, write, *, binary=False):
     p = Path(path).expanduser()
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
-        real = Path(os.path.realpath(p))  # a link keeps pointing at the file written
-        mode = "wb" if binary else "w"
-        kw = {} if binary else {"encoding": "utf-8", "newline": ""}
-        if real.exists() and not real.is_file():
-            with open(real, mode, **kw) as f:
-                write(f)
-            return
-        tmp = real.with_name(f".{real.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
-        try:
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-            with open(fd, mode, **kw) as f:
-                write(f)
-            if real.exists():
-                shutil.copymode(real, tmp)
-            os.replace(tmp, real)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
+        replace_atomically(p, write, binary=binary)
     except OSError as e:
         raise _write_failed(path, e) from e
 

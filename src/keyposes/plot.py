@@ -14,13 +14,12 @@ Frames in the arguments are the file's frame numbers (``Analysis.frames``); with
 
 from __future__ import annotations
 
-import contextlib
-import os
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
+
+from keyposes._files import replace_atomically
 
 __all__ = [
     "plot_compare",
@@ -921,20 +920,6 @@ def save_figure(fig, path, *, dpi=100):
     path.parent.mkdir(parents=True, exist_ok=True)
     # Written to a hidden file beside it and renamed into place: a failed write (a full disk)
     # leaves no half picture, and an older picture of that name stays as it was.
-    real = Path(os.path.realpath(path))
-    if real.exists() and not real.is_file():  # a device or pipe: written directly
-        fig.savefig(real, dpi=dpi, format=suffix[1:])
-        return path
-    tmp = real.with_name(f".{real.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
-    try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-        with open(fd, "wb") as fh:
-            fig.savefig(fh, dpi=dpi, format=suffix[1:])
-        if real.exists():
-            shutil.copymode(real, tmp)
-        os.replace(tmp, real)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    replace_atomically(path, lambda fh: fig.savefig(fh, dpi=dpi, format=suffix[1:]),
+                       binary=True)
     return path
