@@ -767,13 +767,29 @@ def test_banded_messages_name_command_line_options(tmp_path, capsys):
                             capsys)
     assert code == 1 and err.count("\n") == 1
     assert "--band" in err and "-k" in err
-    for library_word in ("uncertified", "k_max", "band="):
+    for library_word in ("uncertified=", "k_max", "band="):
         assert library_word not in err
     code, _, err = run_main(["select", walk, "-k", "11", "150", "--method", "banded",
                              "--band", "20"], capsys)
     assert code == 1 and err.count("\n") == 1
     assert "k=11 is out of reach of the banded method" in err and "--band" in err
     assert "cuts" not in err  # the banded method has none
+    assert "--uncertified" in err
+
+
+def test_uncertified_gives_the_bands_optimum_marked_approximate(tmp_path, capsys):
+    walk = tmp_path / "walk.bvh"
+    walk.write_text(tiny_bvh_text(200))
+    out_json = tmp_path / "sel.json"
+    args = ["select", walk, "-k", "11", "150", "--method", "banded", "--band", "20",
+            "--step", "1", "-q", "--json", out_json]
+    code, _, err = run_main(args, capsys)
+    assert code == 1 and "--uncertified" in err
+    code, _, err = run_main(args + ["--uncertified"], capsys)
+    assert code == 0, err
+    rows = {r["k"]: r for r in json.loads(out_json.read_text())["selections"]}
+    assert rows[11]["status"] == "approximate" and len(rows[11]["keyframes"]) == 11
+    assert rows[150]["status"] in ("certified", "approximate")
 
 
 def test_rotation_joints_need_locators(tiny, capsys):

@@ -86,6 +86,7 @@ def analyze(
     window: int = DEFAULT_WINDOW,
     threshold: float = DEFAULT_THRESHOLD,
     band: int = DEFAULT_BAND,
+    uncertified: bool = False,
     progress: Callable[[int, int], object] | None = None,
 ) -> Analysis:
     """Error table, Salient Poses for every k and the saliency diagram, in one call.
@@ -111,6 +112,9 @@ def analyze(
         The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1]).
     band : int
         The banded DP's longest interval (>= 2 frames).
+    uncertified : bool
+        Banded: also the band's optimum for the k the certificate cannot prove (status
+        ``"approximate"``), as in :func:`banded`.
     progress : callable(done, total), optional
         Progress hook of the long-take methods (windows, table chunks, DP levels).
 
@@ -157,7 +161,8 @@ def analyze(
                         fixed=fixed, progress=progress)
     elif chosen == "banded":
         E = None
-        sel = banded(parts, band=band, k_max=k_max, fixed=fixed, progress=progress)
+        sel = banded(parts, band=band, k_max=k_max, fixed=fixed, uncertified=uncertified,
+                     progress=progress)
     else:
         E = error_table(parts)
         sel = salient_poses(E, k_max=k_max, fixed=fixed)

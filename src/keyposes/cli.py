@@ -264,6 +264,12 @@ def _add_curve_options(p, *, modes=True, batch=False):
     )
     if not batch:
         g.add_argument(
+            "--uncertified",
+            action="store_true",
+            help="banded method: also give the band's optimum, unproven (status "
+            "'approximate'), for the k its certificate cannot prove",
+        )
+        g.add_argument(
             "--fixed",
             nargs="+",
             type=int,
@@ -599,6 +605,7 @@ class Settings:
     window: int | None = None
     band: int | None = None
     threshold: float | None = None
+    uncertified: bool = False
 
     def label(self, *, sigma=True):
         parts = [self.mode]
@@ -836,6 +843,8 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
             extra["band"] = settings.band
         if settings.threshold is not None:
             extra["threshold"] = settings.threshold
+        if settings.uncertified:
+            extra["uncertified"] = True
         if settings.method in ("segmented", "banded", "auto"):
             extra["progress"] = phase.update
         try:
@@ -850,8 +859,10 @@ def _compute(source, anim, settings, curve, console, *, k_max=None):
 
 # Library phrases that name Python parameters, and what the command line calls them.
 _LIBRARY_TERMS = (
-    (", or pass uncertified=True for the band's unproven optimum", ""),
-    ("; pass uncertified=True for the band's optimum", ""),
+    (", or pass uncertified=True for the band's unproven optimum",
+     ", or pass --uncertified for the band's unproven optimum"),
+    ("; pass uncertified=True for the band's optimum",
+     "; pass --uncertified for the band's optimum"),
     ("band=", "--band "),
     ("window=", "--window "),
     ("threshold=", "--threshold "),
@@ -1106,6 +1117,7 @@ def _settings_from(args):
         window=args.window,
         band=args.band,
         threshold=getattr(args, "threshold", None),
+        uncertified=getattr(args, "uncertified", False),
     )
 
 
@@ -1194,7 +1206,9 @@ def _cmd_select(args, console):
             span = f"k from {available.min()} to {available.max()}"
             if run.result.method == "banded":
                 why = (f"it proves optimal sets for {span} with --band {_band(settings)}; "
-                       "raise --band for fewer keyframes")
+                       "raise --band for fewer keyframes"
+                       + ("" if settings.uncertified else
+                          ", or pass --uncertified for the band's unproven optimum"))
             elif run.result.method == "segmented":
                 why = f"{span} (its cuts between windows are keyframes)"
             else:
