@@ -1324,7 +1324,7 @@ def add_batch_parser(subparsers):
 
 _CLI_SETTINGS = (
     "joints", "rotation_joints", "mode", "error", "step", "k_max", "sigma", "method", "window",
-    "threshold", "band",
+    "threshold", "band", "uncertified",
 )
 
 

@@ -262,13 +262,14 @@ def _add_curve_options(p, *, modes=True, batch=False):
         metavar="L",
         help="banded method: longest keyframe interval in analysed frames (library default 300)",
     )
+    g.add_argument(
+        "--uncertified",
+        action="store_true",
+        default=None,  # None when absent: batch stores only the settings given
+        help="banded method: also give the band's optimum, unproven (status "
+        "'approximate'), for the k its certificate cannot prove",
+    )
     if not batch:
-        g.add_argument(
-            "--uncertified",
-            action="store_true",
-            help="banded method: also give the band's optimum, unproven (status "
-            "'approximate'), for the k its certificate cannot prove",
-        )
         g.add_argument(
             "--fixed",
             nargs="+",
@@ -1117,7 +1118,7 @@ def _settings_from(args):
         window=args.window,
         band=args.band,
         threshold=getattr(args, "threshold", None),
-        uncertified=getattr(args, "uncertified", False),
+        uncertified=bool(getattr(args, "uncertified", False)),
     )
 
 
