@@ -811,3 +811,16 @@ def test_compare_refuses_joints_with_joint_sets(tiny, capsys):
     code, out, err = run_main(["compare", tiny, "--joint-sets", "Hips,Head", "Spine", "-j",
                                "Head"], capsys)
     assert code == 2 and "--joint-sets" in err and "--joints" in err and out == ""
+
+
+@pytest.mark.parametrize(("one", "many"), [(["-m", "rotation"], ["--modes", "translation",
+                                                                 "both"]),
+                                           (["--error", "line"], ["--errors", "interp", "line"]),
+                                           (["--sigma", "3"], ["--sigmas", "1", "4"])])
+def test_compare_refuses_a_setting_and_its_list(one, many, tiny, capsys):
+    code, out, err = run_main(["compare", tiny, *one, *many], capsys)
+    assert code == 2 and many[0] in err and out == ""
+    # each alone is fine: the single value is shared by the runs of another list
+    other = ["--sigmas", "1", "4"] if many[0] != "--sigmas" else ["--errors", "interp", "line"]
+    code, _, err = run_main(["compare", tiny, "-q", *one, *other], capsys)
+    assert code == 0, err

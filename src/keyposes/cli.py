@@ -445,7 +445,8 @@ def build_parser():
     _add_curve_options(p)
     _add_diagram_options(p)
     _add_output_options(p, figures=False)
-    p.set_defaults(run=_cmd_compare)
+    # None when not given, so that -m with --modes (and the like) can be refused.
+    p.set_defaults(run=_cmd_compare, mode=None, error=None, sigma=None)
 
     p = sub.add_parser(
         "demo",
@@ -1272,6 +1273,13 @@ def _cmd_select(args, console):
 
 
 def _cmd_compare(args, console):
+    for one, many in (("mode", "modes"), ("error", "errors"), ("sigma", "sigmas")):
+        if getattr(args, one) is not None and getattr(args, many):
+            raise UsageError(f"--{one} and --{many} both set the {one}; give --{many} only "
+                             "(one value per run)")
+    args.mode = args.mode or "translation"
+    args.error = args.error or "interp"
+    args.sigma = 2.0 if args.sigma is None else args.sigma
     base = _settings_from(args)
     modes = args.modes or [base.mode]
     errors = args.errors or [base.error]
