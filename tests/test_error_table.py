@@ -476,3 +476,10 @@ def test_table_overflow_is_a_clear_error(scale, w):
         keyposes.error_table(_wiggle() * scale, weights=w)
     with pytest.raises(ValueError, match="overflows float64"):
         keyposes.error_table(None, [_sphere_path() * 1e300], weights=[1e10])
+
+
+def test_positions_without_columns_next_to_spheres_say_use_none():
+    U = np.tile([1.0, 0.0, 0.0], (10, 1))
+    with pytest.raises(ValueError, match="pass positions=None"):
+        keyposes.error_table(np.zeros((10, 0)), spheres=[U])
+    assert keyposes.error_table(None, spheres=[U]).shape == (10, 10)

@@ -513,3 +513,54 @@ def test_long_take_table_overflow_is_a_clear_error(method):
     X = smooth(600, seed=2) * 1e300
     with pytest.raises(ValueError, match="overflows float64"):
         keyposes.analyze(X, method=method, weights=[1e10], band=10, window=100)
+
+
+def test_a_bound_at_rounding_level_certifies_nothing():
+    """A hold longer than the band makes the true bound 0; the band table's rounding gives
+    ~1e-17. That must not certify noise-level results (they differed from the exact ones)."""
+    x = [-1.0] * 24 + [0, 1, 0, 1, 2, 2, 2, 2, 1, 2, 2, 2, 1, 1, 0, -1, -2, -3, -2, -1, -1, -2,
+                       -2]
+    X = np.array(x)[:, None]
+    with pytest.raises(ValueError, match="rounding level"):
+        keyposes.banded(X, band=17)
+    sel = keyposes.banded(X, band=17, uncertified=True)
+    assert not sel.certified.any()
+    assert {sel.status(int(k)) for k in sel.ks} == {"approximate"}
+    # a band past the hold proves results again
+    assert keyposes.banded(X, band=30).certified.any()
+
+
+def test_uncertified_must_be_a_bool():
+    X = smooth(100, seed=1)
+    with pytest.raises(TypeError, match="uncertified must be True or False"):
+        keyposes.banded(X, band=10, uncertified="no")
+    with pytest.raises(TypeError, match="uncertified"):
+        keyposes.analyze(X, method="banded", band=10, uncertified=1)
+
+
+def test_segmented_checks_sigma_and_k_max_before_any_window():
+    X = smooth(50, d=2, seed=3)
+    for kw in (dict(window=60), dict(window=10, fixed=list(range(0, 50, 5))), dict(window=10)):
+        with pytest.raises(ValueError, match="sigma must be"):
+            keyposes.segmented(X, sigma=-5, **kw)
+        with pytest.raises(TypeError, match="sigma"):
+            keyposes.segmented(X, sigma="x", **kw)
+    with pytest.raises(ValueError, match="k_max=3 is less than the 5 keyframes the pins and "
+                                         "both ends need"):
+        keyposes.segmented(X, window=30, k_max=3, fixed=[10, 20, 30])
+
+
+@pytest.mark.parametrize(("method", "kw"), [("banded", {"band": 100}),
+                                            ("segmented", {"window": 100})])
+def test_analyze_fallback_gives_the_long_take_result_type(method, kw):
+    """A band or window covering the take runs the exact method (with a warning) and gives
+    the same kind of result as banded() / segmented() do, plus the table."""
+    X = smooth(50, d=2, seed=4)
+    with pytest.warns(UserWarning, match="exact method instead"):
+        res = keyposes.analyze(X, method=method, **kw)
+    with pytest.warns(UserWarning, match="exact method instead"):
+        direct = getattr(keyposes, method)(X, **kw)
+    assert type(res.selections) is type(direct) is lt.LongTakeSelections
+    assert res.method == res.selections.method == direct.method == "exact"
+    assert res.status(5) == "exact" and res.table is not None
+    np.testing.assert_array_equal(res.selections.errors, direct.errors)

@@ -15,6 +15,7 @@ from keyposes.longtake import (
     DEFAULT_BAND,
     DEFAULT_THRESHOLD,
     DEFAULT_WINDOW,
+    LongTakeSelections,
     _check_band,
     _check_progress,
     _check_threshold,
@@ -141,14 +142,15 @@ def analyze(
     threshold = _check_threshold(threshold)
     band = _check_band(band)
     progress = _check_progress(progress)
+    fallback = None  # the long-take parameter that covers the whole take, if any
     if chosen == "segmented" and window >= n:
         warnings.warn(f"window={window} >= the {n} frames of the take: running the exact "
                       "method instead", stacklevel=2)
-        chosen = "exact"
+        chosen, fallback = "exact", {"window": window}
     elif chosen == "banded" and band >= n - 1:
         warnings.warn(f"band={band} >= the {n - 1} frame steps of the take: running the "
                       "exact method instead", stacklevel=2)
-        chosen = "exact"
+        chosen, fallback = "exact", {"band": band}
     frames = getattr(positions, "frames", None)
     if frames is None or isinstance(positions, np.ndarray):
         frames = np.arange(n, dtype=np.int64)
@@ -166,5 +168,8 @@ def analyze(
     else:
         E = error_table(parts)
         sel = salient_poses(E, k_max=k_max, fixed=fixed)
+        if fallback is not None:  # the same result type as segmented() / banded() give
+            sel = LongTakeSelections(sel._segments, n, sel.k_max, sel.fixed, method="exact",
+                                     **fallback)
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range)
     return Analysis(E, sel, diag, frames, chosen)

@@ -865,6 +865,7 @@ _LIBRARY_TERMS = (
      ", or pass --uncertified for the band's unproven optimum"),
     ("; pass uncertified=True for the band's optimum",
      "; pass --uncertified for the band's optimum"),
+    ("; raise band,", "; raise --band,"),
     ("band=", "--band "),
     ("window=", "--window "),
     ("threshold=", "--threshold "),

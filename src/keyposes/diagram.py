@@ -136,6 +136,14 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     return out / out.sum()
 
 
+def _check_sigma(sigma) -> float:
+    """``sigma`` as a float: a finite number of frames >= 0 (TypeError/ValueError naming it)."""
+    sigma = as_real(sigma, "sigma")
+    if not np.isfinite(sigma) or sigma < 0:
+        raise ValueError(f"sigma must be a finite number of frames >= 0, got {sigma}")
+    return sigma
+
+
 def saliency_diagram(
     selections: Selections,
     *,
@@ -177,9 +185,7 @@ def saliency_diagram(
     if not isinstance(selections, Selections) and not hasattr(selections, "_frame_weights"):
         raise TypeError(f"selections must come from salient_poses(), got "
                         f"{type(selections).__name__}")
-    sigma = as_real(sigma, "sigma")
-    if not np.isfinite(sigma) or sigma < 0:
-        raise ValueError(f"sigma must be a finite number of frames >= 0, got {sigma}")
+    sigma = _check_sigma(sigma)
     computed = selections.ks
     if k_range is None:
         ks = computed

@@ -87,6 +87,10 @@ def _prepare(positions, spheres=None, weights=None, error="interp", time_weight=
 
     X = None
     if positions is not None:
+        shape = np.shape(positions)
+        if len(shape) == 2 and shape[0] > 0 and shape[1] == 0 and len(spheres):
+            raise ValueError(f"positions has no columns (shape {shape}); for a curve with "
+                             "sphere parts only pass positions=None")
         X = as_float_array(positions, "positions", 2, shape_hint="of shape (N, D)")
     parts = [as_float_array(u, f"spheres[{s}]", 2, shape_hint="of shape (N, 3)")
              for s, u in enumerate(spheres)]

@@ -36,7 +36,7 @@ from keyposes._kernels.band import (
 from keyposes._kernels.dp import _allocation_weights, _cut_inclusion
 from keyposes._kernels.table import _error_table
 from keyposes._validation import as_int, check_frames, check_k
-from keyposes.diagram import saliency_diagram
+from keyposes.diagram import _check_sigma, saliency_diagram
 from keyposes.errors import _detrend, _Parts, _prepare, _unscale
 from keyposes.selection import Selections, _Segment, _segment_dp, salient_poses
 
@@ -52,8 +52,11 @@ DEFAULT_BAND = 300
 # The banded DP keeps 2 bytes of back-pointer per frame and k: by default k <= this many
 # (or 6 times the fewest keyframes the band can reach).
 BANDED_K_MAX = 2000
-# Certified when the banded optimum is below the bound by this relative margin (rounding).
+# Certified when the banded optimum is below the bound by this relative margin, and by this
+# fraction of the data's extent (the tables' documented accuracy): a bound at the rounding
+# level (a hold or straight stretch longer than the band makes the true bound 0) proves nothing.
 CERT_RTOL = 1e-6
+CERT_ATOL = 1e-9
 # Rows of the band table per chunk (each chunk is detrended on its own frames).
 CHUNK = 4096
 # DP levels per progress report of the banded DP.
@@ -331,8 +334,10 @@ def _segmented(parts: _Parts, pins, window, threshold, sigma, k_max, progress):
         if progress is not None:
             progress(b, n - 1)
     if k_max < len(segments) + 1:
+        cuts = len(segments) - n_seg_min
         raise ValueError(f"k_max={k_max} is less than the {len(segments) + 1} keyframes the "
-                         f"{len(segments) - n_seg_min} cuts, the pins and both ends need")
+                         f"{cuts} cut{'s' if cuts != 1 else ''} between windows, the pins and "
+                         "both ends need")
     return segments, inclusion
 
 
@@ -423,8 +428,13 @@ def segmented(
     window = _check_window(window)
     threshold = _check_threshold(threshold)
     progress = _check_progress(progress)
+    sigma = _check_sigma(sigma)
     k_max = n if k_max is None else check_k(k_max, n, "k_max")
     pins = check_frames(fixed, n, "fixed")
+    need = _pieces(n, pins).size
+    if k_max < need:
+        raise ValueError(f"k_max={k_max} is less than the {need} keyframes the pins and both "
+                         "ends need")
     if window >= n:
         return _fallback((positions, spheres, weights, error, time_weight), n, k_max, pins,
                          f"window={window} >= the {n} frames of the take", window=window)
@@ -434,6 +444,14 @@ def segmented(
 
 
 # ----------------------------------------------------------------------------- banded
+
+
+def _extent(parts: _Parts) -> float:
+    """The largest weighted norm of a (detrended) position, in the table's units."""
+    X = parts.X
+    if not X.shape[1]:
+        return 0.0
+    return parts.scale * parts.wp * math.sqrt(float(np.einsum("ij,ij->i", X, X).max()))
 
 
 def _bound_applies(parts: _Parts) -> bool:
@@ -452,7 +470,14 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
     n_steps = n_chunks + sum(-(-(m - 1) // LEVELS_PER_STEP) for m in m_caps)
     Ec = band_table(parts, band, progress, (0, n_steps))
     bound = float(_band_lower_bound(Ec, band)) if _bound_applies(parts) else math.nan
-    cap = bound * (1.0 - CERT_RTOL) if np.isfinite(bound) and not uncertified else np.inf
+    # Results below `proof` are certified; without `uncertified` the DP keeps only those.
+    proof = bound * (1.0 - CERT_RTOL) - CERT_ATOL * _extent(parts)
+    if np.isfinite(bound) and proof <= 0.0 and not uncertified:
+        raise ValueError(f"nothing can be certified with band={band}: the bound on longer "
+                         f"intervals ({bound:.3g}) is at the table's rounding level (a hold or "
+                         f"straight stretch longer than {band} frames); raise band, or pass "
+                         "uncertified=True for the band's unproven optimum")
+    cap = proof if np.isfinite(bound) and not uncertified else np.inf
     step = n_chunks
     segments = []
     for (a, b), m_max in zip(zip(anchors[:-1], anchors[1:], strict=True), m_caps,
@@ -484,8 +509,7 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
                          f"(bound {bound:.4g}); raise k_max or band, or pass "
                          "uncertified=True for the band's unproven optimum")
     if np.isfinite(bound):
-        cert = np.isfinite(sel.errors) & (np.nan_to_num(sel.errors, nan=np.inf)
-                                          < bound * (1.0 - CERT_RTOL))
+        cert = np.isfinite(sel.errors) & (np.nan_to_num(sel.errors, nan=np.inf) < proof)
         cert.flags.writeable = False
         sel.certified = cert
     return sel
@@ -578,6 +602,8 @@ def banded(
     if k_max < k_min:
         raise ValueError(f"k_max={k_max} is too small: with band={band} (and the pins) no set "
                          f"has fewer than {k_min} keyframes; raise k_max or band")
+    if not isinstance(uncertified, bool | np.bool_):
+        raise TypeError(f"uncertified must be True or False, got {uncertified!r}")
     return _banded(parts, pins, band, k_max, bool(uncertified), progress)
 
 
