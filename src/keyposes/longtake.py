@@ -535,9 +535,12 @@ def banded(
     every interval longer than the band has error >= ``bound`` = half the smallest maximum
     of the band over a window of band + 1 frames. Every k whose banded optimum C_k is below
     ``bound`` is therefore the exact optimum, with the same set (tie rule included):
-    ``status(k) == "certified"``. The bound holds for interpolation error on position parts
-    only; with sphere parts or line error nothing is certified and every k the band can
-    reach gets the band's optimum (``"approximate"``).
+    ``status(k) == "certified"``. To allow for rounding, "below" means by a relative 1e-6
+    of the bound and by 1e-9 of the data's extent (the tables' accuracy): a take with a hold
+    or straight stretch longer than the band (true bound 0) certifies nothing. The bound
+    holds for interpolation error on position parts only; with sphere parts or line error
+    nothing is certified and every k the band can reach gets the band's optimum
+    (``"approximate"``).
 
     Where the bound applies, the DP keeps only values below it, which proves the same k and
     skips the columns no such value reaches: k that cannot be certified then have no result
