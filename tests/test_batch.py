@@ -731,3 +731,38 @@ def test_load_batch_names_its_parameter(tmp_path):
         kb.load_batch(3)
     with pytest.raises(ValueError, match=r"^out must be a folder"):
         kb.batch(take, take, scheduler="sequential")
+
+
+def test_a_second_run_on_a_busy_store_is_refused(takes, tmp_path, capsys):
+    """While one run holds the store, another (here: a process holding its lock) is refused
+    before it touches anything: it would redo the same takes and delete the first run's
+    temporary files as leftovers. Once the holder is gone the store is free again."""
+    from keyposes import cli
+
+    store = tmp_path / "store"
+    one = [good_paths(takes)[0]]
+    kb.batch(one, store, scheduler="sequential", quiet=True)
+    tmp = store / "takes" / ".take-x.parquet.1-abcd.tmp"  # a running run's temporary file
+    tmp.write_bytes(b"half")
+    holder = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(f"""
+            import sys, time, keyposes._batch as kb
+            with kb._Store.open({str(store)!r}, create=False).lock():
+                print("held", flush=True)
+                time.sleep(60)
+        """)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(kb.StoreBusyError, match=rf"process {holder.pid}\) is writing"):
+            kb.batch(one, store, scheduler="sequential", quiet=True)
+        status = cli.main(["batch", *one, "--out", str(store), "--scheduler", "sequential",
+                           "-q"])
+        err = capsys.readouterr().err
+        assert status == 2 and err.startswith("keyposes: error: store: another keyposes "
+                                              "batch run") and err.count("\n") == 1
+        assert tmp.exists()  # the busy run's files were left alone
+    finally:
+        holder.kill()
+        holder.wait()
+    summary = kb.batch(one, store, scheduler="sequential", quiet=True)
+    assert summary.skipped == 1 and not tmp.exists()

@@ -56,6 +56,13 @@ __all__ = [
 STORE_FORMAT = "keyposes-batch"
 STORE_VERSION = 1
 _MARKER = "keyposes-store.json"
+# Held (flock) by the run writing the store: a second run would redo the same takes and
+# delete the first run's temporary files as leftovers.
+_LOCK = ".keyposes-store.lock"
+
+
+class StoreBusyError(OSError):
+    """Another batch run is writing to this store."""
 _TAKES = "takes"
 _ERRORS = "errors"
 _BVH_SUFFIXES = (".bvh", ".bvh.gz")
@@ -548,6 +555,33 @@ class _Store:
     def error_file(self, key: str) -> Path:
         return self.errors / f"take-{key}.parquet"
 
+    @contextlib.contextmanager
+    def lock(self):
+        """Hold the store for one run (an advisory lock, released when the run ends or its
+        process dies); :class:`StoreBusyError` if another run holds it. Where the platform
+        has no ``fcntl`` (Windows) runs are not guarded."""
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX
+            yield
+            return
+        fd = os.open(self.root / _LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+                who = f" (process {holder})" if holder.isdigit() else ""
+                raise StoreBusyError(
+                    f"store: another keyposes batch run{who} is writing to {self.root}; "
+                    "wait for it to finish, or use another store"
+                ) from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+            yield
+        finally:
+            os.close(fd)
+
     def clean_temporaries(self) -> None:
         """Remove temporary files a killed run left behind (never a finished record)."""
         for folder in (self.takes, self.errors):
@@ -940,6 +974,8 @@ def batch(
         For unknown or malformed settings, bad ``workers``/``scheduler``, no BVH files in
         ``paths``, or an ``out`` folder that holds other files. Problems with single takes
         never raise: they become error records.
+    StoreBusyError
+        (an ``OSError``) If another batch run is writing to ``out``.
 
     Examples
     --------
@@ -972,8 +1008,15 @@ def batch(
     settings_json = _settings_json(complete)
     files, missing = _expand(paths, recursive)
     store = _Store.open(out, create=True)
-    store.clean_temporaries()
+    with store.lock():
+        return _run_batch(store, files, missing, settings_json, sequential, scheduler,
+                          workers, quiet, start)
 
+
+def _run_batch(store, files, missing, settings_json, sequential, scheduler, workers, quiet,
+               start) -> BatchSummary:
+    """The run itself, with the store held (see :func:`batch`)."""
+    store.clean_temporaries()
     counts = _Counts()
     progress = _Progress(len(files) + len(missing), quiet)
 
