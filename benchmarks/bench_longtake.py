@@ -62,13 +62,14 @@ def test_scaling(benchmark, method, n):
 
 @pytest.mark.parametrize("n", [2000])
 def test_quality(benchmark, n):
-    """Segmented vs exact at the default window: median C_k ratio <= 1.03 (met); diagram
-    correlation, target 0.95, is 0.94 here (cuts are in every set: see README.md), so only
-    a regression floor is asserted. All numbers go to the benchmark's extra_info."""
+    """Segmented vs exact at the default window: median C_k ratio <= 1.03 and diagram
+    correlation >= 0.95 (issue 5's targets; 1.000 and 0.968 measured); every certified k of
+    the banded method equals the exact one. All numbers go to the benchmark's extra_info."""
     q = benchmark.pedantic(quality, args=(n,), rounds=1, iterations=1)
     benchmark.extra_info.update(q)
     assert q["seg_median"] <= 1.03
-    assert q["seg_corr"] >= 0.90
+    assert q["seg_corr"] >= 0.95
+    assert q["band_corr"] >= 0.95
     assert q["band_cert_equal"]
 
 
