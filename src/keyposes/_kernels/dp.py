@@ -39,6 +39,10 @@ def _pack_columns(E, a, n):
     return T, valid
 
 
+# Levels of the DP computed in one sweep over the columns (see _minimax_dp).
+SWEEP_LEVELS = 32
+
+
 @njit(cache=True)
 def _minimax_dp(T, valid, n, k_max, prune, off):
     """C_m = min over m-sets of the largest table value, for m = 2..k_max; fills ``off``.
@@ -47,36 +51,46 @@ def _minimax_dp(T, valid, n, k_max, prune, off):
     downward scan of column j once half the largest E[i', j] seen exceeds the best value,
     which (where ``valid[j]``) every remaining predecessor's E[i, j] also exceeds. The stop is
     strict, so no tie is lost. Returns (C, inner iterations). No fastmath: inf sentinels.
+
+    Column j of level m needs level m - 1 at columns < j only, so one sweep over the columns
+    computes ``SWEEP_LEVELS`` levels: each packed column is read from memory once per sweep
+    and reused from cache by its levels, not fetched again for every level.
     """
     C = np.full(k_max + 1, np.nan)
-    prev = np.full(n, np.inf)
-    prev[0] = 0.0
-    cur = np.full(n, np.inf)
+    V = np.full((SWEEP_LEVELS + 1, n), np.inf)  # V[t]: level m0 - 1 + t of this sweep
+    V[0, 0] = 0.0  # level 1: only the first frame
     iters = 0
-    for m in range(2, k_max + 1):
-        lo = m - 2
-        for j in range(m - 1, n):
+    for m0 in range(2, k_max + 1, SWEEP_LEVELS):
+        n_lev = min(SWEEP_LEVELS, k_max + 1 - m0)
+        V[1:] = np.inf
+        for j in range(m0 - 1, n):
             base = j * (j - 1) // 2
             check = prune and valid[j]
-            best = np.inf
-            arg = j - 1
-            seen = 0.0
-            for i in range(j - 1, lo - 1, -1):
-                e = T[base + i]
-                if check and 0.5 * seen > best:
-                    break
-                iters += 1
-                p = prev[i]
-                v = p if p > e else e
-                if v <= best:
-                    best = v
-                    arg = i
-                if e > seen:
-                    seen = e
-            cur[j] = best
-            off[m, j] = j - arg
-        C[m] = cur[n - 1]
-        prev, cur = cur, prev
+            for t in range(n_lev):
+                m = m0 + t
+                if j < m - 1:
+                    break  # and so for every later level of this column
+                lo = m - 2
+                best = np.inf
+                arg = j - 1
+                seen = 0.0
+                for i in range(j - 1, lo - 1, -1):
+                    e = T[base + i]
+                    if check and 0.5 * seen > best:
+                        break
+                    iters += 1
+                    p = V[t, i]
+                    v = p if p > e else e
+                    if v <= best:
+                        best = v
+                        arg = i
+                    if e > seen:
+                        seen = e
+                V[t + 1, j] = best
+                off[m, j] = j - arg
+        for t in range(n_lev):
+            C[m0 + t] = V[t + 1, n - 1]
+        V[0] = V[n_lev]
     return C, iters
 
 
