@@ -53,8 +53,9 @@ def test_table_direct(benchmark):
     parts = _prepare(smooth_curve(1000))
     E = benchmark.pedantic(_error_table_direct, args=(parts.X, False), rounds=2,
                            warmup_rounds=0)
-    np.testing.assert_allclose(E * parts.scale, keyposes.error_table(smooth_curve(1000)),
-                               atol=1e-8)
+    # the kernel works on the unit-scale data; the table is scale * wp times its values
+    np.testing.assert_allclose(E * (parts.scale * parts.wp),
+                               keyposes.error_table(smooth_curve(1000)), atol=1e-8)
 
 
 @pytest.mark.parametrize("prune", [True, False], ids=["pruned", "unpruned"])
@@ -86,18 +87,28 @@ def test_cold_start(benchmark):
 
 @pytest.mark.skipif(not FULL, reason="set KEYPOSES_BENCH_FULL=1 for the N = 10,000 run")
 def test_peak_memory_10000(benchmark):
-    """Table + DP + diagram at N = 10,000 in a fresh process; peak RSS in extra_info."""
+    """Table + DP + diagram at N = 10,000 by the exact method, in a fresh process; the
+    seconds of each stage and the peak RSS go to extra_info (and are printed with -s)."""
     code = """
         import resource, time
         from _curves import smooth_curve
         import keyposes
-        keyposes.analyze(smooth_curve(100))
-        t = time.perf_counter()
-        keyposes.analyze(smooth_curve(10000))
+        keyposes.analyze(smooth_curve(100), method="exact")
+        X = smooth_curve(10000)
+        t0 = time.perf_counter()
+        E = keyposes.error_table(X)
+        t1 = time.perf_counter()
+        sel = keyposes.salient_poses(E)
+        t2 = time.perf_counter()
+        keyposes.saliency_diagram(sel)
+        t3 = time.perf_counter()
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        print(time.perf_counter() - t, peak)
+        print(t3 - t0, t1 - t0, t2 - t1, t3 - t2, peak)
     """
-    seconds, peak_mb = map(float, benchmark.pedantic(_run, args=(code,), rounds=1).split())
-    benchmark.extra_info["seconds"] = seconds
-    benchmark.extra_info["peak_rss_mb"] = peak_mb
+    out = benchmark.pedantic(_run, args=(code,), rounds=1)
+    seconds, table, dp, diagram, peak_mb = map(float, out.split())
+    benchmark.extra_info.update(seconds=seconds, table=table, dp=dp, diagram=diagram,
+                                peak_rss_mb=peak_mb)
+    print(f"\nN = 10,000 exact: {seconds:.1f} s (table {table:.1f}, DP {dp:.1f}, diagram "
+          f"{diagram:.1f}); peak RSS {peak_mb:.0f} MB")
     assert peak_mb < 2.5 * 1024
