@@ -1,0 +1,45 @@
+"""The benchmark suites are outside the test run; their helpers run here at toy sizes so
+that a change to the internals they use cannot break them unnoticed (it did once: the
+direct-kernel comparison after the tables' scaling change)."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import keyposes
+from keyposes._kernels.table import _error_table_direct
+from keyposes.errors import _prepare
+
+BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
+pytestmark = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmarks/ not present")
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location(f"_bench_{name}", BENCH / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("error", ["interp", "line"])
+@pytest.mark.parametrize("scale", [1.0, 1e-200, 1e200])
+def test_direct_kernel_in_table_units_equals_error_table(error, scale):
+    """The O(N^3 D) reference kernel on the prepared parts, times scale * wp, is the table
+    (the comparison bench_core.test_table_direct makes at N = 1000)."""
+    X = _load("_curves").smooth_curve(80) * scale
+    parts = _prepare(X, error=error)
+    E = _error_table_direct(parts.X, error == "line") * (parts.scale * parts.wp)
+    ref = keyposes.error_table(X, error=error)
+    np.testing.assert_allclose(E, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+
+
+def test_long_take_benchmark_helpers_run():
+    bench = _load("bench_longtake")
+    split = bench.banded_split(500, band=40)
+    assert split["n"] == 500 and split["scanned"] > 0
+    assert min(split["table"], split["bounds"], split["dp"]) >= 0.0
+    q = bench.quality(400, window=150, band=60)
+    assert 1.0 <= q["seg_median"] and q["band_cert_equal"]
+    assert -1.0 <= q["seg_corr"] <= 1.0 and -1.0 <= q["band_corr"] <= 1.0
