@@ -1278,9 +1278,9 @@ def _cmd_compare(args, console):
         if getattr(args, one) is not None and getattr(args, many):
             raise UsageError(f"--{one} and --{many} both set the {one}; give --{many} only "
                              "(one value per run)")
-    args.mode = args.mode or "translation"
-    args.error = args.error or "interp"
-    args.sigma = 2.0 if args.sigma is None else args.sigma
+    for one in ("mode", "error", "sigma"):  # not given: the other commands' defaults
+        if getattr(args, one) is None:
+            setattr(args, one, getattr(Settings, one))
     base = _settings_from(args)
     modes = args.modes or [base.mode]
     errors = args.errors or [base.error]

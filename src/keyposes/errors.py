@@ -9,14 +9,11 @@ import numba
 import numpy as np
 
 from keyposes._kernels.table import BLOCK, _error_table
-from keyposes._validation import SPHERE_RTOL, as_float_array, as_real, sphere_part
+from keyposes._validation import as_float_array, as_real, sphere_part
 
 __all__ = ["error_table"]
 
 ERRORS = ("interp", "line")
-# Sphere parts may vary in radius along the take by this much (relative) before being refused
-# (shared with Curve).
-RADIUS_RTOL = SPHERE_RTOL
 # The common power-of-two factor of the weighted parts (see _prepare) is applied to the
 # finished table as a float, so its exponent is kept within the float range; a larger factor
 # stays in the kernel weights, up to 2**HEADROOM (their squares must stay finite).

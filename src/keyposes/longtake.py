@@ -89,7 +89,7 @@ class LongTakeSelections(Selections):
     """
 
     def __init__(self, segments, n_frames, k_max, fixed, *, method, certified=None,
-                 bound=math.nan, band=None, window=None, cut_inclusion=None):
+                 bound=math.nan, band=None, window=None, cut_inclusion=None, capped=False):
         super().__init__(segments, n_frames, k_max, fixed)
         self._cut_inclusion = cut_inclusion or {}
         self.method = method
@@ -104,7 +104,7 @@ class LongTakeSelections(Selections):
         self.bound = float(bound)
         self.band = band
         self.window = window
-        self._capped = False  # banded: only values below the certificate's bound were kept
+        self._capped = capped  # banded: only values below the certificate's bound were kept
 
     def _allocate(self):
         """The exact optimal allocation across segments (as Selections), with a faster
@@ -501,8 +501,7 @@ def _banded(parts: _Parts, pins, band, k_max, uncertified, progress):
         segments.append(_Segment(a, b, C, off, int(iters)))
     del Ec
     sel = LongTakeSelections(segments, n, k_max, pins, method="banded", bound=bound,
-                             band=band)
-    sel._capped = bool(np.isfinite(cap))
+                             band=band, capped=bool(np.isfinite(cap)))
     if np.isfinite(cap) and not np.isfinite(sel.errors).any():
         # With pins, every piece between them needs a certified value for some total k.
         raise ValueError(f"no k up to k_max={k_max} could be certified with band={band} "
