@@ -753,7 +753,7 @@ def test_a_second_run_on_a_busy_store_is_refused(takes, tmp_path, capsys):
         """)], stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == "held"
-        with pytest.raises(kb.StoreBusyError, match=rf"process {holder.pid}\) is writing"):
+        with pytest.raises(keyposes.StoreBusyError, match=rf"process {holder.pid}\) is writing"):
             kb.batch(one, store, scheduler="sequential", quiet=True)
         status = cli.main(["batch", *one, "--out", str(store), "--scheduler", "sequential",
                            "-q"])

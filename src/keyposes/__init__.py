@@ -4,7 +4,7 @@ Exact Salient Poses keyframe selection for every number of keyframes, and salien
 whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 """
 
-from keyposes._batch import batch, load_batch  # imports Dask only when a batch run starts
+from keyposes._batch import StoreBusyError, batch, load_batch  # Dask only when a run starts
 from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
 from keyposes.curve import Curve, curve_from_animation
@@ -24,6 +24,7 @@ __all__ = [
     "LongTakeSelections",
     "SaliencyDiagram",
     "Selections",
+    "StoreBusyError",
     "analyze",
     "banded",
     "batch",
