@@ -457,3 +457,68 @@ def test_k_out_of_range_hints_only_what_helps():
         with pytest.raises(ValueError) as info:
             s.keyframes(0)
         assert "salient_poses()" not in str(info.value)  # long-take results share the check
+
+
+# --- k_for: the fewest keyframes within a tolerance ------------------------------------------
+
+
+def _k_for_naive(errors, tol):
+    for k, c in enumerate(errors):
+        if np.isfinite(c) and c <= tol:
+            return k
+    return None
+
+
+@given(tables(), st.floats(0, 10, allow_nan=False))
+def test_k_for_is_the_first_k_within_the_tolerance(E, tol):
+    sel = keyposes.salient_poses(E)
+    expected = _k_for_naive(sel.errors, tol)
+    if expected is None:  # a synthetic table need not have E[i, i + 1] = 0, so C_N = 0
+        with pytest.raises(ValueError, match="is below every computed C_k"):
+            sel.k_for(tol)
+        return
+    k = sel.k_for(tol)
+    assert k == expected
+    assert sel.error(k) <= tol
+    assert all(not sel.errors[m] <= tol for m in range(2, k))
+
+
+def test_k_for_exact_values_and_non_monotone_errors(rng):
+    t = np.linspace(0, 2 * np.pi, 50)
+    sel = keyposes.salient_poses(keyposes.error_table(np.column_stack([t, np.sin(t)])))
+    assert sel.error(3) > sel.error(2)  # the case a bisection would get wrong
+    assert sel.k_for(sel.error(2)) == 2
+    for k in sel.ks:  # a tolerance equal to C_k gives k or an earlier k with C <= C_k
+        assert sel.k_for(sel.error(k)) == _k_for_naive(sel.errors, sel.error(k)) <= k
+    assert sel.k_for(0) == 50 and sel.k_for(np.float32(0.5)) == sel.k_for(0.5)
+    assert sel.k_for(np.array(1e9)) == 2
+
+
+def test_k_for_with_pins_starts_at_the_pinned_count(rng):
+    X = rng.standard_normal((20, 3))
+    sel = keyposes.salient_poses(keyposes.error_table(X), fixed=[5, 9])
+    assert sel.k_for(1e9) == 4
+
+
+@pytest.mark.parametrize("bad", [-1e-12, -1, float("nan"), float("inf"), -float("inf")])
+def test_k_for_refuses_negative_and_non_finite_tolerances(bad):
+    sel = keyposes.salient_poses(keyposes.error_table(np.arange(10.0)[:, None] ** 2))
+    with pytest.raises(ValueError, match="max_error must be a finite number >= 0"):
+        sel.k_for(bad)
+
+
+@pytest.mark.parametrize("bad", ["0.1", None, True, [0.1]])
+def test_k_for_refuses_non_numbers(bad):
+    sel = keyposes.salient_poses(keyposes.error_table(np.arange(10.0)[:, None] ** 2))
+    with pytest.raises(TypeError, match="max_error must be a real number"):
+        sel.k_for(bad)
+
+
+def test_k_for_out_of_reach_of_k_max_says_what_to_do(rng):
+    X = rng.standard_normal((30, 2))
+    sel = keyposes.salient_poses(keyposes.error_table(X), k_max=5)
+    with pytest.raises(ValueError, match=r"below every computed C_k \(k = 2\.\.5\).*"
+                                         r"pass a larger k_max \(up to 30\)"):
+        sel.k_for(0.0)
+    full = keyposes.salient_poses(keyposes.error_table(X))
+    assert full.k_for(0.0) <= 30

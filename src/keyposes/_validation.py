@@ -69,6 +69,14 @@ def as_real(x, name: str) -> float:
     return float(x)
 
 
+def check_tolerance(x, name: str = "max_error") -> float:
+    """A finite, non-negative tolerance (an error bound) as a float."""
+    value = as_real(x, name)
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0 (an error bound), got {value!r}")
+    return value
+
+
 def check_k(k, n: int, name: str = "k", lo: int = 2) -> int:
     """An integer k with lo <= k <= n."""
     k = as_int(k, name)

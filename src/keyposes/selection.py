@@ -15,7 +15,7 @@ from keyposes._kernels.dp import (
     _minmax_convolve,
     _pack_columns,
 )
-from keyposes._validation import as_int, check_frames, check_k
+from keyposes._validation import as_int, check_frames, check_k, check_tolerance
 
 __all__ = ["Selections", "salient_poses"]
 
@@ -173,6 +173,61 @@ class Selections:
     def error(self, k: int) -> float:
         """C_k: the largest interval error of the optimal k-set."""
         return float(self.errors[self._check_k(k)])
+
+    def k_for(self, max_error: float) -> int:
+        """The fewest keyframes whose optimal largest error is within a tolerance.
+
+        The smallest computed k with ``C_k <= max_error``. C_k is known for every k, so the
+        answer is exact; C_k need not fall with k (with pins or a long-take method it can
+        rise again), so this is the first k that meets the tolerance, not a bisection.
+
+        Parameters
+        ----------
+        max_error : float
+            The tolerance, >= 0, in the units of the error table (for a curve of joint
+            positions: the file's length unit). ``0`` asks for an exact fit (at most N).
+
+        Returns
+        -------
+        int
+            The k; ``keyframes(k)`` gives the frames.
+
+        Raises
+        ------
+        TypeError
+            If `max_error` is not a real number.
+        ValueError
+            If `max_error` is negative, NaN or infinite, or no computed k meets it (then
+            the message gives the smallest C_k there is and, when the DP stopped early, asks
+            for a larger ``k_max``).
+
+        Examples
+        --------
+        >>> import numpy as np, keyposes
+        >>> t = np.linspace(0, 2 * np.pi, 50)
+        >>> sel = keyposes.salient_poses(keyposes.error_table(np.column_stack([t, np.sin(t)])))
+        >>> k = sel.k_for(0.05)
+        >>> k, bool(sel.error(k) <= 0.05 < sel.error(k - 1))
+        (10, True)
+        >>> sel.k_for(1.0), bool(sel.error(3) > sel.error(2))    # C_k is not monotone
+        (2, True)
+        >>> sel.k_for(0.0)                      # C_N = 0: an exact fit always exists
+        50
+        """
+        tol = check_tolerance(max_error, "max_error")
+        ks = self.ks
+        if not ks.size:
+            raise ValueError("max_error: no k was computed, so no k meets any tolerance")
+        hits = ks[self.errors[ks] <= tol]
+        if hits.size:
+            return int(hits[0])
+        best = int(ks[np.argmin(self.errors[ks])])
+        msg = (f"max_error={tol:g} is below every computed C_k (k = {ks[0]}..{ks[-1]}); "
+               f"the smallest is C_{best} = {self.errors[best]:.6g}")
+        if ks[-1] < self.n_frames:
+            msg += (f"; the DP stopped at k_max={self.k_max}: pass a larger k_max "
+                    f"(up to {self.n_frames}) or a larger max_error")
+        raise ValueError(msg)
 
     def _frame_weights(self, ks: np.ndarray) -> np.ndarray:
         """sum over k in ks of [f in S*(k)] / k, for every frame f."""
