@@ -12,6 +12,7 @@ from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table
 from keyposes.io.bvh import Animation, BVHError, load_bvh
 from keyposes.longtake import LongTakeSelections, banded, segmented
+from keyposes.reduction import KeyCurves, fit_keys
 from keyposes.selection import Selections, salient_poses
 
 __version__ = "0.1.0"
@@ -21,6 +22,7 @@ __all__ = [
     "Animation",
     "BVHError",
     "Curve",
+    "KeyCurves",
     "LongTakeSelections",
     "SaliencyDiagram",
     "Selections",
@@ -30,6 +32,7 @@ __all__ = [
     "batch",
     "curve_from_animation",
     "error_table",
+    "fit_keys",
     "load_batch",
     "load_bvh",
     "saliency_diagram",

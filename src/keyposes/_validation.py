@@ -130,6 +130,45 @@ def check_frames(frames, n: int, name: str) -> np.ndarray:
     return uniq
 
 
+def check_keyframes(keyframes, n: int, name: str = "keyframes", *, first: int = 0) -> np.ndarray:
+    """Keyframes as int64 row indices: at least 2, whole numbers, strictly increasing, each a
+    frame of the take (numbered ``first .. first + n - 1``); returned as ``frame - first``.
+
+    Unlike :func:`check_frames` nothing is sorted for the caller: keys out of order or
+    repeated are an error that names the first offending pair.
+    """
+    try:
+        arr = np.asarray(keyframes)
+    except Exception:  # ragged sequences and the like
+        raise TypeError(f"{name} must be a sequence of integer frame numbers, got "
+                        f"{reprlib.repr(keyframes)}") from None
+    if arr.dtype.kind not in "iuf" or arr.dtype == np.bool_:
+        raise TypeError(f"{name} must be a sequence of integer frame numbers, got dtype "
+                        f"{arr.dtype}: {reprlib.repr(keyframes)}")
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a flat sequence of frame numbers, got shape "
+                         f"{arr.shape}")
+    if arr.size < 2:
+        raise ValueError(f"{name} needs at least 2 frames (the first and last key), got "
+                         f"{arr.size}")
+    if arr.dtype.kind == "f":
+        frac = ~np.isfinite(arr) | (arr != np.round(arr))
+        if frac.any():
+            raise TypeError(f"{name} must be whole frame numbers, got {arr[frac][0].item()!r}")
+    bad = (arr < first) | (arr > first + n - 1)
+    if bad.any():
+        raise ValueError(f"{name} must be frames of the take, {first}..{first + n - 1}; got "
+                         f"{arr[bad][0].item()!r}")
+    arr = arr.astype(np.int64) - first
+    step = np.diff(arr)
+    if (step <= 0).any():
+        i = int(np.argmax(step <= 0))
+        what = "repeated" if step[i] == 0 else "out of order"
+        raise ValueError(f"{name} must be strictly increasing; {what} at positions {i} and "
+                         f"{i + 1}: {arr[i] + first}, {arr[i + 1] + first}")
+    return arr
+
+
 def sphere_part(u: np.ndarray, name: str) -> tuple[np.ndarray, float, int]:
     """Unit rows of a sphere part and its radius ``r * 2**e``, without overflow or underflow.
 
