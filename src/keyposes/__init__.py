@@ -4,13 +4,15 @@ Exact Salient Poses keyframe selection for every number of keyframes, and salien
 whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 """
 
-from keyposes._batch import StoreBusyError, batch, load_batch  # Dask only when a run starts
+from keyposes._batch import batch, load_batch  # Dask only when a run starts
 from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
+from keyposes.animation import Animation
 from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table
-from keyposes.io.bvh import Animation, BVHError, load_bvh
+from keyposes.exceptions import BVHError, StoreBusyError
+from keyposes.io.bvh import load_bvh
 from keyposes.longtake import LongTakeSelections, banded, segmented
 from keyposes.reduction import KeyCurves, fit_keys
 from keyposes.selection import Selections, salient_poses

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from keyposes._files import replace_atomically
+from keyposes.exceptions import StoreBusyError
 
 __all__ = [
     "BatchResults",
@@ -59,10 +60,6 @@ _MARKER = "keyposes-store.json"
 # Held (flock) by the run writing the store: a second run would redo the same takes and
 # delete the first run's temporary files as leftovers.
 _LOCK = ".keyposes-store.lock"
-
-
-class StoreBusyError(OSError):
-    """Another batch run is writing to this store."""
 _TAKES = "takes"
 _ERRORS = "errors"
 _BVH_SUFFIXES = (".bvh", ".bvh.gz")

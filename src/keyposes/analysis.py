@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from keyposes._defaults import SIGMA
 from keyposes._validation import check_frame_numbers
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import _prepare, error_table
@@ -81,7 +82,7 @@ def analyze(
     time_weight: float = 0.0,
     k_max: int | None = None,
     fixed: Sequence[int] | np.ndarray = (),
-    sigma: float = 2.0,
+    sigma: float = SIGMA,
     k_range: Iterable[int] | None = None,
     method: str = "auto",
     window: int = DEFAULT_WINDOW,

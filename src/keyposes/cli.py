@@ -687,9 +687,9 @@ def _frame_indices(all_frames, settings, n_parts, console):
 def _band(settings):
     if settings.band is not None:
         return settings.band
-    from keyposes.longtake import DEFAULT_BAND
+    from keyposes._defaults import BAND
 
-    return DEFAULT_BAND
+    return BAND
 
 
 def _ordinal(n):
@@ -700,10 +700,10 @@ def _ordinal(n):
 
 def _work(m, n_parts, settings):
     """Estimated work of analysing m frames, in units of AUTO_BUDGET (see there)."""
-    try:
-        from keyposes.longtake import AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW
-    except ImportError:  # pragma: no cover - older core without long takes
-        AUTO_EXACT_MAX, DEFAULT_BAND, DEFAULT_WINDOW = 5000, 300, 600
+    from keyposes._defaults import AUTO_EXACT_MAX
+    from keyposes._defaults import BAND as DEFAULT_BAND
+    from keyposes._defaults import WINDOW as DEFAULT_WINDOW
+
     n_pos, n_sph = n_parts
     per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
     method = settings.method

@@ -18,20 +18,17 @@ O(N^3) with trigonometry, so many locators on long clips are slow. Choose ``rota
 
 from __future__ import annotations
 
-import difflib
 import reprlib
 from collections.abc import Sequence
 
 import numpy as np
 
+from keyposes._defaults import RADIUS_FRACTION as DEFAULT_RADIUS_FRACTION
+from keyposes._rotations import qrotate
 from keyposes._validation import as_float_array, check_frame_numbers, sphere_part
-from keyposes.io.bvh import Animation, _qrotate
+from keyposes.animation import Animation, resolve_joints
 
 __all__ = ["Curve", "curve_from_animation", "locator_positions"]
-
-#: Default locator radius, as a fraction of the skeleton's size (its rest-pose height).
-DEFAULT_RADIUS_FRACTION = 0.1
-
 
 class Curve:
     """A curve: an optional position part and sphere parts (rotation locators), with weights.
@@ -143,46 +140,6 @@ class Curve:
         )
 
 
-def _resolve_joints(anim: Animation, joints, param: str) -> np.ndarray:
-    """Joint indices for `joints` (names or indices); None means all joints."""
-    n_j = anim.n_joints
-    if joints is None:
-        return np.arange(n_j)
-    if isinstance(joints, str | int | np.integer):
-        joints = [joints]
-    out = []
-    for item in joints:
-        if isinstance(item, str):
-            hits = [i for i, name in enumerate(anim.names) if name == item]
-            if not hits:
-                close = difflib.get_close_matches(item, anim.names, n=3, cutoff=0.5)
-                if not close:
-                    lower = {name.lower(): name for name in anim.names}
-                    close = [
-                        lower[m]
-                        for m in difflib.get_close_matches(
-                            item.lower(), list(lower), n=3, cutoff=0.5
-                        )
-                    ]
-                hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-                raise ValueError(f"{param}: no joint named {item!r}{hint}")
-            if len(hits) > 1:
-                raise ValueError(
-                    f"{param}: {len(hits)} joints are named {item!r} (indices {hits}); "
-                    f"give the index instead"
-                )
-            out.append(hits[0])
-        elif isinstance(item, int | np.integer) and not isinstance(item, bool):
-            if not -n_j <= item < n_j:
-                raise ValueError(f"{param}: joint index {item} out of range for {n_j} joints")
-            out.append(int(item) % n_j)
-        else:
-            raise TypeError(f"{param}: expected joint names or indices, got {item!r}")
-    if len(set(out)) != len(out):
-        raise ValueError(f"{param}: a joint is listed twice in {list(joints)!r}")
-    return np.asarray(out, dtype=np.int64)
-
-
 def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndarray:
     """Positions of one rotation locator relative to its joint, L(f) = R_J(f) o.
 
@@ -209,7 +166,7 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
     >>> L.shape, bool(abs(np.linalg.norm(L, axis=1) - 2.0).max() < 1e-12)
     ((2752, 3), True)
     """
-    (j,) = _resolve_joints(anim, [joint], "joint")
+    (j,) = resolve_joints(anim, [joint], "joint")
     o = as_float_array(offset, "offset").ravel()
     if o.shape != (3,):
         raise ValueError(f"offset: expected 3 numbers, got {o.size}")
@@ -227,7 +184,7 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
             raise ValueError(f"frames: the animation has frames 0..{anim.n_frames - 1}, "
                              f"got {bad}")
         q = anim.rotations[idx.astype(np.int64), j]
-    return np.ascontiguousarray(_qrotate(q, np.broadcast_to(o, q.shape[:-1] + (3,))))
+    return np.ascontiguousarray(qrotate(q, np.broadcast_to(o, q.shape[:-1] + (3,))))
 
 
 def _check_int(value, name: str, low: int | None = None) -> int:
@@ -351,11 +308,11 @@ def curve_from_animation(
             raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
     if rotation_joints is not None and mode == "translation":
         raise ValueError("rotation_joints: not used with mode='translation'")
-    joint_idx = _resolve_joints(anim, joints, "joints")
+    joint_idx = resolve_joints(anim, joints, "joints")
     rot_idx = (
         joint_idx
         if rotation_joints is None
-        else _resolve_joints(anim, rotation_joints, "rotation_joints")
+        else resolve_joints(anim, rotation_joints, "rotation_joints")
     )
     if mode != "rotation" and joint_idx.size == 0:
         raise ValueError("joints: expected at least one joint for the translation part, got none")
@@ -379,7 +336,7 @@ def curve_from_animation(
             q = rot[:, j]
             for off, suffix in zip(offsets[k], names, strict=True):
                 spheres.append(
-                    np.ascontiguousarray(_qrotate(q, np.broadcast_to(off, (frames.size, 3))))
+                    np.ascontiguousarray(qrotate(q, np.broadcast_to(off, (frames.size, 3))))
                 )
                 labels.append(f"{anim.names[j]} locator {suffix}")
     weights = np.array(

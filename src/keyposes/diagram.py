@@ -6,6 +6,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from keyposes._defaults import SIGMA
 from keyposes._validation import as_int, as_real
 from keyposes.selection import Selections
 
@@ -147,7 +148,7 @@ def _check_sigma(sigma) -> float:
 def saliency_diagram(
     selections: Selections,
     *,
-    sigma: float = 2.0,
+    sigma: float = SIGMA,
     k_range: Iterable[int] | range | None = None,
 ) -> SaliencyDiagram:
     """Average the optimal keyframe sets over k into a per-frame saliency, and blur it.

@@ -24,6 +24,10 @@ from dataclasses import replace
 import numba
 import numpy as np
 
+from keyposes._defaults import AUTO_EXACT_MAX, BANDED_K_MAX, METHODS, SIGMA
+from keyposes._defaults import BAND as DEFAULT_BAND
+from keyposes._defaults import THRESHOLD as DEFAULT_THRESHOLD
+from keyposes._defaults import WINDOW as DEFAULT_WINDOW
 from keyposes._kernels.band import (
     _band_block_bounds,
     _band_chunk,
@@ -42,16 +46,6 @@ from keyposes.selection import Selections, _Segment, _segment_dp, salient_poses
 
 __all__ = ["LongTakeSelections", "banded", "segmented"]
 
-METHODS = ("auto", "exact", "banded", "segmented")
-# method="auto" runs the exact method up to this many frames (error table 8 N^2 bytes,
-# 200 MB and ~10-15 s at 5,000 frames on two cores), the segmented variant beyond.
-AUTO_EXACT_MAX = 5000
-DEFAULT_WINDOW = 600
-DEFAULT_THRESHOLD = 0.5
-DEFAULT_BAND = 300
-# The banded DP keeps 2 bytes of back-pointer per frame and k: by default k <= this many
-# (or 6 times the fewest keyframes the band can reach).
-BANDED_K_MAX = 2000
 # Certified when the banded optimum is below the bound by this relative margin, and by this
 # fraction of the data's extent (the tables' documented accuracy): a bound at the rounding
 # level (a hold or straight stretch longer than the band makes the true bound 0) proves nothing.
@@ -88,7 +82,7 @@ class LongTakeSelections(Selections):
         The parameters that ran.
     """
 
-    def __init__(self, segments, n_frames, k_max, fixed, *, method, certified=None,
+    def __init__(self, segments, n_frames, k_max, fixed, *, method,
                  bound=math.nan, band=None, window=None, cut_inclusion=None, capped=False):
         super().__init__(segments, n_frames, k_max, fixed)
         self._cut_inclusion = cut_inclusion or {}
@@ -97,8 +91,6 @@ class LongTakeSelections(Selections):
         cert = np.zeros(self.k_max + 1, dtype=bool)
         if method == "exact":
             cert[:] = np.isfinite(self.errors)
-        elif certified is not None:
-            cert[:] = certified[: self.k_max + 1] & np.isfinite(self.errors)
         cert.flags.writeable = False
         self.certified = cert
         self.bound = float(bound)
@@ -350,7 +342,7 @@ def segmented(
     time_weight: float = 0.0,
     window: int = DEFAULT_WINDOW,
     threshold: float = DEFAULT_THRESHOLD,
-    sigma: float = 2.0,
+    sigma: float = SIGMA,
     k_max: int | None = None,
     fixed: Sequence[int] | np.ndarray = (),
     progress: Progress = None,

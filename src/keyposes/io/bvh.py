@@ -1,20 +1,9 @@
-"""BVH motion files: a robust reader and vectorised forward kinematics.
+"""BVH motion files: a robust reader.
 
 A BVH file has a ``HIERARCHY`` section (a tree of joints, each with an ``OFFSET`` from its
 parent and a list of ``CHANNELS``) and a ``MOTION`` section (one row of channel values per
-frame). Conventions implemented here:
-
-* Channel values appear in each row in the order the channels are declared, joint by joint in
-  file order. Angles are in degrees.
-* A joint's local rotation is the **intrinsic** product of its rotation channels in channel
-  order: ``CHANNELS 3 Zrotation Xrotation Yrotation`` means ``R = Rz @ Rx @ Ry``. Any order, and
-  different orders in one file, are allowed.
-* Position channels replace the matching component of the joint's ``OFFSET`` (on any joint,
-  not only the root).
-* Global rotation = parent's global rotation times the local one; global position = parent's
-  global position + parent's global rotation applied to the local offset.
-
-Quaternions are scalar-last ``(x, y, z, w)``, as in :class:`scipy.spatial.transform.Rotation`.
+frame). The conventions of channels, rotation order and forward kinematics are those of
+:mod:`keyposes.animation`.
 
 The motion section is parsed with vectorised numpy operations on the raw bytes (no Python
 object per number), so files with 100,000 frames load in about a second.
@@ -27,29 +16,15 @@ import math
 import os
 import warnings
 import zlib
-from dataclasses import dataclass, field
 
 import numpy as np
+
+from keyposes.animation import CHANNELS, Animation, forward_kinematics
+from keyposes.exceptions import BVHError, BVHWarning
 
 __all__ = ["Animation", "BVHError", "BVHWarning", "load_bvh", "parse_bvh"]
 
 
-class BVHError(ValueError):
-    """A malformed BVH file. The message gives the line number and what was expected."""
-
-
-class BVHWarning(UserWarning):
-    """A recoverable oddity in a BVH file (e.g. a wrong frame count in the header)."""
-
-
-_CHANNELS = {
-    "xposition": ("pos", 0),
-    "yposition": ("pos", 1),
-    "zposition": ("pos", 2),
-    "xrotation": ("rot", 0),
-    "yrotation": ("rot", 1),
-    "zrotation": ("rot", 2),
-}
 _CANONICAL = {
     "xposition": "Xposition",
     "yposition": "Yposition",
@@ -58,104 +33,6 @@ _CANONICAL = {
     "yrotation": "Yrotation",
     "zrotation": "Zrotation",
 }
-
-
-@dataclass(frozen=True, eq=False)
-class Animation:
-    """A skeleton animation: hierarchy, channel data and forward-kinematics results.
-
-    Attributes
-    ----------
-    names : tuple of str
-        Joint names in file order (``End Site`` entries excluded), length J.
-    parents : ndarray of int64, shape (J,)
-        Index of each joint's parent, -1 for a root. Parents precede their children.
-    offsets : ndarray of float64, shape (J, 3)
-        The ``OFFSET`` of each joint from its parent, in the file's units.
-    channels : tuple of tuple of str
-        Each joint's channel names in file order (e.g. ``("Zrotation", "Xrotation",
-        "Yrotation")``).
-    frame_time : float
-        Seconds per frame (``Frame Time`` in the file).
-    motion : ndarray of float64, shape (N, C)
-        The raw channel values, one row per frame (angles in degrees).
-    positions : ndarray of float64, shape (N, J, 3)
-        Global joint positions for every frame.
-    rotations : ndarray of float64, shape (N, J, 4)
-        Global joint rotations as unit quaternions, scalar-last ``(x, y, z, w)``.
-    end_sites : tuple of (int, ndarray)
-        ``(parent joint index, offset)`` of each ``End Site``.
-    source : str
-        Where the animation came from (a path, or ``"<bytes>"``).
-    """
-
-    names: tuple[str, ...]
-    parents: np.ndarray
-    offsets: np.ndarray
-    channels: tuple[tuple[str, ...], ...]
-    frame_time: float
-    motion: np.ndarray = field(repr=False)
-    positions: np.ndarray = field(repr=False)
-    rotations: np.ndarray = field(repr=False)
-    end_sites: tuple = field(default=(), repr=False)
-    source: str = "<bytes>"
-
-    @property
-    def fps(self) -> float:
-        """Frames per second, ``1 / frame_time``."""
-        return 1.0 / self.frame_time
-
-    @property
-    def n_frames(self) -> int:
-        """Number of frames N."""
-        return int(self.positions.shape[0])
-
-    @property
-    def n_joints(self) -> int:
-        """Number of joints J (end sites excluded)."""
-        return len(self.names)
-
-    def joint_index(self, name: str) -> int:
-        """Index of the joint called `name`.
-
-        Raises
-        ------
-        ValueError
-            If no joint has that name; the message suggests the closest names.
-        """
-        from keyposes.curve import _resolve_joints
-
-        return int(_resolve_joints(self, [name], "name")[0])
-
-    def rest_positions(self) -> np.ndarray:
-        """Global joint positions of the rest pose (all channels zero, OFFSETs only).
-
-        Returns
-        -------
-        ndarray of float64, shape (J, 3)
-        """
-        rest = np.zeros((self.n_joints, 3))
-        for j, p in enumerate(self.parents):
-            rest[j] = self.offsets[j] if p < 0 else rest[p] + self.offsets[j]
-        return rest
-
-    def size(self) -> float:
-        """The skeleton's size: the largest extent of its rest pose along x, y or z.
-
-        For a skeleton standing in its rest pose this is its height (end sites included).
-        Returns 0.0 for a skeleton without offsets.
-        """
-        rest = self.rest_positions()
-        pts = [rest] + [rest[p] + off for p, off in self.end_sites]
-        pts = np.vstack(pts)
-        return float(np.max(pts.max(axis=0) - pts.min(axis=0)))
-
-    def __repr__(self) -> str:
-        return (
-            f"Animation({self.n_frames} frames, {self.n_joints} joints, "
-            f"{self.fps:g} fps, source={self.source!r})"
-        )
-
 
 # --------------------------------------------------------------------------------------------
 # Reading
@@ -263,7 +140,8 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>") -> Animation:
         data = data.replace(b"\r", b"\n")
     header = _parse_header(data, source)
     motion = _parse_motion(data, header, source)
-    positions, rotations = _forward_kinematics(header, motion)
+    positions, rotations = forward_kinematics(header.parents, header.offsets, header.channels,
+                                              motion)
     return Animation(
         names=tuple(header.names),
         parents=np.asarray(header.parents, dtype=np.int64),
@@ -481,7 +359,7 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
             for _ in range(n):
                 tok = ts.next()
                 key = tok.decode("latin-1").lower() if tok is not None else None
-                if key not in _CHANNELS:
+                if key not in CHANNELS:
                     fail(
                         f"a channel name (Xposition, Yposition, Zposition, Xrotation, "
                         f"Yrotation or Zrotation; {n} declared)",
@@ -631,124 +509,3 @@ def _first_bad_number(data, body_start, newlines, starts, line_of):
             if b"_" in tok:  # Python's float() accepts "1_0"; numpy does not
                 return int(line), tok
     return int(lines[-1]) if lines.size else 0, None
-
-
-# --------------------------------------------------------------------------------------------
-# Forward kinematics (quaternions, scalar-last), vectorised over frames and tree levels
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b of scalar-last quaternions (..., 4), broadcasting."""
-    return _stack(*_qmul_c(*_split(a), *_split(b)))
-
-
-def _qrotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors v (..., 3) by unit quaternions q (..., 4), broadcasting."""
-    return _stack(*_qrotate_c(*_split(q), *_split(v)))
-
-
-def _split(a: np.ndarray):
-    return tuple(a[..., i] for i in range(a.shape[-1]))
-
-
-def _stack(*cs: np.ndarray) -> np.ndarray:
-    shape = np.broadcast_shapes(*(c.shape for c in cs))
-    out = np.empty(shape + (len(cs),))
-    for i, c in enumerate(cs):
-        out[..., i] = c
-    return out
-
-
-def _qmul_c(ax, ay, az, aw, bx, by, bz, bw):
-    """Hamilton product on quaternion components (component arrays in, out)."""
-    return (
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    )
-
-
-def _qrotate_c(qx, qy, qz, qw, vx, vy, vz):
-    """Rotate (vx, vy, vz) by unit quaternions: v + w t + u x t with t = 2 u x v."""
-    tx = 2.0 * (qy * vz - qz * vy)
-    ty = 2.0 * (qz * vx - qx * vz)
-    tz = 2.0 * (qx * vy - qy * vx)
-    return (
-        vx + qw * tx + (qy * tz - qz * ty),
-        vy + qw * ty + (qz * tx - qx * tz),
-        vz + qw * tz + (qx * ty - qy * tx),
-    )
-
-
-def _forward_kinematics(h: _Header, motion: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Global positions (N, J, 3) and rotations (N, J, 4) from the channel values (N, C).
-
-    Works joint-major on separate component arrays, shape (J, N) each, so that every
-    operation is a contiguous vectorised pass; tree levels are processed together.
-    """
-    n = motion.shape[0]
-    n_j = len(h.names)
-    mt = motion.T  # (C, N) view
-    offsets = np.asarray(h.offsets, dtype=np.float64).reshape(n_j, 3)
-    # Local offsets per component, (J, N): OFFSET, replaced by position channels.
-    lp = [np.repeat(offsets[:, a, None], n, axis=1) for a in range(3)]
-    col = 0
-    rot_slots: list[list[tuple[int, int, int]]] = []  # per slot s: (joint, column, axis)
-    for j, chans in enumerate(h.channels):
-        s = 0
-        for c in chans:
-            kind, axis = _CHANNELS[c]
-            if kind == "pos":
-                lp[axis][j] = mt[col]
-            else:
-                if s == len(rot_slots):
-                    rot_slots.append([])
-                rot_slots[s].append((j, col, axis))
-                s += 1
-            col += 1
-
-    # Local rotations: intrinsic product over each joint's rotation channels, slot by slot.
-    lq = [np.zeros((n_j, n)) for _ in range(3)] + [np.ones((n_j, n))]
-    for s, slot in enumerate(rot_slots):
-        joints = np.array([e[0] for e in slot])
-        cols = np.array([e[1] for e in slot])
-        axes = np.array([e[2] for e in slot])
-        half = np.deg2rad(mt[cols]) * 0.5  # (len(slot), N)
-        sin, cos = np.sin(half), np.cos(half)
-        if s == 0:
-            for a in range(3):
-                lq[a][joints[axes == a]] = sin[axes == a]
-            lq[3][joints] = cos
-        else:
-            zero = np.zeros_like(sin)
-            b = [np.where(axes[:, None] == a, sin, zero) for a in range(3)] + [cos]
-            new = _qmul_c(*(c[joints] for c in lq), *b)
-            for a in range(4):
-                lq[a][joints] = new[a]
-
-    # Global transforms level by level (parents precede children in file order).
-    parents = np.asarray(h.parents, dtype=np.int64)
-    depth = np.zeros(n_j, dtype=np.int64)
-    for j, p in enumerate(parents):
-        depth[j] = 0 if p < 0 else depth[p] + 1
-    gp = [c.copy() for c in lp]
-    gq = [c.copy() for c in lq]
-    for d in range(1, int(depth.max()) + 1 if n_j else 0):
-        js = np.flatnonzero(depth == d)
-        ps = parents[js]
-        pq = [c[ps] for c in gq]
-        moved = _qrotate_c(*pq, *(c[js] for c in lp))
-        for a in range(3):
-            gp[a][js] = gp[a][ps] + moved[a]
-        new = _qmul_c(*pq, *(c[js] for c in lq))
-        for a in range(4):
-            gq[a][js] = new[a]
-    norm = np.sqrt(gq[0] ** 2 + gq[1] ** 2 + gq[2] ** 2 + gq[3] ** 2)
-    positions = np.empty((n, n_j, 3))
-    rotations = np.empty((n, n_j, 4))
-    for a in range(3):
-        positions[..., a] = gp[a].T
-    for a in range(4):
-        rotations[..., a] = (gq[a] / norm).T
-    return positions, rotations

@@ -1,0 +1,31 @@
+"""Every default of the library, written once (the CLI and batch read them from here).
+
+Plain constants only: importing this module must stay cheap (no numba, no scipy), so that
+``keyposes --help`` can show the defaults without compiling or loading anything.
+"""
+
+from __future__ import annotations
+
+#: Gaussian blur of a saliency diagram, in frames.
+SIGMA = 2.0
+
+#: The long-take methods. ``method="auto"`` runs the exact method up to AUTO_EXACT_MAX frames
+#: (error table 8 N^2 bytes, 200 MB and ~10-15 s at 5,000 frames on two cores), the
+#: segmented variant beyond.
+METHODS = ("auto", "exact", "banded", "segmented")
+AUTO_EXACT_MAX = 5000
+#: Segmented variant: window length (frames) and cut threshold (a fraction of the highest
+#: spike in the window's later half).
+WINDOW = 600
+THRESHOLD = 0.5
+#: Banded DP: the longest interval computed (frames), and its default largest k (2 bytes of
+#: back-pointer per frame and k: k <= this many, or 6 times the fewest keyframes the band
+#: can reach).
+BAND = 300
+BANDED_K_MAX = 2000
+
+#: Rotation locators: radius as a fraction of the skeleton's size (its rest-pose height).
+RADIUS_FRACTION = 0.1
+
+#: Error measures of the error table.
+ERRORS = ("interp", "line")

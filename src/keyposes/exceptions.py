@@ -1,0 +1,22 @@
+"""The exceptions and warnings keyposes raises for its own conditions.
+
+Bad arguments raise the built-in :class:`TypeError` (wrong kind of thing) or
+:class:`ValueError` (right kind, bad value); the classes here name problems of input files and
+stores, so that callers can catch them by name.
+"""
+
+from __future__ import annotations
+
+__all__ = ["BVHError", "BVHWarning", "StoreBusyError"]
+
+
+class BVHError(ValueError):
+    """A malformed BVH file. The message gives the line number and what was expected."""
+
+
+class BVHWarning(UserWarning):
+    """A recoverable oddity in a BVH file (e.g. a wrong frame count in the header)."""
+
+
+class StoreBusyError(OSError):
+    """Another batch run is writing to this store."""
