@@ -221,3 +221,18 @@ def test_bad_values_and_options_are_refused():
 def test_public_names():
     assert keyposes.fit_keys is fit_keys
     assert "KeyCurves" in keyposes.__all__
+
+
+def test_slopes_are_the_derivatives(rng):
+    y = rng.normal(size=(60, 2)).cumsum(axis=0)
+    for tangents in ("continuous", "broken"):
+        curves = fit_keys(y, [0, 13, 30, 59], tangents=tangents)
+        t = np.array([0.3, 7.7, 21.2, 45.0, 58.5])
+        eps = 1e-5
+        fd = (curves.evaluate(t + eps) - curves.evaluate(t - eps)) / (2 * eps)
+        arriving, leaving = curves.slopes(t)
+        np.testing.assert_allclose(arriving, fd, rtol=1e-6, atol=1e-6)
+        np.testing.assert_array_equal(arriving, leaving)
+        arriving, leaving = curves.slopes(curves.frames)  # at keys: the key's own slopes
+        assert np.array_equal(arriving, curves.in_slopes)
+        assert np.array_equal(leaving, curves.out_slopes)

@@ -14,7 +14,7 @@ from keyposes.errors import error_table
 from keyposes.exceptions import BVHError, StoreBusyError
 from keyposes.io.bvh import load_bvh
 from keyposes.longtake import LongTakeSelections, banded, segmented
-from keyposes.reduction import KeyCurves, fit_keys
+from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
 from keyposes.selection import Selections, salient_poses
 
 __version__ = "0.1.0"
@@ -24,8 +24,10 @@ __all__ = [
     "Animation",
     "BVHError",
     "Curve",
+    "GimbalLockWarning",
     "KeyCurves",
     "LongTakeSelections",
+    "Reduction",
     "SaliencyDiagram",
     "Selections",
     "StoreBusyError",
@@ -37,6 +39,7 @@ __all__ = [
     "fit_keys",
     "load_batch",
     "load_bvh",
+    "reduce",
     "saliency_diagram",
     "salient_poses",
     "sample",

@@ -105,21 +105,57 @@ class KeyCurves:
         ValueError
             If a time is not finite or lies outside the keys (no extrapolation).
         """
-        t = as_float_array(frames, "frames")
-        scalar = t.ndim == 0
-        t = t.reshape(-1)
-        lo, hi = self.frames[0], self.frames[-1]
-        bad = (t < lo) | (t > hi)
-        if bad.any():
-            raise ValueError(f"frames must lie within the keys, {lo:g}..{hi:g}, got "
-                             f"{t[bad][0]:g}")
-        seg = np.clip(np.searchsorted(self.frames, t, side="right") - 1, 0, self.n_keys - 2)
+        scalar = np.ndim(frames) == 0
+        t = self._times(frames)
+        seg = self._segment(t)
         a, b = self.frames[seg], self.frames[seg + 1]
         h = (b - a)[:, None]
         h01, h10, h11 = _basis((t - a) / (b - a))
         slopes = h10[:, None] * self.out_slopes[seg] + h11[:, None] * self.in_slopes[seg + 1]
         out = _blend(self.values[seg], self.values[seg + 1], h01) + h * slopes
         return out[0] if scalar else out
+
+    def slopes(self, frames) -> tuple[np.ndarray, np.ndarray]:
+        """The curves' derivatives (value per frame) arriving at and leaving each time.
+
+        The two differ only at keys with broken tangents; at the first key the arriving
+        slope is the leaving one and at the last key the other way round.
+
+        Parameters
+        ----------
+        frames : array_like of float, shape (M,)
+            Times within the keys.
+
+        Returns
+        -------
+        arriving, leaving : ndarray of float64, shape (M, C)
+        """
+        t = self._times(frames)
+        seg = self._segment(t)
+        a, b = self.frames[seg], self.frames[seg + 1]
+        h = (b - a)[:, None]
+        s = ((t - a) / (b - a))[:, None]
+        d = ((6 * s - 6 * s**2) * (self.values[seg + 1] - self.values[seg]) / h
+             + (3 * s**2 - 4 * s + 1) * self.out_slopes[seg]
+             + (3 * s**2 - 2 * s) * self.in_slopes[seg + 1])
+        arriving, leaving = d.copy(), d.copy()
+        i = np.searchsorted(self.frames, t)
+        at_key = (i < self.n_keys) & (self.frames[np.minimum(i, self.n_keys - 1)] == t)
+        arriving[at_key] = self.in_slopes[i[at_key]]
+        leaving[at_key] = self.out_slopes[i[at_key]]
+        return arriving, leaving
+
+    def _times(self, frames) -> np.ndarray:
+        t = as_float_array(frames, "frames").reshape(-1)
+        lo, hi = self.frames[0], self.frames[-1]
+        bad = (t < lo) | (t > hi)
+        if bad.any():
+            raise ValueError(f"frames must lie within the keys, {lo:g}..{hi:g}, got "
+                             f"{t[bad][0]:g}")
+        return t
+
+    def _segment(self, t: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self.frames, t, side="right") - 1, 0, self.n_keys - 2)
 
     def bezier_handles(self) -> tuple[np.ndarray, np.ndarray]:
         """The same curves as cubic Bezier handles, as DCC tools key them.

@@ -1,0 +1,213 @@
+"""keyposes.reduce: fitted channels, the motion they give back through forward kinematics, and
+honest errors, on the bundled clip and on small synthetic takes built as BVH text."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import keyposes
+from keyposes.io.bvh import parse_bvh
+from keyposes.reduction import GimbalLockWarning, Reduction
+
+# The bundled clip passes near gimbal lock at the hips (test_gimbal_lock_is_reported checks
+# the warning itself, which pytest.warns sees whatever the filters).
+pytestmark = pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")
+
+CHAIN = """HIERARCHY
+ROOT Hips
+{{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition {root}
+  JOINT Spine
+  {{
+    OFFSET 0 5 0
+    CHANNELS 3 {spine}
+    JOINT Head
+    {{
+      OFFSET 0 4 1
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      End Site
+      {{
+        OFFSET 0 2 0
+      }}
+    }}
+  }}
+}}
+MOTION
+Frames: {n}
+Frame Time: {ft}
+"""
+
+
+def chain(motion, *, frame_time=1 / 30, root="Zrotation Xrotation Yrotation",
+          spine="Zrotation Xrotation Yrotation"):
+    """A 3-joint chain animation from a (N, 12) motion array."""
+    text = CHAIN.format(n=len(motion), ft=frame_time, root=root, spine=spine)
+    text += "\n".join(" ".join(repr(float(v)) for v in row) for row in motion) + "\n"
+    return parse_bvh(text.encode())
+
+
+def smooth_motion(n, rng):
+    f = np.arange(n)[:, None]
+    freq = rng.uniform(0.01, 0.05, 12)
+    phase = rng.uniform(0, 2 * np.pi, 12)
+    amp = np.array([10, 3, 10] + [40] * 9)
+    return amp * np.sin(freq * f + phase)
+
+
+@pytest.fixture(scope="module")
+def jumps():
+    return keyposes.sample("jumps")
+
+
+def test_every_frame_a_key_gives_the_take_back(jumps):
+    anim = jumps.with_motion(jumps.motion[:300])
+    red = keyposes.reduce(anim, np.arange(300))
+    assert isinstance(red, Reduction)
+    assert red.max_error < 1e-9 and red.linear_max_error == 0.0
+    assert red.breakdowns.size == 0 and red.keyframes.tolist() == list(range(300))
+
+
+def test_errors_are_those_of_the_reconstructed_motion(jumps, rng):
+    keys = np.unique(np.concatenate([[0, 2751], rng.choice(2752, 60, replace=False)]))
+    red = keyposes.reduce(jumps, keys)
+    # Independently: evaluate the curves, wrap nothing, run the file's forward kinematics.
+    motion = red.curves.evaluate(np.arange(2752))
+    again = jumps.with_motion(motion)
+    err = np.linalg.norm(again.positions - jumps.positions, axis=-1)
+    np.testing.assert_allclose(red.errors, err, rtol=0, atol=1e-12)
+    assert red.max_error == pytest.approx(err.max())
+    assert red.mean_error == pytest.approx(err.mean())
+    np.testing.assert_array_equal(red.reconstructed.positions, again.positions)
+    assert red.errors.shape == (2752, jumps.n_joints)
+    assert red.frame_errors.shape == (2752,) and red.joint_errors.shape == (jumps.n_joints,)
+    assert red.worst_joint == jumps.names[int(np.argmax(err.max(axis=0)))]
+    assert red.percent(red.max_error) == pytest.approx(100 * err.max() / jumps.size())
+    # The keys are the take's own poses.
+    np.testing.assert_allclose(red.errors[keys], 0.0, atol=1e-9)
+    assert red.reconstructed.frame_time == jumps.frame_time
+    assert "keys of 2752 frames" in red.summary()
+
+
+def test_linear_errors_match_a_naive_loop(rng):
+    anim = chain(smooth_motion(40, rng))
+    keys = [0, 7, 19, 39]
+    red = keyposes.reduce(anim, keys)
+    X = anim.positions
+    ref = np.zeros((40, 3))
+    for a, b in zip(keys[:-1], keys[1:], strict=True):
+        for f in range(a, b + 1):
+            t = (f - a) / (b - a)
+            ref[f] = np.linalg.norm(X[f] - ((1 - t) * X[a] + t * X[b]), axis=-1)
+    np.testing.assert_allclose(red.linear_errors, ref, atol=1e-12)
+
+
+def test_piecewise_cubic_channels_are_reconstructed_exactly(rng):
+    keys = np.array([0, 12, 30, 31, 55, 80])
+    vals = rng.normal(0, 30, (keys.size, 12))
+    slopes = rng.normal(0, 2, (keys.size, 12))
+    from keyposes.reduction import KeyCurves
+
+    truth = KeyCurves(keys.astype(float), vals, slopes, slopes, "continuous")
+    anim = chain(truth.evaluate(np.arange(81)))
+    red = keyposes.reduce(anim, keys)
+    assert red.max_error < 1e-9
+
+
+def test_unwrapping_removes_the_360_jumps(rng):
+    n = 120
+    motion = np.zeros((n, 12))
+    motion[:, 3] = np.arange(n) * 7.0  # the root spins about z, 7 degrees a frame
+    wrapped = motion.copy()
+    wrapped[:, 3] = (wrapped[:, 3] + 180.0) % 360.0 - 180.0  # as exporters write it
+    anim = chain(wrapped)
+    red = keyposes.reduce(anim, [0, 40, 80, 119])
+    assert red.max_error < 1e-9  # a straight ramp: nothing to miss once unwrapped
+    wrong = anim.with_motion(keyposes.fit_keys(wrapped, [0, 40, 80, 119]).evaluate(np.arange(n)))
+    assert np.abs(wrong.positions - anim.positions).max() > 1.0  # what unwrapping prevents
+    assert red.curves.values[-1, 3] == pytest.approx(119 * 7.0)
+
+
+def test_channels_that_never_move_stay_still(rng):
+    motion = smooth_motion(50, rng)
+    motion[:, [0, 5, 9]] = [[1.5, -20.0, 33.0]]
+    red = keyposes.reduce(chain(motion), [0, 10, 33, 49], tangents="broken")
+    still = red.reconstructed.motion[:, [0, 5, 9]]
+    assert np.array_equal(still, np.broadcast_to([1.5, -20.0, 33.0], still.shape))
+
+
+def test_keys_inside_the_take_reduce_that_stretch(rng):
+    anim = chain(smooth_motion(100, rng), frame_time=1 / 120)
+    red = keyposes.reduce(anim, [10, 30, 55, 70])
+    assert red.frames[0] == 10 and red.frames[-1] == 70 and red.frames.size == 61
+    assert red.reconstructed.n_frames == 61 and red.reconstructed.fps == pytest.approx(120)
+    np.testing.assert_allclose(red.reconstructed.positions[[0, 20, 45, 60]],
+                               anim.positions[[10, 30, 55, 70]], atol=1e-9)
+    assert red.curves.frames.tolist() == [10, 30, 55, 70]
+
+
+def test_breakdowns_meet_the_tolerance_and_keep_the_keys(jumps):
+    keys = np.linspace(0, 2751, 12).astype(int)
+    plain = keyposes.reduce(jumps, keys)
+    tol = plain.max_error / 5
+    more = keyposes.reduce(jumps, keys, breakdowns=tol)
+    assert more.max_error <= tol < plain.max_error
+    assert set(keys) <= set(more.keyframes.tolist())
+    assert np.array_equal(np.union1d(keys, more.breakdowns), more.keyframes)
+    assert more.breakdowns.size > 0 and "breakdowns" in more.summary()
+    assert keyposes.reduce(jumps, keys, breakdowns=1e9).breakdowns.size == 0
+
+
+def test_broken_tangents_fit_at_least_as_well_on_the_channels(jumps):
+    keys = np.linspace(0, 2751, 40).astype(int)
+    cont = keyposes.reduce(jumps, keys)
+    brok = keyposes.reduce(jumps, keys, tangents="broken")
+    values = np.unwrap(jumps.motion, period=360, axis=0)
+    # Least squares per segment can only lower the channel misfit (not always pose error).
+    miss_c = ((cont.reconstructed.motion - values) ** 2).sum()
+    miss_b = ((brok.reconstructed.motion - values) ** 2).sum()
+    assert miss_b <= miss_c * (1 + 1e-9)
+
+
+def test_gimbal_lock_is_reported(rng):
+    n = 60
+    motion = smooth_motion(n, rng) * 0.2
+    # The spine's middle (X) angle sweeps through 90 degrees while Z and Y swing fast.
+    motion[:, 7] = np.linspace(60, 120, n)
+    motion[:, 6] = 80 * np.sin(np.arange(n) * 0.4)
+    motion[:, 8] = -80 * np.sin(np.arange(n) * 0.4)
+    anim = chain(motion)
+    with pytest.warns(GimbalLockWarning, match="joint 'Spine': its ZXY Euler channels are "
+                                               "within 10 degrees of gimbal lock"):
+        red = keyposes.reduce(anim, [0, 30, 59])
+    names = [g[0] for g in red.gimbal]
+    assert names == ["Spine"]
+    assert red.gimbal[0][1].min() >= 20 and red.gimbal[0][1].max() <= 40
+    with warnings.catch_warnings():  # every frame a key: nothing missed, nothing said
+        warnings.simplefilter("error", GimbalLockWarning)
+        keyposes.reduce(anim, np.arange(n))
+
+
+@pytest.mark.parametrize(("keys", "error", "match"), [
+    ([0], ValueError, "at least 2 frames"),
+    ([0, 30, 20, 59], ValueError, "out of order"),
+    ([0, 20, 20, 59], ValueError, "repeated"),
+    ([0, 60], ValueError, r"frames of the take, 0\.\.59; got 60"),
+    ([0, 1.5], TypeError, "whole frame numbers"),
+])
+def test_bad_keyframes(keys, error, match, rng):
+    with pytest.raises(error, match=match):
+        keyposes.reduce(chain(smooth_motion(60, rng)), keys)
+
+
+def test_bad_arguments(rng):
+    anim = chain(smooth_motion(20, rng))
+    with pytest.raises(TypeError, match="animation must be an Animation"):
+        keyposes.reduce(np.zeros((20, 12)), [0, 19])
+    with pytest.raises(ValueError, match="tangents must be 'continuous' or 'broken'"):
+        keyposes.reduce(anim, [0, 19], tangents="auto")
+    with pytest.raises(ValueError, match="breakdowns must be a finite number >= 0"):
+        keyposes.reduce(anim, [0, 19], breakdowns=-1.0)
+    with pytest.raises(TypeError, match="breakdowns must be a real number"):
+        keyposes.reduce(anim, [0, 19], breakdowns="1%")
