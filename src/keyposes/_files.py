@@ -44,3 +44,15 @@ def replace_atomically(path, write: Callable, *, binary: bool = False,
             os.unlink(tmp)
         raise
     return real
+
+
+def refuse_source(animation, path) -> None:
+    """Raise a ValueError if ``path`` is the file ``animation`` was read from (an input file
+    is never overwritten); nothing to check for an animation from bytes or a new path."""
+    source = getattr(animation, "source", None)
+    path = Path(os.fspath(path))
+    if not source or not os.path.exists(source) or not path.exists():
+        return
+    if os.path.samefile(source, path):
+        raise ValueError(f"path {str(path)!r} is the file the animation was read from; "
+                         "write the result to another file")

@@ -1,0 +1,225 @@
+"""Export of a reduction: BVH (round trip through load_bvh), keys JSON, glTF binary (read back
+with pygltflib, its CUBICSPLINE samplers evaluated here by the glTF spec's formula and pushed
+through an independent node-tree forward kinematics)."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import keyposes
+from keyposes.io.bvh_write import format_bvh, write_bvh
+from keyposes.io.keys_json import keys_dict, write_keys_json
+
+pytestmark = pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")
+
+
+@pytest.fixture(scope="module")
+def jumps():
+    return keyposes.sample("jumps")
+
+
+@pytest.fixture(scope="module")
+def reduction(jumps):
+    keys = np.linspace(0, 2751, 90).astype(int)
+    return keyposes.reduce(jumps, keys, tangents="broken")
+
+
+# --- BVH -------------------------------------------------------------------------------------
+
+
+def test_bvh_round_trip_is_exact(jumps, reduction, tmp_path):
+    for anim in (jumps, reduction.reconstructed):
+        path = write_bvh(anim, tmp_path / "out.bvh")
+        back = keyposes.load_bvh(path)
+        assert np.array_equal(back.motion, anim.motion)
+        np.testing.assert_allclose(back.positions, anim.positions, rtol=0, atol=1e-9)
+        assert back.names == anim.names and back.channels == anim.channels
+        assert np.array_equal(back.parents, anim.parents)
+        assert np.array_equal(back.offsets, anim.offsets)
+        assert back.frame_time == anim.frame_time
+        assert len(back.end_sites) == len(anim.end_sites)
+        for (p, a), (q, b) in zip(back.end_sites, anim.end_sites, strict=True):
+            assert p == q and np.array_equal(a, b)
+
+
+def test_bvh_of_an_unusual_hierarchy_round_trips(tmp_path):
+    text = b"""HIERARCHY
+ROOT A
+{
+  OFFSET 0 0 0
+  CHANNELS 3 Yrotation Xposition Zrotation
+  JOINT B b
+  {
+    OFFSET 1e-07 -0.0 3
+    CHANNELS 2 Xrotation Yposition
+    End Site
+    {
+      OFFSET 0 1 0
+    }
+  }
+  JOINT C
+  {
+    OFFSET 0 0 1
+    CHANNELS 0
+  }
+}
+ROOT D
+{
+  OFFSET 5 5 5
+  CHANNELS 1 Zrotation
+}
+MOTION
+Frames: 2
+Frame Time: 0.0416667
+1 2 3 4 5 6
+-0.1 1e-300 -0 7 8.5 1e20
+"""
+    anim = keyposes.io.bvh.parse_bvh(text)
+    back = keyposes.io.bvh.parse_bvh(format_bvh(anim).encode())
+    assert back.names == ("A", "B b", "C", "D")
+    assert np.array_equal(back.motion, anim.motion) and back.channels == anim.channels
+    assert np.array_equal(back.parents, anim.parents)
+    assert np.array_equal(back.offsets, anim.offsets)
+    assert back.frame_time == anim.frame_time
+
+
+def test_writers_never_overwrite_the_source(tmp_path, reduction):
+    src = tmp_path / "take.bvh"
+    write_bvh(reduction.animation, src)
+    anim = keyposes.load_bvh(src)
+    before = src.read_bytes()
+    red = keyposes.reduce(anim, [0, 100, 2751])
+    with pytest.raises(ValueError, match="is the file the animation was read from"):
+        write_bvh(red.reconstructed, src)
+    with pytest.raises(ValueError, match="is the file the animation was read from"):
+        write_keys_json(red, src)
+    assert src.read_bytes() == before
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+# --- keys JSON -------------------------------------------------------------------------------
+
+
+def test_keys_json_holds_every_channel_and_rebuilds_the_curves(reduction, tmp_path):
+    path = write_keys_json(reduction, tmp_path / "keys.json")
+    obj = json.loads(path.read_text())
+    assert obj == json.loads(json.dumps(keys_dict(reduction)))
+    assert obj["format"] == "keyposes-keys" and obj["tangents"] == "broken"
+    chans = obj["channels"]
+    assert len(chans) == reduction.animation.motion.shape[1]
+    assert [c["channel"] for c in chans[:6]] == list(reduction.animation.channels[0])
+    curves = reduction.curves
+    for col, c in enumerate(chans):
+        assert [k["frame"] for k in c["keys"]] == reduction.keyframes.tolist()
+        assert [k["value"] for k in c["keys"]] == curves.values[:, col].tolist()
+        assert [k["in"] for k in c["keys"]] == curves.in_slopes[:, col].tolist()
+        assert [k["out"] for k in c["keys"]] == curves.out_slopes[:, col].tolist()
+
+
+# --- glTF ------------------------------------------------------------------------------------
+
+pygltflib = pytest.importorskip("pygltflib")
+from keyposes.io.gltf import write_gltf  # noqa: E402
+
+
+def accessor(g, index):
+    acc = g.accessors[index]
+    view = g.bufferViews[acc.bufferView]
+    width = {"SCALAR": 1, "VEC3": 3, "VEC4": 4, "MAT4": 16}[acc.type]
+    start = (view.byteOffset or 0) + (acc.byteOffset or 0)
+    data = np.frombuffer(g.binary_blob(), dtype=np.float32, count=acc.count * width,
+                         offset=start)
+    return data.reshape(acc.count, width).astype(np.float64)
+
+
+def sample_cubicspline(times, out, t):
+    """glTF 2.0 spec, Appendix C: out holds (in-tangent, value, out-tangent) per key."""
+    a, v, b = out[0::3], out[1::3], out[2::3]
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    td = (times[k + 1] - times[k])[:, None]
+    s = ((t - times[k]) / (times[k + 1] - times[k]))[:, None]
+    return ((2 * s**3 - 3 * s**2 + 1) * v[k] + td * (s**3 - 2 * s**2 + s) * b[k]
+            + (-2 * s**3 + 3 * s**2) * v[k + 1] + td * (s**3 - s**2) * a[k + 1])
+
+
+def gltf_joint_positions(g, n_joints, n_frames, frame_time):
+    """Global joint positions at every frame from the nodes and the animation."""
+    t = np.arange(n_frames) * frame_time
+    trans = [np.tile(np.array(g.nodes[j].translation or [0, 0, 0], float), (n_frames, 1))
+             for j in range(n_joints)]
+    rot = [np.tile([0.0, 0, 0, 1], (n_frames, 1)) for _ in range(n_joints)]
+    anim = g.animations[0]
+    for ch in anim.channels:
+        smp = anim.samplers[ch.sampler]
+        assert smp.interpolation == "CUBICSPLINE"
+        value = sample_cubicspline(accessor(g, smp.input)[:, 0], accessor(g, smp.output), t)
+        if ch.target.path == "rotation":
+            rot[ch.target.node] = value / np.linalg.norm(value, axis=1, keepdims=True)
+        else:
+            trans[ch.target.node] = value
+    parent = {c: j for j, node in enumerate(g.nodes) for c in (node.children or [])}
+    pos = np.zeros((n_frames, n_joints, 3))
+    glob = [None] * n_joints
+    for j in range(n_joints):  # parents precede children
+        local = Rotation.from_quat(rot[j])
+        if j in parent:
+            p = parent[j]
+            pos[:, j] = pos[:, p] + glob[p].apply(trans[j])
+            glob[j] = glob[p] * local
+        else:
+            pos[:, j] = trans[j]
+            glob[j] = local
+    return pos
+
+
+def test_gltf_every_frame_reproduces_the_reconstruction(reduction, tmp_path):
+    path = write_gltf(reduction, tmp_path / "out.glb", rotation_keys="frames")
+    g = pygltflib.GLTF2().load(str(path))
+    anim = reduction.animation
+    assert len(g.skins[0].joints) == anim.n_joints
+    pos = gltf_joint_positions(g, anim.n_joints, reduction.frames.size, anim.frame_time)
+    diff = np.abs(pos - reduction.reconstructed.positions).max()
+    assert diff < 1e-4 * anim.size()  # float32 storage
+
+
+def test_gltf_keys_are_the_reductions_keys(reduction, tmp_path):
+    path = write_gltf(reduction, tmp_path / "out.glb")
+    g = pygltflib.GLTF2().load(str(path))
+    anim = reduction.animation
+    first = reduction.frames[0]
+    col = 0
+    rotations = {}
+    for j, chans in enumerate(anim.channels):  # local rotations from the file, by scipy
+        axes = "".join(c[0] for c in chans if c.endswith("rotation"))
+        cols = [col + i for i, c in enumerate(chans) if c.endswith("rotation")]
+        if cols:
+            rotations[j] = Rotation.from_euler(axes.upper(), anim.motion[:, cols], degrees=True)
+        col += len(chans)
+    for ch in g.animations[0].channels:
+        smp = g.animations[0].samplers[ch.sampler]
+        times = accessor(g, smp.input)[:, 0]
+        np.testing.assert_allclose(times, (reduction.keyframes - first) * anim.frame_time,
+                                   rtol=1e-6)
+        if ch.target.path == "rotation":  # key values: the file's own rotations at the keys
+            q = accessor(g, smp.output)[1::3]
+            ref = rotations[ch.target.node][reduction.keyframes].as_quat()
+            assert np.abs(np.abs(np.einsum("ij,ij->i", q, ref)) - 1).max() < 1e-6
+    pos = gltf_joint_positions(g, anim.n_joints, reduction.frames.size, anim.frame_time)
+    keys = reduction.keyframes - first
+    orig = anim.positions[reduction.frames]
+    assert np.abs(pos[keys] - orig[keys]).max() < 1e-4 * anim.size()  # the key poses
+    # Between keys glTF's quaternion cubics (tangents fitted to the take's quaternions) are
+    # as close to the take as the Euler reconstruction, measured: mean 0.043 vs 0.049.
+    err = np.linalg.norm(pos - orig, axis=-1)
+    assert err.mean() < 1.25 * reduction.mean_error
+    assert err.max() < 1.25 * reduction.max_error
+
+
+def test_gltf_refuses_bad_options(reduction, tmp_path):
+    with pytest.raises(ValueError, match="rotation_keys must be 'keys' or 'frames'"):
+        write_gltf(reduction, tmp_path / "x.glb", rotation_keys="all")
+    with pytest.raises(ValueError, match="scale must be a finite number > 0"):
+        write_gltf(reduction, tmp_path / "x.glb", scale=0)
+    assert not (tmp_path / "x.glb").exists()
