@@ -29,3 +29,13 @@ RADIUS_FRACTION = 0.1
 
 #: Error measures of the error table.
 ERRORS = ("interp", "line")
+
+#: Keyframe reduction (keyposes.reduce, fit_keys): tangent modes, the first the default.
+TANGENTS = ("continuous", "broken")
+#: A joint is near gimbal lock where the middle angle of its Tait-Bryan Euler channels is
+#: within this many degrees of +-90; a fit missing its angles there by more than
+#: GIMBAL_BAD_FIT degrees is reported (GimbalLockWarning).
+GIMBAL_MARGIN = 10.0
+GIMBAL_BAD_FIT = 1.0
+#: glTF export: rotations keyed at the reduction's keys, or at every frame.
+GLTF_ROTATION_KEYS = ("keys", "frames")

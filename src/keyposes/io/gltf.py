@@ -33,12 +33,11 @@ from pathlib import Path
 
 import numpy as np
 
+from keyposes._defaults import GLTF_ROTATION_KEYS
 from keyposes._files import refuse_source, replace_atomically
 from keyposes._rotations import qmul_c
 
 __all__ = ["gltf_rotation_keys", "write_gltf"]
-
-ROTATION_KEYS = ("keys", "frames")
 
 
 def _axis_quaternion(axis: int, theta: np.ndarray, dtheta: np.ndarray):
@@ -176,7 +175,7 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
         For an unknown `rotation_keys`, a scale that is not finite and positive, or the
         source file as `path`.
     """
-    if rotation_keys not in ROTATION_KEYS:
+    if rotation_keys not in GLTF_ROTATION_KEYS:
         raise ValueError(f"rotation_keys must be 'keys' or 'frames', got {rotation_keys!r}")
     scale = float(scale)
     if not (np.isfinite(scale) and scale > 0):

@@ -28,11 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solveh_banded
 
+from keyposes._defaults import TANGENTS
 from keyposes._validation import as_float_array, as_real, check_keyframes
 
 __all__ = ["KeyCurves", "fit_keys"]
-
-TANGENTS = ("continuous", "broken")
 
 
 def _basis(s: np.ndarray):

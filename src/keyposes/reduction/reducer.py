@@ -7,17 +7,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from keyposes._defaults import GIMBAL_BAD_FIT, GIMBAL_MARGIN, TANGENTS
 from keyposes._validation import check_keyframes, check_tolerance
-from keyposes.reduction.fit import TANGENTS, KeyCurves, fit_keys
+from keyposes.animation import Animation
+from keyposes.reduction.fit import KeyCurves, fit_keys
 
 __all__ = ["GimbalLockWarning", "Reduction", "reduce"]
-
-#: A joint is near gimbal lock where the middle angle of its Tait-Bryan Euler channels is
-#: within this many degrees of +-90 (the first and third axes then nearly coincide).
-GIMBAL_MARGIN = 10.0
-#: Near gimbal lock, a channel fit that misses the file's angles by more than this many
-#: degrees is reported as a bad fit.
-GIMBAL_BAD_FIT = 1.0
 
 
 class GimbalLockWarning(UserWarning):
@@ -62,8 +57,8 @@ class Reduction:
         (name, the frames where, the largest channel misfit there in degrees).
     """
 
-    animation: object
-    reconstructed: object
+    animation: Animation
+    reconstructed: Animation
     curves: KeyCurves
     keyframes: np.ndarray
     breakdowns: np.ndarray
@@ -134,7 +129,7 @@ class Reduction:
                 f"{self.mean_error:.4g})")
 
 
-def reduce(animation, keyframes, *, tangents: str = "continuous",
+def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
            breakdowns: float | None = None) -> Reduction:
     """Keep only the keyframes of an animation, fit cubic in-betweens, measure what is lost.
 
@@ -181,15 +176,19 @@ def reduce(animation, keyframes, *, tangents: str = "continuous",
 
     Examples
     --------
-    >>> import keyposes
+    >>> import warnings, keyposes
     >>> anim = keyposes.sample("jumps")
     >>> keys = keyposes.analyze(anim.positions[::4].reshape(688, -1)).keyframes(20) * 4
-    >>> red = keyposes.reduce(anim, keys)
+    >>> with warnings.catch_warnings(record=True) as said:
+    ...     red = keyposes.reduce(anim, keys)
     >>> red.frames[[0, -1]].tolist(), red.keyframes.size
     ([0, 2748], 20)
-    >>> bool(red.max_error < red.linear_max_error)
+    >>> bool(red.mean_error < red.linear_mean_error)
     True
-    >>> more = keyposes.reduce(anim, keys, breakdowns=2.0)          # within 2 file units
+    >>> red.gimbal[0][0], said[0].category.__name__     # the hips pass near gimbal lock
+    ('Hips', 'GimbalLockWarning')
+    >>> with warnings.catch_warnings(record=True):
+    ...     more = keyposes.reduce(anim, keys, breakdowns=2.0)      # within 2 file units
     >>> bool(more.max_error <= 2.0), bool(more.keyframes.size > 20)
     (True, True)
     """
@@ -230,7 +229,7 @@ def reduce(animation, keyframes, *, tangents: str = "continuous",
 
 
 def _check_animation(animation) -> None:
-    if not (hasattr(animation, "motion") and hasattr(animation, "with_motion")):
+    if not isinstance(animation, Animation):
         raise TypeError(f"animation must be an Animation (from keyposes.load_bvh), got "
                         f"{type(animation).__name__}")
 
