@@ -1,0 +1,40 @@
+"""benchmarks/bench_reduce.py's helpers at toy sizes, so that changes cannot break it unseen."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+BENCH = Path(__file__).resolve().parent.parent / "benchmarks" / "bench_reduce.py"
+pytestmark = [pytest.mark.skipif(not BENCH.is_file(), reason="benchmarks/ not present"),
+              pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    spec = importlib.util.spec_from_file_location("_bench_reduce", BENCH)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_douglas_peucker_splits_at_the_worst_frame(bench):
+    X = np.zeros((11, 1))
+    X[3] = 5.0
+    X[8] = 2.0
+    assert bench.douglas_peucker(X, 3).tolist() == [0, 3, 10]
+    assert bench.douglas_peucker(X, 4).tolist() == [0, 3, 4, 10]  # 4 is 4.3 off the chord 3-10
+    assert bench.douglas_peucker(X, 50).size == 11  # stops when every frame is a key
+
+
+def test_rows_and_timing_on_a_toy_take(bench):
+    anim = bench.synthetic_take(120)
+    rows, t_select = bench.rows_for(anim, "toy")
+    assert len(rows) == len(bench.FRACTIONS) and t_select > 0
+    for _name, n, k, _frac, size, cells in rows:
+        assert n == 120 and k >= 2 and size > 0
+        assert all(mx >= mean >= 0 for mx, mean in cells)
+    assert "| toy (N = 120) |" in bench.table(rows)
+    fit, red = bench.fit_timing(anim, repeat=1)
+    assert 0 < fit < red
