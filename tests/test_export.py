@@ -223,3 +223,13 @@ def test_gltf_refuses_bad_options(reduction, tmp_path):
     with pytest.raises(ValueError, match="scale must be a finite number > 0"):
         write_gltf(reduction, tmp_path / "x.glb", scale=0)
     assert not (tmp_path / "x.glb").exists()
+
+
+def test_importing_keyposes_does_not_import_pygltflib():
+    import subprocess
+    import sys
+
+    code = "import sys, keyposes, keyposes.io; print('pygltflib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
