@@ -284,3 +284,28 @@ def saliency_raw(sets, ks, n_frames):
         for f in frames:
             h[f] += 1.0 / k
     return np.array([x / len(ks) for x in h])
+
+
+def gain_raw(E, sets, ks, n_frames, rtol=1e-9):
+    """Gain-weighted saliency (docs/definitions.md), literally.
+
+    In the k-set s_0 < ... < s_{k-1}, inner frame s_q gains
+    g = E[s_{q-1}][s_{q+1}] - max(E[s_{q-1}][s_q], E[s_q][s_{q+1}]), counted as 0 when
+    g <= rtol * E[0][N-1]; the ends gain 0. The set's weights are g / sum(g), or 1/k on
+    every frame when all gains are 0. h is their mean over ks.
+    """
+    floor = rtol * float(E[0, n_frames - 1])
+    ks = list(ks)
+    h = [0.0] * n_frames
+    for k in ks:
+        s = list(sets[k])
+        assert len(s) == k
+        gains = [0.0] * k
+        for q in range(1, k - 1):
+            a, f, b = s[q - 1], s[q], s[q + 1]
+            g = float(E[a, b]) - max(float(E[a, f]), float(E[f, b]))
+            gains[q] = g if g > floor else 0.0
+        total = math.fsum(gains)
+        for q in range(k):
+            h[s[q]] += gains[q] / total if total > 0 else 1.0 / k
+    return np.array([x / len(ks) for x in h])

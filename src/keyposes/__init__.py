@@ -13,6 +13,7 @@ from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.errors import error_table
 from keyposes.exceptions import BVHError, StoreBusyError
 from keyposes.io.bvh import load_bvh
+from keyposes.gain import keyframe_gains
 from keyposes.longtake import LongTakeSelections, banded, segmented
 from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
 from keyposes.selection import Selections, salient_poses
@@ -37,6 +38,7 @@ __all__ = [
     "curve_from_animation",
     "error_table",
     "fit_keys",
+    "keyframe_gains",
     "load_batch",
     "load_bvh",
     "reduce",

@@ -84,6 +84,7 @@ def analyze(
     fixed: Sequence[int] | np.ndarray = (),
     sigma: float = SIGMA,
     k_range: Iterable[int] | None = None,
+    weighting: str = "uniform",
     method: str = "auto",
     window: int = DEFAULT_WINDOW,
     threshold: float = DEFAULT_THRESHOLD,
@@ -102,8 +103,9 @@ def analyze(
         As in :func:`error_table`.
     k_max, fixed
         As in :func:`salient_poses` (``fixed`` in row indices 0..N-1).
-    sigma, k_range
-        As in :func:`saliency_diagram`.
+    sigma, k_range, weighting
+        As in :func:`saliency_diagram` (``weighting="gain"`` reads the table, or computes
+        the entries it needs from the curve when the method keeps no table).
     method : {"auto", "exact", "banded", "segmented"}
         ``"exact"``: the whole error table and the exact DP (O(N^3) time, 8 N^2 bytes).
         ``"segmented"``, ``"banded"``: the long-take methods of :func:`segmented` and
@@ -172,5 +174,6 @@ def analyze(
         if fallback is not None:  # the same result type as segmented() / banded() give
             sel = LongTakeSelections(sel._segments, n, sel.k_max, sel.fixed, method="exact",
                                      **fallback)
-    diag = saliency_diagram(sel, sigma=sigma, k_range=k_range)
+    source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": parts}
+    diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)
     return Analysis(E, sel, diag, frames, chosen)

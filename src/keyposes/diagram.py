@@ -8,10 +8,12 @@ import numpy as np
 
 from keyposes._defaults import SIGMA
 from keyposes._validation import as_int, as_real
+from keyposes.gain import IntervalSource, gain_frame_weights
 from keyposes.selection import Selections
 
 __all__ = ["SaliencyDiagram", "saliency_diagram"]
 
+WEIGHTINGS = ("uniform", "gain")
 TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
 # Below this sigma the kernel's radius, int(TRUNCATE * sigma + 0.5), is 0 frames: the blur is
 # the identity (as scipy.ndimage would do for such sigma, but without its 1 / sigma^2).
@@ -24,20 +26,25 @@ class SaliencyDiagram:
     Attributes
     ----------
     raw : ndarray of shape (N,)
-        ``h[f] = (1/|K|) sum over k in K of [f in S*(k)] / k``; sums to 1.
+        ``h[f] = (1/|K|) sum over k in K of w_k(f)``, where ``w_k`` spreads weight 1 over
+        the optimal k-set: ``1/k`` per frame (uniform) or by gain; sums to 1.
     values : ndarray of shape (N,)
         ``raw`` blurred by a Gaussian of ``sigma`` frames, mass kept at the borders; sums to 1.
     sigma : float
         Blur in frames (0, or anything below 1/8 of a frame: none).
     ks : ndarray of int
         The k values averaged.
+    weighting : str
+        ``"uniform"`` or ``"gain"``: how each k-set's weight is spread over its frames.
     """
 
-    def __init__(self, raw: np.ndarray, values: np.ndarray, sigma: float, ks: np.ndarray):
+    def __init__(self, raw: np.ndarray, values: np.ndarray, sigma: float, ks: np.ndarray,
+                 weighting: str = "uniform"):
         self.raw = raw
         self.values = values
         self.sigma = float(sigma)
         self.ks = ks
+        self.weighting = weighting
         for a in (raw, values, ks):
             a.flags.writeable = False
 
@@ -99,8 +106,9 @@ class SaliencyDiagram:
         return out if n is None else out[:n]
 
     def __repr__(self) -> str:
+        w = "" if self.weighting == "uniform" else f", weighting={self.weighting!r}"
         return f"SaliencyDiagram(n_frames={self.n_frames}, sigma={self.sigma:g}, " \
-               f"ks={self.ks[0]}..{self.ks[-1]})"
+               f"ks={self.ks[0]}..{self.ks[-1]}{w})"
 
 
 def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
@@ -150,11 +158,15 @@ def saliency_diagram(
     *,
     sigma: float = SIGMA,
     k_range: Iterable[int] | range | None = None,
+    weighting: str = "uniform",
+    table=None,
+    curve=None,
 ) -> SaliencyDiagram:
     """Average the optimal keyframe sets over k into a per-frame saliency, and blur it.
 
-    Each optimal k-set puts weight 1/k on each of its frames; the diagram is the mean of
-    these over the chosen k values, then convolved with a Gaussian (DESIGN §2).
+    Each optimal k-set spreads weight 1 over its frames (1/k on each, or by what each
+    frame buys); the diagram is the mean of these over the chosen k values, then convolved
+    with a Gaussian (DESIGN §2, docs/definitions.md).
 
     Parameters
     ----------
@@ -166,6 +178,15 @@ def saliency_diagram(
         for 0; a sigma much wider than the take gives the flat diagram 1/N.
     k_range : iterable of int, optional
         The k values to average (e.g. ``range(2, 20)`` or ``[5]``); default every computed k.
+    weighting : {"uniform", "gain"}
+        ``"uniform"`` (default, the saliency paper's): 1/k on each frame of the k-set.
+        ``"gain"``: each inner frame in proportion to its gain, the rise of the largest error
+        of its two intervals if it were dropped and they merged (:func:`keyframe_gains`);
+        the ends get 0; a set with no gain at all (k = 2) falls back to uniform.
+    table, curve
+        ``"gain"`` only, one of the two: the error table the selections came from, or the
+        curve (anything :func:`error_table` takes), from which the few entries needed are
+        computed directly (the long-take methods keep no table).
 
     Returns
     -------
@@ -182,11 +203,23 @@ def saliency_diagram(
     1.0
     >>> diag.keyposes(2).tolist()
     [25, 74]
+    >>> gain = keyposes.saliency_diagram(sel, sigma=3, weighting="gain",
+    ...                                  curve=np.column_stack([t, np.sin(t)]))
+    >>> sorted(gain.keyposes(2).tolist()), bool(gain.values[25] > diag.values[25])
+    ([25, 74], True)
     """
     if not isinstance(selections, Selections) and not hasattr(selections, "_frame_weights"):
         raise TypeError(f"selections must come from salient_poses(), got "
                         f"{type(selections).__name__}")
     sigma = _check_sigma(sigma)
+    if weighting not in WEIGHTINGS:
+        raise ValueError(f"weighting must be 'uniform' or 'gain', got {weighting!r}")
+    if weighting == "uniform" and (table is not None or curve is not None):
+        raise ValueError("table and curve are used by weighting='gain' only; drop them or "
+                         "pass weighting='gain'")
+    source = None
+    if weighting == "gain":
+        source = IntervalSource(selections.n_frames, table, curve)
     computed = selections.ks
     if k_range is None:
         ks = computed
@@ -201,6 +234,9 @@ def saliency_diagram(
         if missing.size:
             raise ValueError(f"k_range holds k={missing[0]}, which was not computed (computed:"
                              f" {computed[0]}..{computed[-1]})")
-    raw = selections._frame_weights(ks) / ks.size
+    if source is None:
+        raw = selections._frame_weights(ks) / ks.size
+    else:
+        raw = gain_frame_weights(selections, ks, source) / ks.size
     raw /= raw.sum()
-    return SaliencyDiagram(raw, _blur(raw, sigma), sigma, ks)
+    return SaliencyDiagram(raw, _blur(raw, sigma), sigma, ks, weighting)
