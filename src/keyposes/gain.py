@@ -90,7 +90,7 @@ def _set_gains(source: IntervalSource, frames: np.ndarray, starts: np.ndarray,
     gains = np.zeros(n)
     if q.size == 0:
         return gains
-    prev, cur, nxt = frames[q - 1], frames[q], frames[q + 1]
+    prev, nxt = frames[q - 1], frames[q + 1]
     # each set's intervals once: interval (frames[p], frames[p + 1]) for p not a set's last
     p = np.flatnonzero(np.diff(np.append(frames, -1)) > 0)
     interval = np.zeros(n)
