@@ -309,3 +309,66 @@ def gain_raw(E, sets, ks, n_frames, rtol=1e-9):
         for q in range(k):
             h[s[q]] += gains[q] / total if total > 0 else 1.0 / k
     return np.array([x / len(ks) for x in h])
+
+
+# ----------------------------------------------------------------------------------------------
+# comparing takes
+# ----------------------------------------------------------------------------------------------
+
+
+def match_cost_brute(ta, tb, max_offset):
+    """Least cost of a monotone one-to-one matching of times ta to tb, over every matching:
+    sum of |ta_i - tb_j| over pairs (each within max_offset) + max_offset / 2 per unmatched
+    point. Tiny inputs only."""
+    ta, tb = list(ta), list(tb)
+    best = math.inf
+    for m in range(min(len(ta), len(tb)) + 1):
+        for ia in itertools.combinations(range(len(ta)), m):
+            for ib in itertools.combinations(range(len(tb)), m):  # in order: monotone
+                d = [abs(ta[i] - tb[j]) for i, j in zip(ia, ib, strict=True)]
+                if any(x > max_offset for x in d):
+                    continue
+                cost = math.fsum(d) + 0.5 * max_offset * (len(ta) + len(tb) - 2 * m)
+                best = min(best, cost)
+    return best
+
+
+def joint_shares(positions, spheres, weights, sets, frames, width=3):
+    """Shares of each position group (``width`` columns) and sphere part in the squared
+    interpolation error over (p, q) for every set holding f between neighbours p < f < q,
+    averaged over the sets with weight 1/k. Rows of NaN where no set has f inside."""
+    X = _as_rows(positions)
+    sph = []
+    for u in spheres:
+        u = np.asarray(u, dtype=np.float64)
+        norms = np.sqrt(np.sum(u * u, axis=1))
+        sph.append(([[float(x) / float(n) for x in row] for row, n in
+                     zip(u, norms, strict=True)], float(np.mean(norms))))
+    weights = [1.0] * (1 + len(sph)) if weights is None else [float(w) for w in weights]
+    n_groups = len(X[0]) // width
+    out = []
+    for f in frames:
+        acc = [0.0] * (n_groups + len(sph))
+        wsum = 0.0
+        for k, s in sets.items():
+            s = list(s)
+            if f not in s[1:-1]:
+                continue
+            q = s.index(f)
+            a, b = s[q - 1], s[q + 1]
+            v = [0.0] * len(acc)
+            for m in range(a + 1, b):
+                t = (m - a) / (b - a)
+                for g in range(n_groups):
+                    cols = slice(g * width, (g + 1) * width)
+                    d = interp_position_error(X[a][cols], X[b][cols], X[m][cols], t)
+                    v[g] += (weights[0] * d) ** 2
+                for p, (rows, r) in enumerate(sph):
+                    d = sphere_error(rows[a], rows[b], rows[m], t, r)
+                    v[n_groups + p] += (weights[1 + p] * d) ** 2
+            total = math.fsum(v)
+            if total > 0:
+                acc = [x + y / total / k for x, y in zip(acc, v, strict=True)]
+                wsum += 1.0 / k
+        out.append([x / wsum if wsum > 0 else math.nan for x in acc])
+    return np.array(out)

@@ -8,12 +8,14 @@ from keyposes._batch import batch, load_batch  # Dask only when a run starts
 from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
 from keyposes.animation import Animation
+from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
 from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
+from keyposes.distance import KeyposeMatch, diagram_distance, match_keyposes
 from keyposes.errors import error_table
 from keyposes.exceptions import BVHError, StoreBusyError
-from keyposes.io.bvh import load_bvh
 from keyposes.gain import keyframe_gains
+from keyposes.io.bvh import load_bvh
 from keyposes.longtake import LongTakeSelections, banded, segmented
 from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
 from keyposes.selection import Selections, salient_poses
@@ -26,7 +28,10 @@ __all__ = [
     "BVHError",
     "Curve",
     "GimbalLockWarning",
+    "JointOffsets",
+    "JointShares",
     "KeyCurves",
+    "KeyposeMatch",
     "LongTakeSelections",
     "Reduction",
     "SaliencyDiagram",
@@ -36,11 +41,15 @@ __all__ = [
     "banded",
     "batch",
     "curve_from_animation",
+    "diagram_distance",
     "error_table",
     "fit_keys",
+    "joint_offsets",
+    "joint_shares",
     "keyframe_gains",
     "load_batch",
     "load_bvh",
+    "match_keyposes",
     "reduce",
     "saliency_diagram",
     "salient_poses",
