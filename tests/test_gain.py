@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import keyposes
@@ -38,6 +38,11 @@ def test_gain_diagram_from_curve_matches_naive_table(c, data):
     diag = keyposes.saliency_diagram(sel, sigma=0.0, k_range=ks, weighting="gain",
                                      curve=curve)
     ref_E = naive.error_table(c["positions"], c["spheres"], weights=c["weights"])
+    # a curve whose whole motion is at rounding level has rounding-noise gains, which two
+    # computations need not agree on (docs/paper.md §1): not this test's subject
+    raw = max([np.abs(x).max() for x in [c["positions"], *(c["spheres"] or [])]
+               if x is not None])
+    assume(ref_E[0, n - 1] > 1e-6 * raw)
     sets = {k: sel.keyframes(k).tolist() for k in ks}
     ref = naive.gain_raw(ref_E, sets, ks, n)
     np.testing.assert_allclose(diag.raw, ref, rtol=1e-6, atol=1e-9)

@@ -118,9 +118,9 @@ def gain_frame_weights(selections, ks: np.ndarray, source: IntervalSource) -> np
         totals = np.add.reduceat(gains, starts[:-1])
         sizes = np.diff(starts)
         flat = totals == 0.0  # no gain anywhere: uniform 1/k
-        scale = np.where(flat, 0.0, 1.0 / np.where(flat, 1.0, totals))
-        w = gains * np.repeat(scale, sizes) + np.repeat(np.where(flat, 1.0 / sizes, 0.0),
-                                                        sizes)
+        # divide (not multiply by 1 / total, which overflows for a subnormal total)
+        w = gains / np.repeat(np.where(flat, 1.0, totals), sizes)
+        w += np.repeat(np.where(flat, 1.0 / sizes, 0.0), sizes)
         h += np.bincount(frames, weights=w, minlength=n)
         lo = hi
     return h
