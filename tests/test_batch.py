@@ -36,8 +36,11 @@ from keyposes.analysis import analyze  # noqa: E402
 from keyposes.curve import curve_from_animation  # noqa: E402
 from keyposes.io.bvh import load_bvh  # noqa: E402
 
-# The module (private name: ``keyposes.batch`` is the function).
-kb = importlib.import_module("keyposes._batch")
+# The package (``keyposes.batch`` is the function; the package is reached through sys.modules).
+kb = importlib.import_module("keyposes.batch")
+from keyposes.batch import inputs, runner, worker  # noqa: E402
+from keyposes.batch import settings as batch_settings  # noqa: E402
+from keyposes.cli import batch as cli_batch  # noqa: E402
 
 SETTINGS = {"mode": "both", "sigma": 3.0}
 N_GOOD = 18
@@ -222,10 +225,11 @@ def test_store_is_plain_parquet(takes, reference):
 KILL_SCRIPT = """
 import os, signal, sys
 import importlib
-kb = importlib.import_module("keyposes._batch")
+store_module = importlib.import_module("keyposes.batch.store")
+kb = importlib.import_module("keyposes.batch")
 
 takes, store, kill_at = sys.argv[1], sys.argv[2], int(sys.argv[3])
-original = kb._write_atomic
+original = store_module.write_atomic
 count = 0
 
 def write_then_die(table, dest):
@@ -240,7 +244,7 @@ def write_then_die(table, dest):
             os.kill(os.getpid(), signal.SIGKILL)
     original(table, dest)
 
-kb._write_atomic = write_then_die
+store_module.write_atomic = write_then_die
 kb.batch(takes, store, scheduler="sequential", quiet=True, **{settings})
 """
 
@@ -369,7 +373,7 @@ def test_changed_content_or_settings_are_redone(takes, tmp_path):
 
 def batch_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="keyposes")
-    kb.add_batch_parser(parser.add_subparsers(dest="command"))
+    cli_batch.add_parser(parser.add_subparsers(dest="command"))
     return parser
 
 
@@ -388,7 +392,7 @@ def test_command_line_with_its_own_local_cluster(takes, reference, tmp_path, cap
     argv = ["batch", str(takes), "--out", str(store), "-m", "both", "--sigma", "3", "-q",
             "--scheduler", "sequential"]
     args = batch_parser().parse_args(argv)
-    assert kb.run_batch_cli(args) == 1
+    assert cli_batch.run(args) == 1
     assert capsys.readouterr().out == f"0 done, 2 failed, {N_GOOD} skipped\n"
 
 
@@ -401,14 +405,14 @@ def test_command_line_exit_status_and_progress(takes, tmp_path, capsys):
     args = batch_parser().parse_args(
         ["batch", str(folder / "*.bvh"), "--out", str(store), "--scheduler", "sequential"]
     )
-    assert kb.run_batch_cli(args) == 0
+    assert cli_batch.run(args) == 0
     captured = capsys.readouterr()
     assert captured.out == "3 done, 0 failed, 0 skipped\n"
     assert "3/3 takes" in captured.err  # the progress bar
     args = batch_parser().parse_args(
         ["batch", str(tmp_path / "nothing-here"), "--out", str(store), "--workers", "0"]
     )
-    assert kb.run_batch_cli(args) == 2
+    assert cli_batch.run(args) == 2
     assert "workers" in capsys.readouterr().err
 
 
@@ -436,13 +440,13 @@ def test_missing_paths_are_error_records_and_globs_expand(takes, tmp_path):
     (tmp_path / "lib" / "a.bvh").write_bytes(Path(first).read_bytes())
     (nested / "b.bvh").write_bytes(Path(first).read_bytes())
     (nested / "notes.txt").write_text("not a take")
-    found, missing = kb._expand([tmp_path / "lib"], recursive=False)
+    found, missing = inputs.expand([tmp_path / "lib"], recursive=False)
     assert found == [str(tmp_path / "lib" / "a.bvh")]
-    found, _ = kb._expand([tmp_path / "lib"], recursive=True)
+    found, _ = inputs.expand([tmp_path / "lib"], recursive=True)
     assert found == [str(tmp_path / "lib" / "a.bvh"), str(nested / "b.bvh")]
-    found, _ = kb._expand([str(tmp_path / "lib" / "**" / "*.bvh")], recursive=True)
+    found, _ = inputs.expand([str(tmp_path / "lib" / "**" / "*.bvh")], recursive=True)
     assert found == [str(tmp_path / "lib" / "a.bvh"), str(nested / "b.bvh")]
-    found, missing = kb._expand([nested / "b.bvh", tmp_path / "gone.bvh"], recursive=False)
+    found, missing = inputs.expand([nested / "b.bvh", tmp_path / "gone.bvh"], recursive=False)
     assert (found, missing) == ([str(nested / "b.bvh")], [str(tmp_path / "gone.bvh")])
 
     store = tmp_path / "store"
@@ -487,11 +491,11 @@ def test_numba_threads_share_the_cores(cluster):
     def threads(host_threads):
         import numba
 
-        kb._limit_numba_threads(host_threads)
+        worker.limit_numba_threads(host_threads)
         return numba.get_num_threads()
 
     with distributed.Client(cluster, set_as_default=False) as client:
-        hosts = kb._host_threads(client)
+        hosts = runner._host_threads(client)
         assert hosts == {"tcp://127.0.0.1": 2}
         got = client.submit(threads, hosts, pure=False).result()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
@@ -506,16 +510,16 @@ def test_a_take_that_kills_its_worker_is_an_error_record(takes, tmp_path):
         def setup(self, worker):
             import importlib
 
-            batch_module = importlib.import_module("keyposes._batch")
+            batch_module = importlib.import_module("keyposes.batch.worker")
 
-            original = batch_module._analyze_bytes
+            original = batch_module.analyze_bytes
 
             def analyze_or_die(name, data, settings):
                 if name.endswith("crash.bvh"):
                     os._exit(3)
                 return original(name, data, settings)
 
-            batch_module._analyze_bytes = analyze_or_die
+            batch_module.analyze_bytes = analyze_or_die
 
     folder = tmp_path / "takes"
     folder.mkdir()
@@ -548,7 +552,8 @@ def test_public_names():
 
 
 def test_import_keyposes_does_not_import_dask():
-    code = "import keyposes, keyposes._batch, sys; assert 'dask' not in sys.modules; " \
+    code = "import keyposes, keyposes.batch.runner, keyposes.cli.batch, sys; " \
+           "assert 'dask' not in sys.modules; " \
            "assert 'distributed' not in sys.modules; assert 'pyarrow' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 
@@ -572,7 +577,7 @@ def test_long_take_methods_pass_through(takes, tmp_path):
         ["batch", path, "--out", str(store), "--scheduler", "sequential", "-q",
          "--method", "segmented", "--window", "40"]
     )
-    assert kb.run_batch_cli(args) == 0
+    assert cli_batch.run(args) == 0
     got = kb.load_batch(store)[path]
     assert got.method == "segmented"
     assert got.settings["analysis"]["method"] == "segmented"
@@ -633,7 +638,7 @@ def test_malformed_settings_are_refused_before_any_take_runs(settings, error, wo
     def no_take(*args, **kwargs):
         raise AssertionError("a take ran")
 
-    monkeypatch.setattr(kb, "_analyze_take", no_take)
+    monkeypatch.setattr(runner, "analyze_take", no_take)
     store = tmp_path / "store"
     with pytest.raises(error, match=word) as info:
         kb.batch(takes, store, scheduler="sequential", quiet=True, **settings)
@@ -643,12 +648,12 @@ def test_malformed_settings_are_refused_before_any_take_runs(settings, error, wo
 
 def test_good_settings_pass_the_check(takes, tmp_path):
     """The dry run accepts what a take accepts, whatever the take's length or skeleton."""
-    for settings in ({"k_max": 40, "fixed": [30], "step": 2, "start": 5, "stop": 59},
-                     {"mode": "rotation", "rotation_joints": ["Head"], "method": "banded",
-                      "band": 1000, "window": 4000},
-                     {"error": "line", "mode": "translation", "time_weight": 0.5, "sigma": 0.0},
-                     {"locators": "random", "seed": 1, "radius": 3.0, "k_range": [2, 3, 4]}):
-        kb._check_settings(kb._settings(settings))
+    for given in ({"k_max": 40, "fixed": [30], "step": 2, "start": 5, "stop": 59},
+                  {"mode": "rotation", "rotation_joints": ["Head"], "method": "banded",
+                   "band": 1000, "window": 4000},
+                  {"error": "line", "mode": "translation", "time_weight": 0.5, "sigma": 0.0},
+                  {"locators": "random", "seed": 1, "radius": 3.0, "k_range": [2, 3, 4]}):
+        batch_settings.check_settings(batch_settings.complete_settings(given))
 
 
 @pytest.mark.parametrize(
@@ -746,8 +751,9 @@ def test_a_second_run_on_a_busy_store_is_refused(takes, tmp_path, capsys):
     tmp.write_bytes(b"half")
     holder = subprocess.Popen(
         [sys.executable, "-c", textwrap.dedent(f"""
-            import sys, time, keyposes._batch as kb
-            with kb._Store.open({str(store)!r}, create=False).lock():
+            import sys, time
+            from keyposes.batch.store import Store
+            with Store.open({str(store)!r}, create=False).lock():
                 print("held", flush=True)
                 time.sleep(60)
         """)], stdout=subprocess.PIPE, text=True)

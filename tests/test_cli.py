@@ -475,13 +475,13 @@ class _FakeTTY(io.StringIO):
 
 
 def test_progress_only_on_a_terminal(tiny, monkeypatch, capsys):
-    import keyposes.cli
+    from keyposes.cli import console
 
     fake = _FakeTTY()
     monkeypatch.setattr(sys, "stderr", fake)
     assert main(["diagram", str(tiny)]) == 0
     assert "analysing" not in fake.getvalue()  # too quick to need a progress line
-    monkeypatch.setattr(keyposes.cli, "PROGRESS_MIN_SECONDS", 0.0)
+    monkeypatch.setattr(console, "PROGRESS_MIN_SECONDS", 0.0)
     fake = _FakeTTY()
     monkeypatch.setattr(sys, "stderr", fake)
     assert main(["diagram", str(tiny)]) == 0
@@ -685,7 +685,7 @@ def test_sigma_must_be_finite_and_positive(value, tiny, capsys):
 
 
 def test_nan_in_the_results_is_written_as_null(tiny, tmp_path, capsys, monkeypatch):
-    import keyposes.cli as cli
+    from keyposes.cli import output
     from keyposes.diagram import SaliencyDiagram
 
     real = keyposes.analyze
@@ -704,7 +704,7 @@ def test_nan_in_the_results_is_written_as_null(tiny, tmp_path, capsys, monkeypat
     assert code == 0, err
     data = _strict_json(tmp_path / "n.json")
     assert data["saliency"] == [None] * N_TINY and data["raw"][5] is None
-    assert cli._json_safe({"a": [1.0, float("inf"), (2, float("nan"))]}) == {
+    assert output.json_safe({"a": [1.0, float("inf"), (2, float("nan"))]}) == {
         "a": [1.0, None, [2, None]]
     }
 
@@ -729,12 +729,12 @@ def test_any_analysis_error_is_one_line_exit_1(error, tiny, tmp_path, capsys, mo
 
 
 def test_an_unexpected_exception_is_still_one_line(tiny, capsys, monkeypatch):
-    import keyposes.cli as cli
+    from keyposes.cli import diagram
 
     def bug(*args, **kwargs):
         raise KeyError("oops")
 
-    monkeypatch.setattr(cli, "_table", bug)
+    monkeypatch.setattr(diagram, "table", bug)
     code, _, err = run_main(["diagram", tiny], capsys)
     assert code == 1 and err.count("\n") == 1
     assert "unexpected KeyError" in err and "KEYPOSES_DEBUG=1" in err

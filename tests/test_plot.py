@@ -107,7 +107,7 @@ def test_poses_stand_upright_whatever_the_up_axis(up):
     lines = ax.get_lines()
     neck = [ln for ln in lines if len(ln.get_xdata()) == 2][1]  # chest -> head segment
     assert neck.get_ydata()[1] > neck.get_ydata()[0]
-    up_vec, horizontal = plot._view_axes(anim.positions[[10, 25, 40]])
+    up_vec, horizontal = plot.skeleton._view_axes(anim.positions[[10, 25, 40]])
     assert np.argmax(np.abs(up_vec)) == up
     assert abs(horizontal[0]) > 0.9  # the figure hops along x: seen from the side
 
@@ -117,7 +117,7 @@ def test_poses_draw_end_sites_rotated_with_their_joint():
     quarter = np.array([0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)])  # 90 deg about z
     anim.rotations = np.tile(quarter, (3, 5, 1))
     anim.end_sites = ((2, np.array([0.0, 4.0, 0.0])),)  # head top, 4 up in the head's frame
-    pos, parents = plot._skeleton_points(anim, np.array([0, 2]))
+    pos, parents = plot.skeleton._skeleton_points(anim, np.array([0, 2]))
     assert pos.shape == (2, 6, 3) and parents.tolist() == [-1, 0, 1, 0, 0, 2]
     np.testing.assert_allclose(pos[:, 5] - pos[:, 2], [[-4.0, 0.0, 0.0]] * 2, atol=1e-12)
     ax = plot.plot_poses(anim, [0, 2])

@@ -4,10 +4,17 @@ Exact Salient Poses keyframe selection for every number of keyframes, and salien
 whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 """
 
-from keyposes._batch import batch, load_batch  # Dask only when a run starts
 from keyposes._sample import sample
 from keyposes.analysis import Analysis, analyze
 from keyposes.animation import Animation
+from keyposes.batch import (  # Dask and pyarrow only when a run starts
+    BatchResults,
+    BatchSummary,
+    TakeError,
+    TakeResult,
+    batch,
+    load_batch,
+)
 from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
 from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
@@ -26,6 +33,8 @@ __all__ = [
     "Analysis",
     "Animation",
     "BVHError",
+    "BatchResults",
+    "BatchSummary",
     "Curve",
     "GimbalLockWarning",
     "JointOffsets",
@@ -37,6 +46,8 @@ __all__ = [
     "SaliencyDiagram",
     "Selections",
     "StoreBusyError",
+    "TakeError",
+    "TakeResult",
     "analyze",
     "banded",
     "batch",

@@ -1,0 +1,117 @@
+"""The ``keyposes`` command: the parser over the subcommands, exit statuses, ``main``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+
+from keyposes.cli import batch, compare, demo, diagram, select
+from keyposes.cli.console import PROG, Console, fail
+from keyposes.cli.errors import InputError, UsageError, one_line
+from keyposes.cli.options import Parser, wrap
+
+# The subcommands, in the order of the help text: each module has add_parser(sub), whose
+# parser's default ``run(args, console)`` runs the command and returns the exit status.
+COMMANDS = (diagram, select, compare, demo, batch)
+
+
+def build_parser():
+    """The argument parser of the ``keyposes`` command (subcommands included)."""
+    parser = Parser(
+        prog=PROG,
+        description=wrap("Find the poses that matter in a motion: saliency diagrams and exact "
+        "Salient Poses keyframes from BVH files."),
+        epilog="examples:\n  keyposes demo\n  keyposes diagram walk.bvh --plot walk.png\n"
+        "  keyposes select walk.bvh -k 8\n"
+        "  keyposes compare walk.bvh --modes translation rotation\n"
+        "  keyposes batch takes/ --out store\n\n"
+        "'keyposes COMMAND --help' tells more.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    from keyposes import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return parser
+
+
+def main(argv=None):
+    """Run the ``keyposes`` command; returns the exit status (0, 1 bad input, 2 usage).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name (default: ``sys.argv[1:]``).
+
+    Examples
+    --------
+    >>> from keyposes.cli import main
+    >>> main(["select", "walk.bvh", "-k", "8", "--quiet"])  # doctest: +SKIP
+    0
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    quiet = "-q" in argv or "--quiet" in argv
+    console = Console(quiet)
+    debug = bool(os.environ.get("KEYPOSES_DEBUG"))
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as e:  # --help, --version
+            return int(e.code or 0)
+        if args.command is None:
+            raise UsageError(
+                "choose a command: diagram, select, compare, demo or batch "
+                "(see 'keyposes --help')"
+            )
+        console = Console(args.quiet)
+        # Warnings (a BVH header's frame count, a window longer than the take, ...) become
+        # one-line notes, silenced by --quiet like the others.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            code = args.run(args, console)
+        seen = set()
+        for w in caught:
+            text = one_line(w.message)
+            if text not in seen:
+                seen.add(text)
+                console.note(f"warning: {text}")
+        return code
+    except UsageError as e:
+        if debug:
+            raise
+        fail(f"error: {e}", console)
+        return 2
+    except InputError as e:
+        if debug:
+            raise
+        fail(f"error: {e}", console)
+        return 1
+    except MemoryError:
+        if debug:
+            raise
+        fail("error: out of memory: the exact method holds an N x N table; analyse fewer "
+              "frames (--step, --frames) or use --method segmented", console)
+        return 1
+    except KeyboardInterrupt:
+        fail("interrupted", console)
+        return 130
+    except BrokenPipeError:
+        # stdout closed early (e.g. piped into head): the files are written; stop quietly,
+        # and keep Python from complaining when it flushes stdout at exit.
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+        return 0
+    except Exception as e:  # a bug: still one line, with the way to see where it happened
+        if debug:
+            raise
+        fail(f"error: unexpected {type(e).__name__}: {one_line(e)} (please report it; "
+              "KEYPOSES_DEBUG=1 shows the traceback)", console)
+        return 1

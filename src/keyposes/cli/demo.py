@@ -1,0 +1,44 @@
+"""``keyposes demo``: the diagram of the bundled CMU clip, written to this folder."""
+
+from __future__ import annotations
+
+from keyposes.cli.diagram import report_diagram
+from keyposes.cli.options import (
+    Formatter,
+    add_curve_options,
+    add_diagram_options,
+    add_output_options,
+    wrap,
+)
+from keyposes.cli.output import check_outputs
+
+PLOT = "keyposes-demo.png"
+EPILOG = f"""\
+examples:
+  keyposes demo                   writes {PLOT} into the current folder
+  keyposes demo --plot demo.svg --json demo.json
+"""
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "demo",
+        help=f"diagram of the bundled CMU clip, written to ./{PLOT}",
+        description=wrap("Runs 'keyposes diagram' on the bundled CMU motion-capture clip (jumps) "
+        f"and writes the picture to {PLOT} in the current folder."),
+        epilog=EPILOG,
+        formatter_class=Formatter,
+    )
+    add_curve_options(p)
+    add_diagram_options(p)
+    add_output_options(p, plot_default=PLOT)
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args, console):
+    from keyposes import sample
+
+    check_outputs(args, [])
+    anim = sample("jumps")
+    return report_diagram(args, anim, "keyposes sample 'jumps' (CMU)", console)

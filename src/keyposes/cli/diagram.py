@@ -1,0 +1,107 @@
+"""``keyposes diagram FILE``: the saliency diagram, its key poses, picture, JSON and CSV."""
+
+from __future__ import annotations
+
+from keyposes.cli.options import (
+    Formatter,
+    add_curve_options,
+    add_diagram_options,
+    add_input,
+    add_output_options,
+    wrap,
+)
+from keyposes.cli.output import (
+    check_outputs,
+    csv_number,
+    emit,
+    picture_paths,
+    run_json,
+    save_figures,
+    table,
+    title,
+    write_csv,
+    write_json,
+)
+from keyposes.cli.run import analyse, check_joint, load, settings_from
+
+EPILOG = """\
+examples:
+  keyposes diagram walk.bvh --plot walk.png
+  keyposes diagram walk.bvh -m both -j Hips LeftFoot RightFoot Head --step 2 -n 5 --json out.json
+  keyposes diagram walk.bvh --frames 100:800 --sigma 3 --csv keyposes.csv
+"""
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "diagram",
+        help="saliency diagram and key poses of a motion file",
+        description=wrap("Saliency diagram of a motion: its spikes are the key poses, ranked by "
+        "height. Prints the key poses (rank, frame, time, saliency); --plot, --json and --csv "
+        "write the picture and data."),
+        epilog=EPILOG,
+        formatter_class=Formatter,
+    )
+    add_input(p)
+    add_curve_options(p)
+    add_diagram_options(p)
+    add_output_options(p)
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args, console):
+    check_outputs(args, [args.file])
+    anim = load(args.file)
+    return report_diagram(args, anim, args.file, console)
+
+
+def report_diagram(args, anim, source, console):
+    """Analyse ``anim`` and write what ``args`` asks for (shared with ``keyposes demo``)."""
+    if args.trail_joint is not None:
+        check_joint(anim, args.trail_joint, "--trail-joint joint")
+    result = analyse(source, anim, settings_from(args), console)
+    rows = result.keypose_rows(args.keyposes)
+    if not rows:
+        console.note("the diagram has no spikes besides its ends; try a smaller --sigma")
+    report = table(
+        ["rank", "frame", "time (s)", "saliency"],
+        [(r["rank"], r["frame"], r["time"], r["saliency"]) for r in rows],
+        ["{}", "{}", "{:.3f}", "{:.5f}"],
+    )
+    if args.plot:
+        _draw(args, result, console)
+    if args.json:
+        obj = {"file": str(source), "frame_time": result.frame_time,
+               **run_json(result, args.keyposes)}
+        write_json(args.json, obj, console)
+    if args.csv:
+        write_csv(
+            args.csv,
+            ["rank", "frame", "time", "saliency"],
+            [(r["rank"], r["frame"], r["time"], csv_number(r["saliency"])) for r in rows],
+            console,
+        )
+    emit(report)
+    return 0
+
+
+def _draw(args, result, console):
+    from keyposes import plot
+
+    with console.phase("drawing the pictures", expected=1.5):
+        kw = {
+            "animation": result.anim,
+            "frame_time": result.frame_time,
+            "first_frame": result.first_frame,
+            "n": args.keyposes,
+            "n_poses": min(args.poses, args.keyposes),
+            "trail_joint": args.trail_joint,
+            "title": title(result),
+        }
+        figs = [
+            (plot.plot_summary(result.result, panels=(name,) if name else tuple(args.panels),
+                               **kw), path)
+            for name, path in picture_paths(args)
+        ]
+    save_figures(figs, console)

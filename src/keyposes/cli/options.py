@@ -1,0 +1,287 @@
+"""Option groups and argument types shared by the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shutil
+
+from keyposes.cli.errors import UsageError
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line and raise instead of exiting."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+class Formatter(argparse.RawDescriptionHelpFormatter):
+    """Examples kept as written; a default shown where it says something."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (
+            "default" in text
+            or not action.option_strings
+            or action.default in (None, False, (), [], argparse.SUPPRESS)
+        ):
+            return text
+        return text + " (default: %(default)s)"
+
+
+def wrap(text):
+    import textwrap
+
+    width = min(shutil.get_terminal_size((80, 24)).columns, 100) - 2
+    return textwrap.fill(" ".join(text.split()), width=max(width, 40))
+
+
+def positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def int_at_least(low):
+    """An argparse type: a whole number >= ``low``."""
+
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected a whole number >= {low}, got {text!r}")
+        return value
+
+    return parse
+
+
+positive_int = int_at_least(1)
+_min2_int = int_at_least(2)
+_min3_int = int_at_least(3)
+
+
+def _fraction(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}") from None
+    if not 0.0 < value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}")
+    return value
+
+
+def k_value(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 2:
+        raise argparse.ArgumentTypeError(f"k must be at least 2 (both ends), got {text!r}")
+    return value
+
+
+def _step(text):
+    if text == "auto":
+        return None
+    return positive_int(text)
+
+
+def _frame_range(text):
+    """'A:B', 'A:' or ':B' (file frame numbers, B included) -> (A or None, B or None)."""
+    if ":" not in text:
+        raise argparse.ArgumentTypeError(f"expected START:END (e.g. 100:400), got {text!r}")
+    a, b = text.split(":", 1)
+    try:
+        start = int(a) if a.strip() else None
+        end = int(b) if b.strip() else None
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected whole frame numbers START:END, got {text!r}"
+        ) from None
+    if start is not None and end is not None and end <= start:
+        raise argparse.ArgumentTypeError(f"END must be after START, got {text!r}")
+    return start, end
+
+
+def add_input(p):
+    p.add_argument("file", metavar="FILE", help="motion file: .bvh or .bvh.gz")
+
+
+def add_curve_options(p, *, modes=True, batch=False):
+    """The analysis options ("what to analyse"), shared by every command.
+
+    ``batch``: the variant of ``keyposes batch``, whose settings are the same for every take:
+    no --frames and --fixed (file frame numbers of one take), --step is a number (default 1,
+    the library's), and --rotation-joints has no -r (there it is --recursive).
+    """
+    g = p.add_argument_group(
+        "analysis settings (the same for every take)" if batch else "what to analyse"
+    )
+    g.add_argument(
+        "-j",
+        "--joints",
+        nargs="+",
+        metavar="NAME",
+        help="joints to use (default: all joints)",
+    )
+    g.add_argument(
+        *(() if batch else ("-r",)),
+        "--rotation-joints",
+        nargs="+",
+        metavar="NAME",
+        help="joints that carry rotation locators, if not the same as --joints (locators "
+        "are costly: a few joints keep rotation modes quick)",
+    )
+    if modes:
+        g.add_argument(
+            "-m",
+            "--mode",
+            choices=("translation", "rotation", "both"),
+            default="translation",
+            help="joint positions, joint rotations (rotation locators), or both "
+            "(default: translation)",
+        )
+        g.add_argument(
+            "--error",
+            choices=("interp", "line"),
+            default="interp",
+            help="value function: distance to the time-matched interpolation, or to the "
+            "straight line through the two keyframes (translation only; default: interp)",
+        )
+    if not batch:
+        g.add_argument(
+            "--frames",
+            type=_frame_range,
+            metavar="START:END",
+            help="analyse only these file frame numbers (END included; either side may be "
+            "empty)",
+        )
+    if batch:
+        g.add_argument(
+            "--step",
+            type=positive_int,
+            default=None,
+            metavar="N",
+            help="analyse every N-th frame of each take (default: 1, every frame; there is "
+            "no automatic step in batch runs)",
+        )
+    else:
+        g.add_argument(
+            "--step",
+            type=_step,
+            default=None,
+            metavar="N|auto",
+            help="analyse every N-th frame; 'auto' picks the smallest step that keeps the run "
+            "to a few seconds (default: auto)",
+        )
+    g.add_argument(
+        "--method",
+        choices=("auto", "exact", "segmented", "banded"),
+        default="auto",
+        help="exact: the whole error table (time cubic in the frames); segmented, banded: "
+        "the long-take methods (linear); auto (default): exact up to 5000 analysed frames",
+    )
+    g.add_argument(
+        "--window",
+        type=_min3_int,
+        metavar="W",
+        help="segmented method: window length in analysed frames (library default 600)",
+    )
+    g.add_argument(
+        "--threshold",
+        type=_fraction,
+        metavar="T",
+        help="segmented method: cut at the latest spike of the window's later half at least T "
+        "times as high as the highest there (library default 0.5)",
+    )
+    g.add_argument(
+        "--band",
+        type=_min2_int,
+        metavar="L",
+        help="banded method: longest keyframe interval in analysed frames (library default 300)",
+    )
+    g.add_argument(
+        "--uncertified",
+        action="store_true",
+        default=None,  # None when absent: batch stores only the settings given
+        help="banded method: also give the band's optimum, unproven (status "
+        "'approximate'), for the k its certificate cannot prove",
+    )
+    if not batch:
+        g.add_argument(
+            "--fixed",
+            nargs="+",
+            type=int,
+            default=(),
+            metavar="FRAME",
+            help="frame numbers that must be keyframes (pinned)",
+        )
+    return g
+
+
+def add_diagram_options(p, *, sigma=True):
+    g = p.add_argument_group("diagram")
+    if sigma:
+        g.add_argument(
+            "--sigma",
+            type=positive_float,
+            default=2.0,
+            help="Gaussian blur of the diagram, in analysed frames",
+        )
+    g.add_argument(
+        "-n",
+        "--keyposes",
+        type=positive_int,
+        default=10,
+        metavar="N",
+        help="number of key poses to report",
+    )
+
+
+def add_output_options(p, *, plot_default=None, figures=True):
+    g = p.add_argument_group("output")
+    g.add_argument(
+        "--plot",
+        metavar="PATH",
+        default=plot_default,
+        help="write the picture here (.png, .svg or .pdf)",
+    )
+    g.add_argument("--json", metavar="PATH", help="write everything as JSON here")
+    g.add_argument("--csv", metavar="PATH", help="write the table as CSV here")
+    if figures:
+        g.add_argument(
+            "--panels",
+            nargs="+",
+            choices=("diagram", "errors", "poses", "trail"),
+            default=["diagram", "errors", "poses", "trail"],
+            metavar="NAME",
+            help="which pictures to draw: diagram, errors (the C_k curve), poses (stick "
+            "figures), trail (default: all four)",
+        )
+        g.add_argument(
+            "--separate",
+            action="store_true",
+            help="write each picture to its own file, PATH's name + '-diagram', '-errors', ...",
+        )
+        g.add_argument(
+            "--poses",
+            type=positive_int,
+            default=8,
+            metavar="N",
+            help="number of key poses drawn as stick figures",
+        )
+        g.add_argument(
+            "--trail-joint",
+            metavar="NAME",
+            help="joint whose path is drawn as the motion trail (default: the root)",
+        )
+    g.add_argument(
+        "-q", "--quiet", action="store_true", help="print nothing on stderr (no progress, notes)"
+    )

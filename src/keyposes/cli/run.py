@@ -1,0 +1,390 @@
+"""One analysis run: the file loaded, the settings checked, the frames chosen, the work done."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import time
+from pathlib import Path
+
+import numpy as np
+
+from keyposes.cli.errors import InputError, UsageError, one_line
+
+# --step auto keeps the estimated error-table work below this many units: one unit is one
+# (interval, in-between frame) triple of the position part (N^3 / 6 in all), and each sphere
+# part costs SPHERE_COST units per triple (slerp trigonometry is dearer than a Gram update,
+# whose rows run as vector lanes). Measured on a 2-core machine: 1e9 units is about 0.7 s
+# (2752 frames, positions only: ~2.5 s, so the demo analyses every frame).
+AUTO_BUDGET = 4.0e9
+SPHERE_COST = 20.0
+SECONDS_PER_UNIT = 0.7e-9
+# The fewest frames an analysis takes (both ends and one frame between them).
+MIN_FRAMES = 3
+
+
+def load(path):
+    from keyposes.io.bvh import BVHError, load_bvh
+
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"no such file: {path}")
+    if p.is_dir():
+        raise InputError(f"{path} is a folder, expected a .bvh or .bvh.gz file")
+    try:
+        return load_bvh(p)
+    except BVHError as e:
+        text = one_line(e)  # the reader names the file and the line
+        where = "" if str(path) in text else f"{path}: "
+        raise InputError(f"not a readable BVH file: {where}{text}") from e
+    except (OSError, EOFError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read: {one_line(e)}") from e
+
+
+def check_joint(anim, name, what="joint"):
+    names = list(anim.names)
+    if name in names:
+        return names.index(name)
+    lower = {n.lower(): n for n in names}
+    if name.lower() in lower:
+        return names.index(lower[name.lower()])
+    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
+    if not close:
+        close = [n for n in names if name.lower() in n.lower()][:3]
+    hint = (
+        f"; did you mean {', '.join(close)}?"
+        if close
+        else f"; the file has {len(names)} joints: {', '.join(names[:6])}"
+        + (", ..." if len(names) > 6 else "")
+    )
+    raise InputError(f"unknown {what} {name!r}{hint}")
+
+
+def _joint_names(anim, joints):
+    if not joints:
+        return None
+    return [anim.names[check_joint(anim, j)] for j in joints]
+
+
+@dataclasses.dataclass
+class Settings:
+    """Everything that decides one run (what the JSON's "settings" records)."""
+
+    mode: str = "translation"
+    error: str = "interp"
+    joints: list | None = None
+    rotation_joints: list | None = None
+    sigma: float = 2.0
+    step: int = 1
+    frames: tuple = (None, None)
+    fixed: tuple = ()
+    method: str = "auto"
+    window: int | None = None
+    band: int | None = None
+    threshold: float | None = None
+    uncertified: bool = False
+
+    def label(self, *, sigma=True):
+        parts = [self.mode]
+        if self.error != "interp":
+            parts.append(f"{self.error} error")
+        if self.joints:
+            shown = ", ".join(self.joints[:4]) + (", ..." if len(self.joints) > 4 else "")
+            parts.append(f"joints {shown}")
+        if self.rotation_joints and self.mode != "translation":
+            shown = ", ".join(self.rotation_joints[:4])
+            shown += ", ..." if len(self.rotation_joints) > 4 else ""
+            parts.append(f"locators on {shown}")
+        if sigma:
+            parts.append(f"sigma {self.sigma:g}")
+        if self.step != 1:
+            parts.append(f"step {self.step}")
+        if self.method not in ("auto", "exact"):
+            parts.append(f"{self.method} method")
+        return ", ".join(parts)
+
+
+def _full_curve(anim, settings):
+    from keyposes.curve import curve_from_animation
+
+    rotation_joints = settings.rotation_joints if settings.mode != "translation" else None
+    try:
+        return curve_from_animation(
+            anim, joints=settings.joints, mode=settings.mode, rotation_joints=rotation_joints
+        )
+    except (ValueError, TypeError) as e:
+        raise InputError(one_line(e)) from e
+
+
+def _frame_indices(all_frames, settings, n_parts, console):
+    """Indices into the file's frames: the range, every step-th frame, plus pinned frames."""
+    all_frames = np.asarray(all_frames)
+    lo = all_frames[0] if settings.frames[0] is None else settings.frames[0]
+    hi = all_frames[-1] if settings.frames[1] is None else settings.frames[1]
+    inside = np.flatnonzero((all_frames >= lo) & (all_frames <= hi))
+    if inside.size < MIN_FRAMES:
+        given = ":".join("" if f is None else str(f) for f in settings.frames)
+        raise InputError(
+            f"--frames {given} selects {inside.size} of the file's frames "
+            f"{all_frames[0]}..{all_frames[-1]}; need at least {MIN_FRAMES} frames"
+        )
+    for f in settings.fixed:
+        if not (all_frames[inside[0]] <= f <= all_frames[inside[-1]]):
+            raise InputError(
+                f"pinned frame {f} is outside the analysed frames "
+                f"{all_frames[inside[0]]}..{all_frames[inside[-1]]}"
+            )
+    auto = settings.step is None
+    if auto:
+        settings.step = _auto_step(inside.size, n_parts, settings)
+    # As curve_from_animation(start=, stop=, step=): range(first, last + 1, step).
+    idx = inside[:: settings.step]
+    if settings.fixed:
+        pins = np.searchsorted(all_frames, np.asarray(settings.fixed))
+        bad = [f for f, p in zip(settings.fixed, pins, strict=True)
+               if p >= all_frames.size or all_frames[p] != f]
+        if bad:
+            raise InputError(f"pinned frame {bad[0]} is not a frame of the file")
+        idx = np.union1d(idx, pins)
+    if idx.size < MIN_FRAMES:
+        raise InputError(
+            f"--step {settings.step} leaves {idx.size} of the {inside.size} frames; need at "
+            f"least {MIN_FRAMES} frames (give a smaller --step)"
+        )
+    if auto and settings.step > 1:
+        console.note(
+            f"analysing every {ordinal(settings.step)} frame ({idx.size} of {inside.size}) "
+            "to stay quick; --step 1 analyses all"
+        )
+    return idx
+
+
+def band_of(settings):
+    if settings.band is not None:
+        return settings.band
+    from keyposes._defaults import BAND
+
+    return BAND
+
+
+def ordinal(n):
+    if n % 100 in (11, 12, 13):
+        return f"{n}th"
+    return f"{n}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th') }"
+
+
+def _work(m, n_parts, settings):
+    """Estimated work of analysing m frames, in units of AUTO_BUDGET (see there)."""
+    from keyposes._defaults import AUTO_EXACT_MAX, BAND, WINDOW
+    n_pos, n_sph = n_parts
+    per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
+    method = settings.method
+    if method == "auto":
+        method = "exact" if m <= AUTO_EXACT_MAX else "segmented"
+    if method == "segmented":
+        w = min(settings.window or WINDOW, m)
+        triples = m * w * w / 3.0  # windows advance by about half their length
+    elif method == "banded":
+        band = min(settings.band or BAND, m)
+        triples = m * band * band / 2.0
+    else:
+        triples = m**3 / 6.0
+    return triples * per_triple
+
+
+def _auto_step(n, n_parts, settings):
+    """Smallest step whose estimated work stays under AUTO_BUDGET."""
+    step = 1
+    while _work(n / step, n_parts, settings) > AUTO_BUDGET and n / step > 3:
+        step += 1
+    return step
+
+
+def _take(curve, idx):
+    """The curve restricted to the frames at ``idx``."""
+    from keyposes.curve import Curve
+
+    positions = None if curve.positions is None else np.ascontiguousarray(curve.positions[idx])
+    spheres = [np.ascontiguousarray(s[idx]) for s in curve.spheres]
+    return Curve(
+        positions,
+        spheres,
+        weights=curve.weights,
+        frames=np.asarray(curve.frames)[idx],
+        labels=getattr(curve, "labels", None),
+    )
+
+
+def _n_parts(curve):
+    return (0 if curve.positions is None else 1), len(curve.spheres)
+
+
+class Run:
+    """One analysed curve: the file, the settings, the analysis and the times."""
+
+    def __init__(self, source, anim, settings, curve, result, elapsed):
+        self.source = source
+        self.anim = anim
+        self.settings = settings
+        self.curve = curve
+        self.result = result
+        self.elapsed = elapsed
+        self.frames = np.asarray(result.frames)
+        self.frame_time = float(anim.frame_time)
+        self.first_frame = int(_file_frames(anim)[0])
+
+    def time_of(self, frames):
+        return (np.asarray(frames) - self.first_frame) * self.frame_time
+
+    def keypose_rows(self, n):
+        diag = self.result.diagram
+        idx = np.asarray(diag.keyposes(n), dtype=np.int64)
+        return [
+            {
+                "rank": r + 1,
+                "frame": int(self.frames[i]),
+                "time": round(float(self.time_of(self.frames[i])), 6),
+                "saliency": float(diag.values[i]),
+            }
+            for r, i in enumerate(idx)
+        ]
+
+
+def _file_frames(anim):
+    frames = getattr(anim, "frames", None)
+    if frames is None:
+        return np.arange(len(anim.positions))
+    return np.asarray(frames)
+
+
+def _check_length(anim):
+    """The file has enough frames to analyse (said in frames, not in library words)."""
+    n = len(_file_frames(anim))
+    if n < MIN_FRAMES:
+        raise InputError(
+            f"{getattr(anim, 'source', 'the file')} has {n} frame(s); need at least "
+            f"{MIN_FRAMES} frames to analyse"
+        )
+
+
+def check_locator_joints(rotation_joints, modes):
+    """--rotation-joints only with a mode that has rotation locators (the library refuses
+    rotation_joints with mode='translation')."""
+    if rotation_joints and set(modes) == {"translation"}:
+        raise UsageError(
+            "--rotation-joints places rotation locators, which --mode translation does not "
+            "use; give --mode rotation or both, or drop --rotation-joints"
+        )
+
+
+def prepare(anim, settings, console, *, curve_cache=None):
+    """Check the settings against the file, build the curve and subsample it."""
+    _check_length(anim)
+    settings.joints = _joint_names(anim, settings.joints)
+    settings.rotation_joints = _joint_names(anim, settings.rotation_joints)
+    check_locator_joints(settings.rotation_joints, [settings.mode])
+    if settings.error == "line" and settings.mode != "translation":
+        raise UsageError(
+            "--error line works on joint positions only; use it with --mode translation"
+        )
+    key = (settings.mode, tuple(settings.joints or ()), tuple(settings.rotation_joints or ()))
+    if curve_cache is not None and key in curve_cache:
+        full = curve_cache[key]
+    else:
+        full = _full_curve(anim, settings)
+        if curve_cache is not None:
+            curve_cache[key] = full
+    idx = _frame_indices(full.frames, settings, _n_parts(full), console)
+    return _take(full, idx)
+
+
+def compute(source, anim, settings, curve, console, *, k_max=None):
+    """Run the analysis of a prepared curve, inside a progress phase."""
+    from keyposes import analyze
+
+    n = len(curve.frames)
+    fixed = tuple(int(i) for i in np.searchsorted(curve.frames, settings.fixed))
+    t0 = time.perf_counter()
+    label = f"analysing {n} frames"
+    expected = _work(n, _n_parts(curve), settings) * SECONDS_PER_UNIT
+    with console.phase(label, expected) as phase:
+        extra = {}
+        if settings.method != "auto":
+            extra["method"] = settings.method
+        if settings.window is not None:
+            extra["window"] = settings.window
+        if settings.band is not None:
+            extra["band"] = settings.band
+        if settings.threshold is not None:
+            extra["threshold"] = settings.threshold
+        if settings.uncertified:
+            extra["uncertified"] = True
+        if settings.method in ("segmented", "banded", "auto"):
+            extra["progress"] = phase.update
+        try:
+            result = analyze(
+                curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max,
+                **extra
+            )
+        except (ValueError, TypeError, ArithmeticError) as e:
+            raise analysis_failed(e, k_option=k_max is not None) from e
+    return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
+
+
+# Library phrases that name Python parameters, and what the command line calls them.
+_LIBRARY_TERMS = (
+    (", or pass uncertified=True for the band's unproven optimum",
+     ", or pass --uncertified for the band's unproven optimum"),
+    ("; pass uncertified=True for the band's optimum",
+     "; pass --uncertified for the band's optimum"),
+    ("; raise band,", "; raise --band,"),
+    ("band=", "--band "),
+    ("window=", "--window "),
+    ("threshold=", "--threshold "),
+    ("sigma=", "--sigma "),
+)
+
+
+def _cli_terms(e, *, k_option):
+    """A library error as one line in the command line's words (options, not parameters).
+
+    ``k_option``: the largest -k is the library's k_max (select); elsewhere there is no such
+    option and "raise k_max" is dropped.
+    """
+    text = one_line(e)
+    for old, new in _LIBRARY_TERMS:
+        text = text.replace(old, new)
+    more = "raise the largest -k or --band" if k_option else "raise --band"
+    text = text.replace("raise k_max or band", more).replace("raise k_max or --band", more)
+    return text.replace("k_max=", "k=")
+
+
+def analysis_failed(e, *, k_option):
+    """The InputError for an error the library raised while analysing."""
+    if isinstance(e, ArithmeticError):  # a numerical failure, not a refusal: say so
+        return InputError(f"the analysis failed with these settings ({type(e).__name__}: "
+                          f"{one_line(e)}); try other values, e.g. of --sigma")
+    return InputError(_cli_terms(e, k_option=k_option))
+
+
+def analyse(source, anim, settings, console, *, curve_cache=None, k_max=None):
+    curve = prepare(anim, settings, console, curve_cache=curve_cache)
+    return compute(source, anim, settings, curve, console, k_max=k_max)
+
+
+def settings_from(args):
+    return Settings(
+        mode=getattr(args, "mode", "translation"),
+        error=getattr(args, "error", "interp"),
+        joints=args.joints,
+        rotation_joints=args.rotation_joints,
+        sigma=getattr(args, "sigma", 2.0),
+        step=args.step,
+        frames=args.frames or (None, None),
+        fixed=tuple(sorted(set(args.fixed))),
+        method=args.method,
+        window=args.window,
+        band=args.band,
+        threshold=getattr(args, "threshold", None),
+        uncertified=bool(getattr(args, "uncertified", False)),
+    )

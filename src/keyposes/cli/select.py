@@ -1,0 +1,155 @@
+"""``keyposes select FILE -k K ...``: the optimal keyframe sets for given k, with their errors."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from keyposes.cli.errors import InputError, one_line
+from keyposes.cli.options import (
+    Formatter,
+    add_curve_options,
+    add_input,
+    add_output_options,
+    k_value,
+    wrap,
+)
+from keyposes.cli.output import (
+    check_outputs,
+    emit,
+    errors_curve,
+    save_figures,
+    settings_json,
+    write_csv,
+    write_json,
+)
+from keyposes.cli.run import band_of, compute, load, prepare, settings_from
+
+EPILOG = """\
+examples:
+  keyposes select walk.bvh -k 8
+  keyposes select walk.bvh -k 5 10 20 --fixed 120 --json sets.json --plot sets.png
+"""
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "select",
+        help="Salient Poses keyframe sets for given numbers of keyframes",
+        description=wrap("The optimal Salient Poses keyframe set for each k given: the k frames "
+        "(both ends included) minimising the largest interpolation error C_k."),
+        epilog=EPILOG,
+        formatter_class=Formatter,
+    )
+    add_input(p)
+    p.add_argument(
+        "-k",
+        nargs="+",
+        type=k_value,
+        required=True,
+        metavar="K",
+        help="numbers of keyframes (each >= 2)",
+    )
+    add_curve_options(p)
+    add_output_options(p, figures=False)
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args, console):
+    check_outputs(args, [args.file])
+    anim = load(args.file)
+    settings = settings_from(args)
+    ks = sorted(set(args.k))
+    curve = prepare(anim, settings, console)
+    n = len(curve.frames)
+    if ks[-1] > n:
+        raise InputError(
+            f"k={ks[-1]} is more than the {n} analysed frames"
+            + (f" (after --step {settings.step})" if settings.step > 1 else "")
+        )
+    # The DP stops at the largest -k (the library's k_max); the diagram analyze() adds is
+    # cheap.
+    result = compute(args.file, anim, settings, curve, console, k_max=ks[-1])
+    out = [_selection(result, k) for k in ks]
+    if args.plot:
+        _draw(args, result, ks, console)
+    if args.json:
+        settings_out = settings_json(result)
+        settings_out.pop("sigma", None)
+        obj = {
+            "file": str(args.file),
+            "frame_time": result.frame_time,
+            "settings": settings_out,
+            "selections": out,
+            "errors": errors_curve(result.result.selections),
+        }
+        write_json(args.json, obj, console)
+    if args.csv:
+        rows = [
+            (s["k"], "" if s["error"] is None else repr(s["error"]), kf["frame"], kf["time"])
+            for s in out
+            for kf in s["keyframes"]
+        ]
+        write_csv(args.csv, ["k", "error", "frame", "time"], rows, console)
+    emit("\n".join(_report_line(s) for s in out))
+    return 0
+
+
+def _selection(result, k):
+    """The k-set of one run as a JSON-ready dict; InputError when the method cannot give it."""
+    sel = result.result.selections
+    available = np.asarray(sel.ks, dtype=np.int64)
+    if k not in available:
+        raise InputError(f"k={k} is out of reach of the {result.result.method} method here: "
+                         f"{_out_of_reach(result, available)}")
+    try:
+        idx = np.asarray(sel.keyframes(k), dtype=np.int64)
+        err = float(sel.error(k))
+    except ValueError as e:
+        raise InputError(one_line(e)) from e
+    return {
+        "k": k,
+        "error": err if math.isfinite(err) else None,
+        "status": result.result.status(k),
+        "keyframes": [
+            {"frame": int(f), "time": round(float(result.time_of(f)), 6)}
+            for f in result.frames[idx]
+        ],
+    }
+
+
+def _out_of_reach(result, available):
+    span = f"k from {available.min()} to {available.max()}"
+    settings = result.settings
+    if result.result.method == "banded":
+        return (f"it proves optimal sets for {span} with --band {band_of(settings)}; "
+                "raise --band for fewer keyframes"
+                + ("" if settings.uncertified else
+                   ", or pass --uncertified for the band's unproven optimum"))
+    if result.result.method == "segmented":
+        return f"{span} (its cuts between windows are keyframes)"
+    return span
+
+
+def _report_line(s):
+    err = "nan" if s["error"] is None else f"{s['error']:.4g}"
+    flag = "" if s["status"] == "exact" else f" ({s['status']})"
+    return (f"k={s['k']}  C_k={err}{flag}  frames: "
+            + " ".join(str(kf["frame"]) for kf in s["keyframes"]))
+
+
+def _draw(args, result, ks, console):
+    from keyposes import plot
+
+    with console.phase("drawing the pictures", expected=1.5):
+        fig = plot.plot_selections(
+            result.result,
+            ks,
+            frame_time=result.frame_time,
+            first_frame=result.first_frame,
+            title=f"{args.file}  ({result.settings.label(sigma=False)})",
+        )
+    save_figures([(fig, Path(args.plot))], console)

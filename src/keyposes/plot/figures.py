@@ -1,0 +1,293 @@
+"""Figures of several panels (summary, comparison, keyframe sets) and saving them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from keyposes._files import replace_atomically
+from keyposes.plot._axes import LINE, PANELS, add_frame_axis, mpl_figure, result_parts, xaxis
+from keyposes.plot.diagram import plot_diagram, plot_errors
+from keyposes.plot.skeleton import plot_poses, plot_trail
+
+
+def plot_summary(
+    result,
+    animation=None,
+    *,
+    panels=PANELS,
+    n=10,
+    n_poses=8,
+    frame_time=None,
+    first_frame=0,
+    trail_joint=None,
+    title=None,
+    figsize=None,
+):
+    """One figure: the diagram on top, then the key poses, the C_k curve and the trail.
+
+    Parameters
+    ----------
+    result : Analysis
+        The output of `keyposes.analyze`.
+    animation : Animation, optional
+        The motion analysed; needed for the ``"poses"`` and ``"trail"`` panels (dropped
+        without it). Defaults ``frame_time`` to ``animation.frame_time``.
+    panels : sequence of str, default ("diagram", "errors", "poses", "trail")
+        Which panels to draw, in any order; they are laid out as: diagram, poses, then
+        errors and trail side by side.
+    n : int, default 10
+        Key poses marked on the diagram and the trail.
+    n_poses : int, default 8
+        Key poses drawn as stick figures (the most salient ones).
+    frame_time : float, optional
+        Seconds per frame (x axis in seconds).
+    first_frame : int, default 0
+        The file's frame number at time 0.
+    trail_joint : str or int, optional
+        Joint of the trail (default: the root).
+    title : str, optional
+        Figure title (e.g. the file name and settings).
+    figsize : (float, float), optional
+        Inches; at 100 dpi the default is 1200 pixels wide.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import keyposes
+    >>> from keyposes.plot import plot_summary, save_figure
+    >>> anim = keyposes.sample("jumps")
+    >>> curve = keyposes.curve_from_animation(anim, mode="translation")
+    >>> res = keyposes.analyze(curve)  # doctest: +SKIP
+    >>> fig = plot_summary(res, anim, title="jumps")  # doctest: +SKIP
+    >>> save_figure(fig, "jumps.png")  # doctest: +SKIP
+    """
+    Figure = mpl_figure()
+    result_parts(result)
+    if isinstance(panels, str):
+        panels = (panels,)
+    unknown = [p for p in panels if p not in PANELS]
+    if unknown:
+        raise ValueError(f"panels: expected names from {PANELS}, got {unknown}")
+    panels = list(panels)
+    if animation is None:
+        panels = [p for p in panels if p not in ("poses", "trail")]
+    elif frame_time is None:
+        frame_time = float(animation.frame_time)
+    if not panels:
+        raise ValueError("panels: nothing to draw (poses and trail need the animation)")
+    rows = []
+    heights = []
+    if "diagram" in panels:
+        rows.append(["diagram", "diagram"])
+        heights.append(1.25)
+    if "poses" in panels:
+        rows.append(["poses", "poses"])
+        heights.append(1.3)
+    bottom = [p for p in ("errors", "trail") if p in panels]
+    if bottom:
+        rows.append(bottom * 2 if len(bottom) == 1 else bottom)
+        heights.append(1.35)
+    if figsize is None:
+        figsize = (12, 3.2 * sum(heights) + 0.6)
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplot_mosaic(rows, height_ratios=heights)
+    diag, _, frames = result_parts(result)
+    kp_idx = np.asarray(diag.keyposes(n), dtype=np.int64)
+    kp_frames = frames[kp_idx]
+    if "diagram" in axes:
+        plot_diagram(result, keyposes=kp_idx, n=n, frame_time=frame_time,
+                     first_frame=first_frame, ax=axes["diagram"],
+                     title="saliency diagram: the spikes are the key poses (numbered by rank)")
+    if "poses" in axes:
+        m = min(n_poses, kp_frames.size)
+        plot_poses(animation, kp_frames[:m], ranks=np.arange(1, m + 1), frame_time=frame_time,
+                   first_frame=first_frame, ax=axes["poses"],
+                   title=f"top {m} key poses in time order (#rank), side view")
+    if "errors" in axes:
+        plot_errors(result, ax=axes["errors"])
+    if "trail" in axes:
+        plot_trail(animation, kp_frames, joint=trail_joint, ranks=np.arange(1, kp_frames.size + 1),
+                   frame_range=(frames[0], frames[-1]), ax=axes["trail"])
+    if title:
+        fig.suptitle(title, fontsize="large")
+    return fig
+
+
+def plot_compare(
+    results,
+    labels=None,
+    *,
+    n=10,
+    frame_time=None,
+    first_frame=0,
+    title=None,
+    figsize=None,
+):
+    """Diagrams of one take under different settings, stacked on one time axis.
+
+    Parameters
+    ----------
+    results : sequence of Analysis
+        Analyses of the same take, one or more (their frames may differ, e.g. by step).
+    labels : sequence of str, optional
+        One label per analysis (its settings), shown on its panel.
+    n : int, default 10
+        Spikes marked on each diagram.
+    frame_time : float, optional
+        Seconds per frame (x axis in seconds).
+    first_frame : int, default 0
+        The file's frame number at time 0.
+    title : str, optional
+        Figure title.
+    figsize : (float, float), optional
+        Inches; the default is 12 wide and 2.4 per diagram.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes
+    >>> from keyposes.plot import plot_compare
+    >>> t = np.linspace(0, 2 * np.pi, 100)
+    >>> X = np.c_[np.cos(t), np.sin(2 * t)]
+    >>> fig = plot_compare([keyposes.analyze(X, sigma=s) for s in (1, 4)], ["sigma 1", "sigma 4"])
+    """
+    Figure = mpl_figure()
+    results = list(results)
+    if not results:
+        raise ValueError("results: expected one or more analyses, got none")
+    for i, res in enumerate(results):
+        result_parts(res, f"results[{i}]")
+    if labels is None:
+        labels = [f"run {i}" for i in range(1, len(results) + 1)]
+    elif isinstance(labels, str):
+        raise TypeError(f"labels: expected one label per result, got the string {labels!r}")
+    labels = [str(label) for label in labels]
+    if len(labels) != len(results):
+        raise ValueError(f"labels: expected one label per result ({len(results)}), got "
+                         f"{len(labels)}")
+    if figsize is None:
+        figsize = (12, 2.4 * len(results) + 1.0)
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(len(results), 1, sharex=True, squeeze=False)[:, 0]
+    colours = [LINE, "#2a9d8f", "#e76f51", "#6a4c93", "#8c6d31", "#264653"]
+    for i, (res, label, ax) in enumerate(zip(results, labels, axes, strict=True)):
+        plot_diagram(res, n=n, frame_time=frame_time, first_frame=first_frame, ax=ax,
+                     color=colours[i % len(colours)], frame_axis=(i == 0), show_raw=False)
+        ax.set_title(label, fontsize="medium", loc="left")
+        if i < len(results) - 1:
+            ax.set_xlabel("")
+    if title:
+        fig.suptitle(title, fontsize="large")
+    return fig
+
+
+def plot_selections(result, ks, *, frame_time=None, first_frame=0, title=None, figsize=None):
+    """The C_k curve with the chosen k marked, and each chosen keyframe set on a time axis.
+
+    Parameters
+    ----------
+    result : Analysis
+        The output of `keyposes.analyze` (its selections and frames are used).
+    ks : sequence of int
+        Numbers of keyframes to show.
+    frame_time : float, optional
+        Seconds per frame (x axis in seconds).
+    first_frame : int, default 0
+        The file's frame number at time 0.
+    title : str, optional
+    figsize : (float, float), optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes
+    >>> from keyposes.plot import plot_selections
+    >>> t = np.linspace(0, 2 * np.pi, 100)
+    >>> fig = plot_selections(keyposes.analyze(np.c_[np.cos(t), np.sin(2 * t)]), [4, 8])
+    """
+    Figure = mpl_figure()
+    ks = list(ks)
+    sel = result.selections
+    frames = np.asarray(result.frames)
+    if figsize is None:
+        figsize = (12, 3.6 + 0.35 * len(ks))
+    fig = Figure(figsize=figsize, layout="constrained")
+    ax_err, ax_sets = fig.subplots(1, 2, width_ratios=[1, 2])
+    plot_errors(sel, mark=ks, ax=ax_err)
+    x_all, xlabel = xaxis(frames, frame_time, first_frame)
+    for row, k in enumerate(ks):
+        idx = np.asarray(sel.keyframes(k), dtype=np.int64)
+        ax_sets.plot(x_all[idx], np.full(idx.size, row), "|", markersize=14, color=LINE,
+                     markeredgewidth=1.6)
+        ax_sets.plot([x_all[0], x_all[-1]], [row, row], color="0.85", linewidth=0.8, zorder=0)
+        if idx.size <= 12:
+            # Close neighbours alternate above and below their ticks, so labels stay apart.
+            close = 0.035 * (x_all[-1] - x_all[0])
+            above, last_x = True, -np.inf
+            for i in idx:
+                above = not above if x_all[i] - last_x < close else True
+                last_x = x_all[i]
+                ax_sets.annotate(str(frames[i]), (x_all[i], row),
+                                 xytext=(0, 9 if above else -9), textcoords="offset points",
+                                 ha="center", va="bottom" if above else "top",
+                                 fontsize="x-small", color="0.3")
+    ax_sets.set_yticks(range(len(ks)), [f"k={k}" for k in ks])
+    ax_sets.set_ylim(len(ks) - 0.5, -0.7)
+    pad = 0.015 * (x_all[-1] - x_all[0])
+    ax_sets.set_xlim(x_all[0] - pad, x_all[-1] + pad)
+    ax_sets.set_xlabel(xlabel)
+    ax_sets.set_title("optimal keyframes for each k", fontsize="medium")
+    if frame_time:
+        add_frame_axis(ax_sets, frame_time, first_frame)
+    if title:
+        fig.suptitle(title, fontsize="large")
+    return fig
+
+
+def save_figure(fig, path, *, dpi=100):
+    """Write a figure to ``path`` (format from the extension: .png, .svg, .pdf).
+
+    The parent folder is created. The picture is ``figsize * dpi`` pixels (no cropping).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or os.PathLike
+    dpi : float, default 100
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes
+    >>> from keyposes.plot import plot_compare, save_figure
+    >>> X = np.c_[np.arange(50.0), np.sin(np.arange(50.0) / 5)]
+    >>> fig = plot_compare([keyposes.analyze(X, sigma=s) for s in (1, 3)])
+    >>> save_figure(fig, "compare.png")  # doctest: +SKIP
+    """
+    if not callable(getattr(fig, "savefig", None)):
+        raise TypeError(f"fig: expected a matplotlib Figure, got {type(fig).__name__}")
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".png", ".svg", ".pdf"):
+        raise ValueError(f"path: expected a .png, .svg or .pdf file name, got {str(path)!r}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # Written to a hidden file beside it and renamed into place: a failed write (a full disk)
+    # leaves no half picture, and an older picture of that name stays as it was.
+    replace_atomically(path, lambda fh: fig.savefig(fh, dpi=dpi, format=suffix[1:]),
+                       binary=True)
+    return path
