@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import sys
 import time
 import uuid
 from collections.abc import Iterator, Mapping
@@ -14,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from keyposes._progress import ProgressLine
 from keyposes.batch.inputs import expand, sha256, sha256_file, take_key
 from keyposes.batch.results import BatchSummary
 from keyposes.batch.settings import check_settings, complete_settings, dump_settings
@@ -33,60 +33,27 @@ def import_distributed():
 
 
 class _Progress:
-    """A one-line progress bar over takes on stderr (a line per 10% when not a terminal)."""
+    """The run's progress line over takes (a line per 10% when stderr is not a terminal)."""
 
-    def __init__(self, total: int, quiet: bool, stream=None):
+    def __init__(self, total: int, quiet: bool):
         self.total = total
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = not quiet and total > 0
-        self.tty = self.enabled and getattr(self.stream, "isatty", lambda: False)()
         self.start = time.perf_counter()
-        self.last_draw = 0.0
-        self.last_decile = -1
-        self.line = ""
+        self.line = ProgressLine("keyposes batch", enabled=not quiet and total > 0,
+                                 piped_lines=True)
+        self.line.__enter__()
 
-    def _text(self, done: int, failed: int, skipped: int) -> str:
-        n = done + failed + skipped
-        width = 24
-        fill = width * n // max(1, self.total)
-        rate = done / max(1e-9, time.perf_counter() - self.start)
-        return (
-            f"keyposes batch [{'#' * fill}{'.' * (width - fill)}] {n}/{self.total} takes: "
-            f"{done} done, {failed} failed, {skipped} skipped, {rate:.2f} takes/s"
-        )
-
-    def update(self, done: int, failed: int, skipped: int, *, force: bool = False) -> None:
-        if not self.enabled:
-            return
-        n = done + failed + skipped
-        now = time.perf_counter()
-        if self.tty:
-            if force or n == self.total or now - self.last_draw > 0.1:
-                self.line = self._text(done, failed, skipped)
-                self.stream.write("\r" + self.line + "\x1b[K")
-                self.stream.flush()
-                self.last_draw = now
-        else:
-            decile = 10 * n // max(1, self.total)
-            if decile > self.last_decile:
-                self.last_decile = decile
-                self.stream.write(self._text(done, failed, skipped) + "\n")
-                self.stream.flush()
+    def update(self, counts: _Counts) -> None:
+        n = counts.done + counts.failed + counts.skipped
+        rate = counts.done / max(1e-9, time.perf_counter() - self.start)
+        self.line.update(n / max(1, self.total), f"{n}/{self.total} takes: {counts.done} done, "
+                         f"{counts.failed} failed, {counts.skipped} skipped, "
+                         f"{rate:.2f} takes/s")
 
     def message(self, text: str) -> None:
-        if not self.enabled:
-            return
-        if self.tty:  # the bar is drawn again, with fresh counts, by the next update
-            self.stream.write("\r\x1b[K" + text + "\n")
-            self.last_draw = 0.0
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
+        self.line.message(text)
 
     def close(self) -> None:
-        if self.tty and self.line:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.line.close(done=False)
 
 
 @dataclass
@@ -346,7 +313,7 @@ def _run_batch(store, files, missing, settings_json, sequential, scheduler, work
             counts.done += 1
         else:
             fail(path, digest, result["error_type"], result["message"])
-        progress.update(counts.done, counts.failed, counts.skipped)
+        progress.update(counts)
 
     try:
         for path in missing:
@@ -366,10 +333,10 @@ def _run_batch(store, files, missing, settings_json, sequential, scheduler, work
             if done:
                 store.drop_error(take_key(path))
                 counts.skipped += 1
-                progress.update(counts.done, counts.failed, counts.skipped)
+                progress.update(counts)
             else:
                 todo.append(path)
-        progress.update(counts.done, counts.failed, counts.skipped, force=True)
+        progress.update(counts)
         if todo:
             if sequential:
                 _run_sequential(todo, settings_json, handle)

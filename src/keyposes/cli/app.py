@@ -7,14 +7,14 @@ import os
 import sys
 import warnings
 
-from keyposes.cli import batch, compare, demo, diagram, select
+from keyposes.cli import batch, compare, demo, diagram, select, warmup
 from keyposes.cli.console import PROG, Console, fail
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.options import Parser, wrap
 
 # The subcommands, in the order of the help text: each module has add_parser(sub), whose
 # parser's default ``run(args, console)`` runs the command and returns the exit status.
-COMMANDS = (diagram, select, compare, demo, batch)
+COMMANDS = (diagram, select, compare, demo, batch, warmup)
 
 
 def build_parser():
@@ -26,7 +26,8 @@ def build_parser():
         epilog="examples:\n  keyposes demo\n  keyposes diagram walk.bvh --plot walk.png\n"
         "  keyposes select walk.bvh -k 8\n"
         "  keyposes compare walk.bvh --modes translation rotation\n"
-        "  keyposes batch takes/ --out store\n\n"
+        "  keyposes batch takes/ --out store\n"
+        "  keyposes warmup\n\n"
         "'keyposes COMMAND --help' tells more.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -65,7 +66,7 @@ def main(argv=None):
             return int(e.code or 0)
         if args.command is None:
             raise UsageError(
-                "choose a command: diagram, select, compare, demo or batch "
+                "choose a command: diagram, select, compare, demo, batch or warmup "
                 "(see 'keyposes --help')"
             )
         console = Console(args.quiet)

@@ -1,14 +1,17 @@
-"""Notes and the progress bar on stderr, and the one-line failure message."""
+"""Notes and the progress line on stderr, and the one-line failure message."""
 
 from __future__ import annotations
 
-import shutil
+import contextlib
 import sys
-import time
+
+from keyposes._progress import ProgressLine, compile_watch
 
 PROG = "keyposes"
-# Progress is drawn for steps expected to take at least this long (or that report progress).
+# A step's progress line appears once the step has run this long (quick steps draw nothing),
+# or from the start when it is expected to take at least this long.
 PROGRESS_MIN_SECONDS = 1.0
+COMPILING = "compiling (first run only)"
 
 
 class Console:
@@ -25,58 +28,46 @@ class Console:
 
     def phase(self, label, expected=None):
         """A progress line for one step; ``expected`` is its estimated time in seconds."""
-        return _Phase(self, label, expected)
+        return Phase(self, label, expected)
 
 
-class _Phase:
+class Phase(ProgressLine):
     """One step of the work, drawn as a line with a bar on a terminal.
 
-    The exact method's Numba kernels hold the GIL, so its bar can only be drawn when the step
-    starts and when it ends; the long-take methods report their progress (``update``) and
-    the bar fills as they go.
+    The elapsed time ticks while the kernels run; the long-take methods report their progress
+    (:meth:`hook`) and the bar fills as they go. While Numba compiles a kernel (a first run,
+    or a changed kernel) the line says so (:meth:`watch_compiling`).
     """
 
-    WIDTH = 24
-
     def __init__(self, console, label, expected=None):
-        self.console = console
-        self.label = label
-        self.last = 0.0
-        # Quick steps draw nothing: shown from the start when expected to take a while, or
-        # as soon as progress reports come in.
-        self.shown = expected is None or expected >= PROGRESS_MIN_SECONDS
+        soon = expected is None or expected >= PROGRESS_MIN_SECONDS
+        super().__init__(f"{PROG}: {label}", stream=sys.stderr, enabled=console.tty,
+                         show_after=0.0 if soon else PROGRESS_MIN_SECONDS)
+        self.base_label = self.label
+        self.fraction = 0.0
+        self.compile_seconds = 0.0
+        self.compiled = 0  # kernels compiled (not loaded from the cache) during the step
 
-    def _draw(self, fraction, end=""):
-        if not (self.console.tty and self.shown):
-            return
-        filled = int(round(self.WIDTH * min(max(fraction, 0.0), 1.0)))
-        bar = "#" * filled + "-" * (self.WIDTH - filled)
-        elapsed = time.perf_counter() - self.start
-        line = f"{PROG}: {self.label} [{bar}] {elapsed:.1f} s"
-        width = shutil.get_terminal_size((80, 24)).columns
-        sys.stderr.write(f"\r\x1b[K{line[: max(width - 1, 10)]}{end}")
-        sys.stderr.flush()
-
-    def __enter__(self):
-        self.start = time.perf_counter()
-        self._draw(0.0)
-        return self
-
-    def update(self, done, total):
+    def hook(self, done, total):
         """Progress hook ``(done, total)`` for the library's long-take methods."""
-        now = time.perf_counter()
-        if not self.shown and now - self.start >= PROGRESS_MIN_SECONDS:
-            self.shown = True
-        if now - self.last >= 0.1 and total:
-            self.last = now
-            self._draw(done / total)
+        if total:
+            self.update(done / total)
 
-    def __exit__(self, exc_type, exc, tb):
-        if exc_type is None:
-            self._draw(1.0, "\n")
-        elif self.console.tty and self.shown:
-            sys.stderr.write("\n")
-        return False
+    @contextlib.contextmanager
+    def watch_compiling(self):
+        """Say "compiling (first run only)" while Numba compiles; add up the seconds."""
+
+        def started():
+            self.relabel(f"{self.base_label}: {COMPILING}")
+
+        def ended(seconds):
+            self.compile_seconds += seconds
+            self.compiled += 1
+            self.detail = f"compiled in {self.compile_seconds:.1f} s (first run only)"
+            self.relabel(self.base_label)
+
+        with compile_watch(started, ended):
+            yield self
 
 
 def fail(message, console):

@@ -307,20 +307,20 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
     t0 = time.perf_counter()
     label = f"analysing {n} frames"
     expected = _work(n, _n_parts(curve), settings) * SECONDS_PER_UNIT
-    with console.phase(label, expected) as phase:
-        extra = {}
-        if settings.method != "auto":
-            extra["method"] = settings.method
-        if settings.window is not None:
-            extra["window"] = settings.window
-        if settings.band is not None:
-            extra["band"] = settings.band
-        if settings.threshold is not None:
-            extra["threshold"] = settings.threshold
-        if settings.uncertified:
-            extra["uncertified"] = True
+    extra = {}
+    if settings.method != "auto":
+        extra["method"] = settings.method
+    if settings.window is not None:
+        extra["window"] = settings.window
+    if settings.band is not None:
+        extra["band"] = settings.band
+    if settings.threshold is not None:
+        extra["threshold"] = settings.threshold
+    if settings.uncertified:
+        extra["uncertified"] = True
+    with console.phase(label, expected) as phase, phase.watch_compiling():
         if settings.method in ("segmented", "banded", "auto"):
-            extra["progress"] = phase.update
+            extra["progress"] = phase.hook
         try:
             result = analyze(
                 curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max,
