@@ -824,3 +824,67 @@ def test_compare_refuses_a_setting_and_its_list(one, many, tiny, capsys):
     other = ["--sigmas", "1", "4"] if many[0] != "--sigmas" else ["--errors", "interp", "line"]
     code, _, err = run_main(["compare", tiny, "-q", *one, *other], capsys)
     assert code == 0, err
+
+
+# ---------------------------------------------------------------------------------------------
+# inputs that are not plain readable files
+
+
+def test_a_fifo_is_refused_at_once(tmp_path, capsys):
+    fifo = tmp_path / "x.bvh"
+    os.mkfifo(fifo)
+    code, out, err = run_main(["diagram", fifo], capsys)  # blocked in open() before
+    assert code == 1 and out == "" and err.count("\n") == 1
+    assert "not a regular file" in err and str(fifo) in err
+
+
+def test_a_device_is_refused(capsys):
+    code, _, err = run_main(["diagram", "/dev/zero"], capsys)
+    assert code == 1 and err.count("\n") == 1 and "not a regular file" in err
+
+
+def test_an_unreadable_file_is_bad_input_not_a_bug(tiny, capsys, monkeypatch):
+    import keyposes.io.bvh
+
+    def denied(path, *args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(keyposes.io.bvh, "load_bvh", denied)
+    code, _, err = run_main(["diagram", tiny], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert err == f"keyposes: error: {tiny}: cannot read: Permission denied\n"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may search any folder")
+def test_a_folder_without_search_permission(tiny, capsys):
+    folder = tiny.parent
+    folder.chmod(0o600)
+    try:
+        code, _, err = run_main(["diagram", tiny], capsys)
+    finally:
+        folder.chmod(0o700)
+    assert code == 1 and "Permission denied" in err and "unexpected" not in err
+
+
+def test_out_of_memory_while_reading_is_not_table_advice(tiny, capsys, monkeypatch):
+    import keyposes.io.bvh
+
+    def huge(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(keyposes.io.bvh, "load_bvh", huge)
+    code, _, err = run_main(["diagram", tiny], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert "out of memory while reading" in err and "table" not in err
+
+
+def test_out_of_memory_while_analysing_names_the_table(tiny, capsys, monkeypatch):
+    def huge(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(keyposes, "analyze", huge)
+    code, _, err = run_main(["diagram", tiny, "--method", "exact"], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert f"the exact method holds an {N_TINY} x {N_TINY} table" in err
+    code, _, err = run_main(["diagram", tiny, "--method", "segmented"], capsys)
+    assert code == 1 and "table" not in err and "out of memory analysing" in err

@@ -95,8 +95,7 @@ def main(argv=None):
     except MemoryError:
         if debug:
             raise
-        fail("error: out of memory: the exact method holds an N x N table; analyse fewer "
-              "frames (--step, --frames) or use --method segmented", console)
+        fail("error: out of memory", console)
         return 1
     except KeyboardInterrupt:
         fail("interrupted", console)

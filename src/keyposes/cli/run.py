@@ -24,13 +24,23 @@ MIN_FRAMES = 3
 
 
 def load(path):
+    """The animation in the file at ``path``; every failure is an InputError of one line."""
+    import stat
+
     from keyposes.io.bvh import BVHError, load_bvh
 
     p = Path(path)
-    if not p.exists():
-        raise InputError(f"no such file: {path}")
-    if p.is_dir():
+    try:
+        mode = p.stat().st_mode
+    except FileNotFoundError:
+        raise InputError(f"no such file: {path}") from None
+    except OSError as e:  # no search permission on a folder, a name too long, ...
+        raise InputError(f"{path}: cannot read: {e.strerror or one_line(e)}") from e
+    if stat.S_ISDIR(mode):
         raise InputError(f"{path} is a folder, expected a .bvh or .bvh.gz file")
+    if not stat.S_ISREG(mode):  # a FIFO would block in open() forever, a device never end
+        raise InputError(f"{path} is not a regular file (a pipe, device or socket); "
+                         "expected a .bvh or .bvh.gz file")
     try:
         return load_bvh(p)
     except BVHError as e:
@@ -38,7 +48,10 @@ def load(path):
         where = "" if str(path) in text else f"{path}: "
         raise InputError(f"not a readable BVH file: {where}{text}") from e
     except (OSError, EOFError, UnicodeDecodeError) as e:
-        raise InputError(f"{path}: cannot read: {one_line(e)}") from e
+        raise InputError(f"{path}: cannot read: {e.strerror or one_line(e)}") from e
+    except MemoryError:
+        raise InputError(f"{path}: out of memory while reading it (is it a motion file?)") \
+            from None
 
 
 def check_joint(anim, name, what="joint"):
@@ -175,12 +188,11 @@ def ordinal(n):
 
 def _work(m, n_parts, settings):
     """Estimated work of analysing m frames, in units of AUTO_BUDGET (see there)."""
-    from keyposes._defaults import AUTO_EXACT_MAX, BAND, WINDOW
+    from keyposes._defaults import BAND, WINDOW
+
     n_pos, n_sph = n_parts
     per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
-    method = settings.method
-    if method == "auto":
-        method = "exact" if m <= AUTO_EXACT_MAX else "segmented"
+    method = _method(m, settings)
     if method == "segmented":
         w = min(settings.window or WINDOW, m)
         triples = m * w * w / 3.0  # windows advance by about half their length
@@ -190,6 +202,15 @@ def _work(m, n_parts, settings):
     else:
         triples = m**3 / 6.0
     return triples * per_triple
+
+
+def _method(m, settings):
+    """The method that runs on m frames."""
+    from keyposes._defaults import AUTO_EXACT_MAX
+
+    if settings.method != "auto":
+        return settings.method
+    return "exact" if m <= AUTO_EXACT_MAX else "segmented"
 
 
 def _auto_step(n, n_parts, settings):
@@ -328,7 +349,17 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
             )
         except (ValueError, TypeError, ArithmeticError) as e:
             raise analysis_failed(e, k_option=k_max is not None) from e
+        except MemoryError:
+            raise InputError(_out_of_memory(n, settings)) from None
     return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
+
+
+def _out_of_memory(n, settings):
+    what = f"out of memory analysing {n} frames"
+    if _method(n, settings) == "exact":
+        gib = 8.0 * n * n / 2**30
+        what += f" (the exact method holds an {n} x {n} table, {gib:.1f} GiB)"
+    return what + "; analyse fewer frames (--step, --frames) or use --method segmented"
 
 
 # Library phrases that name Python parameters, and what the command line calls them.
