@@ -109,19 +109,21 @@ def _client_for(scheduler, workers: int | None, n_todo: int) -> Iterator[Any]:
         yield client
 
 
-def _read_bytes(path: str) -> bytes:
-    with open(path, "rb") as fh:
-        return fh.read()
+def _read_bytes(path: str, handle) -> bytes | None:
+    """The file's bytes, or None once an unreadable file is handled as an error record."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read()
+    except OSError as exc:
+        handle(path, None, error_dict(exc))
+        return None
 
 
 def _run_sequential(jobs, settings_json, handle) -> None:
     for path in jobs:
-        try:
-            data = _read_bytes(path)
-        except OSError as exc:
-            handle(path, None, error_dict(exc))
-            continue
-        handle(path, sha256(data), analyze_take(path, data, settings_json))
+        data = _read_bytes(path, handle)
+        if data is not None:
+            handle(path, sha256(data), analyze_take(path, data, settings_json))
 
 
 def _run_dask(client, jobs, settings_json, handle) -> None:
@@ -147,10 +149,8 @@ def _run_window(client, jobs, settings_json, host_threads, window, handle, on_lo
 
     def submit_next() -> bool:
         for path in queue:
-            try:
-                data = _read_bytes(path)
-            except OSError as exc:
-                handle(path, None, error_dict(exc))
+            data = _read_bytes(path, handle)
+            if data is None:
                 continue
             digest = sha256(data)
             arg = client.scatter(data, hash=False) if len(data) > _SCATTER_BYTES else data

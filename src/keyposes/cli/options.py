@@ -124,6 +124,22 @@ def add_curve_options(p, *, modes=True, batch=False):
     g = p.add_argument_group(
         "analysis settings (the same for every take)" if batch else "what to analyse"
     )
+    _add_joint_options(g, modes=modes, batch=batch)
+    _add_frame_options(g, batch=batch)
+    _add_method_options(g)
+    if not batch:
+        g.add_argument(
+            "--fixed",
+            nargs="+",
+            type=int,
+            default=(),
+            metavar="FRAME",
+            help="frame numbers that must be keyframes (pinned)",
+        )
+    return g
+
+
+def _add_joint_options(g, *, modes, batch):
     g.add_argument(
         "-j",
         "--joints",
@@ -155,6 +171,9 @@ def add_curve_options(p, *, modes=True, batch=False):
             help="value function: distance to the time-matched interpolation, or to the "
             "straight line through the two keyframes (translation only; default: interp)",
         )
+
+
+def _add_frame_options(g, *, batch):
     if not batch:
         g.add_argument(
             "--frames",
@@ -181,6 +200,9 @@ def add_curve_options(p, *, modes=True, batch=False):
             help="analyse every N-th frame; 'auto' picks the smallest step that keeps the run "
             "to a few seconds (default: auto)",
         )
+
+
+def _add_method_options(g):
     g.add_argument(
         "--method",
         choices=("auto", "exact", "segmented", "banded"),
@@ -214,16 +236,6 @@ def add_curve_options(p, *, modes=True, batch=False):
         help="banded method: also give the band's optimum, unproven (status "
         "'approximate'), for the k its certificate cannot prove",
     )
-    if not batch:
-        g.add_argument(
-            "--fixed",
-            nargs="+",
-            type=int,
-            default=(),
-            metavar="FRAME",
-            help="frame numbers that must be keyframes (pinned)",
-        )
-    return g
 
 
 def add_diagram_options(p, *, sigma=True):
