@@ -107,9 +107,11 @@ def test_poses_stand_upright_whatever_the_up_axis(up):
     lines = ax.get_lines()
     neck = [ln for ln in lines if len(ln.get_xdata()) == 2][1]  # chest -> head segment
     assert neck.get_ydata()[1] > neck.get_ydata()[0]
-    up_vec, horizontal = plot.skeleton._view_axes(anim.positions[[10, 25, 40]])
+    from keyposes.plot._view import view_basis
+
+    up_vec, forward, _ = view_basis(anim.positions, anim.names)
     assert np.argmax(np.abs(up_vec)) == up
-    assert abs(horizontal[0]) > 0.9  # the figure hops along x: seen from the side
+    assert forward[0] > 0.9  # the figure hops along +x: seen from the side, going right
 
 
 def test_poses_draw_end_sites_rotated_with_their_joint():
@@ -129,7 +131,8 @@ def test_trail_marks_key_poses_by_rank(anim):
     ax = plot.plot_trail(anim, [30, 10], joint="Hips")
     assert ax.get_title().startswith("trail of Hips")
     assert [t.get_text() for t in ax.texts] == ["1", "2"]
-    assert "main direction" in ax.get_xlabel()
+    assert ax.get_xlabel() == "forward (file units)"
+    assert ax.get_ylabel() == "height (file units)"
     with pytest.raises(ValueError, match="joint"):
         plot.plot_trail(anim, joint="Tail")
 

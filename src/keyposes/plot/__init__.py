@@ -14,7 +14,8 @@ Frames in the arguments are the file's frame numbers (``Analysis.frames``); with
 
 from keyposes.plot.diagram import plot_diagram, plot_errors
 from keyposes.plot.figures import plot_compare, plot_selections, plot_summary, save_figure
-from keyposes.plot.skeleton import plot_poses, plot_trail
+from keyposes.plot.skeleton import plot_poses
+from keyposes.plot.trail import plot_trail
 
 __all__ = [
     "plot_compare",

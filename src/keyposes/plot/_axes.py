@@ -10,9 +10,6 @@ LINE = "#1f4e99"
 RAW = "#9aa5b1"
 SPIKE = "#d1495b"
 RANK_CMAP = "plasma"
-# A trail whose second direction spans less than 1/MAX_STRETCH of its first is drawn with
-# unequal scales (else it would be a flat line); its axis label says so.
-MAX_STRETCH = 4.0
 
 
 

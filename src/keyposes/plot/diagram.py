@@ -135,7 +135,7 @@ def plot_diagram(
     return ax
 
 
-def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
+def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None, height=None):
     """Draw the C_k curve: the minimax error of the optimal k keyframes against k.
 
     Parameters
@@ -152,7 +152,10 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
         two decades, x when k spans more than 100 values.
     title : str, optional
     units : str, optional
-        Unit of the error (e.g. "cm"), shown in the axis label (default "data units").
+        Unit of the error (e.g. "cm"), shown in the axis label (default "file units": a BVH
+        file does not say its unit).
+    height : float, optional
+        The figure's height in those units: adds a second scale in % of it on the right.
 
     Returns
     -------
@@ -202,7 +205,12 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None):
     if logx:
         ax.set_xscale("log")
     ax.set_xlabel("number of keyframes k")
-    ax.set_ylabel(f"C_k: largest error ({units or 'data units'})")
+    ax.set_ylabel(f"C_k: largest error ({units or 'file units'})")
+    if height is not None and height > 0:
+        sec = ax.secondary_yaxis("right", functions=(lambda v: 100 * v / height,
+                                                     lambda p: p * height / 100))
+        sec.set_ylabel("% of figure height", fontsize="small")
+        sec.tick_params(labelsize="small")
     ax.grid(True, which="major", alpha=0.3)
     ax.set_title(title or "error of the best k keyframes", fontsize="medium")
     return ax

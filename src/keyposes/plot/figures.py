@@ -8,8 +8,10 @@ import numpy as np
 
 from keyposes._files import replace_atomically
 from keyposes.plot._axes import LINE, PANELS, add_frame_axis, mpl_figure, result_parts, xaxis
+from keyposes.plot._view import figure_height, up_axis
 from keyposes.plot.diagram import plot_diagram, plot_errors
-from keyposes.plot.skeleton import plot_poses, plot_trail
+from keyposes.plot.skeleton import plot_poses
+from keyposes.plot.trail import plot_trail
 
 
 def plot_summary(
@@ -36,7 +38,7 @@ def plot_summary(
         without it). Defaults ``frame_time`` to ``animation.frame_time``.
     panels : sequence of str, default ("diagram", "errors", "poses", "trail")
         Which panels to draw, in any order; they are laid out as: diagram, poses, then
-        errors and trail side by side.
+        the C_k curve and the trail (side and top views) side by side.
     n : int, default 10
         Key poses marked on the diagram and the trail.
     n_poses : int, default 8
@@ -80,18 +82,7 @@ def plot_summary(
         frame_time = float(animation.frame_time)
     if not panels:
         raise ValueError("panels: nothing to draw (poses and trail need the animation)")
-    rows = []
-    heights = []
-    if "diagram" in panels:
-        rows.append(["diagram", "diagram"])
-        heights.append(1.25)
-    if "poses" in panels:
-        rows.append(["poses", "poses"])
-        heights.append(1.3)
-    bottom = [p for p in ("errors", "trail") if p in panels]
-    if bottom:
-        rows.append(bottom * 2 if len(bottom) == 1 else bottom)
-        heights.append(1.35)
+    rows, heights = _layout(panels)
     if figsize is None:
         figsize = (12, 3.2 * sum(heights) + 0.6)
     fig = Figure(figsize=figsize, layout="constrained")
@@ -109,13 +100,41 @@ def plot_summary(
                    first_frame=first_frame, ax=axes["poses"],
                    title=f"top {m} key poses in time order (#rank), side view")
     if "errors" in axes:
-        plot_errors(result, ax=axes["errors"])
-    if "trail" in axes:
-        plot_trail(animation, kp_frames, joint=trail_joint, ranks=np.arange(1, kp_frames.size + 1),
-                   frame_range=(frames[0], frames[-1]), ax=axes["trail"])
+        height = None
+        if animation is not None:
+            positions = np.asarray(animation.positions, dtype=float)
+            height = figure_height(positions, up_axis(positions))
+        plot_errors(result, ax=axes["errors"], height=height)
+    if "trail side" in axes:
+        for view in ("side", "top"):
+            plot_trail(animation, kp_frames, joint=trail_joint, view=view,
+                       ranks=np.arange(1, kp_frames.size + 1),
+                       frame_range=(frames[0], frames[-1]), ax=axes[f"trail {view}"])
     if title:
         fig.suptitle(title, fontsize="large")
     return fig
+
+
+def _layout(panels):
+    """The mosaic (rows of 6 cells) and row heights: the diagram, the poses, then the C_k
+    curve and the trail's side and top views side by side."""
+    rows, heights = [], []
+    if "diagram" in panels:
+        rows.append(["diagram"] * 6)
+        heights.append(1.25)
+    if "poses" in panels:
+        rows.append(["poses"] * 6)
+        heights.append(1.3)
+    bottom = []
+    if "errors" in panels:
+        bottom.append(["errors"])
+    if "trail" in panels:
+        bottom.append(["trail side", "trail top"])
+    if bottom:
+        cells = [name for group in bottom for name in group]
+        rows.append([name for name in cells for _ in range(6 // len(cells))])
+        heights.append(1.35)
+    return rows, heights
 
 
 def plot_compare(
