@@ -1,0 +1,94 @@
+"""Reduce an object's action to the chosen keyframes, as a new action with fitted Bezier keys.
+
+Each F-curve of the object's action (its assigned slot) is sampled at every frame of the
+analysed range, ``keyposes.fit_keys`` fits a cubic through the samples at the keyframes with
+least-squares tangents, and the copy of the action gets exactly those keys: Bezier, with
+handles at a third of the neighbouring interval (a Hermite segment with slopes m_a, m_b is
+the Bezier with inner points (a + h/3, y_a + m_a h/3), (b - h/3, y_b - m_b h/3)), so Blender
+plays back the fitted curve itself. The original action is kept; the object gets the copy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+SUFFIX = ".keyposes"
+TANGENTS = ("CONTINUOUS", "BROKEN")
+
+
+def object_fcurves(obj):
+    """The F-curves of the object's assigned action (its slot's channelbag); ValueError if none."""
+    from bpy_extras import anim_utils
+
+    ad = obj.animation_data
+    action = None if ad is None else ad.action
+    if action is None:
+        raise ValueError(f"{obj.name!r} has no action to reduce (constraints, drivers and "
+                         "NLA strips are analysed, but only an assigned action is reduced)")
+    bag = anim_utils.action_get_channelbag_for_slot(action, ad.action_slot)
+    if bag is None or len(bag.fcurves) == 0:
+        raise ValueError(f"action {action.name!r} has no F-curves for {obj.name!r}")
+    return action, bag.fcurves
+
+
+def sample_fcurves(fcurves, first: int, last: int) -> np.ndarray:
+    """Values (N, C) of each F-curve at the frames first..last (modifiers included)."""
+    frames = range(first, last + 1)
+    return np.array([[fc.evaluate(f) for fc in fcurves] for f in frames], dtype=np.float64)
+
+
+def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
+    """Give `obj` a new action keyed at `keyframes` (scene frames, increasing); returns
+    (new action, the KeyCurves fitted). The old action stays in the file, unchanged."""
+    from bpy_extras import anim_utils
+
+    import keyposes
+
+    if tangents not in TANGENTS:
+        raise ValueError(f"tangents: expected one of {', '.join(TANGENTS)}, got {tangents!r}")
+    keyframes = np.asarray(keyframes, dtype=np.int64)
+    if keyframes.size < 2:
+        raise ValueError(f"keyframes: expected at least 2, got {keyframes.size}: select "
+                         "keyframes first")
+    action, fcurves = object_fcurves(obj)
+    first, last = int(keyframes[0]), int(keyframes[-1])
+    values = sample_fcurves(fcurves, first, last)
+    fit = keyposes.fit_keys(values, keyframes - first, tangents=tangents.lower(),
+                            first_frame=first)
+    left, right = fit.bezier_handles()
+
+    ad = obj.animation_data
+    slot_identifier = ad.action_slot.identifier
+    new = action.copy()
+    new.name = _free_name(action.name)
+    slot = new.slots.get(slot_identifier)
+    bag = anim_utils.action_get_channelbag_for_slot(new, slot)
+    handle = "ALIGNED" if tangents == "CONTINUOUS" else "FREE"
+    k = keyframes.size
+    for c, (old_fc, fc) in enumerate(zip(fcurves, bag.fcurves, strict=True)):
+        if (old_fc.data_path, old_fc.array_index) != (fc.data_path, fc.array_index):
+            raise RuntimeError("the copied action's F-curves are not in the original's order")
+        fc.keyframe_points.clear()
+        fc.keyframe_points.add(k)
+        for p in fc.keyframe_points:
+            p.interpolation = "BEZIER"
+            p.handle_left_type = p.handle_right_type = handle
+        co = np.column_stack([fit.frames, fit.values[:, c]])
+        fc.keyframe_points.foreach_set("co", co.astype(np.float32).ravel())
+        fc.keyframe_points.foreach_set("handle_left", left[:, c].astype(np.float32).ravel())
+        fc.keyframe_points.foreach_set("handle_right", right[:, c].astype(np.float32).ravel())
+        fc.update()
+    ad.action = new
+    ad.action_slot = slot
+    return new, fit
+
+
+def _free_name(name: str) -> str:
+    import bpy
+
+    base = name + SUFFIX
+    candidate, i = base, 1
+    while candidate in bpy.data.actions:
+        i += 1
+        candidate = f"{base}.{i}"
+    return candidate

@@ -1,0 +1,221 @@
+"""Checks that run inside Blender (the ``bpy`` module), one per process.
+
+    python in_blender.py COMMAND OUT.json [ARGS...]
+
+Run by test_blender.py with the bpy test environment's Python. Each command does its work in
+Blender and writes what it measured to OUT.json; the assertions are made by the caller. The
+process ends with ``os._exit`` (exit code 1 after a traceback), because a headless bpy can
+hang in its own teardown once the work is done.
+"""
+
+import json
+import os
+import sys
+import traceback
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+
+def _markers(scene, prefix):
+    return sorted(((m.name, m.frame) for m in scene.timeline_markers
+                   if m.name.startswith(prefix) and m.name[len(prefix):].isdigit()),
+                  key=lambda nm: int(nm[0][len(prefix):]))
+
+
+def _register():
+    import keyposes_blender
+
+    keyposes_blender.register()
+
+
+def _import_take(bvh):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_anim.bvh(filepath=bvh, update_scene_duration=True)
+    obj = bpy.context.active_object
+    scene = bpy.context.scene
+    first_key, last_key = obj.animation_data.action.frame_range
+    return obj, scene, int(first_key), int(last_key)
+
+
+def analyze(bvh, step, n_poses):
+    """Import the take, analyse it with the add-on's defaults but step and n; markers."""
+    _register()
+    obj, scene, first_key, last_key = _import_take(bvh)
+    out = {"scene_range": [scene.frame_start, scene.frame_end],
+           "keyed_range": [first_key, last_key]}
+    # The importer's update_scene_duration sets frame_end one past the take's last frame;
+    # analyse the take itself, as the command line does.
+    scene.frame_end = last_key
+    bpy.ops.keyposes.analyze(step=int(step), n_poses=int(n_poses))
+    from keyposes_blender import run
+
+    result = run.RESULTS[scene.name]
+    out.update(
+        markers=_markers(scene, "KP"),
+        poses=[[p.rank, p.frame] for p in scene.keyposes.poses],
+        frames=result.frames.tolist(),
+        saliency=np.asarray(result.analysis.diagram.values).tolist(),
+        image=list(bpy.data.images["Keyposes diagram"].size),
+    )
+    return out
+
+
+def reduce(bvh, k):
+    """Analyse, select k keyframes, reduce; compare the new action with the fit."""
+    from bpy_extras import anim_utils
+
+    import keyposes
+
+    _register()
+    k = int(k)
+    obj, scene, first_key, last_key = _import_take(bvh)
+    scene.frame_end = last_key
+    original = obj.animation_data.action
+    bag = anim_utils.action_get_channelbag_for_slot(original, obj.animation_data.action_slot)
+    original_keys = [len(fc.keyframe_points) for fc in bag.fcurves]
+    bpy.ops.keyposes.analyze(step=4)
+    bpy.ops.keyposes.select_keyframes(k=k)
+    keyframes = [m[1] for m in _markers(scene, "KF")]
+    first, last = keyframes[0], keyframes[-1]
+    frames = np.arange(first, last + 1)
+    values = np.array([[fc.evaluate(f) for fc in bag.fcurves] for f in frames])
+    expected = keyposes.fit_keys(values, np.asarray(keyframes) - first,
+                                 first_frame=first).evaluate(frames)
+    bpy.ops.keyposes.reduce()
+
+    new = obj.animation_data.action
+    new_bag = anim_utils.action_get_channelbag_for_slot(new, obj.animation_data.action_slot)
+    played = np.array([[fc.evaluate(f) for fc in new_bag.fcurves] for f in frames])
+    # Blender's own evaluation of the object (depsgraph), every 7th frame.
+    sampled = frames[::7]
+    evaluated = np.empty((sampled.size, len(new_bag.fcurves)))
+    for i, f in enumerate(sampled):
+        scene.frame_set(int(f))
+        ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        for c, fc in enumerate(new_bag.fcurves):
+            evaluated[i, c] = ev.path_resolve(fc.data_path)[fc.array_index]
+    scale = np.maximum(np.ptp(values, axis=0), 1e-9)
+    return {
+        "keyframes": keyframes,
+        "original_name": original.name,
+        "new_name": new.name,
+        "original_still_there": original.name in bpy.data.actions,
+        "original_keys_before": original_keys,
+        "original_keys_after": [len(fc.keyframe_points) for fc in bag.fcurves],
+        "n_channels": [len(bag.fcurves), len(new_bag.fcurves)],
+        "new_keys": [len(fc.keyframe_points) for fc in new_bag.fcurves],
+        "new_key_frames": sorted({round(p.co[0], 3) for fc in new_bag.fcurves
+                                  for p in fc.keyframe_points}),
+        "interpolation": sorted({p.interpolation for fc in new_bag.fcurves
+                                 for p in fc.keyframe_points}),
+        "fcurve_vs_fit": float((np.abs(played - expected) / scale).max()),
+        "depsgraph_vs_fit": float((np.abs(evaluated - expected[::7]) / scale).max()),
+        "fit_vs_original": float((np.abs(expected - values) / scale).max()),
+    }
+
+
+def _reported(call):
+    """The error message an operator reports (bpy raises it as RuntimeError in scripts)."""
+    try:
+        call()
+    except RuntimeError as e:
+        return str(e)
+    return None
+
+
+def errors(bvh):
+    """Bad input gets an error report naming the problem."""
+    _register()
+    obj, scene, _, _ = _import_take(bvh)
+    out = {
+        "select_first": _reported(lambda: bpy.ops.keyposes.select_keyframes(k=5)),
+        "bad_bone": _reported(lambda: bpy.ops.keyposes.analyze(bones="Hed", step=8)),
+        "line_rotation": _reported(lambda: bpy.ops.keyposes.analyze(mode="ROTATION",
+                                                                    error="LINE")),
+        "reduce_first": _reported(lambda: bpy.ops.keyposes.reduce()),
+    }
+    scene.frame_end = 2
+    out["short"] = _reported(lambda: bpy.ops.keyposes.analyze())
+    scene.frame_end = 200
+    bpy.ops.keyposes.analyze(step=2)
+    out["k_too_big"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=1000))
+    bpy.context.view_layer.objects.active = None
+    out["no_object"] = _reported(lambda: bpy.ops.keyposes.analyze())
+    return out
+
+
+def empty():
+    """An animated empty (not an armature): it eases in and out of each key (Blender's
+    default Bezier keys), so the keys are its key poses."""
+    _register()
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 61
+    obj = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    for f, loc in ((1, (0, 0, 0)), (21, (4, 0, 0)), (41, (4, 3, 0)), (61, (0, 3, 1))):
+        obj.location = loc
+        obj.keyframe_insert("location", frame=f)
+    bpy.ops.keyposes.analyze(n_poses=2)
+    bpy.ops.keyposes.select_keyframes(k=4)
+    return {"markers": _markers(scene, "KP"), "keyframes": _markers(scene, "KF"),
+            "error": scene.keyposes.keyframes_error}
+
+
+def install(zip_path):
+    """Install the packaged extension into this (fresh) user folder and enable it."""
+    user = os.environ["BLENDER_USER_RESOURCES"]
+    bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default",
+                                             enable_on_install=True)
+    import keyposes
+
+    enabled = [name for name in bpy.context.preferences.addons.keys() if "keyposes" in name]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    # read_factory_settings resets the preferences too: enable the installed one again.
+    import addon_utils
+
+    for name in enabled:
+        addon_utils.enable(name, default_set=True)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 31
+    obj = bpy.data.objects.new("Mover", None)
+    scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    for f, x in ((1, 0.0), (16, 2.0), (31, 0.0)):
+        obj.location.x = x
+        obj.keyframe_insert("location", index=0, frame=f)
+    bpy.ops.keyposes.analyze(n_poses=1)
+    return {
+        "enabled": enabled,
+        "keyposes_file": keyposes.__file__,
+        "user": user,
+        "site_packages": [str(p) for p in Path(user).rglob("site-packages")],
+        "wheel_packages": sorted(p.name for p in Path(user).rglob("site-packages/*")
+                                 if p.is_dir()),
+        "markers": _markers(scene, "KP"),
+    }
+
+
+COMMANDS = {"analyze": analyze, "reduce": reduce, "errors": errors, "empty": empty,
+            "install": install}
+
+
+def main():
+    command, out, *args = sys.argv[1:]
+    try:
+        result = COMMANDS[command](*args)
+        Path(out).write_text(json.dumps(result))
+        code = 0
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,122 @@
+"""The Blender extension in the real Blender (``bpy`` 4.5 from PyPI), headless.
+
+Each test runs one command of in_blender.py in its own Blender process (see conftest.py).
+"""
+
+import json
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from blender_env import ROOT, keyposes_cli, run_in_blender
+
+import keyposes
+
+sys.path.insert(0, str(ROOT / "blender"))
+
+from keyposes_blender.picture import diagram_pixels  # noqa: E402 - numpy only, no bpy
+
+STEP, N_POSES = 4, 10
+
+
+def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
+    out = tmp_path / "cli.json"
+    keyposes_cli("diagram", jumps_bvh, "--step", STEP, "-n", N_POSES, "--json", out)
+    cli = json.loads(out.read_text())
+    got = run_in_blender("analyze", jumps_bvh, STEP, N_POSES, tmp_path=tmp_path)
+    # Blender's importer puts file frame f at scene frame f + 1 and sets the scene's end one
+    # past the take (the test analyses the keyed range, as the command line does).
+    n_file = keyposes.sample("jumps").n_frames
+    offset = 1
+    assert got["keyed_range"] == [offset, n_file - 1 + offset]
+    assert got["scene_range"] == [offset, n_file + offset]
+    assert got["frames"] == [f + offset for f in cli["frame"]]
+    expected = [[f"KP{p['rank']}", p["frame"] + offset] for p in cli["keyposes"]]
+    assert got["markers"] == expected  # same frames, same ranks
+    assert got["poses"] == [[p["rank"], p["frame"] + offset] for p in cli["keyposes"]]
+    # Blender's positions are float32, the file's float64: the diagrams agree closely.
+    np.testing.assert_allclose(got["saliency"], cli["saliency"], rtol=0, atol=1e-6)
+    assert got["image"] == [512, 160]
+
+
+@pytest.mark.skipif(not hasattr(keyposes, "fit_keys"),
+                    reason="keyposes.fit_keys (the reduction engine) has not landed yet")
+def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
+    k = 8
+    got = run_in_blender("reduce", jumps_bvh, k, tmp_path=tmp_path)
+    assert len(got["keyframes"]) == k
+    n_channels = got["n_channels"][0]
+    assert got["n_channels"] == [n_channels, n_channels] and n_channels == 96
+    assert got["new_keys"] == [k] * n_channels  # k keys on every channel
+    assert got["new_key_frames"] == got["keyframes"]
+    assert got["interpolation"] == ["BEZIER"]
+    assert got["new_name"] != got["original_name"] and got["original_still_there"]
+    assert got["original_keys_after"] == got["original_keys_before"]  # original kept
+    # Blender plays back the fitted curves: F-curves and the evaluated object, to float32.
+    assert got["fcurve_vs_fit"] < 1e-4
+    assert got["depsgraph_vs_fit"] < 1e-4
+    assert got["fit_vs_original"] > 1e-3  # eight keys do not reproduce mocap: a real fit
+
+
+def test_errors_are_reports_that_name_the_problem(jumps_bvh, tmp_path):
+    got = run_in_blender("errors", jumps_bvh, tmp_path=tmp_path)
+    assert "run Analyse first" in got["select_first"]
+    assert "no bone named 'Hed'" in got["bad_bone"] and "'Head'" in got["bad_bone"]
+    assert "positions only" in got["line_rotation"]
+    assert "select keyframes" in got["reduce_first"]
+    assert "need at least 3" in got["short"]
+    assert "k" in got["k_too_big"] and "1000" in got["k_too_big"]
+    assert "no active object" in got["no_object"]
+    for message in got.values():
+        assert "Traceback" not in message
+
+
+def test_any_animated_object(tmp_path):
+    got = run_in_blender("empty", tmp_path=tmp_path)
+    # Where it stops and turns (it stands nearly still for a frame around each key).
+    assert np.abs(np.sort([f for _, f in got["markers"]]) - [21, 41]).max() <= 1, got
+    keyframes = [f for _, f in got["keyframes"]]
+    assert keyframes[0] == 1 and keyframes[-1] == 61
+    assert np.abs(np.array(keyframes[1:3]) - [21, 41]).max() <= 1, got
+    assert 0 < got["error"] < 0.5  # eased, not linear, between the keys (path length 12)
+
+
+def test_packaged_extension_installs_and_runs(tmp_path):
+    sys.path.insert(0, str(ROOT / "blender"))
+    import build
+
+    zip_path = build.build(["linux-x64"], tmp_path / "dist")
+    with zipfile.ZipFile(zip_path) as z:
+        names = z.namelist()
+        manifest = z.read("blender_manifest.toml").decode()
+    assert "blender_manifest.toml" in names and "__init__.py" in names
+    wheels = [n for n in names if n.startswith("wheels/")]
+    for dist in ("keyposes", "numba", "llvmlite", "scipy"):
+        assert any(Path(w).name.startswith(dist + "-") for w in wheels), dist
+        assert f'"./wheels/{dist}-' in manifest
+    assert not any(Path(w).name.startswith("numpy-") for w in wheels)  # Blender's own
+
+    user = tmp_path / "fresh-user"
+    got = run_in_blender("install", zip_path, tmp_path=tmp_path, dev=False,
+                         env={"BLENDER_USER_RESOURCES": str(user)})
+    assert got["enabled"] == ["bl_ext.user_default.keyposes"]
+    assert got["keyposes_file"].startswith(str(user))  # from the bundled wheel
+    assert {"keyposes", "numba", "llvmlite", "scipy"} <= set(got["wheel_packages"])
+    assert [f for _, f in got["markers"]] == [16]
+
+
+def test_picture_marks_spikes_and_keyframes():
+    values = np.zeros(101)
+    values[30] = 1.0
+    img = diagram_pixels(values, keyposes=[30], keyframes=[0, 100], width=104, height=40)
+    assert img.shape == (40, 104, 4) and img.dtype == np.float32
+    column = 4 + round(30 * 95 / 100)
+    drawn = (img[:, :, :3] != img[0, 0, :3]).any(axis=2)
+    assert drawn[4:36, column].all()  # the spike reaches the top
+    assert not drawn[10:30, 60].any()  # flat elsewhere
+    with pytest.raises(ValueError, match="values"):
+        diagram_pixels([1.0])
+    with pytest.raises(ValueError, match="frames to mark"):
+        diagram_pixels(values, keyposes=[101])
