@@ -1,4 +1,4 @@
-"""Running in_blender.py commands in the bpy test environment (see conftest.py)."""
+"""Running in_blender.py commands in the bpy test environment (see test_blender.py)."""
 
 import json
 import os

@@ -14,8 +14,12 @@ import sys
 import traceback
 from pathlib import Path
 
-import bpy
 import numpy as np
+
+try:
+    import bpy
+except ImportError:  # imported by pytest's doctest collection in the main environment
+    bpy = None
 
 
 def _markers(scene, prefix):

@@ -1,9 +1,14 @@
 """The Blender extension in the real Blender (``bpy`` 4.5 from PyPI), headless.
 
-Each test runs one command of in_blender.py in its own Blender process (see conftest.py).
+Each test runs one command of in_blender.py in its own Blender process (blender_env.py). They
+are skipped unless KEYPOSES_BLENDER_PYTHON names a Python with ``bpy``: ``bash
+blender/make_venv.sh`` makes that environment (.venv-blender/: bpy 4.5 from PyPI, whose
+numpy < 2 pin conflicts with the main environment); ``.ci/run`` sets the variable.
 """
 
+import gzip
 import json
+import shutil
 import sys
 import zipfile
 from pathlib import Path
@@ -19,6 +24,18 @@ sys.path.insert(0, str(ROOT / "blender"))
 from keyposes_blender.picture import diagram_pixels  # noqa: E402 - numpy only, no bpy
 
 STEP, N_POSES = 4, 10
+SAMPLE = ROOT / "src" / "keyposes" / "data" / "cmu_01_01_jumps.bvh.gz"  # sample("jumps")
+
+
+@pytest.fixture(scope="session")
+def jumps_bvh(tmp_path_factory):
+    """The bundled CMU clip as a plain .bvh (Blender's importer does not read .gz)."""
+    path = tmp_path_factory.mktemp("take") / "jumps.bvh"
+    with gzip.open(SAMPLE) as gz, open(path, "wb") as dst:
+        shutil.copyfileobj(gz, dst)
+    return path
+
+
 
 
 def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
