@@ -19,6 +19,9 @@ MARGIN = 4  # pixels of background around the plot
 def diagram_pixels(values, keyposes=(), keyframes=(), *, width=512, height=160) -> np.ndarray:
     """The diagram as a filled area, key poses as orange ticks, keyframes as green ticks.
 
+    Heights are scaled to the largest value between the first and the last frame (those two
+    are in every optimal set, so they dominate the diagram and are clipped).
+
     Parameters
     ----------
     values : array_like of float, shape (N,)
@@ -50,8 +53,11 @@ def diagram_pixels(values, keyposes=(), keyframes=(), *, width=512, height=160) 
     np.maximum.at(top, column, v)
     filled = np.flatnonzero(np.bincount(column, minlength=plot_w))
     top = np.interp(np.arange(plot_w), filled, top[filled])  # columns between frames
-    scale = v.max() if v.max() > 0 else 1.0
-    heights = np.rint(top / scale * (plot_h - 1)).astype(np.int64)
+    # The first and last frames are in every optimal set and tower over the rest: scale to
+    # the frames between them (the ends are clipped at the top).
+    inner = v[1:-1].max() if v.size > 2 else v.max()
+    scale = inner if inner > 0 else (v.max() if v.max() > 0 else 1.0)
+    heights = np.rint(np.minimum(top / scale, 1.0) * (plot_h - 1)).astype(np.int64)
     rows = np.arange(plot_h)[:, None]
     plot = img[MARGIN:MARGIN + plot_h, MARGIN:MARGIN + plot_w]
     plot[rows < heights[None, :]] = AREA

@@ -100,7 +100,10 @@ def reduce(bvh, k):
         ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
         for c, fc in enumerate(new_bag.fcurves):
             evaluated[i, c] = ev.path_resolve(fc.data_path)[fc.array_index]
-    scale = np.maximum(np.ptp(values, axis=0), 1e-9)
+    # Relative to each channel's range, floored at 1e-3 (radians or scene units): channels
+    # that hardly move compare at float32 rounding, not at that of their tiny range.
+    scale = np.maximum(np.ptp(values, axis=0), 1e-3)
+    worst = int(np.argmax((np.abs(played - expected) / scale).max(axis=0)))
     return {
         "keyframes": keyframes,
         "original_name": original.name,
@@ -114,6 +117,8 @@ def reduce(bvh, k):
                                   for p in fc.keyframe_points}),
         "interpolation": sorted({p.interpolation for fc in new_bag.fcurves
                                  for p in fc.keyframe_points}),
+        "worst_channel": [new_bag.fcurves[worst].data_path, new_bag.fcurves[worst].array_index,
+                          float(np.ptp(values[:, worst]))],
         "fcurve_vs_fit": float((np.abs(played - expected) / scale).max()),
         "depsgraph_vs_fit": float((np.abs(evaluated - expected[::7]) / scale).max()),
         "fit_vs_original": float((np.abs(expected - values) / scale).max()),

@@ -72,7 +72,7 @@ def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
     assert got["new_name"] != got["original_name"] and got["original_still_there"]
     assert got["original_keys_after"] == got["original_keys_before"]  # original kept
     # Blender plays back the fitted curves: F-curves and the evaluated object, to float32.
-    assert got["fcurve_vs_fit"] < 1e-4
+    assert got["fcurve_vs_fit"] < 1e-4, got["worst_channel"]
     assert got["depsgraph_vs_fit"] < 1e-4
     assert got["fit_vs_original"] > 1e-3  # eight keys do not reproduce mocap: a real fit
 
