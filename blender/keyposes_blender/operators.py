@@ -87,9 +87,11 @@ class KEYPOSES_OT_analyze(bpy.types.Operator):
             step=self.step, sigma=self.sigma, n_poses=self.n_poses, error=self.error,
             method=self.method)
         try:
-            result = run.analyse(context, obj, settings, wm=context.window_manager)
+            result, warned = run.analyse(context, obj, settings, wm=context.window_manager)
         except Exception as e:  # every failure becomes a report
             return _failed(self, e)
+        for message in warned:
+            self.report({"WARNING"}, f"keyposes: {message}")
         n = len(context.scene.keyposes.poses)
         self.report({"INFO"}, f"keyposes: {n} key poses of {obj.name!r} over "
                     f"{len(result.frames)} frames ({result.analysis.method} method)")

@@ -7,6 +7,7 @@ and the markers. After reopening a file, select and reduce ask to analyse again.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,12 +42,24 @@ RESULTS: dict[str, Result] = {}
 
 
 class Progress:
-    """Window-manager progress over two stages: sampling (0-50 %) and analysis (50-100 %)."""
+    """Window-manager progress over two stages: sampling (0-50 %) and analysis (50-100 %),
+    and a line in the status bar saying what is being done."""
 
-    def __init__(self, wm):
+    def __init__(self, wm, workspace=None):
         self.wm = wm
+        self.workspace = workspace
         if wm is not None:
             wm.progress_begin(0, 100)
+
+    def say(self, text):
+        """Show `text` in the status bar now (before a step that gives no progress)."""
+        if self.workspace is None:
+            return
+        self.workspace.status_text_set(text)
+        import bpy
+
+        if not bpy.app.background:  # draw it before the long step blocks the UI
+            bpy.ops.wm.redraw_timer(type="DRAW_WIN_SWAP", iterations=1)
 
     def sampling(self, done, total):
         if self.wm is not None:
@@ -59,6 +72,8 @@ class Progress:
     def end(self):
         if self.wm is not None:
             self.wm.progress_end()
+        if self.workspace is not None:
+            self.workspace.status_text_set(None)
 
 
 def check_settings(obj, s: Settings):
@@ -81,8 +96,9 @@ def check_settings(obj, s: Settings):
     return bones, rot
 
 
-def analyse(context, obj, s: Settings, wm=None) -> Result:
-    """Sample `obj` over the scene's frame range, analyse it, show and keep the result."""
+def analyse(context, obj, s: Settings, wm=None) -> tuple[Result, list[str]]:
+    """Sample `obj` over the scene's frame range, analyse it, show and keep the result;
+    also the warnings keyposes gave (e.g. a window that covers the take)."""
     import keyposes
 
     bones, rot = check_settings(obj, s)
@@ -92,8 +108,9 @@ def analyse(context, obj, s: Settings, wm=None) -> Result:
     if frames.size < MIN_FRAMES:
         raise ValueError(f"frames {first}..{last} at step {s.step} give {frames.size} "
                          f"frame(s); need at least {MIN_FRAMES}")
-    progress = Progress(wm)
+    progress = Progress(wm, getattr(context, "workspace", None))
     try:
+        progress.say(f"keyposes: sampling {obj.name} at {frames.size} frames")
         positions, rotations = sampling.sample_motion(
             context, obj, frames, bones, rot,
             progress=lambda i: progress.sampling(i, frames.size))
@@ -104,14 +121,18 @@ def analyse(context, obj, s: Settings, wm=None) -> Result:
         curve = sampling.build_curve(positions, rotations, frames, mode=s.mode,
                                      labels=([names[i] for i in bones], [names[i] for i in rot]))
         extra = {} if s.method == "EXACT" else {"progress": progress.analysing}
-        res = keyposes.analyze(curve, error=s.error.lower(), sigma=s.sigma,
-                               method=s.method.lower(), **extra)
+        progress.say(f"keyposes: analysing {frames.size} frames of {obj.name} "
+                     f"({len(curve.spheres)} rotation locators)")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            res = keyposes.analyze(curve, error=s.error.lower(), sigma=s.sigma,
+                                   method=s.method.lower(), **extra)
     finally:
         progress.end()
     result = Result(res, first + np.asarray(res.frames), obj.name)
     RESULTS[scene.name] = result
     show_analysis(scene, result, s.n_poses)
-    return result
+    return result, [str(w.message) for w in caught]
 
 
 def show_analysis(scene, result: Result, n_poses: int):

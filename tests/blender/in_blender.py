@@ -43,8 +43,9 @@ def _import_take(bvh):
     return obj, scene, int(first_key), int(last_key)
 
 
-def analyze(bvh, step, n_poses):
-    """Import the take, analyse it with the add-on's defaults but step and n; markers."""
+def analyze(bvh, step, n_poses, max_error):
+    """Import the take, analyse it with the add-on's defaults but step and n; markers; the
+    keyframes within a tolerance; then an analysis with rotation locators."""
     _register()
     obj, scene, first_key, last_key = _import_take(bvh)
     out = {"scene_range": [scene.frame_start, scene.frame_end],
@@ -63,6 +64,12 @@ def analyze(bvh, step, n_poses):
         saliency=np.asarray(result.analysis.diagram.values).tolist(),
         image=list(bpy.data.images["Keyposes diagram"].size),
     )
+    bpy.ops.keyposes.select_keyframes(max_error=float(max_error))
+    out["within"] = [m[1] for m in _markers(scene, "KF")]
+    out["within_error"] = scene.keyposes.keyframes_error
+    bpy.ops.keyposes.analyze(mode="BOTH", rotation_bones="Head, LeftHand", step=8, n_poses=5)
+    result = run.RESULTS[scene.name]
+    out["both"] = {"markers": _markers(scene, "KP"), "n_frames": len(result.frames)}
     return out
 
 

@@ -42,7 +42,11 @@ def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
     out = tmp_path / "cli.json"
     keyposes_cli("diagram", jumps_bvh, "--step", STEP, "-n", N_POSES, "--json", out)
     cli = json.loads(out.read_text())
-    got = run_in_blender("analyze", jumps_bvh, STEP, N_POSES, tmp_path=tmp_path)
+    # A tolerance half-way between two of the command line's C_k (none within rounding).
+    ks, errors = np.array(cli["errors"]["k"]), np.array(cli["errors"]["error"])
+    i = int(np.flatnonzero(errors < 10.0)[0])
+    tolerance = (errors[i - 1] + errors[i]) / 2
+    got = run_in_blender("analyze", jumps_bvh, STEP, N_POSES, tolerance, tmp_path=tmp_path)
     # Blender's importer puts file frame f at scene frame f + 1 and sets the scene's end one
     # past the take (the test analyses the keyed range, as the command line does).
     n_file = keyposes.sample("jumps").n_frames
@@ -56,6 +60,12 @@ def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
     # Blender's positions are float32, the file's float64: the diagrams agree closely.
     np.testing.assert_allclose(got["saliency"], cli["saliency"], rtol=0, atol=1e-6)
     assert got["image"] == [512, 160]
+    # The fewest keyframes within the tolerance: the first k whose C_k is at most it.
+    assert len(got["within"]) == ks[np.flatnonzero(errors <= tolerance)[0]]
+    assert got["within_error"] <= tolerance
+    # Rotation locators on two bones: it runs, at step 8, and marks five key poses.
+    assert got["both"]["n_frames"] == len(range(0, n_file, 8))
+    assert [name for name, _ in got["both"]["markers"]] == [f"KP{r}" for r in range(1, 6)]
 
 
 @pytest.mark.skipif(not hasattr(keyposes, "fit_keys"),
