@@ -81,10 +81,10 @@ times = st.lists(st.floats(0, 100, allow_nan=False), max_size=5).map(sorted)
 
 @given(times, times, st.floats(0.5, 60))
 def test_matching_is_optimal_and_monotone(ta, tb, max_offset):
-    from keyposes.distance import _match_dp
+    from keyposes.distance import monotone_matching
 
     ta, tb = np.array(ta), np.array(tb)
-    pairs, cost = _match_dp(ta, tb, max_offset)
+    pairs, cost = monotone_matching(ta, tb, max_offset)
     assert cost == pytest.approx(naive.match_cost_brute(ta, tb, max_offset), rel=1e-9,
                                  abs=1e-9)
     ia = [p[0] for p in pairs]

@@ -20,6 +20,7 @@ from keyposes.curve import Curve, curve_from_animation
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.distance import KeyposeMatch, diagram_distance, match_keyposes
 from keyposes.errors import error_table
+from keyposes.events import detect_events, event_scores, speed_minima
 from keyposes.exceptions import BVHError, StoreBusyError
 from keyposes.gain import keyframe_gains
 from keyposes.io.bvh import load_bvh
@@ -52,8 +53,10 @@ __all__ = [
     "banded",
     "batch",
     "curve_from_animation",
+    "detect_events",
     "diagram_distance",
     "error_table",
+    "event_scores",
     "fit_keys",
     "joint_offsets",
     "joint_shares",
@@ -66,4 +69,5 @@ __all__ = [
     "salient_poses",
     "sample",
     "segmented",
+    "speed_minima",
 ]

@@ -39,3 +39,25 @@ GIMBAL_MARGIN = 10.0
 GIMBAL_BAD_FIT = 1.0
 #: glTF export: rotations keyed at the reduction's keys, or at every frame.
 GLTF_ROTATION_KEYS = ("keys", "frames")
+
+#: Saliency diagrams (docs/paper.md §1): how an optimal k-set's weight is spread over its
+#: frames (the first the default); a gain at most GAIN_RTOL * E[0, N - 1] counts as 0.
+WEIGHTINGS = ("uniform", "gain")
+GAIN_RTOL = 1e-9
+#: Comparing diagrams (§2): the common time axes (the first the default of diagram_distance),
+#: key poses matched per take, the largest offset of a matched pair as a fraction of the
+#: longer take's span.
+DIAGRAM_AXES = ("frames", "normalized", "seconds")
+MATCH_N = 10
+MATCH_OFFSET_FRACTION = 0.1
+#: Events (§4): a foot is down within CONTACT_HEIGHT skeleton sizes of its lowest height (the
+#: take's 2nd percentile) and slower than CONTACT_SPEED sizes per second; contacts and
+#: flights shorter than MIN_PHASE seconds are jitter; root extremes need ROOT_PROMINENCE
+#: sizes, hand speed minima HAND_PROMINENCE sizes per second; speeds are smoothed by a
+#: Gaussian of EVENT_SMOOTH seconds.
+CONTACT_HEIGHT = 0.04
+CONTACT_SPEED = 0.6
+MIN_PHASE = 0.05
+ROOT_PROMINENCE = 0.02
+HAND_PROMINENCE = 0.3
+EVENT_SMOOTH = 0.02

@@ -6,14 +6,13 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from keyposes._defaults import SIGMA
+from keyposes._defaults import SIGMA, WEIGHTINGS
 from keyposes._validation import as_int, as_real
 from keyposes.gain import IntervalSource, gain_frame_weights
 from keyposes.selection import Selections
 
 __all__ = ["SaliencyDiagram", "saliency_diagram"]
 
-WEIGHTINGS = ("uniform", "gain")
 TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
 # Below this sigma the kernel's radius, int(TRUNCATE * sigma + 0.5), is 0 frames: the blur is
 # the identity (as scipy.ndimage would do for such sigma, but without its 1 / sigma^2).

@@ -15,15 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from keyposes._defaults import DIAGRAM_AXES as AXES
+from keyposes._defaults import MATCH_N, MATCH_OFFSET_FRACTION
 from keyposes._validation import as_float_array, as_real
 
 __all__ = ["KeyposeMatch", "diagram_distance", "match_keyposes"]
 
-AXES = ("frames", "normalized", "seconds")
-#: Default number of key poses matched per take by match_keyposes.
-DEFAULT_MATCH_N = 10
-#: Default largest offset of a matched pair, as a fraction of the longer take's time span.
-DEFAULT_MAX_OFFSET_FRACTION = 0.1
 
 
 def _weights_and_frames(x, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -166,14 +163,16 @@ class KeyposeMatch:
     max_offset: float
 
 
-def _match_dp(ta: np.ndarray, tb: np.ndarray, max_offset: float):
-    """Monotone one-to-one matching minimising sum |ta_i - tb_j| + max_offset / 2 per
-    unmatched point; pairs farther apart than max_offset are not allowed. O(n_a n_b).
+def monotone_matching(ta: np.ndarray, tb: np.ndarray, max_offset: float,
+                      gap: float | None = None):
+    """Monotone one-to-one matching of sorted times minimising sum |ta_i - tb_j| + gap per
+    unmatched point (default ``max_offset / 2``); pairs farther apart than max_offset are
+    not allowed. Returns (pairs as (i, j) index tuples, cost). O(n_a n_b).
 
     Ties: a step that leaves a's point unmatched wins over one that leaves b's, and both
     over a match (so equal-cost alternatives resolve the same way every time)."""
     na, nb = ta.size, tb.size
-    gap = 0.5 * max_offset
+    gap = 0.5 * max_offset if gap is None else gap
     D = np.zeros((na + 1, nb + 1))
     D[:, 0] = gap * np.arange(na + 1)
     D[0, :] = gap * np.arange(nb + 1)
@@ -203,7 +202,7 @@ def _match_dp(ta: np.ndarray, tb: np.ndarray, max_offset: float):
     return pairs[::-1], float(D[na, nb])
 
 
-def match_keyposes(a, b, *, n: int | None = DEFAULT_MATCH_N, axis: str = "normalized",
+def match_keyposes(a, b, *, n: int | None = MATCH_N, axis: str = "normalized",
                    frame_time=None, max_offset: float | None = None) -> KeyposeMatch:
     """Which key pose of one take corresponds to which of another: an optimal monotone
     matching of their spikes in time.
@@ -261,13 +260,13 @@ def match_keyposes(a, b, *, n: int | None = DEFAULT_MATCH_N, axis: str = "normal
     ka = np.sort(diag_a.keyposes(n))
     kb = np.sort(diag_b.keyposes(n))
     if max_offset is None:
-        max_offset = DEFAULT_MAX_OFFSET_FRACTION * max(xa[-1] - xa[0], xb[-1] - xb[0])
+        max_offset = MATCH_OFFSET_FRACTION * max(xa[-1] - xa[0], xb[-1] - xb[0])
     else:
         max_offset = as_real(max_offset, "max_offset")
         if not (np.isfinite(max_offset) and max_offset >= 0):
             raise ValueError(f"max_offset must be a finite number >= 0, got {max_offset}")
     ta, tb = xa[ka], xb[kb]
-    pairs, cost = _match_dp(ta, tb, max_offset)
+    pairs, cost = monotone_matching(ta, tb, max_offset)
     ia = np.array([p[0] for p in pairs], dtype=np.int64)
     ib = np.array([p[1] for p in pairs], dtype=np.int64)
     return KeyposeMatch(

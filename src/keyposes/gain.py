@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from keyposes._defaults import GAIN_RTOL
 from keyposes._kernels.intervals import interval_errors as _interval_errors_kernel
 from keyposes._validation import as_int
 from keyposes.errors import _prepare
 
 __all__ = ["keyframe_gains"]
 
-#: Gains at most this fraction of E[0, N - 1] are rounding noise and count as 0.
-GAIN_RTOL = 1e-9
 # Frames of optimal sets gathered per batch (bounds the memory of the gain pass).
 BATCH_FRAMES = 1 << 20
 

@@ -1,0 +1,65 @@
+"""detect_events on synthetic motion with known events; event_scores and speed_minima."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import keyposes
+
+
+def _take(P, names, fps=60.0, size=10.0):
+    return SimpleNamespace(positions=P, names=tuple(names), frame_time=1.0 / fps,
+                           size=lambda: size)
+
+
+def test_contacts_and_liftoffs_of_a_stepping_foot():
+    fps = 60
+    t = np.arange(240) / fps
+    # the foot is down for 0.5 s, lifts off for a 0.5 s swing (a half sine, 3 high), repeat
+    phase = t % 1.0
+    up = np.where(phase >= 0.5, 3.0 * np.sin(np.pi * (phase - 0.5) / 0.5), 0.0)
+    x = np.where(phase >= 0.5, 5 * (phase - 0.5) / 0.5, 0.0) + 5 * np.floor(t)
+    foot = np.column_stack([x, up, 0 * t])
+    root = foot + [0.0, 8.0, 0.0]
+    hand = root + [0, 2, 0]
+    take = _take(np.stack([root, foot, hand], axis=1), ["Hips", "LeftFoot", "LeftHand"])
+    ev = keyposes.detect_events(take, feet=["LeftFoot"], hands=["LeftHand"])
+    assert np.all(np.abs(ev["liftoff"] - np.array([30, 90, 150, 210])[:, None]).min(1) <= 3)
+    assert np.all(np.abs(ev["contact"] - np.array([60, 120, 180])[:, None]).min(1) <= 3)
+    assert ev["liftoff"].size == 4 and ev["contact"].size == 3
+    # the root follows the foot: apexes mid-swing
+    assert np.all(np.abs(ev["apex"] - np.array([45, 105, 165, 225])[:, None]).min(1) <= 2)
+    assert set(ev) == {"contact", "liftoff", "apex", "lowest", "hand_stop", "all"}
+
+
+def test_detect_events_bad_joint_names():
+    anim = keyposes.sample("jumps")
+    with pytest.raises(ValueError, match="feet: no joint named 'LeftFot'"):
+        keyposes.detect_events(anim, feet=["LeftFot"])
+    with pytest.raises(ValueError, match="hands: joint index 99 out of range"):
+        keyposes.detect_events(anim, hands=[99])
+    with pytest.raises(ValueError, match="up must be 0, 1 or 2"):
+        keyposes.detect_events(anim, up=3)
+
+
+def test_event_scores():
+    assert keyposes.event_scores([10, 50, 90], [12, 48, 200, 300], 3) == (2 / 3, 0.5)
+    # one-to-one: two frames near one event count once
+    assert keyposes.event_scores([10, 11], [10], 2) == (0.5, 1.0)
+    # as many pairs as possible: 10-11 and 12-13, not 12-11 alone
+    assert keyposes.event_scores([10, 12], [11, 13], 1) == (1.0, 1.0)
+    assert keyposes.event_scores([5], [9], 4) == (1.0, 1.0)
+    assert keyposes.event_scores([5], [10], 4) == (0.0, 0.0)
+    with pytest.raises(ValueError, match="must not be empty"):
+        keyposes.event_scores([], [1], 2)
+    with pytest.raises(ValueError, match="tolerance must be a finite number"):
+        keyposes.event_scores([1], [1], -1)
+
+
+def test_speed_minima():
+    t = np.linspace(0, 4 * np.pi, 200)
+    X = np.column_stack([np.sin(t), 0 * t])
+    assert sorted(keyposes.speed_minima(X, 4).tolist()) == [25, 75, 124, 174]
+    with pytest.raises(ValueError, match="positions must be a 2-D array"):
+        keyposes.speed_minima(t)
