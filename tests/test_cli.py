@@ -888,3 +888,38 @@ def test_out_of_memory_while_analysing_names_the_table(tiny, capsys, monkeypatch
     assert f"the exact method holds an {N_TINY} x {N_TINY} table" in err
     code, _, err = run_main(["diagram", tiny, "--method", "segmented"], capsys)
     assert code == 1 and "table" not in err and "out of memory analysing" in err
+
+
+# ---------------------------------------------------------------------------------------------
+# which method ran, and why
+
+
+def test_json_says_which_method_ran_and_why(tiny, tmp_path, capsys):
+    out = tmp_path / "m.json"
+    code, _, err = run_main(["diagram", tiny, "--json", out], capsys)
+    assert code == 0 and "method:" not in err  # the exact method on a short take: no note
+    used = json.loads(out.read_text())["method"]
+    assert used == {"name": "exact", "requested": "auto",
+                    "reason": f"auto: {N_TINY} analysed frames <= 5000",
+                    "parameters": {"k_max": N_TINY}}
+
+
+def test_a_long_take_method_is_said_on_stderr_with_its_parameters(tiny, tmp_path, capsys):
+    out = tmp_path / "m.json"
+    code, _, err = run_main(["select", tiny, "-k", "8", "--method", "segmented",
+                             "--window", "20", "--json", out], capsys)
+    assert code == 0
+    assert "keyposes: method: segmented (--method segmented; window 20, threshold 0.5)" in err
+    used = json.loads(out.read_text())["method"]
+    assert used["name"] == "segmented" and used["parameters"]["window"] == 20
+
+
+def test_a_fallback_to_the_exact_method_is_said(tiny, tmp_path, capsys):
+    out = tmp_path / "m.json"
+    code, _, err = run_main(["diagram", tiny, "--method", "banded", "--band", "500",
+                             "--json", out], capsys)
+    assert code == 0
+    used = json.loads(out.read_text())["method"]
+    assert used["name"] == "exact" and used["requested"] == "banded"
+    assert "--band covers the take, so the exact method ran" in used["reason"]
+    assert "keyposes: method: exact (--method banded; the banded method's --band" in err

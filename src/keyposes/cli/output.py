@@ -148,6 +148,7 @@ def run_json(run, n):
     diag = run.result.diagram
     return {
         "settings": settings_json(run),
+        "method": run.method_used(),
         "keyposes": run.keypose_rows(n),
         "frame": [int(f) for f in run.frames],
         "time": [round(float(t), 6) for t in run.time_of(run.frames)],

@@ -252,7 +252,11 @@ class Run:
         self.elapsed = elapsed
         self.frames = np.asarray(result.frames)
         self.frame_time = float(anim.frame_time)
-        self.first_frame = int(_file_frames(anim)[0])
+        self.first_frame = 0  # a BVH file's frames are numbered from 0
+
+    def method_used(self):
+        """The method that ran, why, and the parameters it ran with (for stderr and JSON)."""
+        return method_used(self.result, self.settings, self.frames.size)
 
     def time_of(self, frames):
         return (np.asarray(frames) - self.first_frame) * self.frame_time
@@ -271,16 +275,54 @@ class Run:
         ]
 
 
-def _file_frames(anim):
-    frames = getattr(anim, "frames", None)
-    if frames is None:
-        return np.arange(len(anim.positions))
-    return np.asarray(frames)
+def method_used(result, settings, n):
+    """``{"name", "requested", "reason", "parameters"}`` of one analysis of n frames.
+
+    ``reason`` says why the method ran: the one asked for, the automatic rule (with the
+    numbers it compared), or a fallback the library made (a window or band covering the
+    take runs the exact method). ``parameters`` are the values the method ran with, the
+    defaults filled in; an analysis that reports its own (``result.parameters``) is believed.
+    """
+    from keyposes import _defaults
+
+    ran = str(result.method)
+    requested = settings.method
+    chosen = _method(n, settings)
+    if requested == "auto":
+        sign = "<=" if chosen == "exact" else ">"
+        reason = f"auto: {n} analysed frames {sign} {_defaults.AUTO_EXACT_MAX}"
+    else:
+        reason = f"--method {requested}"
+    if ran != chosen:
+        what = "--window" if chosen == "segmented" else "--band"
+        reason += f"; the {chosen} method's {what} covers the take, so the exact method ran"
+    own = getattr(result, "parameters", None)
+    if own is not None:
+        parameters = dict(own)
+    elif ran == "segmented":
+        parameters = {"window": settings.window or _defaults.WINDOW,
+                      "threshold": settings.threshold or _defaults.THRESHOLD}
+    elif ran == "banded":
+        parameters = {"band": settings.band or _defaults.BAND,
+                      "uncertified": bool(settings.uncertified)}
+    else:
+        parameters = {}
+    parameters["k_max"] = int(result.selections.k_max)
+    return {"name": ran, "requested": requested, "reason": reason, "parameters": parameters}
+
+
+def method_note(used):
+    """The stderr line about the method, or None when it says nothing new (the exact method
+    on a take short enough for it, as asked)."""
+    if used["name"] == "exact" and "covers the take" not in used["reason"]:
+        return None
+    shown = ", ".join(f"{k} {v}" for k, v in used["parameters"].items() if k != "k_max")
+    return f"method: {used['name']} ({used['reason']}{'; ' + shown if shown else ''})"
 
 
 def _check_length(anim):
     """The file has enough frames to analyse (said in frames, not in library words)."""
-    n = len(_file_frames(anim))
+    n = len(anim.positions)
     if n < MIN_FRAMES:
         raise InputError(
             f"{getattr(anim, 'source', 'the file')} has {n} frame(s); need at least "
@@ -351,7 +393,11 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
             raise analysis_failed(e, k_option=k_max is not None) from e
         except MemoryError:
             raise InputError(_out_of_memory(n, settings)) from None
-    return Run(source, anim, settings, curve, result, time.perf_counter() - t0)
+    done = Run(source, anim, settings, curve, result, time.perf_counter() - t0)
+    note = method_note(done.method_used())
+    if note:
+        console.note(note)
+    return done
 
 
 def _out_of_memory(n, settings):

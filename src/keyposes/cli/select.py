@@ -83,6 +83,7 @@ def run(args, console):
             "file": str(args.file),
             "frame_time": result.frame_time,
             "settings": settings_out,
+            "method": result.method_used(),
             "selections": out,
             "errors": errors_curve(result.result.selections),
         }
