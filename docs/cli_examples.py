@@ -15,7 +15,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import re
 import shlex
 import shutil
 import sys
@@ -64,8 +63,11 @@ def run(command, folder):
 
 def matches(shown, got):
     """True when ``got`` is ``shown``, each ``...`` line standing for any lines."""
-    pattern = "\n".join(".*?" if ln == ANY else re.escape(ln) for ln in shown)
-    return re.fullmatch(pattern, "\n".join(got), flags=re.S) is not None
+    if not shown:
+        return not got
+    if shown[0] == ANY:
+        return any(matches(shown[1:], got[i:]) for i in range(len(got) + 1))
+    return bool(got) and got[0] == shown[0] and matches(shown[1:], got[1:])
 
 
 def refreshed(shown, got):

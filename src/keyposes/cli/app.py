@@ -75,6 +75,7 @@ def main(argv=None):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             code = args.run(args, console)
+        console.flush_deferred()
         seen = set()
         for w in caught:
             text = one_line(w.message)

@@ -21,10 +21,21 @@ class Console:
         self.quiet = quiet
         stream = sys.stderr
         self.tty = (not quiet) and hasattr(stream, "isatty") and stream.isatty()
+        self.deferred = []
 
     def note(self, message):
         if not self.quiet:
             print(f"{PROG}: {message}", file=sys.stderr, flush=True)
+
+    def note_at_end(self, message):
+        """A note printed when the command has succeeded (a failure is then its one line)."""
+        if message not in self.deferred:
+            self.deferred.append(message)
+
+    def flush_deferred(self):
+        for message in self.deferred:
+            self.note(message)
+        self.deferred.clear()
 
     def phase(self, label, expected=None):
         """A progress line for one step; ``expected`` is its estimated time in seconds."""

@@ -396,7 +396,7 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
     done = Run(source, anim, settings, curve, result, time.perf_counter() - t0)
     note = method_note(done.method_used())
     if note:
-        console.note(note)
+        console.note_at_end(note)
     return done
 
 
