@@ -9,6 +9,7 @@ import argparse
 import sys
 import textwrap
 
+from keyposes import _defaults
 from keyposes.cli.errors import UsageError
 from keyposes.cli.options import add_curve_options, int_at_least, positive_float
 
@@ -69,7 +70,7 @@ def add_parser(sub):
     )
     g.add_argument(
         "--sigma", type=positive_float,
-        help="Gaussian blur of the diagram, in analysed frames (default: 2)",
+        help=f"Gaussian blur of the diagram, in analysed frames (default: {_defaults.SIGMA:g})",
     )
     p.set_defaults(run=run)
     return p

@@ -6,6 +6,7 @@ import argparse
 import math
 import shutil
 
+from keyposes import _defaults
 from keyposes.cli.errors import UsageError
 
 
@@ -166,8 +167,8 @@ def _add_joint_options(g, *, modes, batch):
         )
         g.add_argument(
             "--error",
-            choices=("interp", "line"),
-            default="interp",
+            choices=_defaults.ERRORS,
+            default=_defaults.ERRORS[0],
             help="value function: distance to the time-matched interpolation, or to the "
             "straight line through the two keyframes (translation only; default: interp)",
         )
@@ -205,29 +206,32 @@ def _add_frame_options(g, *, batch):
 def _add_method_options(g):
     g.add_argument(
         "--method",
-        choices=("auto", "exact", "segmented", "banded"),
+        choices=_defaults.METHODS,
         default="auto",
         help="exact: the whole error table (time cubic in the frames); segmented, banded: "
-        "the long-take methods (linear); auto (default): exact up to 5000 analysed frames",
+        f"the long-take methods (linear); auto (default): exact up to "
+        f"{_defaults.AUTO_EXACT_MAX} analysed frames",
     )
     g.add_argument(
         "--window",
         type=_min3_int,
         metavar="W",
-        help="segmented method: window length in analysed frames (library default 600)",
+        help="segmented method: window length in analysed frames (library default "
+        f"{_defaults.WINDOW})",
     )
     g.add_argument(
         "--threshold",
         type=_fraction,
         metavar="T",
         help="segmented method: cut at the latest spike of the window's later half at least T "
-        "times as high as the highest there (library default 0.5)",
+        f"times as high as the highest there (library default {_defaults.THRESHOLD:g})",
     )
     g.add_argument(
         "--band",
         type=_min2_int,
         metavar="L",
-        help="banded method: longest keyframe interval in analysed frames (library default 300)",
+        help="banded method: longest keyframe interval in analysed frames (library default "
+        f"{_defaults.BAND})",
     )
     g.add_argument(
         "--uncertified",
@@ -244,7 +248,7 @@ def add_diagram_options(p, *, sigma=True):
         g.add_argument(
             "--sigma",
             type=positive_float,
-            default=2.0,
+            default=_defaults.SIGMA,
             help="Gaussian blur of the diagram, in analysed frames",
         )
     g.add_argument(

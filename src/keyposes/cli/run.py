@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from keyposes import _defaults
 from keyposes.cli.errors import InputError, UsageError, one_line
 
 # --step auto keeps the estimated error-table work below this many units: one unit is one
@@ -87,7 +88,7 @@ class Settings:
     error: str = "interp"
     joints: list | None = None
     rotation_joints: list | None = None
-    sigma: float = 2.0
+    sigma: float = _defaults.SIGMA
     step: int = 1
     frames: tuple = (None, None)
     fixed: tuple = ()
@@ -283,8 +284,6 @@ def method_used(result, settings, n):
     take runs the exact method). ``parameters`` are the values the method ran with, the
     defaults filled in; an analysis that reports its own (``result.parameters``) is believed.
     """
-    from keyposes import _defaults
-
     ran = str(result.method)
     requested = settings.method
     chosen = _method(n, settings)
