@@ -6,6 +6,7 @@ least-squares tangents, and the copy of the action gets exactly those keys: Bezi
 handles at a third of the neighbouring interval (a Hermite segment with slopes m_a, m_b is
 the Bezier with inner points (a + h/3, y_a + m_a h/3), (b - h/3, y_b - m_b h/3)), so Blender
 plays back the fitted curve itself. The original action is kept; the object gets the copy.
+F-curve modifiers are baked in: the samples include them, so the copy's curves have none.
 """
 
 from __future__ import annotations
@@ -68,6 +69,8 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
     for c, (old_fc, fc) in enumerate(zip(fcurves, bag.fcurves, strict=True)):
         if (old_fc.data_path, old_fc.array_index) != (fc.data_path, fc.array_index):
             raise RuntimeError("the copied action's F-curves are not in the original's order")
+        for modifier in list(fc.modifiers):  # the samples, hence the fit, include them
+            fc.modifiers.remove(modifier)
         fc.keyframe_points.clear()
         fc.keyframe_points.add(k)
         for p in fc.keyframe_points:

@@ -86,6 +86,8 @@ def reduce(bvh, k):
     original = obj.animation_data.action
     bag = anim_utils.action_get_channelbag_for_slot(original, obj.animation_data.action_slot)
     original_keys = [len(fc.keyframe_points) for fc in bag.fcurves]
+    noise = bag.fcurves[0].modifiers.new("NOISE")  # baked into the reduced curve, once
+    noise.scale, noise.strength = 20.0, 2.0
     bpy.ops.keyposes.analyze(step=4)
     bpy.ops.keyposes.select_keyframes(k=k)
     keyframes = [m[1] for m in _markers(scene, "KF")]
@@ -122,6 +124,8 @@ def reduce(bvh, k):
         "new_keys": [len(fc.keyframe_points) for fc in new_bag.fcurves],
         "new_key_frames": sorted({round(p.co[0], 3) for fc in new_bag.fcurves
                                   for p in fc.keyframe_points}),
+        "modifiers": [len(bag.fcurves[0].modifiers),
+                      sum(len(fc.modifiers) for fc in new_bag.fcurves)],
         "interpolation": sorted({p.interpolation for fc in new_bag.fcurves
                                  for p in fc.keyframe_points}),
         "worst_channel": [new_bag.fcurves[worst].data_path, new_bag.fcurves[worst].array_index,

@@ -79,6 +79,7 @@ def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
     assert got["new_keys"] == [k] * n_channels  # k keys on every channel
     assert got["new_key_frames"] == got["keyframes"]
     assert got["interpolation"] == ["BEZIER"]
+    assert got["modifiers"] == [1, 0]  # the original keeps its noise; the fit has it baked
     assert got["new_name"] != got["original_name"] and got["original_still_there"]
     assert got["original_keys_after"] == got["original_keys_before"]  # original kept
     # Blender plays back the fitted curves: F-curves and the evaluated object, to float32.
