@@ -182,7 +182,37 @@ def empty():
     bpy.ops.keyposes.analyze(n_poses=2)
     bpy.ops.keyposes.select_keyframes(k=4)
     return {"markers": _markers(scene, "KP"), "keyframes": _markers(scene, "KF"),
-            "error": scene.keyposes.keyframes_error}
+            "error": scene.keyposes.keyframes_error, "panel": _draw_panel()}
+
+
+class _Layout:
+    """A stand-in for a UI layout (a headless Blender has no window): records the calls."""
+
+    def __init__(self, calls):
+        self.calls = calls
+
+    def __getattr__(self, name):
+        def call(*args, **kwargs):
+            self.calls.append([name, [a for a in args if isinstance(a, str | int | float)],
+                               {k: v for k, v in kwargs.items()
+                                if isinstance(v, str | int | float)}])
+            return self
+
+        return call
+
+
+def _draw_panel():
+    """What the sidebar panel draws, and what the key-pose list draws for its first item."""
+    from keyposes_blender import panel
+
+    calls = []
+    fake = type("Panel", (), {"layout": _Layout(calls)})()
+    panel.KEYPOSES_PT_panel.draw(fake, bpy.context)
+    state = bpy.context.scene.keyposes
+    item_calls = []
+    panel.KEYPOSES_UL_poses.draw_item(None, bpy.context, _Layout(item_calls), state,
+                                      state.poses[0], 0, state, "pose_index")
+    return {"panel": calls, "item": item_calls}
 
 
 def install(zip_path):

@@ -109,6 +109,17 @@ def test_any_animated_object(tmp_path):
     assert keyframes[0] == 1 and keyframes[-1] == 61
     assert np.abs(np.array(keyframes[1:3]) - [21, 41]).max() <= 1, got
     assert 0 < got["error"] < 0.5  # eased, not linear, between the keys (path length 12)
+    # The panel (drawn into a recording layout): the operators, the picture and the list.
+    drawn = got["panel"]["panel"]
+    operators = [args[0] for name, args, _ in drawn if name == "operator"]
+    assert operators == ["keyposes.analyze", "keyposes.select_keyframes", "keyposes.reduce",
+                         "keyposes.clear"]
+    # (A headless Blender makes no icons, so the picture's icon id is 0 here.)
+    assert any(name == "template_icon" and "icon_value" in kw for name, _, kw in drawn)
+    assert any(name == "template_list" and args[0] == "KEYPOSES_UL_poses"
+               for name, args, _ in drawn)
+    item = got["panel"]["item"]
+    assert ["operator", ["keyposes.jump"], {"text": "", "icon": "TIME"}] in item
 
 
 def test_packaged_extension_installs_and_runs(tmp_path):
