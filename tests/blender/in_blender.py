@@ -181,8 +181,29 @@ def empty():
         obj.keyframe_insert("location", frame=f)
     bpy.ops.keyposes.analyze(n_poses=2)
     bpy.ops.keyposes.select_keyframes(k=4)
-    return {"markers": _markers(scene, "KP"), "keyframes": _markers(scene, "KF"),
-            "error": scene.keyposes.keyframes_error, "panel": _draw_panel()}
+    out = {"markers": _markers(scene, "KP"), "keyframes": _markers(scene, "KF"),
+           "error": scene.keyposes.keyframes_error, "panel": _draw_panel()}
+    # A follower without animation of its own: a Copy Location constraint on the mover and a
+    # parent that turns it, so only Blender's evaluation (the depsgraph) sees it move.
+    pivot = bpy.data.objects.new("Pivot", None)
+    follower = bpy.data.objects.new("Follower", None)
+    for ob in (pivot, follower):
+        scene.collection.objects.link(ob)
+    follower.parent = pivot
+    pivot.rotation_euler.z = 0.0
+    pivot.keyframe_insert("rotation_euler", index=2, frame=1)
+    pivot.rotation_euler.z = 1.5
+    pivot.keyframe_insert("rotation_euler", index=2, frame=61)
+    copy = follower.constraints.new("COPY_LOCATION")
+    copy.target = obj
+    bpy.context.view_layer.objects.active = follower
+    bpy.ops.keyposes.analyze(n_poses=2, mode="BOTH")
+    out["follower"] = {"animation": follower.animation_data is not None,
+                       "markers": _markers(scene, "KP"),
+                       "reduce": _reported(lambda: bpy.ops.keyposes.reduce())}
+    bpy.ops.keyposes.select_keyframes(k=4)
+    out["follower"]["reduce_no_action"] = _reported(lambda: bpy.ops.keyposes.reduce())
+    return out
 
 
 class _Layout:

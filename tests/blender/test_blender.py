@@ -118,6 +118,12 @@ def test_any_animated_object(tmp_path):
     assert any(name == "template_icon" and "icon_value" in kw for name, _, kw in drawn)
     assert any(name == "template_list" and args[0] == "KEYPOSES_UL_poses"
                for name, args, _ in drawn)
+    # Constraints and parents count: the follower has no action, yet moves like the mover.
+    follower = got["follower"]
+    assert not follower["animation"]
+    assert np.abs(np.sort([f for _, f in follower["markers"]]) - [21, 41]).max() <= 1, got
+    assert "select keyframes" in follower["reduce"]
+    assert "'Follower' has no action to reduce" in follower["reduce_no_action"]
     item = got["panel"]["item"]
     assert ["operator", ["keyposes.jump"], {"text": "", "icon": "TIME"}] in item
 
