@@ -7,14 +7,14 @@ import os
 import sys
 import warnings
 
-from keyposes.cli import batch, compare, demo, diagram, select, warmup
+from keyposes.cli import batch, compare, demo, diagram, reduce, select, warmup
 from keyposes.cli.console import PROG, Console, fail
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.options import Parser, wrap
 
 # The subcommands, in the order of the help text: each module has add_parser(sub), whose
 # parser's default ``run(args, console)`` runs the command and returns the exit status.
-COMMANDS = (diagram, select, compare, demo, batch, warmup)
+COMMANDS = (diagram, select, reduce, compare, demo, batch, warmup)
 
 
 def build_parser():
@@ -25,6 +25,7 @@ def build_parser():
         "Salient Poses keyframes from BVH files."),
         epilog="examples:\n  keyposes demo\n  keyposes diagram walk.bvh --plot walk.png\n"
         "  keyposes select walk.bvh -k 8\n"
+        "  keyposes reduce walk.bvh --max-error 2% --out walk_reduced.bvh\n"
         "  keyposes compare walk.bvh --modes translation rotation\n"
         "  keyposes batch takes/ --out store\n"
         "  keyposes warmup\n\n"
@@ -66,7 +67,7 @@ def main(argv=None):
             return int(e.code or 0)
         if args.command is None:
             raise UsageError(
-                "choose a command: diagram, select, compare, demo, batch or warmup "
+                "choose a command: diagram, select, reduce, compare, demo, batch or warmup "
                 "(see 'keyposes --help')"
             )
         console = Console(args.quiet)

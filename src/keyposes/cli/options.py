@@ -88,6 +88,42 @@ def k_value(text):
     return value
 
 
+def tolerance(text):
+    """'1.5' (file units) or '2%' (percent of the skeleton's height) -> (value, is_percent)."""
+    body = text.strip()
+    percent = body.endswith("%")
+    number = body[:-1].strip() if percent else body
+    try:
+        value = float(number)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a number of file units (e.g. 1.5) or a percentage of the skeleton's "
+            f"height (e.g. 2%), got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value, percent
+
+
+def add_keys_choice(p, *, many):
+    """-k K (several for select) or --max-error VALUE[%], exactly one of them."""
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument(
+        "-k",
+        nargs="+" if many else None,
+        type=k_value,
+        metavar="K",
+        help="numbers of keyframes (each >= 2)" if many else "number of keyframes (>= 2)",
+    )
+    g.add_argument(
+        "--max-error",
+        type=tolerance,
+        metavar="VALUE[%]",
+        help="the fewest keyframes whose largest interpolation error C_k is at most VALUE: "
+        "in the file's length unit, or with %% in percent of the skeleton's height",
+    )
+    return g
+
+
 def _step(text):
     if text == "auto":
         return None

@@ -54,7 +54,7 @@ def check_outputs(args, inputs):
     for name, path in picture_paths(args):
         given = f"--plot {plot}" if name is None else f"--separate picture {path} (from --plot)"
         outs.append((given, path))
-    for opt in ("json", "csv"):
+    for opt in ("json", "csv", "out", "keys"):
         path = getattr(args, opt, None)
         if path is not None:
             outs.append((f"--{opt} {path}", Path(path)))

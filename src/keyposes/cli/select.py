@@ -12,8 +12,8 @@ from keyposes.cli.options import (
     Formatter,
     add_curve_options,
     add_input,
+    add_keys_choice,
     add_output_options,
-    k_value,
     wrap,
 )
 from keyposes.cli.output import (
@@ -30,6 +30,7 @@ from keyposes.cli.run import band_of, compute, load, prepare, settings_from
 EPILOG = """\
 examples:
   keyposes select walk.bvh -k 8
+  keyposes select walk.bvh --max-error 2%
   keyposes select walk.bvh -k 5 10 20 --fixed 120 --json sets.json --plot sets.png
 """
 
@@ -44,14 +45,7 @@ def add_parser(sub):
         formatter_class=Formatter,
     )
     add_input(p)
-    p.add_argument(
-        "-k",
-        nargs="+",
-        type=k_value,
-        required=True,
-        metavar="K",
-        help="numbers of keyframes (each >= 2)",
-    )
+    add_keys_choice(p, many=True)
     add_curve_options(p)
     add_output_options(p, figures=False)
     p.set_defaults(run=run)
@@ -62,18 +56,10 @@ def run(args, console):
     check_outputs(args, [args.file])
     anim = load(args.file)
     settings = settings_from(args)
-    ks = sorted(set(args.k))
-    curve = prepare(anim, settings, console)
-    n = len(curve.frames)
-    if ks[-1] > n:
-        raise InputError(
-            f"k={ks[-1]} is more than the {n} analysed frames"
-            + (f" (after --step {settings.step})" if settings.step > 1 else "")
-        )
-    # The DP stops at the largest -k (the library's k_max); the diagram analyze() adds is
-    # cheap.
-    result = compute(args.file, anim, settings, curve, console, k_max=ks[-1])
+    result, ks, tol = analyse_for_keys(args, anim, settings, console)
     out = [_selection(result, k) for k in ks]
+    if tol is not None:
+        out[0]["max_error"] = tol
     if args.plot:
         _draw(args, result, ks, console)
     if args.json:
@@ -95,8 +81,67 @@ def run(args, console):
             for kf in s["keyframes"]
         ]
         write_csv(args.csv, ["k", "error", "frame", "time"], rows, console)
-    emit("\n".join(_report_line(s) for s in out))
+    lines = [_report_line(s) for s in out]
+    if tol is not None:
+        lines[0] = lines[0].replace("  frames:", f" <= {_tolerance_text(args.max_error, tol)}"
+                                    "  frames:", 1)
+    emit("\n".join(lines))
     return 0
+
+
+def tolerance_in_units(given, anim, option):
+    """A (value, is_percent) tolerance in the file's length unit."""
+    value, percent = given
+    if not percent:
+        return float(value)
+    size = anim.size()
+    if not size > 0:
+        raise InputError(f"{option} {value:g}%: the skeleton has no height (all its offsets "
+                         "are zero); give the tolerance in file units")
+    return value / 100.0 * size
+
+
+def _tolerance_text(given, tol):
+    value, percent = given
+    if percent:
+        return f"{tol:.4g} file units ({value:g}% of the skeleton's height)"
+    return f"{tol:.4g} file units"
+
+
+def analyse_for_keys(args, anim, settings, console):
+    """The analysis for -k K... or --max-error: (run, the ks, the tolerance in file units or
+    None). --max-error runs the DP for every k and takes the smallest k with C_k <= it."""
+    curve = prepare(anim, settings, console)
+    n = len(curve.frames)
+    after = f" (after --step {settings.step})" if settings.step > 1 else ""
+    if args.max_error is None:
+        ks = sorted(set(args.k if isinstance(args.k, list) else [args.k]))
+        if ks[-1] > n:
+            raise InputError(f"k={ks[-1]} is more than the {n} analysed frames{after}")
+        # The DP stops at the largest -k (the library's k_max); the diagram is cheap.
+        return compute(args.file, anim, settings, curve, console, k_max=ks[-1]), ks, None
+    tol = tolerance_in_units(args.max_error, anim, "--max-error")
+    result = compute(args.file, anim, settings, curve, console)
+    sel = result.result.selections
+    try:
+        k = sel.k_for(tol)
+    except ValueError:
+        ks = sel.ks
+        best = int(ks[np.nanargmin(sel.errors[ks])])
+        raise InputError(
+            f"--max-error {_tolerance_text(args.max_error, tol)}: no number of keyframes "
+            f"the {result.result.method} method computed here (k = {ks[0]}..{ks[-1]} of {n} "
+            f"analysed frames{after}) has C_k that small; the smallest is C_{best} = "
+            f"{sel.errors[best]:.4g}") from None
+    return result, [k], tol
+
+
+def chosen_keyframes(args, anim, settings, console):
+    """(run, k, the file frame numbers select prints for it, tolerance or None): the keys
+    ``keyposes reduce`` keeps, by the very code path of ``keyposes select``."""
+    result, ks, tol = analyse_for_keys(args, anim, settings, console)
+    chosen = _selection(result, ks[0])
+    return result, ks[0], np.array([kf["frame"] for kf in chosen["keyframes"]]), tol
 
 
 def _selection(result, k):

@@ -1,0 +1,144 @@
+"""``keyposes reduce FILE (-k K | --max-error VALUE[%]) --out OUT``: keep the optimal keyframes,
+fit cubic in-betweens to every channel, write the reduced motion (BVH or glTF) and its keys."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from keyposes._defaults import GLTF_ROTATION_KEYS, TANGENTS
+from keyposes.cli.errors import InputError, UsageError, one_line
+from keyposes.cli.options import (
+    Formatter,
+    add_curve_options,
+    add_input,
+    add_keys_choice,
+    tolerance,
+    wrap,
+)
+from keyposes.cli.output import check_outputs, emit, save_figures, write_atomically
+from keyposes.cli.run import load, settings_from
+from keyposes.cli.select import chosen_keyframes, tolerance_in_units
+
+OUT_SUFFIXES = (".bvh", ".glb")
+
+EPILOG = """\
+examples:
+  keyposes reduce walk.bvh -k 40 --out walk_40.bvh
+  keyposes reduce walk.bvh --max-error 2% --out walk.glb --keys walk_keys.json --plot walk.png
+  keyposes reduce walk.bvh -k 40 --breakdowns 0.5 --tangents broken --out walk_40.bvh
+"""
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "reduce",
+        help="keep the optimal keyframes, fit cubic in-betweens, write the reduced motion",
+        description=wrap(
+            "Keep the keyframes 'keyposes select' chooses (the same analysis options give "
+            "the same frames), fit a cubic through them on every channel of the file "
+            "(tangents by least squares against the frames between), rebuild the motion "
+            "and report how far every joint strays from the original. --max-error VALUE "
+            "takes the fewest keyframes with C_k <= VALUE and then adds breakdown keys "
+            "until the rebuilt motion is within VALUE too. VALUE is in the file's length "
+            "unit, or with % in percent of the skeleton's height."),
+        epilog=EPILOG,
+        formatter_class=Formatter,
+    )
+    add_input(p)
+    add_keys_choice(p, many=False)
+    add_curve_options(p)
+    g = p.add_argument_group("reduction")
+    g.add_argument("--tangents", choices=TANGENTS, default=TANGENTS[0],
+                   help="one slope per key shared by both sides, or independent in/out "
+                        "slopes")
+    g.add_argument("--breakdowns", type=tolerance, metavar="VALUE[%]",
+                   help="add keys where the rebuilt motion misses by more than VALUE "
+                        "(file units, or %% of the skeleton's height)")
+    g = p.add_argument_group("output")
+    g.add_argument("--out", required=True, metavar="OUT.bvh|OUT.glb",
+                   help="the reduced motion: a BVH file, or glTF binary with the keys "
+                        "(needs pygltflib: pip install \"keyposes[gltf]\")")
+    g.add_argument("--gltf-rotations", choices=GLTF_ROTATION_KEYS, default="keys",
+                   help="glTF: rotations keyed at the keys (tangents fitted to the take's "
+                        "quaternions) or at every frame (reproduces the rebuilt motion)")
+    g.add_argument("--keys", metavar="KEYS.json",
+                   help="write the keys as JSON: per channel frame, value, in/out tangents")
+    g.add_argument("--plot", metavar="PATH",
+                   help="picture of the per-frame error with the keys (.png, .svg, .pdf)")
+    g.add_argument("-q", "--quiet", action="store_true",
+                   help="print nothing on stderr (no progress, notes)")
+    p.set_defaults(run=run)
+    return p
+
+
+def _check_paths(args):
+    out = Path(args.out)
+    if out.suffix.lower() not in OUT_SUFFIXES:
+        raise UsageError(f"--out {args.out}: expected a .bvh or .glb file name (the extension "
+                         "picks the format)")
+    if args.keys is not None and Path(args.keys).suffix.lower() != ".json":
+        raise UsageError(f"--keys {args.keys}: expected a .json file name")
+    if out.suffix.lower() == ".glb":
+        try:
+            import pygltflib  # noqa: F401
+        except ModuleNotFoundError:
+            raise UsageError('--out .glb needs pygltflib: pip install "keyposes[gltf]"') \
+                from None
+    check_outputs(args, [args.file])
+
+
+def run(args, console):
+    _check_paths(args)
+    anim = load(args.file)
+    settings = settings_from(args)
+    result, k, keyframes, tol = chosen_keyframes(args, anim, settings, console)
+    breakdowns = None
+    if args.breakdowns is not None:
+        breakdowns = tolerance_in_units(args.breakdowns, anim, "--breakdowns")
+    elif tol is not None:
+        breakdowns = tol  # --max-error holds for the rebuilt motion too
+    import keyposes
+
+    with console.phase(f"fitting {len(keyframes)} keys"):
+        try:
+            red = keyposes.reduce(anim, keyframes, tangents=args.tangents,
+                                  breakdowns=breakdowns)
+        except (ValueError, TypeError) as e:
+            raise InputError(one_line(e)) from e
+    _write(args, red, console)
+    if args.plot:
+        from keyposes.plot import plot_reduction
+
+        with console.phase("drawing the picture", expected=1.5):
+            fig = plot_reduction(red, title=Path(args.file).name)
+        save_figures([(fig, Path(args.plot))], console)
+    emit(_summary(red, k, result, args))
+    return 0
+
+
+def _write(args, red, console):
+    from keyposes.io import format_bvh, keys_dict
+    from keyposes.io.gltf import gltf_bytes
+
+    if Path(args.out).suffix.lower() == ".glb":
+        data = gltf_bytes(red, rotation_keys=args.gltf_rotations)
+        write_atomically(args.out, lambda f: f.write(data), binary=True)
+    else:
+        text = format_bvh(red.reconstructed)
+        write_atomically(args.out, lambda f: f.write(text))
+    if args.keys:
+        obj = keys_dict(red)
+        write_atomically(args.keys, lambda f: f.write(json.dumps(obj, indent=1) + "\n"))
+        console.note(f"wrote {args.keys}")
+
+
+def _summary(red, k, result, args):
+    n = red.animation.n_frames
+    span = "" if red.frames.size == n else f" (frames {red.frames[0]}..{red.frames[-1]})"
+    extra = f" + {red.breakdowns.size} breakdowns" if red.breakdowns.size else ""
+    c_k = result.result.selections.error(k)
+    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}: max error "
+            f"{red.max_error:.4g} ({red.percent(red.max_error):.3g}% of height, "
+            f"{red.worst_joint} at frame {red.worst_frame}), mean {red.mean_error:.4g} "
+            f"({red.percent(red.mean_error):.3g}%); wrote {args.out}")

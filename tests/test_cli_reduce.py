@@ -1,0 +1,154 @@
+"""``keyposes reduce`` and ``keyposes select --max-error`` through ``main(argv)``."""
+
+import json
+import os
+import re
+
+import numpy as np
+import pytest
+
+import keyposes
+from keyposes.cli import main
+from keyposes.io.bvh import load_bvh
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+pytestmark = pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")
+
+
+def walk_text(n=60):
+    """A 3-joint skeleton walking forward and swinging."""
+    head = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Spine
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 8 0
+    }
+  }
+  JOINT Leg
+  {
+    OFFSET 3 -2 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 -18 0
+    }
+  }
+}
+MOTION
+"""
+    rows = []
+    for f in range(n):
+        t = f / (n - 1)
+        rows.append([30 * t, 20 + 3 * np.sin(4 * np.pi * t), 0, 0, 0, 170 * t,
+                     25 * np.sin(2 * np.pi * t), 0, 0, 0, 40 * np.sin(4 * np.pi * t + 0.5), 0])
+    body = "\n".join(" ".join(f"{v:.5f}" for v in r) for r in rows)
+    return head + f"Frames: {n}\nFrame Time: 0.0333333\n" + body + "\n"
+
+
+@pytest.fixture
+def walk(tmp_path):
+    path = tmp_path / "walk.bvh"
+    path.write_text(walk_text())
+    return path
+
+
+def _select_frames(capsys, argv):
+    assert main(argv) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    return [int(x) for x in line.split("frames:")[1].split()], line
+
+
+def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
+    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q"])
+    out = tmp_path / "out.bvh"
+    keys = tmp_path / "keys.json"
+    assert main(["reduce", str(walk), "-k", "7", "--out", str(out), "--keys", str(keys),
+                 "-q"]) == 0
+    summary = capsys.readouterr().out.strip()
+    assert summary.startswith("kept 7 of 60 frames") and f"wrote {out}" in summary
+    obj = json.loads(keys.read_text())
+    assert obj["keyframes"] == frames
+    back = load_bvh(out)
+    red = keyposes.reduce(load_bvh(walk), frames)
+    np.testing.assert_allclose(back.positions, red.reconstructed.positions, atol=1e-9)
+    assert f"max error {red.max_error:.4g}" in summary
+
+
+def test_reduce_with_analysis_options_matches_select(walk, tmp_path, capsys):
+    opts = ["--mode", "translation", "--step", "2", "--joints", "Hips", "Leg"]
+    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "5", "-q", *opts])
+    keys = tmp_path / "keys.json"
+    assert main(["reduce", str(walk), "-k", "5", "--out", str(tmp_path / "o.bvh"),
+                 "--keys", str(keys), "-q", *opts]) == 0
+    assert json.loads(keys.read_text())["keyframes"] == frames
+    assert "(frames 0..58)" in capsys.readouterr().out  # --step 2 stops at frame 58
+
+
+def test_select_max_error_is_the_smallest_k_within_it(walk, capsys):
+    anim = load_bvh(walk)
+    curve = keyposes.curve_from_animation(anim, mode="translation")
+    res = keyposes.analyze(curve)
+    tol = float(res.selections.error(6)) * 1.0001
+    k = res.selections.k_for(tol)
+    frames, line = _select_frames(capsys, ["select", str(walk), "--max-error", repr(tol),
+                                           "-q"])
+    assert frames == res.keyframes(k).tolist()
+    assert line.startswith(f"k={k}") and "file units" in line
+    pct = 100 * tol / anim.size()
+    frames_pct, line = _select_frames(capsys, ["select", str(walk), "--max-error",
+                                               f"{pct!r}%", "-q"])
+    assert frames_pct == frames and "of the skeleton's height" in line
+
+
+def test_reduce_max_error_holds_for_the_rebuilt_motion(walk, tmp_path, capsys):
+    out = tmp_path / "o.bvh"
+    assert main(["reduce", str(walk), "--max-error", "1%", "--out", str(out), "-q"]) == 0
+    summary = capsys.readouterr().out
+    anim = load_bvh(walk)
+    err = np.linalg.norm(load_bvh(out).positions - anim.positions, axis=-1).max()
+    assert err <= 0.01 * anim.size() + 1e-12
+    assert re.search(r"kept \d+ of 60 frames", summary)
+
+
+def test_reduce_to_gltf_with_a_picture(walk, tmp_path, capsys):
+    pytest.importorskip("pygltflib")
+    pytest.importorskip("matplotlib")
+    out, png = tmp_path / "o.glb", tmp_path / "o.png"
+    assert main(["reduce", str(walk), "-k", "6", "--out", str(out), "--plot", str(png),
+                 "-q", "--tangents", "broken"]) == 0
+    import pygltflib
+
+    g = pygltflib.GLTF2().load(str(out))
+    assert g.animations[0].samplers[0].interpolation == "CUBICSPLINE"
+    assert png.stat().st_size > 1000
+
+
+@pytest.mark.parametrize(("argv", "code", "message"), [
+    (["-k", "5"], 2, "the following arguments are required: --out"),
+    (["-k", "5", "--max-error", "1", "--out", "o.bvh"], 2, "not allowed with argument"),
+    (["--out", "o.bvh"], 2, "one of the arguments -k --max-error is required"),
+    (["-k", "5", "--out", "o.txt"], 2, "expected a .bvh or .glb file name"),
+    (["-k", "5", "--out", "o.bvh", "--keys", "k.txt"], 2, "expected a .json file name"),
+    (["--max-error", "-1", "--out", "o.bvh"], 2, "a finite number >= 0"),
+    (["--max-error", "abc%", "--out", "o.bvh"], 2, "a number of file units"),
+    (["-k", "500", "--out", "o.bvh"], 1, "more than the 60 analysed frames"),
+])
+def test_reduce_usage_errors(walk, tmp_path, capsys, argv, code, message):
+    os.chdir(tmp_path)
+    assert main(["reduce", str(walk), *argv]) == code
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "o.bvh").exists()
+
+
+def test_reduce_never_overwrites_the_input(walk, capsys):
+    before = walk.read_bytes()
+    assert main(["reduce", str(walk), "-k", "5", "--out", str(walk)]) == 2
+    assert "is the input file" in capsys.readouterr().err
+    assert walk.read_bytes() == before
