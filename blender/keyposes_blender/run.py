@@ -87,6 +87,8 @@ def check_settings(obj, s: Settings):
             raise ValueError(f"bones: {obj.name!r} is not an armature; leave Bones empty to "
                              "analyse the object's own motion")
         return [0], [0]
+    if len(obj.pose.bones) == 0:
+        raise ValueError(f"armature {obj.name!r} has no bones to analyse")
     bones = sampling.resolve_bones(obj, sampling.parse_names(s.bones), "bones")
     if s.rotation_bones and s.mode == "TRANSLATION":
         raise ValueError("rotation bones carry rotation locators, which mode Translation "

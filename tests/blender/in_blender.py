@@ -161,6 +161,10 @@ def errors(bvh):
     scene.frame_end = 200
     bpy.ops.keyposes.analyze(step=2)
     out["k_too_big"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=1000))
+    empty_armature = bpy.data.objects.new("Bare", bpy.data.armatures.new("Bare"))
+    scene.collection.objects.link(empty_armature)
+    bpy.context.view_layer.objects.active = empty_armature
+    out["no_bones"] = _reported(lambda: bpy.ops.keyposes.analyze())
     bpy.context.view_layer.objects.active = None
     out["no_object"] = _reported(lambda: bpy.ops.keyposes.analyze())
     return out

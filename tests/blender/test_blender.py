@@ -97,6 +97,7 @@ def test_errors_are_reports_that_name_the_problem(jumps_bvh, tmp_path):
     assert "need at least 3" in got["short"]
     assert "k" in got["k_too_big"] and "1000" in got["k_too_big"]
     assert "no active object" in got["no_object"]
+    assert "'Bare' has no bones" in got["no_bones"]
     for message in got.values():
         assert "Traceback" not in message
 
