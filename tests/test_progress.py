@@ -129,3 +129,24 @@ def _bvh(X):
     return ("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition "
             "Zposition Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 1 0\n }\n}\n"
             f"MOTION\nFrames: {len(X)}\nFrame Time: 0.033333\n{rows}")
+
+
+def test_the_demo_says_when_its_first_run_compiled(tmp_path, monkeypatch, capsys):
+    real = keyposes.analyze
+
+    def compiles(*args, **kwargs):
+        @numba.njit
+        def fresh(x):
+            return x - 1
+
+        fresh(3)
+        return real(*args, **kwargs)
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(keyposes, "analyze", compiles)
+    assert main(["demo", "--step", "16"]) == 0
+    err = capsys.readouterr().err
+    assert "this first run compiled 1 kernels in " in err and "keyposes warmup" in err
+    monkeypatch.setattr(keyposes, "analyze", real)
+    assert main(["demo", "--step", "16"]) == 0  # a run that compiles nothing says nothing
+    assert "first run" not in capsys.readouterr().err

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from keyposes.cli.console import Console
 from keyposes.cli.errors import UsageError
+from keyposes.cli.explain import analysis_failed
 from keyposes.cli.options import (
     Formatter,
     add_curve_options,
@@ -30,7 +31,6 @@ from keyposes.cli.output import (
 from keyposes.cli.run import (
     Run,
     Settings,
-    analysis_failed,
     check_joint,
     check_locator_joints,
     compute,

@@ -22,6 +22,8 @@ class Console:
         stream = sys.stderr
         self.tty = (not quiet) and hasattr(stream, "isatty") and stream.isatty()
         self.deferred = []
+        self.compiled = 0  # kernels compiled (cache misses) in this command, and how long
+        self.compile_seconds = 0.0
 
     def note(self, message):
         if not self.quiet:
@@ -54,6 +56,7 @@ class Phase(ProgressLine):
         soon = expected is None or expected >= PROGRESS_MIN_SECONDS
         super().__init__(f"{PROG}: {label}", stream=sys.stderr, enabled=console.tty,
                          show_after=0.0 if soon else PROGRESS_MIN_SECONDS)
+        self.console = console
         self.base_label = self.label
         self.fraction = 0.0
         self.compile_seconds = 0.0
@@ -74,6 +77,8 @@ class Phase(ProgressLine):
         def ended(seconds):
             self.compile_seconds += seconds
             self.compiled += 1
+            self.console.compiled += 1
+            self.console.compile_seconds += seconds
             self.detail = f"compiled in {self.compile_seconds:.1f} s (first run only)"
             self.relabel(self.base_label)
 

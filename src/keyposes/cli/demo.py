@@ -41,4 +41,10 @@ def run(args, console):
 
     check_outputs(args, [])
     anim = sample("jumps")
-    return report_diagram(args, anim, "keyposes sample 'jumps' (CMU)", console)
+    code = report_diagram(args, anim, "keyposes sample 'jumps' (CMU)", console)
+    if console.compiled:  # a first run: say why it was slow, and what makes the next quick
+        console.note_at_end(
+            f"this first run compiled {console.compiled} kernels in "
+            f"{console.compile_seconds:.0f} s; they are cached now, so the next run starts at "
+            "once ('keyposes warmup --all' compiles the long-take methods' kernels too)")
+    return code

@@ -1,0 +1,103 @@
+"""What a run says about itself: which method ran and why, near ties, failures in the
+command line's words (options, not Python parameters)."""
+
+from __future__ import annotations
+
+from keyposes import _defaults
+from keyposes.cli.errors import InputError, one_line
+
+
+def resolved_method(m, settings):
+    """The method that runs on m frames."""
+    from keyposes._defaults import AUTO_EXACT_MAX
+
+    if settings.method != "auto":
+        return settings.method
+    return "exact" if m <= AUTO_EXACT_MAX else "segmented"
+
+
+def method_used(result, settings, n):
+    """``{"name", "requested", "reason", "parameters"}`` of one analysis of n frames.
+
+    ``reason`` says why the method ran: the one asked for, the automatic rule (with the
+    numbers it compared), or a fallback the library made (a window or band covering the
+    take runs the exact method). ``parameters`` are the values the method ran with, the
+    defaults filled in; an analysis that reports its own (``result.parameters``) is believed.
+    """
+    ran = str(result.method)
+    requested = settings.method
+    chosen = resolved_method(n, settings)
+    if requested == "auto":
+        sign = "<=" if chosen == "exact" else ">"
+        reason = f"auto: {n} analysed frames {sign} {_defaults.AUTO_EXACT_MAX}"
+    else:
+        reason = f"--method {requested}"
+    if ran != chosen:
+        what = "--window" if chosen == "segmented" else "--band"
+        reason += f"; the {chosen} method's {what} covers the take, so the exact method ran"
+    own = getattr(result, "parameters", None)
+    if own is not None:
+        parameters = dict(own)
+    elif ran == "segmented":
+        parameters = {"window": settings.window or _defaults.WINDOW,
+                      "threshold": settings.threshold or _defaults.THRESHOLD}
+    elif ran == "banded":
+        parameters = {"band": settings.band or _defaults.BAND,
+                      "uncertified": bool(settings.uncertified)}
+    else:
+        parameters = {}
+    parameters["k_max"] = int(result.selections.k_max)
+    return {"name": ran, "requested": requested, "reason": reason, "parameters": parameters}
+
+
+def method_note(used):
+    """The stderr line about the method, or None when it says nothing new (the exact method
+    on a take short enough for it, as asked)."""
+    if used["name"] == "exact" and "covers the take" not in used["reason"]:
+        return None
+    shown = ", ".join(f"{k} {v}" for k, v in used["parameters"].items() if k != "k_max")
+    return f"method: {used['name']} ({used['reason']}{'; ' + shown if shown else ''})"
+
+
+def out_of_memory(n, settings):
+    what = f"out of memory analysing {n} frames"
+    if resolved_method(n, settings) == "exact":
+        gib = 8.0 * n * n / 2**30
+        what += f" (the exact method holds an {n} x {n} table, {gib:.1f} GiB)"
+    return what + "; analyse fewer frames (--step, --frames) or use --method segmented"
+
+
+# Library phrases that name Python parameters, and what the command line calls them.
+_LIBRARY_TERMS = (
+    (", or pass uncertified=True for the band's unproven optimum",
+     ", or pass --uncertified for the band's unproven optimum"),
+    ("; pass uncertified=True for the band's optimum",
+     "; pass --uncertified for the band's optimum"),
+    ("; raise band,", "; raise --band,"),
+    ("band=", "--band "),
+    ("window=", "--window "),
+    ("threshold=", "--threshold "),
+    ("sigma=", "--sigma "),
+)
+
+
+def _cli_terms(e, *, k_option):
+    """A library error as one line in the command line's words (options, not parameters).
+
+    ``k_option``: the largest -k is the library's k_max (select); elsewhere there is no such
+    option and "raise k_max" is dropped.
+    """
+    text = one_line(e)
+    for old, new in _LIBRARY_TERMS:
+        text = text.replace(old, new)
+    more = "raise the largest -k or --band" if k_option else "raise --band"
+    text = text.replace("raise k_max or band", more).replace("raise k_max or --band", more)
+    return text.replace("k_max=", "k=")
+
+
+def analysis_failed(e, *, k_option):
+    """The InputError for an error the library raised while analysing."""
+    if isinstance(e, ArithmeticError):  # a numerical failure, not a refusal: say so
+        return InputError(f"the analysis failed with these settings ({type(e).__name__}: "
+                          f"{one_line(e)}); try other values, e.g. of --sigma")
+    return InputError(_cli_terms(e, k_option=k_option))
