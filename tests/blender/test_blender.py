@@ -68,8 +68,6 @@ def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
     assert [name for name, _ in got["both"]["markers"]] == [f"KP{r}" for r in range(1, 6)]
 
 
-@pytest.mark.skipif(not hasattr(keyposes, "fit_keys"),
-                    reason="keyposes.fit_keys (the reduction engine) has not landed yet")
 def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
     k = 8
     got = run_in_blender("reduce", jumps_bvh, k, tmp_path=tmp_path)
