@@ -14,7 +14,7 @@ import pytest
 
 import keyposes
 from keyposes._kernels.table import _error_table_direct
-from keyposes.errors import _prepare
+from keyposes._prepared import prepare
 
 sys.path.insert(0, os.path.dirname(__file__))
 from _curves import smooth_curve  # noqa: E402
@@ -25,7 +25,7 @@ FULL = os.environ.get("KEYPOSES_BENCH_FULL") == "1"
 @pytest.fixture(scope="module", autouse=True)
 def warm_jit():
     keyposes.analyze(smooth_curve(60))
-    _error_table_direct(_prepare(smooth_curve(60)).X, False)
+    _error_table_direct(prepare(smooth_curve(60)).X, False)
 
 
 def _pipeline(X):
@@ -50,7 +50,7 @@ def test_table_gram(benchmark, n):
 
 def test_table_direct(benchmark):
     """The direct O(N^3 D) kernel at N = 1000, to compare with test_table_gram[1000]."""
-    parts = _prepare(smooth_curve(1000))
+    parts = prepare(smooth_curve(1000))
     E = benchmark.pedantic(_error_table_direct, args=(parts.X, False), rounds=2,
                            warmup_rounds=0)
     # the kernel works on the unit-scale data; the table is scale * wp times its values

@@ -25,7 +25,8 @@ import numpy as np
 import pytest
 
 import keyposes
-from keyposes.longtake import DEFAULT_BAND, DEFAULT_WINDOW
+from keyposes._defaults import BAND as DEFAULT_BAND
+from keyposes._defaults import WINDOW as DEFAULT_WINDOW
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _curves import smooth_curve  # noqa: E402
@@ -145,13 +146,14 @@ def _scale_case(method, n):
 def banded_split(n, band=DEFAULT_BAND):
     """Seconds of the banded method's stages at N = n (kernels alone, one piece, no
     diagram): band table, block bounds + reach, DP over the default k range."""
+    from keyposes._defaults import BANDED_K_MAX
     from keyposes._kernels import band as kb
-    from keyposes.errors import _prepare
-    from keyposes.longtake import BANDED_K_MAX, CERT_RTOL, LEVELS_PER_STEP, band_table
+    from keyposes._prepared import prepare
+    from keyposes.methods.banded import CERT_RTOL, LEVELS_PER_STEP
 
-    parts = _prepare(smooth_curve(n), None, None, "interp", 0.0)
+    parts = prepare(smooth_curve(n), None, None, "interp", 0.0)
     t0 = time.perf_counter()
-    Ec = band_table(parts, band)
+    Ec = parts.band_table(band)
     t1 = time.perf_counter()
     cap = float(kb._band_lower_bound(Ec, band)) * (1.0 - CERT_RTOL)
     reach = kb._band_reach(Ec, 0, n, band, cap)

@@ -10,7 +10,7 @@ import pytest
 
 import keyposes
 from keyposes._kernels.table import _error_table_direct
-from keyposes.errors import _prepare
+from keyposes._prepared import prepare
 
 BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
 pytestmark = pytest.mark.skipif(not BENCH.is_dir(), reason="benchmarks/ not present")
@@ -29,7 +29,7 @@ def test_direct_kernel_in_table_units_equals_error_table(error, scale):
     """The O(N^3 D) reference kernel on the prepared parts, times scale * wp, is the table
     (the comparison bench_core.test_table_direct makes at N = 1000)."""
     X = _load("_curves").smooth_curve(80) * scale
-    parts = _prepare(X, error=error)
+    parts = prepare(X, error=error)
     E = _error_table_direct(parts.X, error == "line") * (parts.scale * parts.wp)
     ref = keyposes.error_table(X, error=error)
     np.testing.assert_allclose(E, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())

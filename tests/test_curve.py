@@ -322,9 +322,10 @@ def test_curve_frames_are_integers_never_truncated():
     s = np.tile([0.0, 0.0, 2.0], (3, 1))
     for bad in ([0.5, 1.5, 2.5], [0.0, np.nan, 2.0], [True, False, True], [0, 1],
                 np.array([0, 1, 2**63], dtype=np.uint64), ["a", "b", "c"]):
-        with pytest.raises(ValueError, match="frames: "):
+        kind = TypeError if np.asarray(bad).dtype.kind in "bU" else ValueError  # DEVELOPING.md
+        with pytest.raises(kind, match="frames: "):
             Curve(None, [s], frames=bad)
-        with pytest.raises(ValueError, match="frames: "):
+        with pytest.raises(kind, match="frames: "):
             check_frame_numbers(bad, 3)
     assert Curve(None, [s], frames=np.array([4, 5, 6], dtype=np.uint8)).frames.dtype == np.int64
     np.testing.assert_array_equal(Curve(None, [s], frames=[4.0, 5.0, 6.0]).frames, [4, 5, 6])

@@ -430,7 +430,7 @@ def test_sphere_radius_extremes(r):
 @pytest.mark.filterwarnings("error")
 @pytest.mark.parametrize("r", [1e-200, 1e160, 1e300])
 def test_sphere_radius_extremes_banded(r):
-    # longtake.band_table shares the parts (and their scale) with error_table
+    # PreparedCurve.band_table shares the parts (and their scale) with error_table
     U = _sphere_path(30)
     E = keyposes.error_table(None, [r * U])
     sel = keyposes.banded(None, [r * U], band=8, uncertified=True)

@@ -10,8 +10,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import keyposes
-import keyposes.longtake as lt
+import keyposes._defaults
 import naive
+from keyposes import _prepared
 from keyposes._kernels.band import (
     _band_block_bounds,
     _band_dp,
@@ -20,8 +21,9 @@ from keyposes._kernels.band import (
     _minmax_convolve_scan,
 )
 from keyposes._kernels.dp import _backtrack, _minmax_convolve
-from keyposes.errors import _prepare
-from keyposes.selection import _segment_dp
+from keyposes._prepared import prepare
+from keyposes.methods import segmented as seg_method
+from keyposes.selection import segment_dp
 
 RTOL = 1e-9  # windows and chunks are detrended on their own frames: rounding differs
 
@@ -78,13 +80,12 @@ def test_band_table_equals_full_table(kind, rng):
         spheres = [2.0 * sph / np.linalg.norm(sph, axis=1, keepdims=True)]
         kw["weights"] = [1.0, 3.0]
     E = keyposes.error_table(X, spheres, **kw)
-    old = lt.CHUNK
-    lt.CHUNK = 64  # several chunks, each detrended on its own frames
+    old = _prepared.CHUNK
+    _prepared.CHUNK = 64  # several chunks, each detrended on its own frames
     try:
-        Ec = lt.band_table(_prepare(X, spheres, kw.get("weights"), kw.get("error", "interp")),
-                           L)
+        Ec = prepare(X, spheres, kw.get("weights"), kw.get("error", "interp")).band_table(L)
     finally:
-        lt.CHUNK = old
+        _prepared.CHUNK = old
     full = np.zeros_like(Ec)
     for d in range(2, L + 1):
         full[d:, d] = E[np.arange(n - d), np.arange(d, n)]
@@ -117,7 +118,7 @@ def test_banded_certified_equal_exact(take):
 def test_banded_bound_is_a_lower_bound_on_long_intervals(take):
     X, E, _ = take
     L = 120
-    bound = _band_lower_bound(lt.band_table(_prepare(X), L), L)
+    bound = _band_lower_bound(prepare(X).band_table(L), L)
     n = E.shape[0]
     i, j = np.triu_indices(n, L + 1)
     assert E[i, j].min() >= bound * (1 - RTOL)
@@ -281,7 +282,7 @@ def test_cut_inclusion_counts_the_windows_sets(take):
         m = int((frames < cut).sum()) + 1
         den[m] = den.get(m, 0) + 1
         num[m] = num.get(m, 0) + int(cut in frames)
-    seg = sel._segments[0]
+    seg = sel.segments[0]
     q = _cut_inclusion(seg.offsets, n - 1, cut, seg.m_max)
     for m in range(q.shape[0]):
         expected = num[m] / den[m] if m in den else 1.0
@@ -299,9 +300,9 @@ def test_allocation_equals_brute_force(seed, n, n_pins):
     E = np.triu(rng.integers(0, 6, size=(n, n)).astype(np.float64), 2)
     cuts = np.union1d(rng.choice(np.arange(1, n - 1), size=min(n_pins, n - 2),
                                  replace=False), [0, n - 1])
-    segs = [_segment_dp(E, int(a), int(b), int(b - a + 1), True)
+    segs = [segment_dp(E, int(a), int(b), int(b - a + 1), True)
             for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
-    sel = lt.LongTakeSelections(segs, n, n, cuts[1:-1], method="segmented")
+    sel = keyposes.LongTakeSelections(segs, n, n, cuts[1:-1], method="segmented")
     C, best = naive.brute_force(E, fixed=cuts[1:-1], return_sets=True)
     ks = sel.ks
     np.testing.assert_array_equal(ks, np.flatnonzero(np.isfinite(C)))
@@ -333,13 +334,13 @@ def test_fast_allocation_equals_selections_on_many_pins():
     E = keyposes.error_table(X)
     pins = np.arange(17, 399, 23)
     ref = keyposes.salient_poses(E, fixed=pins)
-    sel = lt.LongTakeSelections(ref._segments, ref.n_frames, ref.k_max, ref.fixed,
+    sel = keyposes.LongTakeSelections(ref.segments, ref.n_frames, ref.k_max, ref.fixed,
                                 method="exact")
     np.testing.assert_array_equal(sel.errors, ref.errors)
     for k in ref.ks:
         np.testing.assert_array_equal(sel.keyframes(k), ref.keyframes(k))
     ks = ref.ks
-    np.testing.assert_array_equal(sel._frame_weights(ks), ref._frame_weights(ks))
+    np.testing.assert_array_equal(sel.frame_weights(ks), ref.frame_weights(ks))
 
 
 # ----------------------------------------------------------------------------- analyze
@@ -349,7 +350,7 @@ def test_analyze_methods(take, monkeypatch):
     X, E, ex = take
     res = keyposes.analyze(X)
     assert res.method == "exact" and res.table is not None and res.status(10) == "exact"
-    monkeypatch.setattr(lt, "AUTO_EXACT_MAX", 500)
+    monkeypatch.setattr(keyposes._defaults, "AUTO_EXACT_MAX", 500)
     res = keyposes.analyze(X, window=300)
     assert res.method == "segmented" and res.table is None
     assert res.status(50) == "approximate"
@@ -392,7 +393,7 @@ def test_fallback_to_exact(how):
         ({"method": "segmented", "threshold": 0}, ValueError, r"threshold must be in \(0, 1\]"),
         ({"method": "segmented", "threshold": 1.5}, ValueError, "threshold must be in"),
         ({"method": "segmented", "threshold": float("nan")}, ValueError, "threshold"),
-        ({"method": "segmented", "threshold": "high"}, TypeError, "threshold must be a number"),
+        ({"method": "segmented", "threshold": "high"}, TypeError, "threshold must be a real"),
         ({"method": "banded", "band": 1}, ValueError, "band must be at least 2"),
         ({"method": "banded", "band": True}, TypeError, "band must be an integer"),
         ({"method": "banded", "progress": 3}, TypeError, "progress must be a callable"),
@@ -416,14 +417,14 @@ def test_bad_parameters_direct():
         keyposes.banded(X, band=10, k_max=101)
 
 
-def test_prefix_segment_equals_segment_dp():
+def test_prefix_segment_equalssegment_dp():
     X = smooth(250, seed=9)
     E = keyposes.error_table(np.round(X))  # integer data: ties
-    win = keyposes.salient_poses(E)._segments[0]
+    win = keyposes.salient_poses(E).segments[0]
     for cut in (1, 2, 57, 180, 249):
         for k_max in (2, 40, 250):
-            ref = _segment_dp(E, 0, cut, min(cut + 1, k_max), True)
-            seg = lt._prefix_segment(win, E, cut, k_max, 0)
+            ref = segment_dp(E, 0, cut, min(cut + 1, k_max), True)
+            seg = seg_method._prefix_segment(win, E, cut, k_max, 0)
             np.testing.assert_array_equal(seg.errors, ref.errors)
             np.testing.assert_array_equal(seg.offsets[2:], ref.offsets[2:])
 
@@ -560,7 +561,7 @@ def test_analyze_fallback_gives_the_long_take_result_type(method, kw):
         res = keyposes.analyze(X, method=method, **kw)
     with pytest.warns(UserWarning, match="exact method instead"):
         direct = getattr(keyposes, method)(X, **kw)
-    assert type(res.selections) is type(direct) is lt.LongTakeSelections
+    assert type(res.selections) is type(direct) is keyposes.LongTakeSelections
     assert res.method == res.selections.method == direct.method == "exact"
     assert res.status(5) == "exact" and res.table is not None
     np.testing.assert_array_equal(res.selections.errors, direct.errors)

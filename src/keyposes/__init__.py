@@ -24,7 +24,9 @@ from keyposes.events import detect_events, event_scores, speed_minima
 from keyposes.exceptions import BVHError, StoreBusyError
 from keyposes.gain import keyframe_gains
 from keyposes.io.bvh import load_bvh
-from keyposes.longtake import LongTakeSelections, banded, segmented
+from keyposes.methods.banded import banded
+from keyposes.methods.result import LongTakeSelections
+from keyposes.methods.segmented import segmented
 from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
 from keyposes.selection import Selections, salient_poses
 

@@ -8,6 +8,8 @@ import reprlib
 
 import numpy as np
 
+from keyposes import _defaults as defaults
+
 #: Rows of one sphere part may differ in norm by this much, relative to their mean norm,
 #: before the part is refused (shared by :class:`~keyposes.Curve` and ``error_table``). Loose
 #: enough for float32 data and accumulated rotation rounding, tight enough that the geodesic
@@ -116,7 +118,7 @@ def check_frames(frames, n: int, name: str) -> np.ndarray:
     if arr.dtype.kind == "f":
         frac = ~np.isfinite(arr) | (arr != np.round(arr))
         if frac.any():
-            raise TypeError(f"{name} must be integer frame indices, got {arr[frac][0].item()!r}")
+            raise ValueError(f"{name} must be whole frame indices, got {arr[frac][0].item()!r}")
     # Range on the values as given: a cast of 1e20 or 2**63 to int64 would wrap around.
     bad = (arr < 0) | (arr > n - 1)
     if bad.any():
@@ -203,8 +205,8 @@ def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
     """``frames`` as an int64 array of shape (n,): one whole file frame number per row.
 
     Integer dtypes, and floats whose values are all whole numbers (0.0, 1.0, ...), are
-    accepted; fractions, NaN, bool and other dtypes are refused rather than truncated, with a
-    ValueError that names ``name``. Used by :class:`~keyposes.Curve` and for Curve-like
+    accepted; fractions and NaN are refused rather than truncated (ValueError), bool and other
+    dtypes too (TypeError), naming ``name``. Used by :class:`~keyposes.Curve` and for Curve-like
     objects in :func:`~keyposes.analyze`.
     """
     arr = np.asarray(frames)
@@ -218,7 +220,84 @@ def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
             shown = bad[0] if bad.size else arr[np.argmax(np.abs(arr))]
             raise ValueError(f"{name}: frame numbers must be whole numbers, got {shown}")
     elif arr.dtype.kind not in "iu":
-        raise ValueError(f"{name}: expected whole frame numbers, got dtype {arr.dtype}")
+        raise TypeError(f"{name}: expected whole frame numbers, got dtype {arr.dtype}")
     elif arr.dtype.kind == "u" and n and arr.max() > np.iinfo(np.int64).max:
         raise ValueError(f"{name}: frame numbers must fit in int64, got {arr.max()}")
     return arr.astype(np.int64)
+
+
+def check_int(value, name: str, low: int | None = None) -> int:
+    """``value`` as an int (TypeError for non-integers, bools included), >= ``low`` if given
+    (ValueError otherwise)."""
+    value = as_int(value, name)
+    if low is not None and value < low:
+        raise ValueError(f"{name} must be an integer >= {low}, got {value}")
+    return value
+
+
+def check_real(value, name: str, *, low: float = 0.0, strict: bool = False) -> float:
+    """``value`` as a finite float >= ``low`` (> ``low`` when ``strict``).
+
+    TypeError for anything that is not a real number (strings, None, bools); ValueError for
+    NaN, inf or a value out of range.
+    """
+    value = as_real(value, name)
+    ok = value > low if strict else value >= low
+    if not (np.isfinite(value) and ok):
+        raise ValueError(f"{name} must be a finite number {'>' if strict else '>='} {low:g}, "
+                         f"got {value}")
+    return value
+
+
+def check_bool(value, name: str) -> bool:
+    """``value`` as a bool; anything but True/False (numpy bools included) is a TypeError."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def check_choice(value, name: str, choices) -> str:
+    """One of ``choices`` (strings); a ValueError listing them otherwise."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {tuple(choices)}, got {value!r}")
+    return value
+
+
+def check_sigma(sigma) -> float:
+    """The diagram's blur: a finite number of frames >= 0."""
+    return check_real(sigma, "sigma")
+
+
+def check_window(window) -> int:
+    """The segmented variant's window: an integer number of frames >= 3."""
+    window = as_int(window, "window")
+    if window < 3:
+        raise ValueError(f"window must be at least 3 frames, got {window}; windows of "
+                         f"{defaults.WINDOW} frames (the default) suit motion capture")
+    return window
+
+
+def check_threshold(threshold) -> float:
+    """The segmented variant's cut threshold: a number in (0, 1]."""
+    threshold = as_real(threshold, "threshold")
+    if not 0.0 < threshold <= 1.0:
+        raise ValueError(f"threshold must be in (0, 1] (a fraction of the highest spike in "
+                         f"the window's later half), got {threshold}")
+    return threshold
+
+
+def check_band(band) -> int:
+    """The banded DP's longest interval: an integer number of frames >= 2."""
+    band = as_int(band, "band")
+    if band < 2:
+        raise ValueError(f"band must be at least 2 frames (the longest interval computed), "
+                         f"got {band}")
+    return band
+
+
+def check_progress(progress):
+    """A progress hook: a callable(done, total) or None."""
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress must be a callable(done, total) or None, got "
+                        f"{type(progress).__name__}")
+    return progress

@@ -2,30 +2,23 @@
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from keyposes._defaults import SIGMA
-from keyposes._validation import check_frame_numbers
-from keyposes.diagram import SaliencyDiagram, saliency_diagram
-from keyposes.errors import _prepare, error_table
-from keyposes.longtake import (
-    DEFAULT_BAND,
-    DEFAULT_THRESHOLD,
-    DEFAULT_WINDOW,
-    LongTakeSelections,
-    _check_band,
-    _check_progress,
-    _check_threshold,
-    _check_window,
-    _resolve_method,
-    banded,
-    segmented,
+from keyposes import methods
+from keyposes._defaults import BAND, SIGMA, THRESHOLD, WINDOW
+from keyposes._prepared import prepare
+from keyposes._validation import (
+    check_band,
+    check_frame_numbers,
+    check_progress,
+    check_threshold,
+    check_window,
 )
-from keyposes.selection import Selections, salient_poses
+from keyposes.diagram import SaliencyDiagram, saliency_diagram
+from keyposes.selection import Selections
 
 __all__ = ["Analysis", "analyze"]
 
@@ -59,9 +52,6 @@ class Analysis:
         """How good the result for k keyframes is: ``"exact"`` (the exact method ran),
         ``"certified"`` (banded, proven equal to the exact optimum) or ``"approximate"``
         (a valid k-set whose largest error may exceed the optimum)."""
-        if self.method == "exact" or not hasattr(self.selections, "status"):
-            self.selections._check_k(k)
-            return "exact"
         return self.selections.status(k)
 
     def keyposes(self, n: int | None = None, **kwargs) -> np.ndarray:
@@ -86,9 +76,9 @@ def analyze(
     k_range: Iterable[int] | None = None,
     weighting: str = "uniform",
     method: str = "auto",
-    window: int = DEFAULT_WINDOW,
-    threshold: float = DEFAULT_THRESHOLD,
-    band: int = DEFAULT_BAND,
+    window: int = WINDOW,
+    threshold: float = THRESHOLD,
+    band: int = BAND,
     uncertified: bool = False,
     progress: Callable[[int, int], object] | None = None,
 ) -> Analysis:
@@ -110,7 +100,7 @@ def analyze(
         ``"exact"``: the whole error table and the exact DP (O(N^3) time, 8 N^2 bytes).
         ``"segmented"``, ``"banded"``: the long-take methods of :func:`segmented` and
         :func:`banded` (linear in N). ``"auto"`` (default): exact up to 5,000 frames
-        (``longtake.AUTO_EXACT_MAX``), segmented beyond. A window or band that covers the
+        (``keyposes.methods.resolve``), segmented beyond. A window or band that covers the
         whole take runs the exact method, with a warning.
     window, threshold
         The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1]).
@@ -138,42 +128,19 @@ def analyze(
     >>> res.keyframes(4).tolist()
     [0, 25, 50, 199]
     """
-    parts = _prepare(positions, spheres, weights, error, time_weight)
-    n = parts.n_frames
-    chosen = _resolve_method(method, n)
-    window = _check_window(window)
-    threshold = _check_threshold(threshold)
-    band = _check_band(band)
-    progress = _check_progress(progress)
-    fallback = None  # the long-take parameter that covers the whole take, if any
-    if chosen == "segmented" and window >= n:
-        warnings.warn(f"window={window} >= the {n} frames of the take: running the exact "
-                      "method instead", stacklevel=2)
-        chosen, fallback = "exact", {"window": window}
-    elif chosen == "banded" and band >= n - 1:
-        warnings.warn(f"band={band} >= the {n - 1} frame steps of the take: running the "
-                      "exact method instead", stacklevel=2)
-        chosen, fallback = "exact", {"band": band}
+    prepared = prepare(positions, spheres, weights, error, time_weight)
+    n = prepared.n_frames
+    chosen = methods.resolve(method, n)
+    given = {"window": check_window(window), "threshold": check_threshold(threshold),
+             "band": check_band(band), "progress": check_progress(progress),
+             "sigma": sigma, "uncertified": uncertified, "k_max": k_max, "fixed": fixed}
     frames = getattr(positions, "frames", None)
     if frames is None or isinstance(positions, np.ndarray):
         frames = np.arange(n, dtype=np.int64)
     else:
         frames = check_frame_numbers(frames, n, "the curve's frames")
-    # The methods take the prepared parts in place of the curve (validated once).
-    if chosen == "segmented":
-        E = None
-        sel = segmented(parts, window=window, threshold=threshold, sigma=sigma, k_max=k_max,
-                        fixed=fixed, progress=progress)
-    elif chosen == "banded":
-        E = None
-        sel = banded(parts, band=band, k_max=k_max, fixed=fixed, uncertified=uncertified,
-                     progress=progress)
-    else:
-        E = error_table(parts)
-        sel = salient_poses(E, k_max=k_max, fixed=fixed)
-        if fallback is not None:  # the same result type as segmented() / banded() give
-            sel = LongTakeSelections(sel._segments, n, sel.k_max, sel.fixed, method="exact",
-                                     **fallback)
-    source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": parts}
+    entry = methods.REGISTRY[chosen]
+    sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
+    source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)
-    return Analysis(E, sel, diag, frames, chosen)
+    return Analysis(E, sel, diag, frames, sel.method)

@@ -16,7 +16,7 @@ import numpy as np
 
 from keyposes._kernels.shares import group_residuals
 from keyposes._validation import check_frames
-from keyposes.errors import _prepare
+from keyposes._prepared import prepare
 
 __all__ = ["JointOffsets", "JointShares", "joint_offsets", "joint_shares"]
 
@@ -109,7 +109,7 @@ def joint_shares(selections, curve, frames, *, names: Sequence[str] | None = Non
     >>> s.top(0, 1)[0][0]        # the big sine drives the pose
     'hand'
     """
-    parts = _prepare(curve)
+    parts = prepare(curve)
     if parts.line:
         raise ValueError("joint shares split interpolation error; the curve must use "
                          "error='interp'")

@@ -7,7 +7,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from keyposes._defaults import SIGMA, WEIGHTINGS
-from keyposes._validation import as_int, as_real
+from keyposes._validation import as_int, check_sigma
 from keyposes.gain import IntervalSource, gain_frame_weights
 from keyposes.selection import Selections
 
@@ -144,14 +144,6 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     return out / out.sum()
 
 
-def _check_sigma(sigma) -> float:
-    """``sigma`` as a float: a finite number of frames >= 0 (TypeError/ValueError naming it)."""
-    sigma = as_real(sigma, "sigma")
-    if not np.isfinite(sigma) or sigma < 0:
-        raise ValueError(f"sigma must be a finite number of frames >= 0, got {sigma}")
-    return sigma
-
-
 def saliency_diagram(
     selections: Selections,
     *,
@@ -207,10 +199,10 @@ def saliency_diagram(
     >>> sorted(gain.keyposes(2).tolist()), bool(gain.values[25] > diag.values[25])
     ([25, 74], True)
     """
-    if not isinstance(selections, Selections) and not hasattr(selections, "_frame_weights"):
+    if not isinstance(selections, Selections):
         raise TypeError(f"selections must come from salient_poses(), got "
                         f"{type(selections).__name__}")
-    sigma = _check_sigma(sigma)
+    sigma = check_sigma(sigma)
     if weighting not in WEIGHTINGS:
         raise ValueError(f"weighting must be 'uniform' or 'gain', got {weighting!r}")
     if weighting == "uniform" and (table is not None or curve is not None):
@@ -234,7 +226,7 @@ def saliency_diagram(
             raise ValueError(f"k_range holds k={missing[0]}, which was not computed (computed:"
                              f" {computed[0]}..{computed[-1]})")
     if source is None:
-        raw = selections._frame_weights(ks) / ks.size
+        raw = selections.frame_weights(ks) / ks.size
     else:
         raw = gain_frame_weights(selections, ks, source) / ks.size
     raw /= raw.sum()

@@ -22,7 +22,7 @@ import numpy as np
 from keyposes._defaults import GAIN_RTOL
 from keyposes._kernels.intervals import interval_errors as _interval_errors_kernel
 from keyposes._validation import as_int
-from keyposes.errors import _prepare
+from keyposes._prepared import prepare
 
 __all__ = ["keyframe_gains"]
 
@@ -50,7 +50,7 @@ class IntervalSource:
                                  f"the selections, got shape {arr.shape}")
             self._table = np.asarray(arr, dtype=np.float64)
         else:
-            parts = _prepare(curve)
+            parts = prepare(curve)
             if parts.n_frames != n_frames:
                 raise ValueError(f"curve must have the selections' {n_frames} frames, got "
                                  f"{parts.n_frames}")

@@ -21,7 +21,7 @@ __all__ = ["Selections", "salient_poses"]
 
 
 @dataclass(frozen=True)
-class _Segment:
+class Segment:
     """The all-k DP of frames ``start..stop`` (inclusive): C by k and back-pointers."""
 
     start: int
@@ -39,13 +39,13 @@ class _Segment:
         return self.errors.shape[0] - 1
 
 
-def _segment_dp(E: np.ndarray, start: int, stop: int, m_max: int, prune: bool) -> _Segment:
+def segment_dp(E: np.ndarray, start: int, stop: int, m_max: int, prune: bool) -> Segment:
     """Run the DP on the sub-table of frames start..stop for 2..m_max keyframes."""
     n = stop - start + 1
     T, valid = _pack_columns(E, start, n)
     off = np.zeros((m_max + 1, n), dtype=np.uint16 if n < 65536 else np.uint32)
     C, iters = _minimax_dp(T, valid, n, m_max, prune, off)
-    return _Segment(start, stop, C, off, int(iters))
+    return Segment(start, stop, C, off, int(iters))
 
 
 class Selections:
@@ -64,9 +64,14 @@ class Selections:
     errors : ndarray of shape (k_max + 1,)
         ``errors[k]`` is the optimal largest error C_k; NaN where not computed (k < 2, or
         fewer keyframes than the pins need).
+    method : str
+        The method that made the sets: ``"exact"`` here (see :class:`~keyposes.
+        LongTakeSelections` for the others).
     """
 
-    def __init__(self, segments: Sequence[_Segment], n_frames: int, k_max: int,
+    method = "exact"
+
+    def __init__(self, segments: Sequence[Segment], n_frames: int, k_max: int,
                  fixed: np.ndarray):
         self.n_frames = int(n_frames)
         self.k_max = int(k_max)
@@ -99,6 +104,11 @@ class Selections:
         errors = np.full(self.k_max + 1, np.nan)
         errors[1:] = F  # k = n + 1
         return errors, choices
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """The all-k DP of each piece between pins (one piece without pins), in time order."""
+        return tuple(self._segments)
 
     @property
     def ks(self) -> np.ndarray:
@@ -229,8 +239,18 @@ class Selections:
                     f"(up to {self.n_frames}) or a larger max_error")
         raise ValueError(msg)
 
-    def _frame_weights(self, ks: np.ndarray) -> np.ndarray:
-        """sum over k in ks of [f in S*(k)] / k, for every frame f."""
+    def status(self, k: int) -> str:
+        """How good the result for k keyframes is: ``"exact"`` (the exact optimum) here;
+        long-take results may also be ``"certified"`` or ``"approximate"``."""
+        self._check_k(k)
+        return "exact"
+
+    def frame_weights(self, ks) -> np.ndarray:
+        """``sum over k in ks of [f in S*(k)] / k`` for every frame f, shape (N,).
+
+        The saliency diagram's raw values before they are normalised; ``ks`` must be k
+        values with a result (see :attr:`ks`).
+        """
         h = np.zeros(self.n_frames)
         ks = np.asarray(ks, dtype=np.int64)
         if len(self._segments) == 1:
@@ -347,7 +367,7 @@ def salient_poses(
                          "and both ends need")
     m_cap = k_max - n_seg + 1  # most keyframes one segment can take
     segments = [
-        _segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune))
+        segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune))
         for a, b in zip(anchors[:-1], anchors[1:], strict=True)
     ]
     return Selections(segments, n, k_max, pins)

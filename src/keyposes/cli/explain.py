@@ -8,12 +8,10 @@ from keyposes.cli.errors import InputError, one_line
 
 
 def resolved_method(m, settings):
-    """The method that runs on m frames."""
-    from keyposes._defaults import AUTO_EXACT_MAX
+    """The method that runs on m frames (the library's one "auto" rule)."""
+    from keyposes import methods
 
-    if settings.method != "auto":
-        return settings.method
-    return "exact" if m <= AUTO_EXACT_MAX else "segmented"
+    return methods.resolve(settings.method, m)
 
 
 def method_used(result, settings, n):

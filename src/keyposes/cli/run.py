@@ -16,7 +16,6 @@ from keyposes.cli.explain import (
     method_note,
     method_used,
     out_of_memory,
-    resolved_method,
 )
 
 # --step auto keeps the estimated error-table work below this many units: one unit is one
@@ -196,19 +195,11 @@ def ordinal(n):
 
 def _work(m, n_parts, settings):
     """Estimated work of analysing m frames, in units of AUTO_BUDGET (see there)."""
-    from keyposes._defaults import BAND, WINDOW
+    from keyposes import methods
 
     n_pos, n_sph = n_parts
     per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
-    method = resolved_method(m, settings)
-    if method == "segmented":
-        w = min(settings.window or WINDOW, m)
-        triples = m * w * w / 3.0  # windows advance by about half their length
-    elif method == "banded":
-        band = min(settings.band or BAND, m)
-        triples = m * band * band / 2.0
-    else:
-        triples = m**3 / 6.0
+    triples = methods.cost(settings.method, m, window=settings.window, band=settings.band)
     return triples * per_triple
 
 

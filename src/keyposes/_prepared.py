@@ -1,0 +1,288 @@
+"""The prepared curve: a curve validated, scaled and detrended once, asked for tables.
+
+Every method starts from a :class:`PreparedCurve` (ruptures' ``cost.fit(signal)`` once, then
+``cost.error(start, end)``): :func:`prepare` checks the curve's parts and weights, brings
+every part to unit scale by a power of two, detrends the position part, and keeps the common
+power-of-two factor apart. The object then gives the full error table (:meth:`~PreparedCurve.
+table`), the table of a window of frames detrended on its own (:meth:`~PreparedCurve.
+window_table`) and the band table of the banded DP (:meth:`~PreparedCurve.band_table`), all
+from the same kernels and numerics.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from keyposes._defaults import ERRORS
+from keyposes._kernels.band import _band_chunk
+from keyposes._kernels.table import BLOCK, _error_table
+from keyposes._validation import as_float_array, as_real, sphere_part
+
+__all__ = ["PreparedCurve", "prepare"]
+
+# The common power-of-two factor of the weighted parts is applied to a finished table as a
+# float, so its exponent is kept within the float range; a larger factor stays in the kernel
+# weights, up to 2**HEADROOM (their squares must stay finite).
+MAX_EXPONENT = 1023
+MIN_EXPONENT = -1074
+HEADROOM = 400
+SMALLEST = 5e-324  # the smallest positive float (a subnormal)
+# Tables multiplied back by a scale at least this large are checked for overflow.
+OVERFLOW_CHECK = 2.0**900
+# Rows of the band table per chunk (each chunk is detrended on its own frames).
+CHUNK = 4096
+
+Progress = Callable[[int, int], object] | None
+
+
+@dataclass(frozen=True)
+class PreparedCurve:
+    """A validated curve in the kernels' units; made by :func:`prepare`.
+
+    ``E = scale * (the kernels' table of X, wp, P, wr)``. ``X`` is the position part scaled
+    by a power of two to a largest |component| in [0.5, 1) and detrended (interpolation
+    error) or centred (line error); ``wp`` and ``wr`` hold the rest of the true factors.
+    """
+
+    X: np.ndarray  # (N, D) float64; D may be 0
+    wp: float  # weight of the position part * its data scale / scale
+    P: np.ndarray  # (S, N, 3) unit vectors of the sphere parts
+    wr: np.ndarray  # (S,) weight * radius / scale of each sphere part
+    line: bool  # line error (positions only) rather than interpolation error
+    scale: float  # a power of two multiplied into every finished table
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames N."""
+        return self.X.shape[0]
+
+    @property
+    def extent(self) -> float:
+        """The largest weighted norm of a (detrended) position, in the table's units.
+
+        0.0 without a position part. The tables are accurate to about 1e-9 of it.
+        """
+        if not self.X.shape[1]:
+            return 0.0
+        return self.scale * self.wp * math.sqrt(float(np.einsum("ij,ij->i", self.X, self.X).max()))
+
+    @property
+    def bound_holds(self) -> bool:
+        """Whether the inclusion bound E[a, b] <= 2 E[i, j] (a <= i < j <= b) holds: for
+        interpolation error on position parts only (no sphere part of positive weight)."""
+        return not self.line and not (self.P.shape[0] and (self.wr > 0).any())
+
+    def local_parts(self, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+        """Frames a..b-1 of the parts, detrended (interp) or centred (line) on their own."""
+        X = self.X[a:b]
+        if X.shape[1]:
+            X = X - X.mean(axis=0) if self.line else detrend(X)
+        return np.ascontiguousarray(X), np.ascontiguousarray(self.P[:, a:b])
+
+    def table(self) -> np.ndarray:
+        """The full error table (N, N): ``E[i, j]`` for i < j, zeros elsewhere."""
+        return self._table(self.X, self.P)
+
+    def window_table(self, a: int, b: int) -> np.ndarray:
+        """The full error table of frames a..b-1 (same kernel and numerics as :meth:`table`)."""
+        return self._table(*self.local_parts(a, b))
+
+    @property
+    def n_band_chunks(self) -> int:
+        """How many chunks :meth:`band_table` computes (one progress step each)."""
+        return len(range(0, max(self.n_frames - 2, 0), CHUNK))
+
+    def band_table(self, band: int, progress: Progress = None, steps=(0, 1)) -> np.ndarray:
+        """Column-form band table ``Ec[j, d] = E[j - d, j]`` for 2 <= d <= band, (N, band + 1).
+
+        Computed in chunks of ``CHUNK`` rows, each detrended on its own frames; ``progress``
+        (if given) is called after each chunk with ``(steps[0] + chunks done, steps[1])``.
+        """
+        n = self.n_frames
+        Ec = np.zeros((n, band + 1))
+        for q, c0 in enumerate(range(0, max(n - 2, 0), CHUNK)):
+            c1 = min(c0 + CHUNK, n)
+            X, P = self.local_parts(c0, min(c1 + band, n))
+            _band_chunk(X, self.wp, P, self.wr, self.line, c1 - c0, band, Ec, c0,
+                        n_tasks(c1 - c0, 16))
+            if progress is not None:
+                progress(steps[0] + q + 1, steps[1])
+        return self.unscale(Ec)
+
+    def unscale(self, E: np.ndarray) -> np.ndarray:
+        """Multiply a finished table (or band table) from the kernels by the scale, in place;
+        a ValueError if a value overflows float64."""
+        if self.scale != 1.0:
+            with np.errstate(over="ignore"):
+                E *= self.scale
+            # Kernel values are at most ~2 sqrt(D) + pi sqrt(S) times the largest kernel
+            # weight, so only scales near the top of the range can overflow.
+            if self.scale >= OVERFLOW_CHECK and not np.isfinite(E).all():
+                raise ValueError(overflow_message())
+        return E
+
+    def _table(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+        n = X.shape[0]
+        GE = X @ X.T if X.shape[1] and self.wp > 0 else np.zeros((n, n))
+        _error_table(GE, X, self.wp, P, self.wr, self.line, n_tasks(n, BLOCK))
+        return self.unscale(GE)
+
+
+def n_tasks(n_rows: int, block: int) -> int:
+    """Parallel tasks for ``n_rows`` rows in blocks of ``block``: a few per thread."""
+    return max(1, min(-(-n_rows // block), 4 * numba.get_num_threads()))
+
+
+def detrend(X: np.ndarray) -> np.ndarray:
+    """X minus its least-squares line in time; interpolation error does not change."""
+    f = np.arange(X.shape[0], dtype=np.float64)
+    f -= f.mean()
+    slope = (f @ X) / (f @ f)
+    return X - X.mean(axis=0) - np.outer(f, slope)
+
+
+def overflow_message(top: int | None = None) -> str:
+    size = f" (a weighted part's extent is about 2**{top})" if top is not None else ""
+    return ("the error table overflows float64: the weights times the positions' extent or "
+            f"the spheres' radii give errors above the largest float, ~1.8e308{size}; scale "
+            "the data or the weights down")
+
+
+def _unpack_curve(positions, spheres, weights):
+    """Accept a Curve-like object (``positions``, ``spheres``, ``weights`` attributes)."""
+    if isinstance(positions, np.ndarray) or not hasattr(positions, "spheres"):
+        return positions, spheres, weights
+    if spheres is not None:
+        raise ValueError("spheres must not be given together with a Curve; the Curve has them")
+    if weights is None:
+        weights = getattr(positions, "weights", None)
+    return positions.positions, positions.spheres, weights
+
+
+def prepare(positions, spheres=None, weights=None, error="interp",
+            time_weight=0.0) -> PreparedCurve:
+    """Validate a curve (arrays or a Curve) once and bring it to the kernels' units.
+
+    Arguments as in :func:`keyposes.error_table`; a PreparedCurve is returned as it is.
+    Raises TypeError/ValueError naming the argument (see :func:`keyposes.error_table`).
+    """
+    if isinstance(positions, PreparedCurve):
+        return positions
+    positions, spheres, weights = _unpack_curve(positions, spheres, weights)
+    if error not in ERRORS:
+        raise ValueError(f"error must be one of {ERRORS}, got {error!r}")
+    line = error == "line"
+    time_weight = as_real(time_weight, "time_weight")
+    if not np.isfinite(time_weight) or time_weight < 0:
+        raise ValueError(f"time_weight must be a finite number >= 0, got {time_weight}")
+    if time_weight and not line:
+        raise ValueError("time_weight applies to error='line' only (interpolation error is "
+                         "unchanged by a time coordinate); drop it or use error='line'")
+    X, parts = _check_parts(positions, spheres, line)
+    n = X.shape[0] if X is not None else parts[0].shape[0]
+    w = _check_weights(weights, X is not None, len(parts))
+    return _scaled(X, parts, w, line, time_weight, n)
+
+
+def _check_parts(positions, spheres, line):
+    if spheres is None:
+        spheres = []
+    elif isinstance(spheres, np.ndarray) and spheres.ndim == 2:
+        raise TypeError("spheres must be a sequence of (N, 3) arrays; wrap a single part in a "
+                        "list: spheres=[part]")
+    elif not isinstance(spheres, Sequence | np.ndarray):
+        raise TypeError(f"spheres must be a sequence of (N, 3) arrays, got "
+                        f"{type(spheres).__name__}")
+    if line and len(spheres):
+        raise ValueError("error='line' works on position parts only; sphere parts need "
+                         "error='interp'")
+    if positions is None and not len(spheres):
+        raise ValueError("positions is None and no spheres were given: nothing to measure")
+    X = None
+    if positions is not None:
+        shape = np.shape(positions)
+        if len(shape) == 2 and shape[0] > 0 and shape[1] == 0 and len(spheres):
+            raise ValueError(f"positions has no columns (shape {shape}); for a curve with "
+                             "sphere parts only pass positions=None")
+        X = as_float_array(positions, "positions", 2, shape_hint="of shape (N, D)")
+    parts = [as_float_array(u, f"spheres[{s}]", 2, shape_hint="of shape (N, 3)")
+             for s, u in enumerate(spheres)]
+    n = X.shape[0] if X is not None else parts[0].shape[0]
+    for s, u in enumerate(parts):
+        if u.shape != (n, 3):
+            raise ValueError(f"spheres[{s}] must have shape (N, 3) = ({n}, 3) to match the "
+                             f"other parts, got {u.shape}")
+    if n < 2:
+        name, shape = ("positions", X.shape) if X is not None else ("spheres[0]", parts[0].shape)
+        raise ValueError(f"{name} must have at least 2 frames (rows), got shape {shape}")
+    return X, parts
+
+
+def _check_weights(weights, has_positions: bool, n_spheres: int) -> np.ndarray:
+    n_parts = has_positions + n_spheres
+    if weights is None:
+        return np.ones(n_parts)
+    w = np.asarray(weights)
+    if w.dtype.kind not in "iuf":
+        raise TypeError(f"weights must be real numbers, got dtype {w.dtype}")
+    w = w.astype(np.float64).reshape(-1)
+    if w.shape != (n_parts,):
+        raise ValueError(f"weights needs one value per part ({n_parts}: "
+                         f"{'positions, ' if has_positions else ''}{n_spheres} spheres), "
+                         f"got {w.size}")
+    if not np.isfinite(w).all() or (w < 0).any():
+        raise ValueError(f"weights must be finite and non-negative, got {w}")
+    return w
+
+
+def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
+    # Every part is brought to unit scale by a power of two (exact: every rounding stays the
+    # same) and its weight takes the factor: the weighted part is m * 2**e with m <= 1. The
+    # largest e over the parts is factored out of all weights and multiplied back into the
+    # finished table (unscale), so no square in the kernels under- or overflows whatever
+    # the data's scale, the radii or the weights.
+    has_positions = X is not None
+    mags = []  # (mantissa, exponent) of each weighted part, before the common factor
+    if X is None:
+        X = np.zeros((n, 0))
+        ws = w
+    else:
+        ws = w[1:]
+        ex = _exponent(max(float(np.abs(X).max()), time_weight))
+        X = np.ldexp(X, -ex)
+        if line:
+            if time_weight:
+                t = np.ldexp(time_weight, -ex) * np.arange(n, dtype=np.float64)
+                X = np.hstack([X, t[:, None]])
+            X = X - X.mean(axis=0)
+        else:
+            X = detrend(X)
+        e1 = _exponent(float(np.abs(X).max(initial=0.0)))
+        X = np.ascontiguousarray(np.ldexp(X, -e1))
+        mp, ep = np.frexp(w[0])
+        mags.append((float(mp), int(ep) + ex + e1))
+    P = np.empty((len(parts), n, 3))
+    for s, u in enumerate(parts):
+        P[s], r, e = sphere_part(u, f"spheres[{s}]")
+        mw, ew = np.frexp(ws[s])
+        mags.append((float(mw) * r, int(ew) + e))
+    top = max((e for m, e in mags if m > 0), default=0)
+    if top > MAX_EXPONENT + HEADROOM:
+        raise ValueError(overflow_message(top))
+    top = max(min(top, MAX_EXPONENT), MIN_EXPONENT)
+    k = [float(np.ldexp(m, e - top)) for m, e in mags]
+    wp, wr = (k[0], np.array(k[1:])) if has_positions else (0.0, np.array(k))
+    # A sphere part far below the others still counts (its weight must not become 0: the
+    # long-take methods treat a zero-weight sphere part as absent).
+    wr[(wr == 0) & (ws > 0)] = SMALLEST
+    return PreparedCurve(X, wp, P, wr, line, float(np.ldexp(1.0, top)))
+
+
+def _exponent(x: float) -> int:
+    """e with x = m * 2**e, 0.5 <= m < 1 (0 for x == 0)."""
+    return int(np.frexp(x)[1]) if x > 0 else 0
