@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._kernels.shares import group_residuals
-from keyposes._validation import check_frames
 from keyposes._prepared import prepare
+from keyposes._validation import check_frames
 
 __all__ = ["JointOffsets", "JointShares", "joint_offsets", "joint_shares"]
 

@@ -25,7 +25,14 @@ import numpy as np
 
 from keyposes._defaults import RADIUS_FRACTION as DEFAULT_RADIUS_FRACTION
 from keyposes._rotations import qrotate
-from keyposes._validation import as_float_array, check_frame_numbers, sphere_part
+from keyposes._validation import (
+    as_float_array,
+    check_choice,
+    check_frame_numbers,
+    check_int,
+    check_real,
+    sphere_part,
+)
 from keyposes.animation import Animation, resolve_joints
 
 __all__ = ["Curve", "curve_from_animation", "locator_positions"]
@@ -187,14 +194,6 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
     return np.ascontiguousarray(qrotate(q, np.broadcast_to(o, q.shape[:-1] + (3,))))
 
 
-def _check_int(value, name: str, low: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise TypeError(f"{name}: expected an int, got {type(value).__name__}")
-    if low is not None and value < low:
-        raise ValueError(f"{name}: expected an int >= {low}, got {value}")
-    return int(value)
-
-
 def curve_from_animation(
     anim: Animation,
     *,
@@ -276,12 +275,11 @@ def curve_from_animation(
     """
     if not isinstance(anim, Animation):
         raise TypeError(f"anim: expected an Animation (from load_bvh), got {type(anim).__name__}")
-    if mode not in ("both", "translation", "rotation"):
-        raise ValueError(f"mode: expected 'both', 'translation' or 'rotation', got {mode!r}")
+    check_choice(mode, "mode", ("both", "translation", "rotation"))
     n_all = anim.n_frames
-    start = _check_int(start, "start")
-    step = _check_int(step, "step", 1)
-    stop = n_all if stop is None else _check_int(stop, "stop")
+    start = check_int(start, "start")
+    step = check_int(step, "step", 1)
+    stop = n_all if stop is None else check_int(stop, "stop")
     if not 0 <= start < n_all:
         raise ValueError(f"start: expected 0 <= start < {n_all} (the file's frames), got {start}")
     if not start < stop <= n_all:
@@ -291,19 +289,11 @@ def curve_from_animation(
         raise ValueError(
             f"start, stop, step: the range selects {frames.size} frame(s); at least 2 needed"
         )
-    for value, name in (
-        (translation_weight, "translation_weight"),
-        (rotation_weight, "rotation_weight"),
-    ):
-        if not (
-            isinstance(value, int | float | np.floating | np.integer)
-            and np.isfinite(value)
-            and value >= 0
-        ):
-            raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
+    translation_weight = check_real(translation_weight, "translation_weight")
+    rotation_weight = check_real(rotation_weight, "rotation_weight")
 
     if seed is not None:
-        seed = _check_int(seed, "seed", 0)
+        seed = check_int(seed, "seed", 0)
         if not (isinstance(locators, str) and locators == "random"):
             raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
     if rotation_joints is not None and mode == "translation":
@@ -352,12 +342,8 @@ def _locator_offsets(anim, locators, radius, seed, n_joints):
         if radius is None:
             size = anim.size()
             radius = DEFAULT_RADIUS_FRACTION * size if size > 0 else 1.0
-        elif not (
-            isinstance(radius, int | float | np.floating | np.integer)
-            and np.isfinite(radius)
-            and radius > 0
-        ):
-            raise ValueError(f"radius: expected a finite number > 0, got {radius!r}")
+        else:
+            radius = check_real(radius, "radius", strict=True)
         radius = float(radius)
         if locators == "orthogonal":
             base = radius * np.eye(3)[:2]

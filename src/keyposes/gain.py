@@ -21,8 +21,8 @@ import numpy as np
 
 from keyposes._defaults import GAIN_RTOL
 from keyposes._kernels.intervals import interval_errors as _interval_errors_kernel
-from keyposes._validation import as_int
 from keyposes._prepared import prepare
+from keyposes._validation import as_int
 
 __all__ = ["keyframe_gains"]
 

@@ -115,15 +115,15 @@ def check_settings(settings: Mapping[str, Mapping[str, Any]]) -> None:
     (joint names, frames past its end, a k larger than it, one weight per part) is checked
     per take: such a take becomes an error record.
     """
-    from keyposes._validation import as_int, check_frames, check_k
+    from keyposes._validation import as_int, check_frames, check_int, check_k
     from keyposes.analysis import analyze
-    from keyposes.curve import _check_int, curve_from_animation
+    from keyposes.curve import curve_from_animation
     from keyposes.io.bvh import parse_bvh
 
     c, a = settings["curve"], settings["analysis"]
     for name, low in (("start", 0), ("stop", 1), ("step", 1)):
         if c.get(name) is not None:
-            _check_int(c[name], name, low)
+            check_int(c[name], name, low)
     huge = sys.maxsize  # no take is longer: only the take-free part of the checks can fail
     try:
         if a.get("k_max") is not None:
