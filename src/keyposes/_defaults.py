@@ -61,3 +61,7 @@ MIN_PHASE = 0.05
 ROOT_PROMINENCE = 0.02
 HAND_PROMINENCE = 0.3
 EVENT_SMOOTH = 0.02
+
+#: The most bytes load_bvh reads (and a gzip file may inflate to): 1 GiB, about 1.7 million
+#: frames of a 31-joint take.
+MAX_BVH_BYTES = 2**30

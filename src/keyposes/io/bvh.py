@@ -11,19 +11,26 @@ object per number), so files with 100,000 frames load in about a second.
 
 from __future__ import annotations
 
+import errno
 import gzip
+import io
 import math
 import os
+import stat
 import warnings
 import zlib
 
 import numpy as np
 
+from keyposes._defaults import MAX_BVH_BYTES
+from keyposes._validation import check_int
 from keyposes.animation import CHANNELS, Animation, forward_kinematics
 from keyposes.exceptions import BVHError, BVHWarning
 
 __all__ = ["Animation", "BVHError", "BVHWarning", "load_bvh", "parse_bvh"]
 
+
+SHOWN = 40  # characters of a token or name quoted in a message
 
 _CANONICAL = {
     "xposition": "Xposition",
@@ -38,14 +45,18 @@ _CANONICAL = {
 # Reading
 
 
-def load_bvh(path) -> Animation:
+def load_bvh(path, *, max_bytes: int = MAX_BVH_BYTES) -> Animation:
     """Read a BVH file (plain or gzip-compressed) and run forward kinematics.
 
     Parameters
     ----------
     path : str, os.PathLike or binary file object
         A ``.bvh`` or ``.bvh.gz`` file (gzip is recognised by its magic bytes, whatever the
-        name), or an open binary file.
+        name), or an open binary file. Only regular files are read: a folder, a FIFO, a
+        device or a socket is refused (OSError) before anything is read.
+    max_bytes : int, default 1 GiB (``2**30``)
+        The most bytes read, and the most a gzip file may inflate to: a larger file is a
+        BVHError that says so (a 100,000-frame take of 31 joints is about 60 MB).
 
     Returns
     -------
@@ -56,9 +67,10 @@ def load_bvh(path) -> Animation:
     Raises
     ------
     BVHError
-        If the file is malformed; the message gives the line number and what was expected.
+        If the file is malformed (the message gives the line number and what was expected),
+        larger than `max_bytes`, or its forward kinematics leave the float range.
     OSError
-        If the file cannot be read.
+        If the file cannot be read: missing, no permission, or not a regular file.
 
     Warns
     -----
@@ -75,19 +87,54 @@ def load_bvh(path) -> Animation:
     >>> anim.names[:3]
     ('Hips', 'LHipJoint', 'LeftUpLeg')
     """
+    max_bytes = check_int(max_bytes, "max_bytes", 1)
     if hasattr(path, "read"):
-        data = path.read()
+        data = path.read(max_bytes + 1)
         source = str(getattr(path, "name", "<file>"))
     else:
         source = os.fspath(path)
-        with open(source, "rb") as fh:
-            data = fh.read()
+        data = _read_file(source, max_bytes)
     if isinstance(data, str):
         data = data.encode("utf-8")
-    return parse_bvh(data, source=source)
+    if len(data) > max_bytes:
+        raise BVHError(_too_big(source, max_bytes))
+    return parse_bvh(data, source=source, max_bytes=max_bytes)
 
 
-def parse_bvh(data: bytes, *, source: str = "<bytes>") -> Animation:
+def _read_file(source: str, limit: int) -> bytes:
+    """The bytes of a regular file, at most ``limit + 1`` of them.
+
+    Opened without blocking and checked with ``fstat`` before reading, so that a FIFO, a
+    device (``/dev/zero``) or a socket is refused at once instead of hanging or filling memory.
+    """
+    fd = os.open(source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    try:
+        st = os.fstat(fd)
+        if stat.S_ISDIR(st.st_mode):
+            raise IsADirectoryError(errno.EISDIR, "is a folder, not a BVH file", source)
+        if not stat.S_ISREG(st.st_mode):
+            kind = ("a named pipe (FIFO)" if stat.S_ISFIFO(st.st_mode) else
+                    "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
+                    "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+            raise OSError(errno.EINVAL, f"is {kind}; BVH files are read from regular files "
+                          "only", source)
+        if st.st_size > limit:
+            raise BVHError(_too_big(source, limit, st.st_size))
+    except BaseException:
+        os.close(fd)
+        raise
+    with os.fdopen(fd, "rb") as fh:
+        return fh.read(limit + 1)
+
+
+def _too_big(source: str, limit: int, size: int | None = None) -> str:
+    what = f" ({size:,} bytes)" if size is not None else ""
+    return (f"{source}: larger than max_bytes={limit:,} bytes{what}; pass a larger "
+            "max_bytes to load_bvh / parse_bvh to read it")
+
+
+def parse_bvh(data: bytes, *, source: str = "<bytes>",
+              max_bytes: int = MAX_BVH_BYTES) -> Animation:
     """Parse the contents of a BVH file (bytes, plain or gzip) into an :class:`Animation`.
 
     Parameters
@@ -96,6 +143,8 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>") -> Animation:
         The file's contents.
     source : str, optional
         A label stored in :attr:`Animation.source` and used in messages.
+    max_bytes : int, default 1 GiB
+        The most bytes gzip data may inflate to (see :func:`load_bvh`).
 
     Returns
     -------
@@ -128,20 +177,23 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>") -> Animation:
     """
     if not isinstance(data, bytes | bytearray | memoryview):
         raise TypeError(f"data: expected bytes, got {type(data).__name__}")
+    max_bytes = check_int(max_bytes, "max_bytes", 1)
     data = bytes(data)
     if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError, zlib.error) as exc:
-            raise BVHError(f"{source}: not a readable gzip file ({exc})") from None
+        data = _gunzip(data, max_bytes, source)
     if data.startswith(b"\xef\xbb\xbf"):  # UTF-8 byte-order mark (some Windows exporters)
         data = data[3:]
-    if b"\n" not in data and b"\r" in data:  # classic Mac line endings
-        data = data.replace(b"\r", b"\n")
+    if data.count(b"\r") != data.count(b"\r\n"):  # classic Mac line ends, maybe mixed
+        data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
     header = _parse_header(data, source)
-    motion = _parse_motion(data, header, source)
+    motion, lines = _parse_motion(data, header, source)
     positions, rotations = forward_kinematics(header.parents, header.offsets, header.channels,
                                               motion)
+    finite = np.isfinite(positions).all(axis=(1, 2)) & np.isfinite(rotations).all(axis=(1, 2))
+    if not finite.all():
+        raise BVHError(f"{source}, line {int(lines[np.argmin(finite)])}: expected joint "
+                       "positions within the float range, but the OFFSETs and position "
+                       "channels of this frame add up beyond ~1.8e308")
     return Animation(
         names=tuple(header.names),
         parents=np.asarray(header.parents, dtype=np.int64),
@@ -219,13 +271,28 @@ class _Tokens:
         return rest
 
 
+def _gunzip(data: bytes, limit: int, source: str) -> bytes:
+    """Inflate gzip data (any number of members), at most ``limit`` bytes of it."""
+    try:
+        with gzip.GzipFile(fileobj=io.BytesIO(data)) as fh:
+            out = fh.read(limit + 1)
+    except (OSError, EOFError, zlib.error) as exc:
+        raise BVHError(f"{source}: not a readable gzip file ({_clip(str(exc))})") from None
+    if len(out) > limit:
+        raise BVHError(f"{source}: inflates to more than max_bytes={limit:,} bytes; pass a "
+                       "larger max_bytes to load_bvh / parse_bvh to read it")
+    return out
+
+
+def _clip(text: str, limit: int = SHOWN) -> str:
+    """At most ``limit`` characters of ``text`` (messages quote excerpts, never a file)."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _show(tok: bytes | None) -> str:
     if tok is None:
         return "end of file"
-    text = tok.decode("utf-8", "replace")
-    if len(text) > 40:
-        text = text[:37] + "..."
-    return repr(text)
+    return repr(_clip(tok.decode("utf-8", "replace")))
 
 
 def _parse_header(data: bytes, source: str) -> _Header:
@@ -335,11 +402,11 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
             ts.toks, ts.i = [b"{"], 0  # the '{' is still to be read, on this line
         tok = ts.next()
         if tok != b"{":
-            fail(f"'{{' opening {kind} {name!r}", tok)
+            fail(f"'{{' opening {kind} {_clip(name)!r}", tok)
         open_line = ts.line
         tok = ts.next()
         if tok is None or tok.upper() != b"OFFSET":
-            fail(f"'OFFSET' in {kind} {name!r}", tok)
+            fail(f"'OFFSET' in {kind} {_clip(name)!r}", tok)
         offset = (expect_number("OFFSET x"), expect_number("OFFSET y"), expect_number("OFFSET z"))
         if kind == "End":
             h.end_sites.append((parent, np.array(offset, dtype=np.float64)))
@@ -347,7 +414,7 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
         else:
             tok = ts.next()
             if tok is None or tok.upper() != b"CHANNELS":
-                fail(f"'CHANNELS' in {kind} {name!r}", tok)
+                fail(f"'CHANNELS' in {kind} {_clip(name)!r}", tok)
             tok = ts.next()
             try:
                 n = int(tok) if tok is not None else -1
@@ -390,11 +457,12 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
                 parent, kind = top_index, "End"
                 break
             what = "'}'" if top_index < 0 else "'JOINT', 'End Site' or '}'"
-            fail(f"{what} in {top_name!r} (opened at line {top_line})", tok)
+            fail(f"{what} in {_clip(top_name)!r} (opened at line {top_line})", tok)
 
 
-def _parse_motion(data: bytes, h: _Header, source: str) -> np.ndarray:
-    """The motion rows as an (N, C) float64 array, parsed without Python objects per number."""
+def _parse_motion(data: bytes, h: _Header, source: str) -> tuple[np.ndarray, np.ndarray]:
+    """The motion rows as an (N, C) float64 array, parsed without Python objects per number,
+    and the line number of each row."""
     n_ch = h.n_channels
     buf = np.frombuffer(data, dtype=np.uint8, offset=min(h.body_start, len(data)))
     base = h.body_line
@@ -463,7 +531,7 @@ def _parse_motion(data: bytes, h: _Header, source: str) -> np.ndarray:
             BVHWarning,
             stacklevel=4,
         )
-    return values
+    return values, base + row_lines
 
 
 def _byte_table(chars: bytes) -> np.ndarray:
