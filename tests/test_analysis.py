@@ -23,11 +23,13 @@ def test_whole_frame_numbers_of_any_dtype_are_kept(frames):
     assert set(res.keyframes(4)) <= set(range(10, 40))
 
 
-@pytest.mark.parametrize("frames", [np.arange(30) + 0.5, np.full(30, np.nan),
-                                    np.full(30, 2**64 - 1, dtype=np.uint64),
-                                    np.array(["a"] * 30)])
-def test_frame_numbers_that_are_not_whole_are_refused(frames):
-    with pytest.raises(ValueError, match="the curve's frames: .*(whole|int64)"):
+@pytest.mark.parametrize("frames, kind", [
+    (np.arange(30) + 0.5, ValueError), (np.full(30, np.nan), ValueError),
+    (np.full(30, 2**64 - 1, dtype=np.uint64), ValueError),
+    (np.array(["a"] * 30), TypeError),  # not numbers: the wrong kind (DEVELOPING.md)
+])
+def test_frame_numbers_that_are_not_whole_are_refused(frames, kind):
+    with pytest.raises(kind, match="the curve's frames: .*(whole|int64)"):
         keyposes.analyze(_curve(frames))
 
 

@@ -73,7 +73,7 @@ def test_translation_part_is_global_positions_concatenated(jumps):
 
 
 def test_frame_range_keeps_file_frame_numbers(jumps):
-    c = curve_from_animation(jumps, joints="Head", start=100, stop=200, step=7)
+    c = curve_from_animation(jumps, joints="Head", mode="both", start=100, stop=200, step=7)
     np.testing.assert_array_equal(c.frames, np.arange(100, 200, 7))
     np.testing.assert_array_equal(c.positions, jumps.positions[100:200:7, 16])
     head = jumps.joint_index("Head")
@@ -153,7 +153,7 @@ def test_head_nod_error_tables():
     anim = make_anim(nod_rows())
     trans = curve_from_animation(anim, joints=["Head"], mode="translation")
     rot = curve_from_animation(anim, joints=["Head"], mode="rotation")
-    both = curve_from_animation(anim, joints=["Head"])
+    both = curve_from_animation(anim, joints=["Head"], mode="both")
     e_trans = errors.error_table(trans)
     e_rot = errors.error_table(rot)
     e_both = errors.error_table(both)

@@ -24,6 +24,11 @@ THRESHOLD = 0.5
 BAND = 300
 BANDED_K_MAX = 2000
 
+#: curve_from_animation's parts by default (also the command line's --mode): joint positions
+#: only, which answers a typical take (3,000 frames, 31 joints) in seconds; rotation locators
+#: on every joint cost O(N^3) each.
+CURVE_MODE = "translation"
+
 #: Rotation locators: radius as a fraction of the skeleton's size (its rest-pose height).
 RADIUS_FRACTION = 0.1
 

@@ -21,7 +21,7 @@ import numpy as np
 from keyposes._defaults import ERRORS
 from keyposes._kernels.band import _band_chunk
 from keyposes._kernels.table import BLOCK, _error_table
-from keyposes._validation import as_float_array, as_real, sphere_part
+from keyposes._validation import as_float_array, as_positions, as_real, sphere_part
 
 __all__ = ["PreparedCurve", "prepare"]
 
@@ -209,7 +209,7 @@ def _check_parts(positions, spheres, line):
         if len(shape) == 2 and shape[0] > 0 and shape[1] == 0 and len(spheres):
             raise ValueError(f"positions has no columns (shape {shape}); for a curve with "
                              "sphere parts only pass positions=None")
-        X = as_float_array(positions, "positions", 2, shape_hint="of shape (N, D)")
+        X = as_positions(positions)
     parts = [as_float_array(u, f"spheres[{s}]", 2, shape_hint="of shape (N, 3)")
              for s, u in enumerate(spheres)]
     n = X.shape[0] if X is not None else parts[0].shape[0]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numbers
 import operator
 import reprlib
+import warnings
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -22,9 +24,15 @@ def as_float_array(x, name: str, ndim: int | None = None, *, shape_hint: str = "
     (any when None).
 
     Integer and unsigned input is converted; bool, complex, object and string input is refused
-    with a TypeError, everything else that is wrong with a ValueError naming ``name``.
+    with a TypeError, everything else that is wrong with a ValueError naming ``name`` (a
+    masked array with masked values too: its mask would otherwise be ignored).
     """
     hint = f" {shape_hint}" if shape_hint else ""
+    if isinstance(x, np.ma.MaskedArray):
+        if np.ma.getmaskarray(x).any():
+            raise ValueError(f"{name} has masked values (a numpy masked array); masks are not "
+                             f"ignored: fill them (x.filled(...)) or drop those rows first")
+        x = x.data
     try:
         arr = np.asarray(x)
     except Exception as exc:  # ragged sequences and the like
@@ -301,3 +309,63 @@ def check_progress(progress):
         raise TypeError(f"progress must be a callable(done, total) or None, got "
                         f"{type(progress).__name__}")
     return progress
+
+
+def check_k_range(k_range, computed: np.ndarray) -> np.ndarray:
+    """The k values of ``k_range`` (sorted, unique int64), each one of ``computed``.
+
+    A ``range`` is checked arithmetically (``range(2, 10**12)`` costs O(len(computed)), not a
+    list of every k); other iterables are read element by element. TypeError for a
+    non-iterable or a non-integer k; ValueError for an empty range or a k not computed.
+    """
+    if isinstance(k_range, str | bytes) or not isinstance(k_range, Iterable):
+        raise TypeError(f"k_range must be an iterable of ints (e.g. range(2, 20) or "
+                        f"[{k_range!r}]), got {type(k_range).__name__} {k_range!r}")
+    if isinstance(k_range, range):
+        ks = _range_inside(k_range if k_range.step > 0 else k_range[::-1], computed)
+    else:
+        ks = np.unique(np.asarray([as_int(k, "k_range") for k in k_range], dtype=np.int64))
+    if ks.size == 0:
+        raise ValueError("k_range is empty; give at least one k")
+    missing = np.setdiff1d(ks, computed)
+    if missing.size:
+        raise ValueError(f"k_range holds k={missing[0]}, which was not computed (computed:"
+                         f" {computed[0]}..{computed[-1]})")
+    return ks
+
+
+def _range_inside(r: range, computed: np.ndarray) -> np.ndarray:
+    """The values of an ascending range, as an array, if all lie within computed's span;
+    otherwise its first value outside (alone, so that the caller names it)."""
+    if len(r) == 0 or computed.size == 0:
+        return np.asarray(r[:1], dtype=np.int64)
+    lo, hi = int(computed[0]), int(computed[-1])
+    if r[0] < lo:
+        return np.asarray([r[0]], dtype=np.int64)
+    if r[-1] > hi:  # the first value above hi: inside values come first in the error
+        inside = r[: -(-(hi + 1 - r.start) // r.step)]
+        first_out = r[len(inside)]
+        vals = np.asarray(inside, dtype=np.int64)
+        bad = np.setdiff1d(vals, computed)
+        return np.asarray([bad[0] if bad.size else first_out], dtype=np.int64)
+    return np.asarray(r, dtype=np.int64)
+
+
+def as_positions(x, name: str = "positions") -> np.ndarray:
+    """A position part (N, D) as float64: a 1-D signal (N,) is one column (N, 1).
+
+    Warns (UserWarning) when the array looks transposed: far more columns than rows
+    (D > 10 N), as a (3, 300) array of 300 frames of 3 coordinates would be.
+    """
+    arr = as_float_array(x, name, shape_hint="of shape (N, D)")
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array of shape (N, D) (or 1-D of shape (N,)), "
+                         f"got {arr.ndim}-D of shape {arr.shape}")
+    n, d = arr.shape
+    if d > 10 * n:
+        warnings.warn(f"{name} has {n} rows and {d} columns: rows are frames, so this is a "
+                      f"take of {n} frames; if the frames are the columns, pass {name}.T",
+                      UserWarning, stacklevel=4)
+    return arr

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
@@ -54,9 +55,15 @@ class Analysis:
         (a valid k-set whose largest error may exceed the optimum)."""
         return self.selections.status(k)
 
-    def keyposes(self, n: int | None = None, **kwargs) -> np.ndarray:
-        """The take's frame numbers of the n most salient key poses, most salient first."""
-        return self.frames[self.diagram.keyposes(n, **kwargs)]
+    def keyposes(self, n: int | None = None, *, include_ends: bool = False,
+                 by: str = "height", min_distance: float | None = None) -> np.ndarray:
+        """The take's frame numbers of the n most salient key poses, most salient first.
+
+        Options as in :meth:`SaliencyDiagram.keyposes` (`min_distance` in analysed frames,
+        i.e. rows of the curve; default three sigmas).
+        """
+        return self.frames[self.diagram.keyposes(n, include_ends=include_ends, by=by,
+                                                 min_distance=min_distance)]
 
     def keyframes(self, k: int) -> np.ndarray:
         """The take's frame numbers of the optimal k keyframes, in time order."""
@@ -139,6 +146,9 @@ def analyze(
         frames = np.arange(n, dtype=np.int64)
     else:
         frames = check_frame_numbers(frames, n, "the curve's frames")
+    if n < 3:
+        warnings.warn(f"the take has {n} frames: no frame lies between two others, so every "
+                      "error is 0 and there are no key poses", UserWarning, stacklevel=2)
     entry = methods.REGISTRY[chosen]
     sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
     source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}

@@ -23,10 +23,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from keyposes._defaults import CURVE_MODE
 from keyposes._defaults import RADIUS_FRACTION as DEFAULT_RADIUS_FRACTION
 from keyposes._rotations import qrotate
 from keyposes._validation import (
     as_float_array,
+    as_positions,
     check_choice,
     check_frame_numbers,
     check_int,
@@ -42,8 +44,9 @@ class Curve:
 
     Parameters
     ----------
-    positions : array_like, shape (N, D), or None
-        The position part (e.g. joint positions concatenated per frame), or None.
+    positions : array_like, shape (N, D) or (N,), or None
+        The position part (e.g. joint positions concatenated per frame; a 1-D signal is one
+        column), or None.
     spheres : sequence of array_like, each of shape (N, 3), or None
         Sphere parts: rows of one part all have the same norm r > 0 (to a relative
         ``SPHERE_RTOL`` = 1e-4, as in :func:`~keyposes.error_table`). None: no sphere parts.
@@ -72,11 +75,7 @@ class Curve:
 
     def __init__(self, positions=None, spheres=(), *, weights=None, frames=None, labels=None):
         if positions is not None:
-            positions = as_float_array(positions, "positions")
-            if positions.ndim != 2:
-                raise ValueError(
-                    f"positions: expected a 2-D array (N, D), got shape {positions.shape}"
-                )
+            positions = as_positions(positions)
         if spheres is None:
             spheres = ()
         if isinstance(spheres, np.ndarray) and spheres.ndim == 2:
@@ -198,7 +197,7 @@ def curve_from_animation(
     anim: Animation,
     *,
     joints: Sequence[str | int] | str | None = None,
-    mode: str = "both",
+    mode: str | None = None,
     rotation_joints: Sequence[str | int] | str | None = None,
     translation_weight: float = 1.0,
     rotation_weight: float = 1.0,
@@ -218,9 +217,12 @@ def curve_from_animation(
     joints : sequence of str or int, or str, optional
         Joints (names or indices) whose global positions form the translation part, and, by
         default, that carry rotation locators. Default: all joints.
-    mode : {"both", "translation", "rotation"}, default "both"
+    mode : {"translation", "both", "rotation"}, optional
         Which parts to build: joint positions, rotation locators, or both (the saliency
-        paper's J, L and J + L curves).
+        paper's J, L and J + L curves). Default: ``"translation"`` (as the command line;
+        ``_defaults.CURVE_MODE``), or ``"both"`` when `rotation_joints`, `radius`, `seed` or
+        other `locators` are given. Translation answers a 3,000-frame take of 31 joints in
+        seconds; locators cost O(N^3) each (see the notes).
     rotation_joints : sequence of str or int, or str, optional
         Joints that carry locators, if different from `joints` (locators are costly, see the
         notes). Default: the same as `joints`.
@@ -260,8 +262,9 @@ def curve_from_animation(
     Error-table cost: O(N^2 D) for the position part (a Gram matrix) but O(N^3) per sphere
     part. Measured on the bundled 2752-frame clip (2 shared cores): the 93-D position part
     takes ~12 s at ``step=1`` and 0.2 s at ``step=4``; one sphere part takes ~1.5 s at
-    N = 1000, so ~30 s at N = 2752, and the default 62 locators of all 31 joints would take
-    about half an hour. Five locator joints (10 parts) at ``step=4`` (N = 688) take ~9 s.
+    N = 1000, so ~30 s at N = 2752, and 62 locators (two on each of the 31 joints) would
+    take about half an hour (hence no locators by default). Five locator joints (10 parts)
+    at ``step=4`` (N = 688) take ~9 s.
 
     Examples
     --------
@@ -275,6 +278,10 @@ def curve_from_animation(
     """
     if not isinstance(anim, Animation):
         raise TypeError(f"anim: expected an Animation (from load_bvh), got {type(anim).__name__}")
+    if mode is None:  # locators only when asked for: they cost O(N^3) each
+        asked = rotation_joints is not None or radius is not None or seed is not None or not (
+            isinstance(locators, str) and locators == "orthogonal")
+        mode = "both" if asked else CURVE_MODE
     check_choice(mode, "mode", ("both", "translation", "rotation"))
     n_all = anim.n_frames
     start = check_int(start, "start")

@@ -3,20 +3,56 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
 from keyposes._defaults import SIGMA, WEIGHTINGS
-from keyposes._validation import as_int, check_sigma
+from keyposes._validation import (
+    check_bool,
+    check_choice,
+    check_int,
+    check_k_range,
+    check_real,
+    check_sigma,
+)
 from keyposes.gain import IntervalSource, gain_frame_weights
 from keyposes.selection import Selections
 
-__all__ = ["SaliencyDiagram", "saliency_diagram"]
+__all__ = ["SaliencyDiagram", "Spikes", "saliency_diagram"]
 
 TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
 # Below this sigma the kernel's radius, int(TRUNCATE * sigma + 0.5), is 0 frames: the blur is
 # the identity (as scipy.ndimage would do for such sigma, but without its 1 / sigma^2).
 SIGMA_NONE = 0.5 / TRUNCATE
+#: Default ``min_distance`` of key poses, in sigmas of the blur.
+MIN_DISTANCE_SIGMAS = 3.0
+#: Spikes whose rank gap is below this are near ties (see SaliencyDiagram.keyposes).
+NEAR_TIE = 1e-3
+
+
+@dataclass(frozen=True)
+class Spikes:
+    """Key poses of a diagram with what tells a strong one from noise, most salient first.
+
+    Attributes
+    ----------
+    frames : ndarray of int64
+        The spikes' frames (rows of the diagram).
+    heights : ndarray of float64
+        The diagram's value at each spike (the saliency; the values sum to 1 over the take).
+    prominences : ndarray of float64
+        How far each spike rises above the higher of the two lowest points that separate it
+        from a higher spike (:func:`scipy.signal.peak_prominences`), in saliency units.
+    gaps : ndarray of float64
+        Rank stability: ``(score[i] - score[i + 1]) / score[i]`` by the ranking's score (the
+        last spike against 0). A gap below ``NEAR_TIE`` means the rank is a near tie.
+    """
+
+    frames: np.ndarray
+    heights: np.ndarray
+    prominences: np.ndarray
+    gaps: np.ndarray
 
 
 class SaliencyDiagram:
@@ -57,7 +93,7 @@ class SaliencyDiagram:
         return self.values.shape[0]
 
     def keyposes(self, n: int | None = None, *, include_ends: bool = False,
-                 by: str = "height") -> np.ndarray:
+                 by: str = "height", min_distance: float | None = None) -> np.ndarray:
         """Frames of the diagram's spikes, most salient first.
 
         Parameters
@@ -69,11 +105,25 @@ class SaliencyDiagram:
             are in every optimal set and so dominate the diagram; off by default.
         by : {"height", "prominence"}
             Rank spikes by their height (default) or their prominence.
+        min_distance : float, optional
+            Spikes closer than this many frames to a higher spike are dropped, as
+            :func:`scipy.signal.find_peaks` does with ``distance=`` (the higher spike is kept
+            whatever `by` ranks by). Default ``max(1, 3 * sigma)`` (``MIN_DISTANCE_SIGMAS``
+            sigmas): spikes closer than that are one blurred bump, not two poses; 0 or 1 keeps
+            every spike.
 
         Returns
         -------
         ndarray of int64
-            Frame indices; ties in height go to the earlier frame.
+            Frame indices (rows of the diagram).
+
+        Notes
+        -----
+        Ties: equal scores go to the earlier frame. Near ties: the diagram's values are sums of
+        1/k over optimal sets, accurate to about 1e-12 relative, but a different input
+        precision (float32) or another set among equally good ones can move a spike by much
+        more; :meth:`spikes` gives each spike's ``gap`` to the next, and spikes whose gap is
+        below ``NEAR_TIE`` (1e-3) should be read as tied.
 
         Examples
         --------
@@ -83,31 +133,69 @@ class SaliencyDiagram:
         >>> res.diagram.keyposes(4).tolist()       # the four extremes of the sine
         [25, 75, 125, 174]
         """
-        if by not in ("height", "prominence"):
-            raise ValueError(f"by must be 'height' or 'prominence', got {by!r}")
+        return self.spikes(n, include_ends=include_ends, by=by, min_distance=min_distance).frames
+
+    def spikes(self, n: int | None = None, *, include_ends: bool = False, by: str = "height",
+               min_distance: float | None = None) -> Spikes:
+        """The key poses with their heights, prominences and rank gaps (see :class:`Spikes`).
+
+        Parameters as in :meth:`keyposes`, which returns ``spikes(...).frames``.
+
+        Examples
+        --------
+        >>> import numpy as np, keyposes
+        >>> t = np.linspace(0, 4 * np.pi, 200)
+        >>> sp = keyposes.analyze(np.column_stack([t, np.sin(t)])).diagram.spikes(2)
+        >>> sp.frames.tolist(), bool((sp.prominences > 0).all())
+        ([25, 75], True)
+        """
+        by = check_choice(by, "by", ("height", "prominence"))
+        include_ends = check_bool(include_ends, "include_ends")
         if n is not None:
-            n = as_int(n, "n")
-            if n < 0:
-                raise ValueError(f"n must be >= 0, got {n}")
+            n = check_int(n, "n", 0)
+        d = (max(1.0, MIN_DISTANCE_SIGMAS * self.sigma) if min_distance is None
+             else check_real(min_distance, "min_distance"))
         from scipy.signal import find_peaks  # imported on first use: scipy.signal is slow
 
         v = self.values
         peaks, props = find_peaks(v, prominence=0.0)
-        score = v[peaks] if by == "height" else props["prominences"]
+        prom = props["prominences"]
         if include_ends:  # an end is a spike when it is at least its neighbour
-            ends = np.array([f for f, g in ((0, 1), (v.shape[0] - 1, v.shape[0] - 2))
-                             if v[f] >= v[g]], dtype=np.int64)
-            ends = np.unique(ends)
+            ends = np.unique(np.array([f for f, g in ((0, 1), (v.shape[0] - 1, v.shape[0] - 2))
+                                       if v[f] >= v[g]], dtype=np.int64))
             peaks = np.concatenate([peaks, ends])
-            score = np.concatenate([score, v[ends] if by == "height" else v[ends] - v.min()])
+            prom = np.concatenate([prom, v[ends] - v.min()])
+        keep = _apart(peaks, v[peaks], d)
+        peaks, prom = peaks[keep], prom[keep]
+        score = v[peaks] if by == "height" else prom
         order = np.lexsort((peaks, -score))
-        out = peaks[order].astype(np.int64)
-        return out if n is None else out[:n]
-
+        peaks, prom, score = peaks[order].astype(np.int64), prom[order], score[order]
+        nxt = np.append(score[1:], 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            gaps = np.where(score > 0, (score - nxt) / score, 0.0)
+        sl = slice(None) if n is None else slice(0, n)
+        return Spikes(peaks[sl], v[peaks][sl], prom[sl], gaps[sl])
     def __repr__(self) -> str:
         w = "" if self.weighting == "uniform" else f", weighting={self.weighting!r}"
         return f"SaliencyDiagram(n_frames={self.n_frames}, sigma={self.sigma:g}, " \
                f"ks={self.ks[0]}..{self.ks[-1]}{w})"
+
+
+def _apart(frames: np.ndarray, heights: np.ndarray, d: float) -> np.ndarray:
+    """Mask of the spikes kept when each must be >= d frames from every higher kept spike
+    (highest first, equal heights: earlier frame first), as find_peaks(distance=d)."""
+    keep = np.zeros(frames.shape[0], dtype=bool)
+    if d <= 1.0:
+        keep[:] = True
+        return keep
+    blocked = np.zeros(int(frames.max(initial=0)) + 1, dtype=bool)
+    r = int(np.ceil(d)) - 1  # frames g with |f - g| < d: f - r .. f + r
+    for i in np.lexsort((frames, -heights)):
+        f = int(frames[i])
+        if not blocked[f]:
+            keep[i] = True
+            blocked[max(f - r, 0) : f + r + 1] = True
+    return keep
 
 
 def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
@@ -212,19 +300,7 @@ def saliency_diagram(
     if weighting == "gain":
         source = IntervalSource(selections.n_frames, table, curve)
     computed = selections.ks
-    if k_range is None:
-        ks = computed
-    else:
-        if isinstance(k_range, str | bytes) or not isinstance(k_range, Iterable):
-            raise TypeError(f"k_range must be an iterable of ints (e.g. range(2, 20) or "
-                            f"[{k_range!r}]), got {type(k_range).__name__} {k_range!r}")
-        ks = np.unique(np.asarray([as_int(k, "k_range") for k in k_range], dtype=np.int64))
-        if ks.size == 0:
-            raise ValueError("k_range is empty; give at least one k")
-        missing = np.setdiff1d(ks, computed)
-        if missing.size:
-            raise ValueError(f"k_range holds k={missing[0]}, which was not computed (computed:"
-                             f" {computed[0]}..{computed[-1]})")
+    ks = computed if k_range is None else check_k_range(k_range, computed)
     if source is None:
         raw = selections.frame_weights(ks) / ks.size
     else:

@@ -25,8 +25,11 @@ def error_table(
 
     Parameters
     ----------
-    positions : array_like of shape (N, D), or None, or a Curve
-        Position part: one row per frame (e.g. all joint positions of a frame concatenated).
+    positions : array_like of shape (N, D) or (N,), or None, or a Curve
+        Position part: one row per frame (e.g. all joint positions of a frame concatenated);
+        a 1-D signal (N,) is taken as one column (N, 1), and an array with far more columns
+        than rows (D > 10 N, likely transposed) gives a warning. Masked arrays with masked
+        values are refused.
         Integer input is converted to float64. ``None`` when the curve has sphere parts only.
         A :class:`~keyposes.Curve` (or any object with ``positions``, ``spheres`` and
         ``weights`` attributes) supplies all three.
