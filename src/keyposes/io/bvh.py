@@ -17,7 +17,6 @@ import io
 import math
 import os
 import stat
-import warnings
 import zlib
 
 import numpy as np
@@ -26,11 +25,10 @@ from keyposes._defaults import MAX_BVH_BYTES
 from keyposes._validation import check_int
 from keyposes.animation import CHANNELS, Animation, forward_kinematics
 from keyposes.exceptions import BVHError, BVHWarning
+from keyposes.io._motion import clip, parse_motion, show
 
 __all__ = ["Animation", "BVHError", "BVHWarning", "load_bvh", "parse_bvh"]
 
-
-SHOWN = 40  # characters of a token or name quoted in a message
 
 _CANONICAL = {
     "xposition": "Xposition",
@@ -186,7 +184,8 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>",
     if data.count(b"\r") != data.count(b"\r\n"):  # classic Mac line ends, maybe mixed
         data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
     header = _parse_header(data, source)
-    motion, lines = _parse_motion(data, header, source)
+    motion, lines = parse_motion(data, header.body_start, header.body_line, header.n_channels,
+                                 header.n_frames_header, source)
     positions, rotations = forward_kinematics(header.parents, header.offsets, header.channels,
                                               motion)
     finite = np.isfinite(positions).all(axis=(1, 2)) & np.isfinite(rotations).all(axis=(1, 2))
@@ -277,22 +276,11 @@ def _gunzip(data: bytes, limit: int, source: str) -> bytes:
         with gzip.GzipFile(fileobj=io.BytesIO(data)) as fh:
             out = fh.read(limit + 1)
     except (OSError, EOFError, zlib.error) as exc:
-        raise BVHError(f"{source}: not a readable gzip file ({_clip(str(exc))})") from None
+        raise BVHError(f"{source}: not a readable gzip file ({clip(str(exc))})") from None
     if len(out) > limit:
         raise BVHError(f"{source}: inflates to more than max_bytes={limit:,} bytes; pass a "
                        "larger max_bytes to load_bvh / parse_bvh to read it")
     return out
-
-
-def _clip(text: str, limit: int = SHOWN) -> str:
-    """At most ``limit`` characters of ``text`` (messages quote excerpts, never a file)."""
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _show(tok: bytes | None) -> str:
-    if tok is None:
-        return "end of file"
-    return repr(_clip(tok.decode("utf-8", "replace")))
 
 
 def _parse_header(data: bytes, source: str) -> _Header:
@@ -301,7 +289,7 @@ def _parse_header(data: bytes, source: str) -> _Header:
 
     def fail(expected: str, tok: bytes | None = None, line: int | None = None):
         line = ts.line if line is None else line
-        raise BVHError(f"{source}, line {max(line, 1)}: expected {expected}, found {_show(tok)}")
+        raise BVHError(f"{source}, line {max(line, 1)}: expected {expected}, found {show(tok)}")
 
     def expect_number(what: str) -> float:
         tok = ts.next()
@@ -402,11 +390,11 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
             ts.toks, ts.i = [b"{"], 0  # the '{' is still to be read, on this line
         tok = ts.next()
         if tok != b"{":
-            fail(f"'{{' opening {kind} {_clip(name)!r}", tok)
+            fail(f"'{{' opening {kind} {clip(name)!r}", tok)
         open_line = ts.line
         tok = ts.next()
         if tok is None or tok.upper() != b"OFFSET":
-            fail(f"'OFFSET' in {kind} {_clip(name)!r}", tok)
+            fail(f"'OFFSET' in {kind} {clip(name)!r}", tok)
         offset = (expect_number("OFFSET x"), expect_number("OFFSET y"), expect_number("OFFSET z"))
         if kind == "End":
             h.end_sites.append((parent, np.array(offset, dtype=np.float64)))
@@ -414,7 +402,7 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
         else:
             tok = ts.next()
             if tok is None or tok.upper() != b"CHANNELS":
-                fail(f"'CHANNELS' in {kind} {_clip(name)!r}", tok)
+                fail(f"'CHANNELS' in {kind} {clip(name)!r}", tok)
             tok = ts.next()
             try:
                 n = int(tok) if tok is not None else -1
@@ -457,123 +445,4 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
                 parent, kind = top_index, "End"
                 break
             what = "'}'" if top_index < 0 else "'JOINT', 'End Site' or '}'"
-            fail(f"{what} in {_clip(top_name)!r} (opened at line {top_line})", tok)
-
-
-def _parse_motion(data: bytes, h: _Header, source: str) -> tuple[np.ndarray, np.ndarray]:
-    """The motion rows as an (N, C) float64 array, parsed without Python objects per number,
-    and the line number of each row."""
-    n_ch = h.n_channels
-    buf = np.frombuffer(data, dtype=np.uint8, offset=min(h.body_start, len(data)))
-    base = h.body_line
-    where = f"{source}, line"
-
-    # Validate the bytes: only whitespace and characters of numbers. Cheap comparisons pick
-    # the few candidates (tabs, newlines, letters, ...), a table look-up checks them.
-    rare = (buf > 57) | (buf < 43) | (buf == 44) | (buf == 47)
-    rare &= buf != 32
-    cand = np.flatnonzero(rare)
-    bad = cand[~_ALLOWED[buf[cand]]]
-    newlines = cand[buf[cand] == 10]
-    if bad.size:
-        line, tok = _token_at(data, h.body_start, newlines, int(bad[0]))
-        raise BVHError(f"{where} {base + line}: expected a number, found {_show(tok)}")
-
-    ws = buf <= 32  # all that is left below '!' is whitespace
-    if buf.size:
-        starts_mask = ~ws
-        starts_mask[1:] &= ws[:-1]
-        starts = np.flatnonzero(starts_mask)
-    else:
-        starts = np.zeros(0, dtype=np.intp)
-    line_of = np.searchsorted(newlines, starts)  # 0-based line within the body
-    counts = np.bincount(line_of, minlength=newlines.size + 1)
-    row_lines = np.flatnonzero(counts)
-    if row_lines.size == 0:
-        raise BVHError(f"{where} {base}: expected motion data rows, found no frames")
-    wrong = counts[row_lines] != n_ch
-    if wrong.any():
-        i = int(row_lines[np.argmax(wrong)])
-        raise BVHError(
-            f"{where} {base + i}: expected {n_ch} values in a motion row "
-            f"(one per channel), found {int(counts[i])}"
-        )
-
-    # Turn the whitespace byte just before each token (but the first) into ',': numpy's
-    # strict comma-separated parser then reads exactly one number per token and skips the
-    # other whitespace (with a space separator it would also match zero whitespace).
-    marked = buf.copy()
-    marked[starts[1:] - 1] = 44  # ','
-    text = marked.tobytes()
-    del marked, ws, rare
-    try:
-        # NumPy >= 2 raises on unparsable text; older versions warn and stop early, which
-        # the count check below catches (commas are mandatory, so a token never gives two).
-        values = np.fromstring(text, dtype=np.float64, sep=",")
-    except ValueError:
-        values = None
-    if values is None or values.size != starts.size:
-        line, tok = _first_bad_number(data, h.body_start, newlines, starts, line_of)
-        raise BVHError(f"{where} {base + line}: expected a number, found {_show(tok)}")
-    values = values.reshape(row_lines.size, n_ch)
-    finite = np.isfinite(values)
-    if not finite.all():
-        r, c = np.unravel_index(int(np.argmin(finite)), finite.shape)
-        kind = "NaN" if np.isnan(values[r, c]) else "an infinite value"
-        raise BVHError(
-            f"{where} {base + int(row_lines[r])}: expected finite channel values, "
-            f"found {kind} in column {c + 1}"
-        )
-    if row_lines.size != h.n_frames_header:
-        warnings.warn(
-            f"{source}: the header says {h.n_frames_header} frames but {row_lines.size} data "
-            f"rows follow; using the {row_lines.size} rows",
-            BVHWarning,
-            stacklevel=4,
-        )
-    return values, base + row_lines
-
-
-def _byte_table(chars: bytes) -> np.ndarray:
-    table = np.zeros(256, dtype=bool)
-    table[np.frombuffer(chars, dtype=np.uint8)] = True
-    return table
-
-
-_ALLOWED = _byte_table(b" \t\n\r\x0b\x0c0123456789+-.eEnNaAiIfFtTyY")
-
-
-def _token_at(data: bytes, body_start: int, newlines: np.ndarray, pos: int):
-    """(0-based body line, token bytes) of the token containing body byte `pos`."""
-    line = int(np.searchsorted(newlines, pos))
-    lo = int(newlines[line - 1]) + 1 if line > 0 else 0
-    hi = int(newlines[line]) if line < newlines.size else len(data) - body_start
-    text = data[body_start + lo : body_start + hi]
-    for tok_start, tok in _tokens_with_offsets(text):
-        if tok_start <= pos - lo < tok_start + len(tok):
-            return line, tok
-    return line, text.strip() or None
-
-
-def _tokens_with_offsets(text: bytes):
-    i = 0
-    for tok in text.split():
-        i = text.index(tok, i)
-        yield i, tok
-        i += len(tok)
-
-
-def _first_bad_number(data, body_start, newlines, starts, line_of):
-    """Slow path, only on error: the first token that is not exactly one float."""
-    lines = np.unique(line_of)
-    for line in lines:
-        lo = int(newlines[line - 1]) + 1 if line > 0 else 0
-        hi = int(newlines[line]) if line < newlines.size else len(data) - body_start
-        for tok in data[body_start + lo : body_start + hi].split():
-            try:
-                float(tok)
-            except ValueError:
-                return int(line), tok
-            if b"_" in tok:  # Python's float() accepts "1_0"; numpy does not
-                return int(line), tok
-    return int(lines[-1]) if lines.size else 0, None
+            fail(f"{what} in {clip(top_name)!r} (opened at line {top_line})", tok)
