@@ -200,7 +200,7 @@ def curve_from_animation(
     mode: str | None = None,
     rotation_joints: Sequence[str | int] | str | None = None,
     translation_weight: float = 1.0,
-    rotation_weight: float = 1.0,
+    rotation_weight: float | None = None,
     radius: float | None = None,
     locators: str | np.ndarray = "orthogonal",
     seed: int | None = None,
@@ -220,9 +220,9 @@ def curve_from_animation(
     mode : {"translation", "both", "rotation"}, optional
         Which parts to build: joint positions, rotation locators, or both (the saliency
         paper's J, L and J + L curves). Default: ``"translation"`` (as the command line;
-        ``_defaults.CURVE_MODE``), or ``"both"`` when `rotation_joints`, `radius`, `seed` or
-        other `locators` are given. Translation answers a 3,000-frame take of 31 joints in
-        seconds; locators cost O(N^3) each (see the notes).
+        ``_defaults.CURVE_MODE``), or ``"both"`` when `rotation_joints`, `rotation_weight`,
+        `radius`, `seed` or other `locators` are given. Translation answers a 3,000-frame
+        take of 31 joints in seconds; locators cost O(N^3) each (see the notes).
     rotation_joints : sequence of str or int, or str, optional
         Joints that carry locators, if different from `joints` (locators are costly, see the
         notes). Default: the same as `joints`.
@@ -279,25 +279,14 @@ def curve_from_animation(
     if not isinstance(anim, Animation):
         raise TypeError(f"anim: expected an Animation (from load_bvh), got {type(anim).__name__}")
     if mode is None:  # locators only when asked for: they cost O(N^3) each
-        asked = rotation_joints is not None or radius is not None or seed is not None or not (
-            isinstance(locators, str) and locators == "orthogonal")
+        asked = not (rotation_joints is None and rotation_weight is None and radius is None
+                     and seed is None and isinstance(locators, str) and locators == "orthogonal")
         mode = "both" if asked else CURVE_MODE
     check_choice(mode, "mode", ("both", "translation", "rotation"))
-    n_all = anim.n_frames
-    start = check_int(start, "start")
-    step = check_int(step, "step", 1)
-    stop = n_all if stop is None else check_int(stop, "stop")
-    if not 0 <= start < n_all:
-        raise ValueError(f"start: expected 0 <= start < {n_all} (the file's frames), got {start}")
-    if not start < stop <= n_all:
-        raise ValueError(f"stop: expected {start} < stop <= {n_all}, got {stop}")
-    frames = np.arange(start, stop, step, dtype=np.int64)
-    if frames.size < 2:
-        raise ValueError(
-            f"start, stop, step: the range selects {frames.size} frame(s); at least 2 needed"
-        )
+    frames = _frame_range(anim.n_frames, start, stop, step)
     translation_weight = check_real(translation_weight, "translation_weight")
-    rotation_weight = check_real(rotation_weight, "rotation_weight")
+    rotation_weight = 1.0 if rotation_weight is None else check_real(rotation_weight,
+                                                                     "rotation_weight")
 
     if seed is not None:
         seed = check_int(seed, "seed", 0)
@@ -323,24 +312,48 @@ def curve_from_animation(
     spheres: list[np.ndarray] = []
     labels: list[str] = ["positions"] if positions is not None else []
     if mode != "translation":
-        if rot_idx.size == 0:
-            raise ValueError(
-                "rotation_joints: expected at least one joint for the rotation locators, got none"
-            )
-        offsets, names = _locator_offsets(anim, locators, radius, seed, rot_idx.size)
-        rot = anim.rotations[frames]
-        for k, j in enumerate(rot_idx):
-            q = rot[:, j]
-            for off, suffix in zip(offsets[k], names, strict=True):
-                spheres.append(
-                    np.ascontiguousarray(qrotate(q, np.broadcast_to(off, (frames.size, 3))))
-                )
-                labels.append(f"{anim.names[j]} locator {suffix}")
+        spheres, names = _locators(anim, frames, rot_idx, locators, radius, seed)
+        labels += names
     weights = np.array(
         ([float(translation_weight)] if positions is not None else [])
         + [float(rotation_weight)] * len(spheres)
     )
     return Curve(positions, spheres, weights=weights, frames=frames, labels=labels)
+
+
+def _frame_range(n_all: int, start, stop, step) -> np.ndarray:
+    """The file frames ``range(start, stop, step)``, checked against the file's n_all frames."""
+    start = check_int(start, "start")
+    step = check_int(step, "step", 1)
+    stop = n_all if stop is None else check_int(stop, "stop")
+    if not 0 <= start < n_all:
+        raise ValueError(f"start: expected 0 <= start < {n_all} (the file's frames), got {start}")
+    if not start < stop <= n_all:
+        raise ValueError(f"stop: expected {start} < stop <= {n_all}, got {stop}")
+    frames = np.arange(start, stop, step, dtype=np.int64)
+    if frames.size < 2:
+        raise ValueError(
+            f"start, stop, step: the range selects {frames.size} frame(s); at least 2 needed"
+        )
+    return frames
+
+
+def _locators(anim, frames, rot_idx, locators, radius, seed):
+    """The sphere parts of the locators on joints ``rot_idx`` at ``frames``, and labels."""
+    if rot_idx.size == 0:
+        raise ValueError(
+            "rotation_joints: expected at least one joint for the rotation locators, got none"
+        )
+    offsets, names = _locator_offsets(anim, locators, radius, seed, rot_idx.size)
+    rot = anim.rotations[frames]
+    spheres, labels = [], []
+    for k, j in enumerate(rot_idx):
+        q = rot[:, j]
+        for off, suffix in zip(offsets[k], names, strict=True):
+            u = qrotate(q, np.broadcast_to(off, (frames.size, 3)))
+            spheres.append(np.ascontiguousarray(u))
+            labels.append(f"{anim.names[j]} locator {suffix}")
+    return spheres, labels
 
 
 def _locator_offsets(anim, locators, radius, seed, n_joints):
