@@ -120,10 +120,10 @@ class SaliencyDiagram:
         Notes
         -----
         Ties: equal scores go to the earlier frame. Near ties: the diagram's values are sums of
-        1/k over optimal sets, accurate to about 1e-12 relative, but a different input
-        precision (float32) or another set among equally good ones can move a spike by much
-        more; :meth:`spikes` gives each spike's ``gap`` to the next, and spikes whose gap is
-        below ``NEAR_TIE`` (1e-3) should be read as tied.
+        1/k over optimal sets, and another set among equally good ones (picked, say, for
+        float32 input) can move a spike's height; :meth:`spikes` gives each spike's ``gap`` to
+        the next, and spikes whose gap is below ``NEAR_TIE`` (1e-3) should be read as tied
+        (docs/definitions.md).
 
         Examples
         --------
