@@ -17,11 +17,11 @@ from keyposes.batch import (  # Dask and pyarrow only when a run starts
 )
 from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
 from keyposes.curve import Curve, curve_from_animation
-from keyposes.diagram import SaliencyDiagram, saliency_diagram
+from keyposes.diagram import SaliencyDiagram, Spikes, saliency_diagram
 from keyposes.distance import KeyposeMatch, diagram_distance, match_keyposes
 from keyposes.errors import error_table
 from keyposes.events import detect_events, event_scores, speed_minima
-from keyposes.exceptions import BVHError, StoreBusyError
+from keyposes.exceptions import BVHError, BVHWarning, StoreBusyError
 from keyposes.gain import keyframe_gains
 from keyposes.io.bvh import load_bvh
 from keyposes.methods.banded import banded
@@ -36,6 +36,7 @@ __all__ = [
     "Analysis",
     "Animation",
     "BVHError",
+    "BVHWarning",
     "BatchResults",
     "BatchSummary",
     "Curve",
@@ -48,6 +49,7 @@ __all__ = [
     "Reduction",
     "SaliencyDiagram",
     "Selections",
+    "Spikes",
     "StoreBusyError",
     "TakeError",
     "TakeResult",
