@@ -10,7 +10,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from keyposes import _defaults as defaults
+from keyposes._defaults import WINDOW
 
 #: Rows of one sphere part may differ in norm by this much, relative to their mean norm,
 #: before the part is refused (shared by :class:`~keyposes.Curve` and ``error_table``). Loose
@@ -281,7 +281,7 @@ def check_window(window) -> int:
     window = as_int(window, "window")
     if window < 3:
         raise ValueError(f"window must be at least 3 frames, got {window}; windows of "
-                         f"{defaults.WINDOW} frames (the default) suit motion capture")
+                         f"{WINDOW} frames (the default) suit motion capture")
     return window
 
 

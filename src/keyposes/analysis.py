@@ -8,7 +8,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from keyposes import methods
 from keyposes._defaults import BAND, SIGMA, THRESHOLD, WINDOW
 from keyposes._prepared import prepare
 from keyposes._validation import (
@@ -19,6 +18,7 @@ from keyposes._validation import (
     check_window,
 )
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
+from keyposes.methods import REGISTRY, resolve
 from keyposes.selection import Selections
 
 __all__ = ["Analysis", "analyze"]
@@ -137,7 +137,7 @@ def analyze(
     """
     prepared = prepare(positions, spheres, weights, error, time_weight)
     n = prepared.n_frames
-    chosen = methods.resolve(method, n)
+    chosen = resolve(method, n)
     given = {"window": check_window(window), "threshold": check_threshold(threshold),
              "band": check_band(band), "progress": check_progress(progress),
              "sigma": sigma, "uncertified": uncertified, "k_max": k_max, "fixed": fixed}
@@ -149,7 +149,7 @@ def analyze(
     if n < 3:
         warnings.warn(f"the take has {n} frames: no frame lies between two others, so every "
                       "error is 0 and there are no key poses", UserWarning, stacklevel=2)
-    entry = methods.REGISTRY[chosen]
+    entry = REGISTRY[chosen]
     sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
     source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)

@@ -22,7 +22,7 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from keyposes import _defaults
+import keyposes._defaults
 from keyposes._defaults import BAND, METHODS, WINDOW
 from keyposes._validation import check_choice
 
@@ -76,7 +76,7 @@ def resolve(method: str, n: int) -> str:
     """
     check_choice(method, "method", METHODS)
     if method == "auto":
-        return "exact" if n <= _defaults.AUTO_EXACT_MAX else "segmented"
+        return "exact" if n <= keyposes._defaults.AUTO_EXACT_MAX else "segmented"
     return method
 
 
