@@ -4,10 +4,16 @@ Exact Salient Poses keyframe selection for every number of keyframes, and salien
 whose spikes are the key poses, on plain numpy arrays, with Numba kernels.
 """
 
-from keyposes._sample import sample
-from keyposes.analysis import Analysis, analyze
-from keyposes.animation import Animation
-from keyposes.batch import (  # Dask and pyarrow only when a run starts
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from typing import TYPE_CHECKING
+
+# keyposes.batch is both a package and its function: bound here, before anything imports the
+# package's modules (which would set the attribute to the package). The package imports
+# neither numba nor Dask at import.
+from keyposes.batch import (
     BatchResults,
     BatchSummary,
     TakeError,
@@ -15,22 +21,84 @@ from keyposes.batch import (  # Dask and pyarrow only when a run starts
     batch,
     load_batch,
 )
-from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
-from keyposes.curve import Curve, curve_from_animation
-from keyposes.diagram import SaliencyDiagram, Spikes, saliency_diagram
-from keyposes.distance import KeyposeMatch, diagram_distance, match_keyposes
-from keyposes.errors import error_table
-from keyposes.events import detect_events, event_scores, speed_minima
-from keyposes.exceptions import BVHError, BVHWarning, StoreBusyError
-from keyposes.gain import keyframe_gains
-from keyposes.io.bvh import load_bvh
-from keyposes.methods.banded import banded
-from keyposes.methods.result import LongTakeSelections
-from keyposes.methods.segmented import segmented
-from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
-from keyposes.selection import Selections, salient_poses
 
 __version__ = "0.1.0"
+
+# Public name -> the module that defines it, imported on first use (PEP 562), so that
+# ``import keyposes`` and ``keyposes --help`` load neither numba nor scipy.
+_EXPORTS = {
+    "Analysis": "keyposes.analysis",
+    "Animation": "keyposes.animation",
+    "BVHError": "keyposes.exceptions",
+    "BVHWarning": "keyposes.exceptions",
+    "Curve": "keyposes.curve",
+    "GimbalLockWarning": "keyposes.reduction",
+    "JointOffsets": "keyposes.contributions",
+    "JointShares": "keyposes.contributions",
+    "KeyCurves": "keyposes.reduction",
+    "KeyposeMatch": "keyposes.distance",
+    "LongTakeSelections": "keyposes.methods.result",
+    "Reduction": "keyposes.reduction",
+    "SaliencyDiagram": "keyposes.diagram",
+    "Selections": "keyposes.selection",
+    "Spikes": "keyposes.diagram",
+    "StoreBusyError": "keyposes.exceptions",
+    "analyze": "keyposes.analysis",
+    "banded": "keyposes.methods.banded",
+    "curve_from_animation": "keyposes.curve",
+    "detect_events": "keyposes.events",
+    "diagram_distance": "keyposes.distance",
+    "error_table": "keyposes.errors",
+    "event_scores": "keyposes.events",
+    "fit_keys": "keyposes.reduction",
+    "joint_offsets": "keyposes.contributions",
+    "joint_shares": "keyposes.contributions",
+    "keyframe_gains": "keyposes.gain",
+    "load_bvh": "keyposes.io.bvh",
+    "match_keyposes": "keyposes.distance",
+    "reduce": "keyposes.reduction",
+    "saliency_diagram": "keyposes.diagram",
+    "salient_poses": "keyposes.selection",
+    "sample": "keyposes._sample",
+    "segmented": "keyposes.methods.segmented",
+    "speed_minima": "keyposes.events",
+}
+
+if TYPE_CHECKING:  # the names for type checkers and IDEs (py.typed)
+    from keyposes._sample import sample
+    from keyposes.analysis import Analysis, analyze
+    from keyposes.animation import Animation
+    from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
+    from keyposes.curve import Curve, curve_from_animation
+    from keyposes.diagram import SaliencyDiagram, Spikes, saliency_diagram
+    from keyposes.distance import KeyposeMatch, diagram_distance, match_keyposes
+    from keyposes.errors import error_table
+    from keyposes.events import detect_events, event_scores, speed_minima
+    from keyposes.exceptions import BVHError, BVHWarning, StoreBusyError
+    from keyposes.gain import keyframe_gains
+    from keyposes.io.bvh import load_bvh
+    from keyposes.methods.banded import banded
+    from keyposes.methods.result import LongTakeSelections
+    from keyposes.methods.segmented import segmented
+    from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
+    from keyposes.selection import Selections, salient_poses
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is not None:
+        value = getattr(importlib.import_module(module), name)
+    elif not name.startswith("__") and importlib.util.find_spec(f"keyposes.{name}"):
+        value = importlib.import_module(f"keyposes.{name}")  # keyposes.methods, keyposes.io
+    else:
+        raise AttributeError(f"module 'keyposes' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "Analysis",
