@@ -186,6 +186,7 @@ def test_min_distance_drops_near_duplicates():
     assert diag.keyposes(min_distance=0).tolist() == [30, 34, 70]
     assert diag.keyposes(min_distance=4).tolist() == [30, 34, 70]
     assert diag.keyposes(min_distance=5).tolist() == [30, 70]
+    assert diag.keyposes(min_distance=1e300).tolist() == [30]  # wider than the take: one
     with pytest.raises(ValueError, match="min_distance"):
         diag.keyposes(min_distance=-1)
 

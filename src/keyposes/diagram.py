@@ -189,7 +189,7 @@ def _apart(frames: np.ndarray, heights: np.ndarray, d: float) -> np.ndarray:
         keep[:] = True
         return keep
     blocked = np.zeros(int(frames.max(initial=0)) + 1, dtype=bool)
-    r = int(np.ceil(d)) - 1  # frames g with |f - g| < d: f - r .. f + r
+    r = int(np.ceil(min(d, blocked.size))) - 1  # frames g with |f - g| < d: f - r .. f + r
     for i in np.lexsort((frames, -heights)):
         f = int(frames[i])
         if not blocked[f]:
