@@ -923,3 +923,52 @@ def test_a_fallback_to_the_exact_method_is_said(tiny, tmp_path, capsys):
     assert used["name"] == "exact" and used["requested"] == "banded"
     assert "--band covers the take, so the exact method ran" in used["reason"]
     assert "keyposes: method: exact (--method banded; the banded method's --band" in err
+
+
+# ---------------------------------------------------------------------------------------------
+# key poses: spacing and strength
+
+
+def test_min_distance_in_frames_or_seconds_spaces_the_key_poses(sample_file, tmp_path, capsys):
+    def frames(*extra):
+        out = tmp_path / "d.json"
+        code, _, err = run_main(["diagram", sample_file, "--step", "4", "-n", "10", "-q",
+                                 "--json", out, *extra], capsys)
+        assert code == 0, err
+        return [r["frame"] for r in json.loads(out.read_text())["keyposes"]]
+
+    every = frames("--min-distance", "0")
+    spaced = frames("--min-distance", "60")
+    in_seconds = frames("--min-distance", "0.5s")  # 120 fps: 60 frames
+    assert spaced == in_seconds
+    assert min(abs(a - b) for i, a in enumerate(spaced) for b in spaced[:i]) >= 60
+    assert min(abs(a - b) for i, a in enumerate(every) for b in every[:i]) < 60
+
+
+@pytest.mark.parametrize("bad", ["-1", "abc", "inf", "2ss"])
+def test_min_distance_must_be_a_distance(bad, tiny, capsys):
+    code, _, err = run_main(["diagram", tiny, "--min-distance", bad], capsys)
+    assert code == 2 and "--min-distance" in err and err.count("\n") == 1
+
+
+def test_outputs_show_prominence_and_rank_gaps(tiny, tmp_path, capsys):
+    code, out, _ = run_main(["diagram", tiny, "-n", "3", "--json", tmp_path / "p.json",
+                             "--csv", tmp_path / "p.csv", "-q"], capsys)
+    assert code == 0
+    assert out.splitlines()[0].split() == ["rank", "frame", "time", "(s)", "saliency",
+                                           "prominence"]
+    rows = json.loads((tmp_path / "p.json").read_text())["keyposes"]
+    for r in rows:
+        assert 0 < r["prominence"] <= r["saliency"] and 0 <= r["gap"] <= 1
+    with open(tmp_path / "p.csv") as f:
+        header = next(csv.reader(f))
+    assert header == ["rank", "frame", "time", "saliency", "prominence", "gap"]
+
+
+def test_near_ties_are_said(tiny, capsys, monkeypatch):
+    from keyposes.cli import explain
+
+    monkeypatch.setattr("keyposes.diagram.NEAR_TIE", 2.0)  # every rank a near tie
+    code, _, err = run_main(["diagram", tiny, "-n", "3"], capsys)
+    assert code == 0 and "near ties: ranks 1 and 2, 2 and 3" in err
+    assert explain.near_ties([{"rank": 1, "gap": 0.5}, {"rank": 2, "gap": 0.0}]) is None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from keyposes.cli.explain import near_ties
 from keyposes.cli.options import (
     Formatter,
     add_curve_options,
@@ -37,8 +38,9 @@ def add_parser(sub):
         "diagram",
         help="saliency diagram and key poses of a motion file",
         description=wrap("Saliency diagram of a motion: its spikes are the key poses, ranked by "
-        "height. Prints the key poses (rank, frame, time, saliency); --plot, --json and --csv "
-        "write the picture and data."),
+        "height. Prints the key poses (rank, frame, time, saliency, prominence: how far the "
+        "spike rises above the valleys that part it from a higher one); --plot, --json and "
+        "--csv write the picture and data."),
         epilog=EPILOG,
         formatter_class=Formatter,
     )
@@ -65,10 +67,13 @@ def report_diagram(args, anim, source, console):
     if not rows:
         console.note("the diagram has no spikes besides its ends; try a smaller --sigma")
     report = table(
-        ["rank", "frame", "time (s)", "saliency"],
-        [(r["rank"], r["frame"], r["time"], r["saliency"]) for r in rows],
-        ["{}", "{}", "{:.3f}", "{:.5f}"],
+        ["rank", "frame", "time (s)", "saliency", "prominence"],
+        [(r["rank"], r["frame"], r["time"], r["saliency"], r["prominence"]) for r in rows],
+        ["{}", "{}", "{:.3f}", "{:.5f}", "{:.5f}"],
     )
+    ties = near_ties(rows)
+    if ties:
+        console.note_at_end(ties)
     if args.plot:
         _draw(args, result, console)
     if args.json:
@@ -78,8 +83,9 @@ def report_diagram(args, anim, source, console):
     if args.csv:
         write_csv(
             args.csv,
-            ["rank", "frame", "time", "saliency"],
-            [(r["rank"], r["frame"], r["time"], csv_number(r["saliency"])) for r in rows],
+            ["rank", "frame", "time", "saliency", "prominence", "gap"],
+            [(r["rank"], r["frame"], r["time"], csv_number(r["saliency"]),
+              csv_number(r["prominence"]), csv_number(r["gap"])) for r in rows],
             console,
         )
     emit(report)

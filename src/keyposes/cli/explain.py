@@ -14,6 +14,18 @@ def resolved_method(m, settings):
     return methods.resolve(settings.method, m)
 
 
+def near_ties(rows):
+    """A note naming the ranks that are near ties with the next one, or None."""
+    from keyposes.diagram import NEAR_TIE
+
+    tied = [r["rank"] for r in rows[:-1] if r["gap"] < NEAR_TIE]
+    if not tied:
+        return None
+    pairs = ", ".join(f"{k} and {k + 1}" for k in tied)
+    return (f"near ties: ranks {pairs} differ by less than {100 * NEAR_TIE:g}% in saliency; "
+            "read their order as uncertain")
+
+
 def method_used(result, settings, n):
     """``{"name", "requested", "reason", "parameters"}`` of one analysis of n frames.
 

@@ -295,6 +295,28 @@ def add_diagram_options(p, *, sigma=True):
         metavar="N",
         help="number of key poses to report",
     )
+    g.add_argument(
+        "--min-distance",
+        type=distance,
+        metavar="D",
+        help="key poses closer than D to a higher one are dropped: D file frames, or seconds "
+        "with an 's' (0.25s); 0 keeps every spike (default: 3 sigma, one blurred bump)",
+    )
+
+
+def distance(text):
+    """'12' (file frames) or '0.5s' (seconds) -> ("frames" or "seconds", value >= 0)."""
+    body = text.strip()
+    seconds = body.lower().endswith("s")
+    number = body[:-1] if seconds else body
+    try:
+        value = float(number)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected file frames (12) or seconds (0.5s), got {text!r}") from None
+    if not (value >= 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a distance >= 0, got {text!r}")
+    return ("seconds" if seconds else "frames"), value
 
 
 def add_output_options(p, *, plot_default=None, figures=True):

@@ -141,6 +141,7 @@ def settings_json(run):
     s["n_frames"] = int(run.frames.size)
     s["method"] = str(getattr(run.result, "method", "exact"))
     s["joints"] = s["joints"] if s["joints"] is not None else list(run.anim.names)
+    s["min_distance"] = run.min_distance()  # analysed frames; None: the library's default
     return s
 
 

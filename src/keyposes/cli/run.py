@@ -103,6 +103,7 @@ class Settings:
     band: int | None = None
     threshold: float | None = None
     uncertified: bool = False
+    min_distance: tuple | None = None  # ("frames" or "seconds", value); None: the library's
 
     def label(self, *, sigma=True):
         parts = [self.mode]
@@ -251,17 +252,29 @@ class Run:
     def time_of(self, frames):
         return (np.asarray(frames) - self.first_frame) * self.frame_time
 
+    def min_distance(self):
+        """--min-distance in analysed frames (rows of the diagram), or None (the default)."""
+        if self.settings.min_distance is None:
+            return None
+        unit, value = self.settings.min_distance
+        frames = value / self.frame_time if unit == "seconds" else value
+        return frames / self.settings.step
+
     def keypose_rows(self, n):
-        diag = self.result.diagram
-        idx = np.asarray(diag.keyposes(n), dtype=np.int64)
+        """The n most salient key poses: rank, frame, time, saliency, prominence and gap
+        (the rank's margin over the next, a near tie below ``NEAR_TIE``)."""
+        spikes = self.result.diagram.spikes(n, min_distance=self.min_distance())
         return [
             {
                 "rank": r + 1,
                 "frame": int(self.frames[i]),
                 "time": round(float(self.time_of(self.frames[i])), 6),
-                "saliency": float(diag.values[i]),
+                "saliency": float(height),
+                "prominence": float(prominence),
+                "gap": float(gap),
             }
-            for r, i in enumerate(idx)
+            for r, (i, height, prominence, gap) in enumerate(
+                zip(spikes.frames, spikes.heights, spikes.prominences, spikes.gaps, strict=True))
         ]
 
 
@@ -365,4 +378,5 @@ def settings_from(args):
         band=args.band,
         threshold=getattr(args, "threshold", None),
         uncertified=bool(getattr(args, "uncertified", False)),
+        min_distance=getattr(args, "min_distance", None),
     )
