@@ -6,7 +6,8 @@ import dataclasses
 import difflib
 from importlib import resources
 
-from keyposes.io.bvh import Animation, load_bvh
+from keyposes.animation import Animation
+from keyposes.io.bvh import load_bvh
 
 __all__ = ["sample", "sample_path"]
 
