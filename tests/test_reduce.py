@@ -194,7 +194,7 @@ def test_gimbal_lock_is_reported(rng):
     ([0, 30, 20, 59], ValueError, "out of order"),
     ([0, 20, 20, 59], ValueError, "repeated"),
     ([0, 60], ValueError, r"frames of the take, 0\.\.59; got 60"),
-    ([0, 1.5], TypeError, "whole frame numbers"),
+    ([0, 1.5], ValueError, "whole frame numbers"),  # a fraction: DEVELOPING.md
 ])
 def test_bad_keyframes(keys, error, match, rng):
     with pytest.raises(error, match=match):

@@ -195,7 +195,7 @@ def test_bezier_handles_are_the_same_curve(rng):
     ([0, 4, 4, 9], ValueError, "repeated at positions 1 and 2: 4, 4"),
     ([0, 10], ValueError, r"frames of the take, 0\.\.9; got 10"),
     ([-1, 9], ValueError, r"frames of the take, 0\.\.9; got -1"),
-    ([0, 2.5, 9], TypeError, "whole frame numbers, got 2.5"),
+    ([0, 2.5, 9], ValueError, "whole frame numbers, got 2.5"),  # a fraction: DEVELOPING.md
     ([[0, 9]], ValueError, "flat sequence"),
     (["a", "b"], TypeError, "integer frame numbers"),
     ([True, False], TypeError, "integer frame numbers"),

@@ -164,7 +164,7 @@ def check_keyframes(keyframes, n: int, name: str = "keyframes", *, first: int = 
     if arr.dtype.kind == "f":
         frac = ~np.isfinite(arr) | (arr != np.round(arr))
         if frac.any():
-            raise TypeError(f"{name} must be whole frame numbers, got {arr[frac][0].item()!r}")
+            raise ValueError(f"{name} must be whole frame numbers, got {arr[frac][0].item()!r}")
     bad = (arr < first) | (arr > first + n - 1)
     if bad.any():
         raise ValueError(f"{name} must be frames of the take, {first}..{first + n - 1}; got "
@@ -278,11 +278,8 @@ def check_sigma(sigma) -> float:
 
 def check_window(window) -> int:
     """The segmented variant's window: an integer number of frames >= 3."""
-    window = as_int(window, "window")
-    if window < 3:
-        raise ValueError(f"window must be at least 3 frames, got {window}; windows of "
-                         f"{WINDOW} frames (the default) suit motion capture")
-    return window
+    return _frames_at_least(window, "window", 3, "", f"; windows of {WINDOW} frames (the "
+                            "default) suit motion capture")
 
 
 def check_threshold(threshold) -> float:
@@ -296,11 +293,14 @@ def check_threshold(threshold) -> float:
 
 def check_band(band) -> int:
     """The banded DP's longest interval: an integer number of frames >= 2."""
-    band = as_int(band, "band")
-    if band < 2:
-        raise ValueError(f"band must be at least 2 frames (the longest interval computed), "
-                         f"got {band}")
-    return band
+    return _frames_at_least(band, "band", 2, " (the longest interval computed)", "")
+
+
+def _frames_at_least(value, name: str, low: int, what: str, hint: str) -> int:
+    value = as_int(value, name)
+    if value < low:
+        raise ValueError(f"{name} must be at least {low} frames{what}, got {value}{hint}")
+    return value
 
 
 def check_progress(progress):
