@@ -148,7 +148,7 @@ def _rows(name, anim, events, step, curves, tolerances):
         curve = keyposes.curve_from_animation(anim, step=step, **opts)
         t0 = time.perf_counter()
         res = keyposes.analyze(curve, method="exact")
-        gain = keyposes.saliency_diagram(res.selections, weighting="gain", table=res.table)
+        gain = keyposes.saliency_diagram(res.selections, weighting="gain", curve=curve)
         secs = time.perf_counter() - t0
         frames = curve.frames
         inner = events[(events > frames[0]) & (events < frames[-1])]

@@ -144,7 +144,7 @@ def test_analyze_composes_the_stages(rng):
     U /= np.linalg.norm(U, axis=1)[:, None]
     res = keyposes.analyze(X, [U], weights=[1.0, 2.0], k_max=20, sigma=1.5)
     E = keyposes.error_table(X, [U], weights=[1.0, 2.0])
-    np.testing.assert_array_equal(res.table, E)
+    assert res.table is None  # the exact method is table-free (and bitwise the table's)
     sel = keyposes.salient_poses(E, k_max=20)
     np.testing.assert_array_equal(res.selections.errors, sel.errors)
     diag = keyposes.saliency_diagram(sel, sigma=1.5)
@@ -158,7 +158,6 @@ def test_analyze_line_error_and_fixed(rng):
     X = np.cumsum(rng.normal(size=(20, 2)), axis=0)
     res = keyposes.analyze(X, error="line", time_weight=0.5, fixed=[10])
     E = keyposes.error_table(X, error="line", time_weight=0.5)
-    np.testing.assert_array_equal(res.table, E)
     sel = keyposes.salient_poses(E, fixed=[10])
     np.testing.assert_array_equal(res.selections.errors, sel.errors)
     for k in sel.ks:
@@ -191,7 +190,8 @@ def test_analyze_curve_like_object_maps_to_file_frames(rng):
     frames = 100 + 2 * np.arange(20)
     curve = SimpleNamespace(positions=X, spheres=[], weights=np.array([1.0]), frames=frames)
     res = keyposes.analyze(curve, sigma=1.0)
-    np.testing.assert_array_equal(res.table, keyposes.error_table(X))
+    sel = keyposes.salient_poses(keyposes.error_table(X))
+    np.testing.assert_array_equal(res.selections.errors, sel.errors)
     np.testing.assert_array_equal(res.frames, frames)
     for k in (2, 4, 7):
         np.testing.assert_array_equal(res.keyframes(k), frames[res.selections.keyframes(k)])

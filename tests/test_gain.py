@@ -101,7 +101,8 @@ def test_gain_weights_every_k_set_one(rng):
 def test_analyze_gain_weighting(rng):
     X = np.cumsum(rng.normal(size=(40, 3)), axis=0)
     res = keyposes.analyze(X, weighting="gain")
-    ref = keyposes.saliency_diagram(res.selections, weighting="gain", table=res.table)
+    ref = keyposes.saliency_diagram(res.selections, weighting="gain",
+                                    table=keyposes.error_table(X))
     np.testing.assert_allclose(res.diagram.values, ref.values, rtol=1e-9, atol=1e-15)
     seg = keyposes.analyze(X, method="segmented", window=20, weighting="gain")
     assert seg.diagram.weighting == "gain" and seg.diagram.raw.sum() == pytest.approx(1.0)

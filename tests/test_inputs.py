@@ -210,8 +210,8 @@ def test_analysis_keyposes_takes_the_options_by_name():
 
 
 def test_registry_resolves_and_costs(monkeypatch):
-    assert methods.resolve("auto", 5000) == "exact"
-    assert methods.resolve("auto", 5001) == "segmented"
+    assert methods.resolve("auto", 12000) == "exact"
+    assert methods.resolve("auto", 12001) == "segmented"
     assert methods.resolve("banded", 10) == "banded"
     with pytest.raises(ValueError, match="method must be one of"):
         methods.resolve("fast", 10)

@@ -25,6 +25,8 @@ def test_there_are_kernels():
                          ids=[f"{m}.{n}" for m, n, _ in DISPATCHERS])
 def test_kernel_is_cached_with_configured_flags(module, name, kernel):
     assert type(kernel._cache).__name__ == "FunctionCache", f"{module}.{name}: cache=True"
+    # nogil: a timer thread (the CLI's progress line) keeps ticking while a kernel runs
+    assert kernel.targetoptions.get("nogil") is True, f"{module}.{name}: nogil=True"
     fm = kernel.targetoptions.get("fastmath", set())
     assert fm is not True
     assert fm in (set(), FASTMATH, FASTMATH_FINITE), f"{module}.{name}: fastmath={fm}"

@@ -349,7 +349,7 @@ def test_fast_allocation_equals_selections_on_many_pins():
 def test_analyze_methods(take, monkeypatch):
     X, E, ex = take
     res = keyposes.analyze(X)
-    assert res.method == "exact" and res.table is not None and res.status(10) == "exact"
+    assert res.method == "exact" and res.table is None and res.status(10) == "exact"
     monkeypatch.setattr(keyposes._defaults, "AUTO_EXACT_MAX", 500)
     res = keyposes.analyze(X, window=300)
     assert res.method == "segmented" and res.table is None
@@ -371,7 +371,7 @@ def test_fallback_to_exact(how):
     kw = {"window": 120} if how == "segmented" else {"band": 119}
     with pytest.warns(UserWarning, match="exact method"):
         res = keyposes.analyze(X, method=how, **kw)
-    assert res.method == "exact" and res.table is not None
+    assert res.method == "exact"
     ref = keyposes.analyze(X, method="exact")
     np.testing.assert_array_equal(res.selections.errors, ref.selections.errors)
     fn = keyposes.segmented if how == "segmented" else keyposes.banded
@@ -563,5 +563,5 @@ def test_analyze_fallback_gives_the_long_take_result_type(method, kw):
         direct = getattr(keyposes, method)(X, **kw)
     assert type(res.selections) is type(direct) is keyposes.LongTakeSelections
     assert res.method == res.selections.method == direct.method == "exact"
-    assert res.status(5) == "exact" and res.table is not None
+    assert res.status(5) == "exact"
     np.testing.assert_array_equal(res.selections.errors, direct.errors)

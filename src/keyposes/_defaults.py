@@ -10,10 +10,11 @@ from __future__ import annotations
 SIGMA = 2.0
 
 #: The long-take methods. ``method="auto"`` runs the exact method up to AUTO_EXACT_MAX frames
-#: (error table 8 N^2 bytes, 200 MB and ~10-15 s at 5,000 frames on two cores), the
-#: segmented variant beyond.
+#: (the table-free lazy DP: 1.5 GB and ~45 s of one core at 10,000 frames on this project's
+#: shared 2-core machine, growing like N^2.3; about a minute at 12,000), the segmented
+#: variant beyond.
 METHODS = ("auto", "exact", "banded", "segmented")
-AUTO_EXACT_MAX = 5000
+AUTO_EXACT_MAX = 12000
 #: Segmented variant: window length (frames) and cut threshold (a fraction of the highest
 #: spike in the window's later half).
 WINDOW = 600

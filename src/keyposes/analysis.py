@@ -31,7 +31,8 @@ class Analysis:
     Attributes
     ----------
     table : ndarray of shape (N, N), or None
-        The error table (None for the long-take methods, which never hold it whole).
+        None: no method keeps the error table (the exact method evaluates the entries it
+        needs without it); :func:`~keyposes.error_table` gives it to callers who want it.
     selections : Selections
         Optimal keyframe sets for every k.
     diagram : SaliencyDiagram
@@ -104,9 +105,12 @@ def analyze(
         As in :func:`saliency_diagram` (``weighting="gain"`` reads the table, or computes
         the entries it needs from the curve when the method keeps no table).
     method : {"auto", "exact", "banded", "segmented"}
-        ``"exact"``: the whole error table and the exact DP (O(N^3) time, 8 N^2 bytes).
+        ``"exact"``: the exact DP of :func:`salient_poses` on the error table, bitwise,
+        without building the table: it evaluates the few entries (and frames of them) the
+        DP needs; O(N^2) memory (8 N^2 bytes for the Gram matrix, 4 N k_max for the DP),
+        refused up front, saying what it needs, when the machine lacks it.
         ``"segmented"``, ``"banded"``: the long-take methods of :func:`segmented` and
-        :func:`banded` (linear in N). ``"auto"`` (default): exact up to 5,000 frames
+        :func:`banded` (linear in N). ``"auto"`` (default): exact up to 12,000 frames
         (``keyposes.methods.resolve``), segmented beyond. A window or band that covers the
         whole take runs the exact method, with a warning.
     window, threshold

@@ -159,7 +159,7 @@ def keyframe_gains(selections, k: int, *, table=None, curve=None) -> np.ndarray:
     >>> sel = keyposes.salient_poses(keyposes.error_table(X))
     >>> sel.keyframes(3).tolist()
     [0, 2, 4]
-    >>> keyposes.keyframe_gains(sel, 3, curve=X).tolist()  # largest error 1.5 -> 3
+    >>> np.round(keyposes.keyframe_gains(sel, 3, curve=X), 12).tolist()  # largest error 1.5 -> 3
     [0.0, 1.5, 0.0]
     """
     frames = selections.keyframes(as_int(k, "k"))

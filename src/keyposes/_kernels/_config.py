@@ -1,11 +1,17 @@
 """Compilation flags shared by every kernel.
 
 ``fastmath=True`` would also assume no inf/NaN, which breaks the inf sentinels of the dynamic
-programme; these flags allow reassociation and contraction only.
+programme; these flags allow reciprocals, contraction and approximate functions only.
+
+No kernel reassociates: an error-table entry is computed in several places (the table's vector
+lanes and its scalar path, the band table, the lazy exact DP), and they must agree bitwise, or
+ties between equal entries would break differently. With reassociation LLVM reorders each
+sum by the context it was inlined into (measured: 20% of the table's entries differed in the
+last bits between its two paths).
 """
 
-FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+FASTMATH = {"nsz", "arcp", "contract", "afn"}
 
 # Kernels on validated finite data with no inf/NaN sentinels (the error tables) may also
-# assume no NaN/inf, which lets LLVM vectorise their max-reductions.
+# assume no NaN/inf.
 FASTMATH_FINITE = FASTMATH | {"nnan", "ninf"}

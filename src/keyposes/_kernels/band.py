@@ -25,7 +25,7 @@ from keyposes._kernels.table import BLOCK, _interp_lanes, _interval, _row_scratc
 BLOCK_SHIFT = 4
 
 
-@njit(cache=True, fastmath=FASTMATH_FINITE, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, parallel=True)
 def _band_gram(Xs, L):
     """(Gb, Gr): the Gram band of ``Xs`` by rows and by columns (see the module layout)."""
     M, D = Xs.shape
@@ -45,7 +45,7 @@ def _band_gram(Xs, L):
     return Gb, Gr
 
 
-@njit(cache=True, fastmath=FASTMATH_FINITE, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, parallel=True)
 def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
     """Band table rows ``c0 .. c0 + n_rows - 1`` into ``Ec`` (column form, global rows).
 
@@ -101,7 +101,7 @@ def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
                                                   wr, w2, arc, lo, hi)
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _band_lower_bound(Ec, L):
     """Half the smallest window maximum: a lower bound on E[i, j] for every j - i > L.
 
@@ -133,7 +133,7 @@ def _band_lower_bound(Ec, L):
     return 0.5 * mu
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _band_block_bounds(Ec, a, n, L):
     """(Emin, Emax, Tail): bounds on a column's errors by blocks of predecessors.
 
@@ -163,7 +163,7 @@ def _band_block_bounds(Ec, a, n, L):
     return Emin, Emax, Tail
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
 def _band_column(Ec, a, j, lo, L, cap, cap_below, top, V, t, bmin, bmax, Emin, Emax, Tail,
                  guess):
     """Best predecessor of local column j at level t + 1 from level t (row ``V[t]``):
@@ -241,7 +241,7 @@ def _band_column(Ec, a, j, lo, L, cap, cap_below, top, V, t, bmin, bmax, Emin, E
     return best, arg, steps
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
@@ -313,7 +313,7 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, 
     return iters
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _minmax_convolve_scan(F, C, n_max):
     """Same result as ``dp._minmax_convolve`` (H[n] = min over c of max(F[n - c], C[c]),
     ties to the smallest c, (inf, 0) where nothing is finite), in far fewer steps.
@@ -383,7 +383,7 @@ def _minmax_convolve_scan(F, C, n_max):
     return H, choice
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _path_costs(off, E, last, m_max):
     """C[m] = the largest E over the optimal m-set ending at ``last`` (back-pointers ``off``
     of an all-k DP from frame 0), m = 2..m_max: a prefix's C curve without rerunning the DP.
@@ -400,7 +400,7 @@ def _path_costs(off, E, last, m_max):
     return C
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _band_reach(Ec, a, n, L, cap):
     """reach[j] = fewest intervals (i, i') of the band with E < ``cap`` leading from local
     frame j to the last frame n - 1 (a large number where there is none): a backward

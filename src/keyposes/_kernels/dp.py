@@ -12,7 +12,7 @@ from numba import njit
 from keyposes._kernels._config import FASTMATH
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _pack_columns(E, a, n):
     """Pack the table of frames a..a+n-1 by columns and test the inclusion bound per column.
 
@@ -43,7 +43,7 @@ def _pack_columns(E, a, n):
 SWEEP_LEVELS = 32
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _minimax_dp(T, valid, n, k_max, prune, off):
     """C_m = min over m-sets of the largest table value, for m = 2..k_max; fills ``off``.
 
@@ -94,7 +94,7 @@ def _minimax_dp(T, valid, n, k_max, prune, off):
     return C, iters
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _backtrack(off, m, last):
     """Local frames of the optimal m-set ending at local frame ``last``."""
     out = np.empty(m, dtype=np.int64)
@@ -106,7 +106,7 @@ def _backtrack(off, m, last):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _accumulate(off, last, ms, weights, h, start, skip_last):
     """h[start + f] += weights[q] for every frame f of the optimal ms[q]-set.
 
@@ -125,7 +125,7 @@ def _accumulate(off, last, ms, weights, h, start, skip_last):
             h[start + j] += w
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _minmax_convolve(F, C, n_max):
     """H[n] = min over c of max(F[n - c], C[c]); ties give the smallest c. Arrays by count.
 
@@ -149,7 +149,7 @@ def _minmax_convolve(F, C, n_max):
     return H, choice
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _allocation_weights(choices, ks, counts):
     """Per segment s and its number of keyframes m, the sum of 1/K over the totals K in ks
     whose optimal allocation gives segment s exactly m keyframes. ``choices[s, n]`` is the
@@ -167,7 +167,7 @@ def _allocation_weights(choices, ks, counts):
     return W
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _cut_inclusion(off, last, cut, k_max):
     """How often a window's optimal sets contain frame ``cut``, by what precedes it.
 

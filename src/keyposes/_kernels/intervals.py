@@ -14,7 +14,7 @@ from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
 from keyposes._kernels.table import _sphere_arcs, _sphere_exact
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _one_interval(X, wp, P, wr, line, i, j, arc):
     """E[i, j] in kernel units: the largest combined frame error over i < f < j."""
     D = X.shape[1]
@@ -53,7 +53,7 @@ def _one_interval(X, wp, P, wr, line, i, j, arc):
     return math.sqrt(emax)
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def interval_errors(X, wp, P, wr, line, a, b, out):
     """out[q] = E[a[q], b[q]] (kernel units; 0 when b[q] - a[q] < 2). Parallel over q."""
     for q in prange(a.shape[0]):

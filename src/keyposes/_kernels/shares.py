@@ -15,7 +15,7 @@ from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
 from keyposes._kernels.table import _sphere_arcs
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def group_residuals(X, wp, P, wr, cols, i, j, out):
     """out[g] = sum over i < m < j of group g's squared weighted error at frame m."""
     out[:] = 0.0

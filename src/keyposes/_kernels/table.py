@@ -30,9 +30,12 @@ BLOCK = 32
 # Sphere parts: frames whose upper bound is within this relative margin of the largest lower
 # bound are evaluated exactly (the margin covers rounding in the bounds).
 BOUND_MARGIN = 1e-9
+# Line error: a Gram value's rounding bound is LINE_ROUNDING * (D + 4) times the squared norms
+# involved (see _line_gram); 4 eps covers the sums of Gram entries and the quotient.
+LINE_ROUNDING = 4.0 * 2.220446049250313e-16
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _interp_sq_direct(X, i, j, out):
     """out[f] = |X_f - lerp(X_i, X_j, t)|^2 for i < f < j, O((j - i) D)."""
     inv = 1.0 / (j - i)
@@ -46,27 +49,82 @@ def _interp_sq_direct(X, i, j, out):
         out[f] = s
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def _line_sq_direct(X, i, j, out):
-    """out[f] = squared distance of X_f to the line through X_i, X_j (to X_i if they coincide)."""
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _line_sq_frame(X, i, j, f):
+    """Squared distance of X_f to the line through X_i, X_j (to X_i if they coincide),
+    from the residual itself: (X_f - X_i) - c (X_j - X_i), c = <X_f - X_i, v> / |v|^2."""
     D = X.shape[1]
+    uv = 0.0
     vv = 0.0
     for d in range(D):
         v = X[j, d] - X[i, d]
+        uv += (X[f, d] - X[i, d]) * v
         vv += v * v
+    c = uv / vv if vv > 0.0 else 0.0
+    s = 0.0
+    for d in range(D):
+        r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
+        s += r * r
+    return s
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _line_sq_direct(X, i, j, out):
+    """out[f] = squared distance of X_f to the line through X_i, X_j for i < f < j."""
     for f in range(i + 1, j):
-        uv = 0.0
-        for d in range(D):
-            uv += (X[f, d] - X[i, d]) * (X[j, d] - X[i, d])
-        c = uv / vv if vv > 0.0 else 0.0
-        s = 0.0
-        for d in range(D):
-            r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
-            s += r * r
-        out[f] = s
+        out[f] = _line_sq_frame(X, i, j, f)
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _line_gram(gjf, gif, pff, gdf, gii, gij, gdj, inv_c2, rnd):
+    """(q, delta): a frame's squared line distance from Gram entries, q = |u|^2 - <u, v>^2 /
+    |v|^2 with u = X_f - X_i, v = X_j - X_i, and a bound on its rounding error.
+
+    Gram entries carry an error of at most ~D eps times the squared norms involved; through
+    the quotient it grows by (1 + |u| / |v|)^2 <= 2 (1 + |u|^2 / |v|^2), so
+    delta = rnd (|X_f|^2 + |X_i|^2 + |X_j|^2) (1 + |u|^2 / |v|^2) with rnd = LINE_ROUNDING
+    (D + 4). The difference cancels where q is small next to its terms: there delta > q.
+    """
+    uv = gjf - gif - gij + gii
+    q = pff - uv * uv * inv_c2
+    delta = rnd * (gdf + gii + gdj) * (1.0 + max(pff, 0.0) * inv_c2)
+    return q, delta
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _line_max(gj, goff, X, gd, i, j, scale2, gi, pf, out):
+    """Largest squared line distance over i < f < j, with an error relative to the entry.
+
+    The Gram form gives each frame's value q and its rounding bound delta (:func:`_line_gram`)
+    in O(1); every frame that may be the largest (q + delta >= the largest q - delta) is then
+    recomputed from its residual (:func:`_line_sq_frame`, O(D)), and the entry is the largest
+    of those. A chord that is tiny next to the data (|v|^2 <= TINY * scale2) is measured
+    directly throughout. ``out`` is scratch.
+    """
+    gii = gd[i]
+    gij = gi[j]
+    gdj = gd[j]
+    c2 = gii + gdj - 2.0 * gij  # |X_j - X_i|^2
+    emax = 0.0
+    if c2 > TINY * scale2:
+        inv_c2 = 1.0 / c2
+        rnd = LINE_ROUNDING * (X.shape[1] + 4)
+        low = -1.0e300
+        for f in range(i + 1, j):
+            q, delta = _line_gram(gj[f + goff], gi[f], pf[f], gd[f], gii, gij, gdj, inv_c2, rnd)
+            out[f] = q
+            low = max(low, q - delta)
+        for f in range(i + 1, j):
+            q, delta = _line_gram(gj[f + goff], gi[f], pf[f], gd[f], gii, gij, gdj, inv_c2, rnd)
+            if q + delta >= low:
+                emax = max(emax, _line_sq_frame(X, i, j, f))
+    else:
+        for f in range(i + 1, j):
+            emax = max(emax, _line_sq_frame(X, i, j, f))
+    return emax
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _gram_row_prepare(GE, gd, i, gi, pf):
     """Copy row ``i`` of the Gram matrix into ``gi`` and set pf[f] = |X_f - X_i|^2."""
     gii = gd[i]
@@ -75,7 +133,16 @@ def _gram_row_prepare(GE, gd, i, gi, pf):
         pf[f] = gd[f] - 2.0 * gi[f] + gii
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _interp_term(pff, gif, gjf, c1, c2, t):
+    """|X_f - lerp(X_i, X_j, t)|^2 from Gram entries: pff = |X_f - X_i|^2, gif = G[i, f],
+    gjf = G[f, j], c1 = 2 G[i, j] - 2 G[i, i], c2 = |X_j - X_i|^2. Every kernel that computes
+    an interpolation entry evaluates this very expression (see _config: no reassociation), so
+    an entry is bitwise the same whichever kernel computed it."""
+    return pff + t * (2.0 * gif - 2.0 * gjf + c1 + t * c2)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _max_range(a, lo, hi):
     """max(0, a[lo:hi]) in eight independent chains: LLVM does not vectorise a max
     reduction, and one chain would wait on each comparison."""
@@ -97,7 +164,7 @@ def _max_range(a, lo, hi):
     return max(max(max(e0, e1), max(e2, e3)), max(max(e4, e5), max(e6, e7)))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _interp_max(gi, gj, goff, pf, i, j, c1, c2):
     """max over i < f < j of |X_f - lerp(X_i, X_j, t)|^2 from Gram rows (``gj[f + goff] =
     G[f, j]``), in four chains."""
@@ -106,61 +173,52 @@ def _interp_max(gi, gj, goff, pf, i, j, c1, c2):
     f = i + 1
     while f + 3 < j:
         t = (f - i) * inv
-        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f + goff] + c1 + t * c2))
+        e0 = max(e0, _interp_term(pf[f], gi[f], gj[f + goff], c1, c2, t))
         t = (f + 1 - i) * inv
-        e1 = max(e1, pf[f + 1] + t * (2.0 * gi[f + 1] - 2.0 * gj[f + 1 + goff] + c1 + t * c2))
+        e1 = max(e1, _interp_term(pf[f + 1], gi[f + 1], gj[f + 1 + goff], c1, c2, t))
         t = (f + 2 - i) * inv
-        e2 = max(e2, pf[f + 2] + t * (2.0 * gi[f + 2] - 2.0 * gj[f + 2 + goff] + c1 + t * c2))
+        e2 = max(e2, _interp_term(pf[f + 2], gi[f + 2], gj[f + 2 + goff], c1, c2, t))
         t = (f + 3 - i) * inv
-        e3 = max(e3, pf[f + 3] + t * (2.0 * gi[f + 3] - 2.0 * gj[f + 3 + goff] + c1 + t * c2))
+        e3 = max(e3, _interp_term(pf[f + 3], gi[f + 3], gj[f + 3 + goff], c1, c2, t))
         f += 4
     while f < j:
         t = (f - i) * inv
-        e0 = max(e0, pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f + goff] + c1 + t * c2))
+        e0 = max(e0, _interp_term(pf[f], gi[f], gj[f + goff], c1, c2, t))
         f += 1
     return max(max(e0, e1), max(e2, e3))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _gram_interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, store):
     """Largest squared position residual over i < f < j (>= 0), from the Gram matrix; with
-    ``store`` (or for line error) the residuals themselves go into ``out[f]``.
+    ``store`` the interpolation residuals themselves go into ``out[f]`` (line error: see
+    :func:`_line_max`; ``out`` is scratch).
 
     ``gi[f] = G[i, f]``, ``pf[f] = |X_f - X_i|^2`` and ``gj[f + goff] = G[f, j]``: a row of
-    the full Gram matrix (``goff = 0``) or of a band layout. Intervals whose residuals are
-    all tiny compared with the data (where the Gram form has cancelled) are recomputed
-    directly from ``X``.
+    the full Gram matrix (``goff = 0``) or of a band layout. Interpolation intervals whose
+    residuals are all tiny compared with the data (where the Gram form has cancelled) are
+    recomputed directly from ``X``.
     """
+    if line:
+        return _line_max(gj, goff, X, gd, i, j, scale2, gi, pf, out)
     gii = gd[i]
     gij = gi[j]
     c2 = gii + gd[j] - 2.0 * gij  # |X_j - X_i|^2
-    emax = 0.0
-    if line:
-        if c2 > TINY * scale2:
-            inv_c2 = 1.0 / c2
-            for f in range(i + 1, j):
-                uv = gj[f + goff] - gi[f] - gij + gii
-                out[f] = pf[f] - uv * uv * inv_c2
-            emax = _max_range(out, i + 1, j)
-    elif store:
+    c1 = 2.0 * gij - 2.0 * gii
+    if store:
         inv = 1.0 / (j - i)
-        c1 = 2.0 * gij - 2.0 * gii
         for f in range(i + 1, j):
-            t = (f - i) * inv
-            out[f] = pf[f] + t * (2.0 * gi[f] - 2.0 * gj[f + goff] + c1 + t * c2)
+            out[f] = _interp_term(pf[f], gi[f], gj[f + goff], c1, c2, (f - i) * inv)
         emax = _max_range(out, i + 1, j)
     else:
-        emax = _interp_max(gi, gj, goff, pf, i, j, 2.0 * gij - 2.0 * gii, c2)
+        emax = _interp_max(gi, gj, goff, pf, i, j, c1, c2)
     if emax <= TINY * scale2:
-        if line:
-            _line_sq_direct(X, i, j, out)
-        else:
-            _interp_sq_direct(X, i, j, out)
+        _interp_sq_direct(X, i, j, out)
         emax = _max_range(out, i + 1, j)
     return emax
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _sphere_arcs(P, i, j, arc):
     """Per sphere part s, the arc from P[s, i] to P[s, j]: arc[s] = (omega, sin omega, kind)
     with kind 0 = slerp, 1 = normalised lerp (tiny arc), 2 = antipodal (no unique slerp)."""
@@ -182,7 +240,7 @@ def _sphere_arcs(P, i, j, arc):
             arc[s, 2] = 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _sphere_bounds(P, wr, i, j, arc, lo, hi):
     """lo[f] += sum_s (wr_s * 2x)^2 and hi[f] += sum_s (wr_s * 2x * g)^2, bounds on
     (wr_s * angle)^2 with x half the chord from P[s, f] to the slerp point: angle = 2 asin(x)
@@ -238,7 +296,7 @@ def _sphere_bounds(P, wr, i, j, arc, lo, hi):
                 hi[f] += w2 * math.pi * math.pi
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _sphere_exact(P, wr, i, j, f, arc):
     """sum_s (wr_s * geodesic angle from P[s, f] to the slerp of P[s, i], P[s, j])^2."""
     t = (f - i) / (j - i)
@@ -270,7 +328,7 @@ def _sphere_exact(P, wr, i, j, f, arc):
     return total
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
     """Largest of base[f] + sphere parts over i < f < j, exactly.
 
@@ -290,7 +348,7 @@ def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
     return emax
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
               lo, hi):
     """E[i, j]: the position part from Gram rows (see :func:`_gram_interval`) and the sphere
@@ -306,7 +364,7 @@ def _interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_pos, P, wr, 
     return math.sqrt(_sphere_interval(P, wr, i, j, out, arc, lo, hi))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _row_scratch(M, S):
     """Per-task scratch of the table kernels for M frames and S sphere parts: (gi, pf, out,
     lo, hi, arc, gT, pT, lanes, inv, c1, c2, e); see _error_table and _interp_lanes."""
@@ -316,7 +374,7 @@ def _row_scratch(M, S):
             np.empty(BLOCK), np.empty(BLOCK))
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
     """e[b] = E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
 
@@ -335,18 +393,16 @@ def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e,
         e[b] = 0.0
     # frames inside the block: only the lanes with i < f
     for f in range(i0 + 1, i0 + BLOCK):
-        g2 = 2.0 * gj[f + goff]
+        gjf = gj[f + goff]
         for b in range(f - i0):
             t = (f - i0 - b) * inv[b]
-            v = pT[f, b] + t * (2.0 * gT[f, b] - g2 + c1[b] + t * c2[b])
-            e[b] = max(e[b], v)
+            e[b] = max(e[b], _interp_term(pT[f, b], gT[f, b], gjf, c1[b], c2[b], t))
     for f in range(i0 + BLOCK, j):
         m = float(f - i0)
-        g2 = 2.0 * gj[f + goff]
+        gjf = gj[f + goff]
         for b in range(BLOCK):
             t = (m - lanes[b]) * inv[b]
-            v = pT[f, b] + t * (2.0 * gT[f, b] - g2 + c1[b] + t * c2[b])
-            e[b] = max(e[b], v)
+            e[b] = max(e[b], _interp_term(pT[f, b], gT[f, b], gjf, c1[b], c2[b], t))
     for b in range(BLOCK):
         i = i0 + b
         emax = e[b]
@@ -357,7 +413,7 @@ def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e,
         e[b] = math.sqrt(w2 * max(emax, 0.0))
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _error_table(GE, X, wp, P, wr, line, n_tasks):
     """Fill ``GE`` (Gram matrix of ``X`` on entry, or zeros when D == 0) with the table.
 
@@ -409,7 +465,7 @@ def _error_table(GE, X, wp, P, wr, line, n_tasks):
             GE[i, i + 1] = 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
 def _error_table_direct(X, line):
     """Reference-speed O(N^3 D) table on positions only (for benchmarks and tests)."""
     N = X.shape[0]

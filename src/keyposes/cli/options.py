@@ -244,7 +244,8 @@ def _add_method_options(g):
         "--method",
         choices=_defaults.METHODS,
         default="auto",
-        help="exact: the whole error table (time cubic in the frames); segmented, banded: "
+        help="exact: the exact DP without the error table (memory quadratic in the "
+        "frames); segmented, banded: "
         f"the long-take methods (linear); auto (default): exact up to "
         f"{_defaults.AUTO_EXACT_MAX} analysed frames",
     )

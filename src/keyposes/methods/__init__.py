@@ -71,7 +71,7 @@ REGISTRY: dict[str, Method] = {
 def resolve(method: str, n: int) -> str:
     """The method that runs for ``method`` on a take of ``n`` frames.
 
-    ``"auto"``: the exact method up to ``AUTO_EXACT_MAX`` frames (5,000), the segmented
+    ``"auto"``: the exact method up to ``AUTO_EXACT_MAX`` frames (12,000), the segmented
     variant beyond; any other registered name is itself. A ValueError for an unknown name.
     """
     check_choice(method, "method", METHODS)

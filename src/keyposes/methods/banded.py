@@ -88,10 +88,13 @@ def banded(
     minimax DP runs over it. By the inclusion bound (E[a, b] <= 2 E[i, j] inside [i, j]),
     every interval longer than the band has error >= ``bound`` = half the smallest maximum
     of the band over a window of band + 1 frames. Every k whose banded optimum C_k is below
-    ``bound`` is therefore the exact optimum, with the same set (tie rule included):
-    ``status(k) == "certified"``. To allow for rounding, "below" means by a relative 1e-6
-    of the bound and by 1e-9 of the data's extent (the tables' accuracy): a take with a hold
-    or straight stretch longer than the band (true bound 0) certifies nothing. The bound
+    ``bound`` is therefore the exact optimum: ``status(k) == "certified"``. Its C_k, and its
+    set's largest error in the full table, are the exact C_k to the tables' rounding; among
+    sets that tie (held poses, repeated motion) the band's table, computed from differently
+    detrended frames, may break the tie otherwise than the exact method does. To allow for
+    rounding, "below" means by a relative 1e-6 of the bound and by 1e-9 of the data's extent
+    (the tables' accuracy): a take with a hold or straight stretch longer than the band (true
+    bound 0) certifies nothing. The bound
     holds for interpolation error on position parts only; with sphere parts or line error
     nothing is certified and every k the band can reach gets the band's optimum
     (``"approximate"``).

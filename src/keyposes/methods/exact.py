@@ -1,8 +1,10 @@
-"""The exact method: the whole error table, then the exact all-k minimax DP (DESIGN §2).
+"""The exact method: the exact all-k minimax DP (DESIGN §2), without the error table.
 
-O(N^3) time for the table's in-between frames (O(N^2 D) for its Gram part) and 8 N^2 bytes.
-This module is the seam for another exact engine (a table-free DP): it gets the prepared
-curve and returns the selections, with the table it made, if any.
+The lazy DP (``keyposes._lazy``, kernel ``_kernels/lazy.py``) evaluates only the entries, and
+the frames of them, that the DP's decisions need, and gives bitwise the result of
+``salient_poses(error_table(...))`` (C_k for every k, every back-pointer, the tie rule).
+O(N^2) memory: the Gram matrix (8 N^2 bytes) and the DP values of every level; a take too
+large for the machine's memory is refused up front, saying what it would need.
 """
 
 from __future__ import annotations
@@ -12,9 +14,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from keyposes._lazy import lazy_salient_poses
 from keyposes._prepared import PreparedCurve
 from keyposes.methods.result import LongTakeSelections, Outcome
-from keyposes.selection import salient_poses
 
 __all__ = ["fallback", "pieces", "run"]
 
@@ -26,24 +28,31 @@ def run(
     fixed: Sequence[int] | np.ndarray = (),
     progress: Callable[[int, int], object] | None = None,
 ) -> Outcome:
-    """Optimal keyframe sets for every k of a prepared curve, and its error table.
+    """Optimal keyframe sets for every k of a prepared curve (no table is built).
 
     Parameters
     ----------
     prepared : PreparedCurve
         From :func:`keyposes._prepared.prepare`.
     k_max, fixed
-        As in :func:`keyposes.salient_poses` (checked there).
+        As in :func:`keyposes.salient_poses`.
     progress : callable(done, total), optional
-        Progress hook; the table engine has no steps to report and does not call it.
+        Progress hook; the lazy DP reports no steps (the CLI's timer still ticks: the kernel
+        releases the GIL).
 
     Returns
     -------
     Outcome
-        ``.selections`` (a :class:`~keyposes.Selections`) and ``.table`` (the (N, N) table).
+        ``.selections`` (a :class:`~keyposes.Selections`, bitwise those of
+        ``salient_poses(error_table(...))``) and ``.table`` None.
+
+    Raises
+    ------
+    ValueError
+        As salient_poses for k_max and pins; and up front when the machine lacks the
+        memory the take needs (the message says how much, and how long it would take).
     """
-    E = prepared.table()
-    return Outcome(salient_poses(E, k_max=k_max, fixed=fixed), E)
+    return Outcome(lazy_salient_poses(prepared, k_max=k_max, fixed=fixed), None)
 
 
 def fallback(prepared: PreparedCurve, k_max: int, pins: np.ndarray, why: str,

@@ -132,7 +132,9 @@ class LongTakeSelections(Selections):
         (fixed when the result was made).
 
         ``"exact"``: the exact method ran. ``"certified"``: the banded DP's result is proven
-        to be the exact optimum (same C_k and, by the tie rule, the same set).
+        to be the exact optimum: C_k and the set's largest error in the full table equal the
+        exact C_k to the tables' rounding (1e-9 of the data's extent); where several sets
+        tie (held poses), the set may differ from the one the exact method's tie rule picks.
         ``"approximate"``: a valid k-set whose error may exceed the optimum.
         """
         k = self._check_k(k)

@@ -1,0 +1,376 @@
+"""The exact all-k minimax DP without the error table ("lazy" evaluation of its entries).
+
+The DP needs an entry E[i, j] only to decide whether max(C_{m-1}[i], E[i, j]) beats the best
+predecessor so far, and most candidates lose on C_{m-1}[i] alone or on a partial maximum over
+a few frames. The columns j are swept once, all levels of column j in one go, and a per-column
+memo keeps each entry's partial maximum (a lower bound), the frames it has scanned (grown
+outward from a seed: where entry (i, j - 1) had its maximum) and, once complete, its exact
+value. No (i, j, f) triple is evaluated twice within a column.
+
+Results are bitwise those of ``error_table`` + ``salient_poses``: a completed entry is computed
+by the table's own expressions (``table._interp_term``; ``table._interval`` for line error and
+sphere parts) in the table's units, and every decision keeps the tie rule (smallest i wins
+among bitwise-equal values), whatever the order in which candidates are visited.
+
+Layouts (one segment: frames ``a .. a + n - 1`` of the take, local index i <-> frame a + i):
+
+* ``G`` (N, N) float64: the Gram matrix ``X @ X.T`` of the prepared positions (not modified),
+  ``gd`` its diagonal, ``scale2`` its largest diagonal entry; (1, 1) when there are no
+  position parts. ``X`` (N, D), ``P`` (S, N, 3), ``wr`` (S,) as in ``table.py``.
+* ``V``: the DP values of every level, packed by level: level m holds local frames
+  m - 1 .. n - 1 at ``V[vo[m] + i - (m - 1)]``.
+* ``off`` (m_max + 1, n) uint16/uint32: back-pointers ``off[m, j] = j - i``, as ``dp.py``.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from keyposes._kernels._config import FASTMATH
+from keyposes._kernels.table import (
+    LINE_ROUNDING,
+    TINY,
+    _interp_sq_direct,
+    _interp_term,
+    _interval,
+    _line_gram,
+    _line_sq_frame,
+    _max_range,
+    _sphere_arcs,
+    _sphere_exact,
+)
+
+# Entry modes: interpolation error of positions only (Gram partial maxima, exact when
+# complete), line error (Gram values minus their rounding bound), sphere parts (exact per
+# frame, the table's bound-guided maximum when complete), no part with a weight (E = 0).
+INTERP, LINE, SPHERES, ZERO = 0, 1, 2, 3
+# Sphere parts: a partial maximum prunes only this far below its value. The table evaluates
+# the exact arcsine form only where its cheaper slerp bounds reach the largest lower bound
+# (table._sphere_interval), and those bounds round differently (measured: on a held pose the
+# exact form's largest value, 1.9e-33, sat at a frame whose bound was 0, so the table's entry
+# is 0). The bounds' slerp points are off by at most ~(n + 4) 4 eps on the unit sphere over
+# an interval of n frames, which moves a squared chord by at most 4 times that: an absolute
+# allowance of SPHERE_ROUND (n + 4) sum(wr^2), and a relative SPHERE_SLACK beyond
+# table.BOUND_MARGIN.
+SPHERE_SLACK = 1e-7
+SPHERE_ROUND = 64.0 * 2.220446049250313e-16
+# Memo of the column's entries, by local row i: mi[STAMP, i] (the column the rest is for),
+# mi[STATE, i], the scanned frames mi[LO, i] .. mi[HI, i], the frame of the partial maximum
+# mi[ARGF, i], and (across columns) the scan seed mi[SEED, i]; mf[LB, i] the partial maximum
+# (squared kernel units), mf[EV, i] the complete entry (table units). Few arrays: each array
+# argument of a call costs two reference-count updates.
+STAMP, STATE, LO, HI, ARGF, SEED = 0, 1, 2, 3, 4, 5
+LB, EV = 0, 1
+UNTOUCHED, PARTIAL, DONE = 0, 1, 2
+# Scratch rows of the table kernels (scr[OUT], ...), length N.
+OUT, PF, SLO, SHI = 0, 1, 2, 3
+# stats: triples (frames evaluated), candidate visits, redos, entries completed, entries
+# touched.
+N_STATS = 5
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _lower(lb, mode, w2, scale2, scale, sph_abs):
+    """A lower bound, in the table's units, on an entry whose partial maximum is ``lb``
+    (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND)."""
+    if mode == INTERP:
+        # below TINY the table recomputes the interval directly: no bound from the Gram form
+        return math.sqrt(w2 * lb) * scale if lb > TINY * scale2 else 0.0
+    if mode == LINE:
+        return math.sqrt(w2 * max(lb, 0.0)) * scale
+    return math.sqrt(max(lb * (1.0 - SPHERE_SLACK) - sph_abs, 0.0)) * scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _complete(G, gd, X, P, wr, w2, scale2, scale, line, mode, has_pos, fa, fb, lb, scr, arc):
+    """The table's entry (fa, fb), in its units; ``lb`` is the entry's full Gram maximum
+    (INTERP mode): the table's own maximum of the same values."""
+    if mode == ZERO:
+        return 0.0
+    out = scr[OUT]
+    if mode == INTERP:
+        emax = lb
+        if emax <= TINY * scale2:  # as the table: recompute the interval directly
+            _interp_sq_direct(X, fa, fb, out)
+            emax = _max_range(out, fa + 1, fb)
+        return math.sqrt(w2 * emax) * scale
+    pf = scr[PF]
+    gi = G[fa] if has_pos else G[0]
+    gj = G[fb] if has_pos else G[0]
+    if has_pos:
+        gii = gd[fa]
+        for f in range(fa, fb + 1):
+            pf[f] = gd[f] - 2.0 * gi[f] + gii
+    return _interval(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
+                     scr[SLO], scr[SHI]) * scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off, stats):
+    """C_m for m = 2..m_max of frames a .. a + n - 1 and the back-pointers ``off``, exactly as
+    ``dp._minimax_dp`` over the error table of those frames (in the table's units: ``scale``
+    multiplies the kernels' values, as ``errors._unscale`` does). See the module docstring.
+
+    Per column j, level 2 is the entry (0, j) in full. Level m first tries the predecessor
+    that column j - 1 chose at level m, then the column's live candidates in ascending order:
+    a candidate whose C_{m-1}[i] cannot beat the best is passed over; the others have their
+    entry settled against the best (``settle``); one that loses on its entry is dropped from
+    the column's candidates, with its lower bound. C_m is not monotone in m: when a later
+    level's best reaches the smallest dropped bound, that level is redone over the dropped
+    candidates too (those that could win return to the live list). Every comparison orders
+    by (value, index), so the smallest i wins among equal values in any visiting order.
+    Returns C; ``stats`` gains triples, visits, redos and completed entries.
+
+    The inner steps are closures over the arrays rather than functions: Numba inlines them
+    without the two reference-count updates that each array argument of a call costs
+    (which were half the run time).
+    """
+    N = X.shape[0]
+    if P.shape[0] > 0:
+        mode = SPHERES
+    elif not has_pos:
+        mode = ZERO
+    elif line:
+        mode = LINE
+    else:
+        mode = INTERP
+    vo = np.zeros(m_max + 2, dtype=np.int64)
+    for m in range(1, m_max + 1):
+        vo[m + 1] = vo[m] + (n - m + 1)
+    V = np.full(vo[m_max + 1], np.inf)  # level m, local frame i at vo[m] + i - (m - 1)
+    V[0] = 0.0  # level 1: only the first frame
+    mi = np.zeros((6, n), dtype=np.int64)
+    mi[STAMP] = -1
+    mi[SEED] = -1
+    mf = np.zeros((2, n))
+    scr = np.zeros((4, N))
+    arc = np.zeros((P.shape[0], 3))
+    alive = np.empty(n, dtype=np.int64)
+    dropped = np.empty(n, dtype=np.int64)
+    revived = np.empty(n, dtype=np.int64)
+    merged = np.empty(n, dtype=np.int64)
+    rnd = LINE_ROUNDING * (X.shape[1] + 4)
+    tiny = TINY * scale2
+    sph_abs = SPHERE_ROUND * (wr * wr).sum()
+    inf = np.inf
+
+    def scan(fa, fb, f0, f1, lb, arg):
+        """Grow the partial maximum ``lb`` of entry (fa, fb) (global frames, squared kernel
+        units) over frames f0..f1; returns (lb, frame of the maximum). G is indexed in place
+        (a row view costs a reference count)."""
+        stats[0] += f1 - f0 + 1
+        if mode == SPHERES:
+            _sphere_arcs(P, fa, fb, arc)
+        gii = gd[fa]
+        gij = G[fa, fb] if has_pos else 0.0
+        gdj = gd[fb]
+        c2 = gii + gdj - 2.0 * gij
+        c1 = 2.0 * gij - 2.0 * gii
+        inv = 1.0 / (fb - fa)
+        inv_c2 = 1.0 / c2 if c2 > tiny else 0.0
+        if mode == INTERP:  # one loop per mode: the hot one stays small
+            for f in range(f0, f1 + 1):
+                g = G[fa, f]
+                v = _interp_term(gd[f] - 2.0 * g + gii, g, G[fb, f], c1, c2, (f - fa) * inv)
+                if v > lb:
+                    arg = f
+                lb = max(lb, v)
+        elif mode == LINE and c2 > tiny:
+            for f in range(f0, f1 + 1):
+                g = G[fa, f]
+                q, delta = _line_gram(G[fb, f], g, gd[f] - 2.0 * g + gii, gd[f], gii, gij, gdj,
+                                      inv_c2, rnd)
+                v = q - delta
+                if v > lb:
+                    arg = f
+                lb = max(lb, v)
+        elif mode == LINE:  # the table measures short chords directly; so do the bounds
+            for f in range(f0, f1 + 1):
+                v = _line_sq_frame(X, fa, fb, f)
+                if v > lb:
+                    arg = f
+                lb = max(lb, v)
+        else:
+            for f in range(f0, f1 + 1):
+                base = 0.0
+                if has_pos:
+                    g = G[fa, f]
+                    q = _interp_term(gd[f] - 2.0 * g + gii, g, G[fb, f], c1, c2, (f - fa) * inv)
+                    # above TINY the table keeps the Gram value; below it, 0 is a lower bound
+                    base = w2 * q if q > tiny else 0.0
+                v = base + _sphere_exact(P, wr, fa, fb, f, arc)
+                if v > lb:
+                    arg = f
+                lb = max(lb, v)
+        return lb, arg
+
+    def settle(i, j, thr, tie_loses):
+        """Evaluate entry (i, j) of the column (local frames) far enough to compare it with
+        ``thr``: True when it is complete (``mf[EV, i]``), False when its lower bound exceeds
+        ``thr`` (or equals it and ``tie_loses``). Scans grow outward from the seed: the seed
+        and one frame each side first, then doubling the range."""
+        if mi[STAMP, i] != j:
+            mi[STAMP, i] = j
+            mi[STATE, i] = UNTOUCHED
+        if mi[STATE, i] == DONE:
+            return True
+        fa = a + i
+        fb = a + j
+        if mi[STATE, i] == UNTOUCHED:
+            if fb - fa < 2 or mode == ZERO:
+                mf[EV, i] = 0.0
+                mi[STATE, i] = DONE
+                return True
+            s = mi[SEED, i]
+            s = (fa + fb) // 2 if s < 0 else min(max(s, fa + 1), fb - 1)
+            mi[STATE, i] = PARTIAL
+            stats[4] += 1
+            mi[LO, i] = s  # an empty range at the seed
+            mi[HI, i] = s - 1
+            mf[LB, i] = 0.0
+            mi[ARGF, i] = s
+        while True:
+            l0 = mi[LO, i]
+            h0 = mi[HI, i]
+            if l0 <= fa + 1 and h0 >= fb - 1 and h0 >= l0:
+                mf[EV, i] = _complete(G, gd, X, P, wr, w2, scale2, scale, line, mode, has_pos,
+                                      fa, fb, mf[LB, i], scr, arc)
+                mi[STATE, i] = DONE
+                mi[SEED, i] = mi[ARGF, i]
+                stats[3] += 1
+                return True
+            if h0 >= l0:
+                v = _lower(mf[LB, i], mode, w2, scale2, scale, sph_abs * (fb - fa + 4))
+                if v > thr or (tie_loses and v >= thr):
+                    mi[SEED, i] = mi[ARGF, i]
+                    return False
+                ext = max(1, (h0 - l0 + 1) // 2)
+                l1 = max(fa + 1, l0 - ext)
+                h1 = min(fb - 1, h0 + ext)
+            else:  # the first chunk: the seed and a frame each side
+                l1 = max(fa + 1, l0 - 1)
+                h1 = min(fb - 1, l0 + 1)
+                h0 = l1 - 1
+                l0 = l1
+            b = mf[LB, i]
+            arg = mi[ARGF, i]
+            for side in range(2):
+                f0, f1 = (l1, l0 - 1) if side == 0 else (h0 + 1, h1)
+                if f1 >= f0:
+                    b, arg = scan(fa, fb, f0, f1, b, arg)
+            mi[LO, i] = l1
+            mi[HI, i] = h1
+            mf[LB, i] = b
+            mi[ARGF, i] = arg
+
+    def bound(i, j):
+        """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
+        if mi[STAMP, i] != j or mi[STATE, i] == UNTOUCHED:
+            return 0.0
+        if mi[STATE, i] == DONE:
+            return mf[EV, i]
+        return _lower(mf[LB, i], mode, w2, scale2, scale, sph_abs * (j - i + 4))
+
+    def consider(i, j, p, best, arg):
+        """Candidate i with C_{m-1}[i] = p against (best, arg): (best, arg, dropped?)."""
+        tie_loses = i > arg
+        lb = bound(i, j)
+        if (lb > best or (tie_loses and lb >= best)) or not settle(i, j, best, tie_loses):
+            return best, arg, True
+        e = mf[EV, i]
+        v = p if p > e else e
+        if v < best or (v == best and i < arg):
+            return v, i, False
+        return best, arg, e > best or (e == best and i > arg)
+
+    for j in range(1, n):
+        na = 0  # level 2 has the single candidate 0
+        nd = 0
+        dropmin = inf
+        for m in range(2, min(j + 1, m_max) + 1):
+            if m == 3:
+                for i in range(1, j):
+                    alive[na] = i
+                    na += 1
+            lo_i = m - 2
+            vb = vo[m - 1] - (m - 2)  # V[vb + i] = C_{m-1}[i]
+            # first the predecessor column j - 1 chose at this level (r = -1)
+            if m == 2:
+                g = np.int64(0)
+            elif m <= j:
+                g = j - 1 - np.int64(off[m, j - 1])
+            else:
+                g = np.int64(j - 1)
+            best = inf
+            arg = g
+            stats[1] += na + 1
+            # pass 0: the live candidates; pass 1, only when the best reached the smallest
+            # dropped bound: the dropped ones (one loop, so its steps are compiled once)
+            for phase in range(2):
+                if phase == 1:
+                    if dropmin > best:
+                        break
+                    stats[2] += 1
+                    stats[1] += nd
+                    dropmin = inf
+                src = alive if phase == 0 else dropped
+                count = na if phase == 0 else nd
+                w = 0
+                nr = 0
+                for r in range(-1 if phase == 0 else 0, count):
+                    i = g if r < 0 else src[r]
+                    if i < lo_i:
+                        continue  # below every later level's range too
+                    p = V[vb + i]
+                    lost = False
+                    if (r < 0 or i != g) and (p < best or (p == best and i < arg)):
+                        best, arg, lost = consider(i, j, p, best, arg)
+                    if phase == 0:
+                        if lost:
+                            dropped[nd] = i
+                            nd += 1
+                            dropmin = min(dropmin, bound(i, j))
+                        elif r >= 0:
+                            alive[w] = i
+                            w += 1
+                        continue
+                    lb = bound(i, j)
+                    if not (lb > best or (lb == best and i > arg)):  # may win a later level
+                        revived[nr] = i
+                        nr += 1
+                    else:
+                        dropped[w] = i
+                        w += 1
+                        dropmin = min(dropmin, lb)
+                if phase == 0:
+                    na = w
+                else:
+                    nd = w
+                    if nr:
+                        na = _merge(alive, na, revived, nr, merged)
+            V[vo[m] + j - (m - 1)] = best
+            off[m, j] = j - arg
+    C = np.full(m_max + 1, np.nan)
+    for m in range(2, m_max + 1):
+        C[m] = V[vo[m] + n - m]
+    return C
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _merge(alive, na, revived, nr, merged):
+    """alive[:na] (ascending) merged with revived[:nr] (any order), in place; the new count."""
+    rv = np.sort(revived[:nr])
+    p = 0
+    q = 0
+    k = 0
+    while p < na or q < nr:
+        if q >= nr or (p < na and alive[p] < rv[q]):
+            merged[k] = alive[p]
+            p += 1
+        else:
+            merged[k] = rv[q]
+            q += 1
+        k += 1
+    alive[:k] = merged[:k]
+    return k

@@ -1,0 +1,126 @@
+"""The table-free exact DP: bitwise the table path's result for every option of the exact method.
+
+"Bitwise" here: C_k for every k and the back-pointers of every state (m, j) equal to
+``salient_poses(error_table(...))``'s, and so every set the tie rule picks.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import keyposes
+from keyposes._lazy import lazy_salient_poses
+from keyposes._prepared import prepare
+from strategies import curves, position_curves
+
+
+def _assert_same(curve, k_max=None, fixed=(), **kw):
+    positions = curve.get("positions")
+    spheres = curve.get("spheres")
+    weights = curve.get("weights")
+    E = keyposes.error_table(positions, spheres, weights=weights, **kw)
+    ref = keyposes.salient_poses(E, k_max=k_max, fixed=fixed)
+    sel = lazy_salient_poses(prepare(positions, spheres, weights, **kw), k_max=k_max,
+                             fixed=fixed)
+    np.testing.assert_array_equal(sel.errors, ref.errors)
+    assert len(sel._segments) == len(ref._segments)
+    for a, b in zip(sel._segments, ref._segments, strict=True):
+        assert (a.start, a.stop) == (b.start, b.stop)
+        np.testing.assert_array_equal(a.errors, b.errors)
+        assert a.offsets.dtype == b.offsets.dtype
+        np.testing.assert_array_equal(a.offsets, b.offsets)  # every state, not only the sets
+    for k in ref.ks:
+        np.testing.assert_array_equal(sel.keyframes(k), ref.keyframes(k))
+    return sel
+
+
+def _pins(data, n):
+    if n < 4 or not data.draw(st.booleans()):
+        return ()
+    return sorted(data.draw(st.sets(st.integers(1, n - 2), max_size=3)))
+
+
+@given(curve=curves(max_n=30, max_spheres=0), data=st.data())
+def test_positions_interp(curve, data):
+    n = curve["positions"].shape[0]
+    pins = _pins(data, n)
+    need = len(pins) + 2
+    k_max = data.draw(st.none() | st.integers(min(need, n), n))
+    _assert_same(curve, k_max=k_max, fixed=pins)
+
+
+@given(X=position_curves(max_n=30), time_weight=st.sampled_from([0.0, 0.0, 0.5, 3.0]),
+       data=st.data())
+def test_line_error(X, time_weight, data):
+    pins = _pins(data, X.shape[0])
+    _assert_same({"positions": X}, fixed=pins, error="line", time_weight=time_weight)
+
+
+@given(curve=curves(max_n=20, max_spheres=2))
+def test_spheres_and_weights(curve):
+    _assert_same(curve)
+
+
+@given(curve=curves(max_n=20, max_spheres=2, positions=False))
+def test_spheres_only(curve):
+    _assert_same(curve)
+
+
+@given(X=position_curves(max_n=30, max_d=3), error=st.sampled_from(["interp", "line"]))
+def test_integer_data_ties(X, error):
+    # integer coordinates: many bitwise-equal entries, where only the tie rule decides
+    _assert_same({"positions": np.round(X / max(1.0, np.abs(X).max()) * 3.0)}, error=error)
+
+
+@pytest.mark.parametrize("error", ["interp", "line"])
+def test_held_poses_and_repeats(rng, error):
+    # held poses (exact repeats) give entries below the table's direct-recompute threshold
+    base = rng.integers(-2, 3, size=(12, 3)).astype(float)
+    X = np.repeat(base, rng.integers(1, 6, size=12), axis=0)
+    _assert_same({"positions": X}, error=error)
+    _assert_same({"positions": X + 1e-9 * rng.normal(size=X.shape)}, error=error)
+    _assert_same({"positions": np.zeros((9, 2))}, error=error)
+
+
+def test_zero_weight_gives_zero_table(rng):
+    X = rng.normal(size=(15, 2))
+    _assert_same({"positions": X, "weights": [0.0]})
+
+
+@pytest.mark.parametrize(("n", "kind"), [(400, "walk"), (300, "integer"), (250, "spheres"),
+                                         (400, "line")])
+def test_larger_cases(rng, n, kind):
+    X = np.cumsum(rng.normal(size=(n, 6)), axis=0)
+    if kind == "integer":
+        _assert_same({"positions": np.round(X)}, k_max=120, fixed=[n // 3])
+    elif kind == "spheres":
+        U = rng.normal(size=(n, 3)) * 0.05 + np.array([0.0, 0.0, 1.0])
+        U = np.cumsum(U, axis=0)
+        U /= np.linalg.norm(U, axis=1)[:, None]
+        _assert_same({"positions": X, "spheres": [2.0 * U], "weights": [1.0, 3.0]})
+    elif kind == "line":
+        _assert_same({"positions": X}, error="line", time_weight=0.2)
+    else:
+        sel = _assert_same({"positions": X})
+        # the point of it: a small share of the N^3 / 6 interval-frame triples
+        assert sel.stats["triples"] < 0.5 * n**3 / 6
+
+
+def test_tie_rule_smallest_predecessor():
+    # a held pose: every entry is exactly 0, so every predecessor ties and the smallest
+    # must win at every state
+    sel = _assert_same({"positions": np.full((20, 2), 4.0)})
+    for k in range(2, 21):
+        np.testing.assert_array_equal(sel.keyframes(k), [*range(k - 1), 19])
+
+
+def test_rough_curves_exercise_the_redo(rng):
+    # C_k is not monotone in k: on rough curves a later level's best reaches a candidate
+    # dropped at an earlier level, and that level is redone over the dropped ones
+    redos = 0
+    for n in range(8, 30):
+        X = rng.normal(size=(n, 2)) * rng.choice([0.01, 1.0, 100.0], size=(n, 1))
+        for error in ("interp", "line"):
+            redos += _assert_same({"positions": np.round(X)}, error=error).stats["redos"]
+    assert redos > 0
