@@ -111,3 +111,23 @@ def test_match_keyposes_of_shifted_takes():
         keyposes.match_keyposes(np.ones(5), b)
     with pytest.raises(ValueError, match="max_offset must be"):
         keyposes.match_keyposes(a, b, max_offset=-1)
+
+
+def test_nearest_takes(rng):
+    t = np.linspace(0, 4 * np.pi, 100)
+    res = {f"take{i}.bvh": keyposes.analyze(np.column_stack([t[: 80 + 5 * i],
+                                                              np.sin(t[: 80 + 5 * i] + s)]))
+           for i, s in enumerate((0.0, 0.05, 1.5, 3.0))}
+    near = keyposes.nearest_takes(res, "take0.bvh", n=3)
+    assert [k for k, _ in near][0] == "take1.bvh"
+    d = [v for _, v in near]
+    assert d == sorted(d)
+    assert d[0] == pytest.approx(keyposes.diagram_distance(res["take0.bvh"], res["take1.bvh"],
+                                                           axis="normalized"))
+    assert keyposes.nearest_takes(res, "0.bvh", n=1) == near[:1]  # a unique ending
+    with pytest.raises(ValueError, match="take 'x.bvh' is not a take"):
+        keyposes.nearest_takes(res, "x.bvh")
+    with pytest.raises(ValueError, match="matches several takes"):
+        keyposes.nearest_takes(res, ".bvh")
+    with pytest.raises(ValueError, match="axis must be 'normalized' or 'seconds'"):
+        keyposes.nearest_takes(res, "take0.bvh", axis="frames")

@@ -56,6 +56,7 @@ _EXPORTS = {
     "keyframe_gains": "keyposes.gain",
     "load_bvh": "keyposes.io.bvh",
     "match_keyposes": "keyposes.distance",
+    "nearest_takes": "keyposes.distance",
     "reduce": "keyposes.reduction",
     "saliency_diagram": "keyposes.diagram",
     "salient_poses": "keyposes.selection",
@@ -71,7 +72,12 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (py.typed)
     from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
     from keyposes.curve import Curve, curve_from_animation
     from keyposes.diagram import SaliencyDiagram, Spikes, saliency_diagram
-    from keyposes.distance import KeyposeMatch, diagram_distance, match_keyposes
+    from keyposes.distance import (
+        KeyposeMatch,
+        diagram_distance,
+        match_keyposes,
+        nearest_takes,
+    )
     from keyposes.errors import error_table
     from keyposes.events import detect_events, event_scores, speed_minima
     from keyposes.exceptions import BVHError, BVHWarning, StoreBusyError
@@ -136,6 +142,7 @@ __all__ = [
     "load_batch",
     "load_bvh",
     "match_keyposes",
+    "nearest_takes",
     "reduce",
     "saliency_diagram",
     "salient_poses",

@@ -17,9 +17,9 @@ import numpy as np
 
 from keyposes._defaults import DIAGRAM_AXES as AXES
 from keyposes._defaults import MATCH_N, MATCH_OFFSET_FRACTION
-from keyposes._validation import as_float_array, as_real
+from keyposes._validation import as_float_array, as_int, as_real
 
-__all__ = ["KeyposeMatch", "diagram_distance", "match_keyposes"]
+__all__ = ["KeyposeMatch", "diagram_distance", "match_keyposes", "nearest_takes"]
 
 
 
@@ -278,3 +278,63 @@ def match_keyposes(a, b, *, n: int | None = MATCH_N, axis: str = "normalized",
         axis=axis,
         max_offset=float(max_offset),
     )
+
+
+def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
+                  ) -> list[tuple[str, float]]:
+    """The takes of a batch store whose diagrams are nearest to one take's.
+
+    Parameters
+    ----------
+    results : mapping of path to result
+        :func:`load_batch`'s results (or any mapping of names to results with ``diagram``
+        and ``frames``, e.g. Analysis objects).
+    take : str
+        A key of ``results`` (for a store: the take's path; a unique file name or path
+        ending also works).
+    n : int
+        How many, nearest first.
+    axis : {"normalized", "seconds"}
+        Time as a fraction of each take, or seconds (each take's own frame time).
+
+    Returns
+    -------
+    list of (str, float)
+        (take, :func:`diagram_distance`) pairs, nearest first, without ``take`` itself.
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes
+    >>> t = np.linspace(0, 4 * np.pi, 120)
+    >>> res = {name: keyposes.analyze(np.column_stack([t, np.sin(t + s)]))
+    ...        for name, s in (("a", 0.0), ("b", 0.1), ("c", 1.5))}
+    >>> [name for name, _ in keyposes.nearest_takes(res, "a", n=2)]
+    ['b', 'c']
+    """
+    n = as_int(n, "n")
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if axis not in ("normalized", "seconds"):
+        raise ValueError(f"axis must be 'normalized' or 'seconds' (takes differ in length), "
+                         f"got {axis!r}")
+    keys = list(results)
+    if take not in results:
+        hits = [k for k in keys if str(k).endswith(str(take))]
+        if len(hits) != 1:
+            what = "matches several takes" if hits else "is not a take of the results"
+            raise ValueError(f"take {take!r} {what}; the takes are "
+                             f"{', '.join(map(str, keys[:8]))}{', ...' if len(keys) > 8 else ''}")
+        take = hits[0]
+    ref = results[take]
+    out = []
+    for k in keys:
+        if k == take:
+            continue
+        other = results[k]
+        ft = None
+        if axis == "seconds":
+            ft = (float(getattr(ref, "frame_time", 1.0)),
+                  float(getattr(other, "frame_time", 1.0)))
+        out.append((k, diagram_distance(ref, other, axis=axis, frame_time=ft)))
+    out.sort(key=lambda kv: (kv[1], str(kv[0])))
+    return out[:n]

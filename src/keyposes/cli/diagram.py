@@ -48,6 +48,12 @@ def add_parser(sub):
     add_curve_options(p)
     add_diagram_options(p)
     add_output_options(p)
+    p.add_argument_group("which joints drive each key pose").add_argument(
+        "--joints-table",
+        action="store_true",
+        help="also print each key pose's three joints (or locators) with the largest share "
+        "of the error that makes it necessary (docs/paper.md); the JSON gets every share",
+    )
     p.set_defaults(run=run)
     return p
 
@@ -74,11 +80,21 @@ def report_diagram(args, anim, source, console):
     ties = near_ties(rows)
     if ties:
         console.note_at_end(ties)
+    shares = None
+    if getattr(args, "joints_table", False) and rows:
+        shares = _joint_shares(result, args.keyposes, console)
+        report += "\n\n" + _shares_table(rows, shares)
     if args.plot:
         _draw(args, result, console)
     if args.json:
         obj = {"file": str(source), "frame_time": result.frame_time,
                **run_json(result, args.keyposes)}
+        if shares is not None:
+            obj["joint_shares"] = [
+                {"frame": r["frame"], **{name: float(v) for name, v in
+                                         zip(shares.names, row, strict=True)}}
+                for r, row in zip(rows, shares.shares, strict=True)
+            ]
         write_json(args.json, obj, console)
     if args.csv:
         write_csv(
@@ -111,3 +127,28 @@ def _draw(args, result, console):
             for name, path in picture_paths(args)
         ]
     save_figures(figs, console)
+
+
+def _joint_shares(result, n, console):
+    """Each key pose's shares per joint and locator (keyposes.joint_shares)."""
+    from keyposes.contributions import joint_shares
+
+    curve = result.curve
+    names = None
+    if curve.positions is not None:
+        names = list(result.settings.joints or result.anim.names)
+    idx = result.result.diagram.keyposes(n)
+    with console.phase("splitting the key poses' errors by joint", expected=1.0):
+        return joint_shares(result.result.selections, curve, idx, names=names)
+
+
+def _shares_table(rows, shares, top=3):
+    """rank, frame and the largest shares (name and per cent) of each key pose."""
+    body = []
+    for i, r in enumerate(rows):
+        best = shares.top(i, top)
+        cells = [f"{name} {100 * v:.0f}%" for name, v in best]
+        body.append((r["rank"], r["frame"], *(cells + [""] * (top - len(cells)))))
+    header = ["rank", "frame", *(f"joint {q + 1}" for q in range(top))]
+    return "which joints drive each key pose (share of the error its removal adds):\n" + \
+        table(header, body, ["{}", "{}"] + ["{}"] * top)

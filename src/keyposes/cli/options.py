@@ -288,6 +288,13 @@ def add_diagram_options(p, *, sigma=True):
             default=_defaults.SIGMA,
             help="Gaussian blur of the diagram, in analysed frames",
         )
+        g.add_argument(
+            "--weighting",
+            choices=_defaults.WEIGHTINGS,
+            default=_defaults.WEIGHTINGS[0],
+            help="spread each optimal k-set's weight evenly (uniform) or by what each "
+            "keyframe buys (gain: the error its removal would add; docs/paper.md)",
+        )
     g.add_argument(
         "-n",
         "--keyposes",

@@ -95,6 +95,7 @@ class Settings:
     joints: list | None = None
     rotation_joints: list | None = None
     sigma: float = _defaults.SIGMA
+    weighting: str = _defaults.WEIGHTINGS[0]
     step: int = 1
     frames: tuple = (None, None)
     fixed: tuple = ()
@@ -118,6 +119,8 @@ class Settings:
             parts.append(f"locators on {shown}")
         if sigma:
             parts.append(f"sigma {self.sigma:g}")
+        if self.weighting != "uniform":
+            parts.append(f"{self.weighting} weighting")
         if self.step != 1:
             parts.append(f"step {self.step}")
         if self.method not in ("auto", "exact"):
@@ -345,7 +348,7 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
         try:
             result = analyze(
                 curve, error=settings.error, sigma=settings.sigma, fixed=fixed, k_max=k_max,
-                **extra
+                weighting=settings.weighting, **extra
             )
         except (ValueError, TypeError, ArithmeticError) as e:
             raise analysis_failed(e, k_option=k_max is not None) from e
@@ -370,6 +373,7 @@ def settings_from(args):
         joints=args.joints,
         rotation_joints=args.rotation_joints,
         sigma=getattr(args, "sigma", 2.0),
+        weighting=getattr(args, "weighting", None) or "uniform",
         step=args.step,
         frames=args.frames or (None, None),
         fixed=tuple(sorted(set(args.fixed))),
