@@ -66,6 +66,15 @@ def test_diagram_joints_table(tmp_path, capsys):
         assert r["Hips"] + r["Spine"] == pytest.approx(1.0)
 
 
+def test_diagram_joints_picture(tmp_path, capsys):
+    f = _take(tmp_path / "a.bvh", 40, 0.0)
+    code, out, _ = run_main(["diagram", f, "-n", "3", "--joints-table", "--plot",
+                             tmp_path / "d.png", "--panels", "diagram"], capsys)
+    assert code == 0
+    data = (tmp_path / "d-joints.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_compare_weightings_and_distance_matrix(tmp_path, capsys):
     f = _take(tmp_path / "a.bvh", 40, 0.0)
     code, out, _ = run_main(["compare", f, "--weightings", "uniform", "gain", "--json",

@@ -86,6 +86,8 @@ def report_diagram(args, anim, source, console):
         report += "\n\n" + _shares_table(rows, shares)
     if args.plot:
         _draw(args, result, console)
+        if shares is not None:
+            _draw_shares(args, rows, shares, console)
     if args.json:
         obj = {"file": str(source), "frame_time": result.frame_time,
                **run_json(result, args.keyposes)}
@@ -152,3 +154,21 @@ def _shares_table(rows, shares, top=3):
     header = ["rank", "frame", *(f"joint {q + 1}" for q in range(top))]
     return "which joints drive each key pose (share of the error its removal adds):\n" + \
         table(header, body, ["{}", "{}"] + ["{}"] * top)
+
+
+def _draw_shares(args, rows, shares, console):
+    """The joints picture beside --plot: PATH-joints.png (same suffix)."""
+    from pathlib import Path
+
+    from keyposes.plot._axes import mpl_figure
+    from keyposes.plot.joints import plot_joint_shares
+
+    p = Path(args.plot)
+    path = p.with_name(f"{p.stem}-joints{p.suffix}")
+    with console.phase("drawing the joints picture", expected=0.5):
+        fig = mpl_figure()(figsize=(8, 0.45 * len(rows) + 1.6), layout="constrained")
+        ax = fig.add_subplot()
+        plot_joint_shares(shares, labels=[f"#{r['rank']}  frame {r['frame']}" for r in rows],
+                          ax=ax)
+        ax.set_title("which joints drive each key pose", fontsize=10, loc="left")
+    save_figures([(fig, path)], console)

@@ -14,6 +14,7 @@ Frames in the arguments are the file's frame numbers (``Analysis.frames``); with
 
 from keyposes.plot.diagram import plot_diagram, plot_errors
 from keyposes.plot.figures import plot_compare, plot_selections, plot_summary, save_figure
+from keyposes.plot.joints import plot_joint_shares
 from keyposes.plot.reduction import plot_reduction
 from keyposes.plot.skeleton import plot_poses
 from keyposes.plot.trail import plot_trail
@@ -22,6 +23,7 @@ __all__ = [
     "plot_compare",
     "plot_diagram",
     "plot_errors",
+    "plot_joint_shares",
     "plot_poses",
     "plot_reduction",
     "plot_selections",
