@@ -124,3 +124,28 @@ def test_rough_curves_exercise_the_redo(rng):
         for error in ("interp", "line"):
             redos += _assert_same({"positions": np.round(X)}, error=error).stats["redos"]
     assert redos > 0
+
+
+def test_needs_estimates_memory_and_time():
+    from keyposes.methods.exact import needs
+
+    b1, s1 = needs(10_000)
+    assert 8e8 < b1 < 2e9  # the Gram matrix (8 N^2 bytes) and the DP values
+    b2, s2 = needs(20_000)
+    assert 3.9 < b2 / b1 < 4.1 and s2 > 4 * s1
+    b3, s3 = needs(10_000, k_max=100, d=300)
+    assert b3 < b1 and s3 < s1
+    assert needs(10_000, d=300)[1] > s1  # the Gram product grows with d
+    assert needs(3)[0] > 0
+    with pytest.raises(ValueError, match="k_max"):
+        needs(100, k_max=101)
+    with pytest.raises(TypeError, match="n must be an integer"):
+        needs(10.5)
+
+
+def test_exact_refuses_what_does_not_fit(monkeypatch):
+    from keyposes.methods import exact
+
+    monkeypatch.setattr(exact, "available_memory", lambda: 1e6)
+    with pytest.raises(ValueError, match=r"needs about .* GiB of memory .* is available"):
+        keyposes.analyze(np.arange(2000.0), method="exact")

@@ -4,11 +4,20 @@ The lazy DP (``keyposes._lazy``, kernel ``_kernels/lazy.py``) evaluates only the
 the frames of them, that the DP's decisions need, and gives bitwise the result of
 ``salient_poses(error_table(...))`` (C_k for every k, every back-pointer, the tie rule).
 O(N^2) memory: the Gram matrix (8 N^2 bytes) and the DP values of every level; a take too
-large for the machine's memory is refused up front, saying what it would need.
+large for the machine's memory is refused up front, saying what it would need
+(:func:`needs`).
+
+Examples
+--------
+>>> from keyposes.methods.exact import needs
+>>> nbytes, seconds = needs(10_000)
+>>> round(nbytes / 2**30, 1)  # the Gram matrix alone is 0.75 GiB
+1.3
 """
 
 from __future__ import annotations
 
+import os
 import warnings
 from collections.abc import Callable, Sequence
 
@@ -16,9 +25,10 @@ import numpy as np
 
 from keyposes._lazy import lazy_salient_poses
 from keyposes._prepared import PreparedCurve
+from keyposes._validation import check_int, check_k
 from keyposes.methods.result import LongTakeSelections, Outcome
 
-__all__ = ["fallback", "pieces", "run"]
+__all__ = ["check_fits", "fallback", "needs", "pieces", "run"]
 
 
 def run(
@@ -52,6 +62,7 @@ def run(
         As salient_poses for k_max and pins; and up front when the machine lacks the
         memory the take needs (the message says how much, and how long it would take).
     """
+    check_fits(prepared.n_frames, k_max, prepared.X.shape[1])
     return Outcome(lazy_salient_poses(prepared, k_max=k_max, fixed=fixed), None)
 
 
@@ -68,3 +79,80 @@ def fallback(prepared: PreparedCurve, k_max: int, pins: np.ndarray, why: str,
 def pieces(n: int, pins: np.ndarray) -> np.ndarray:
     """The anchors of a take of n frames with pinned frames: 0, the pins, N - 1 (sorted)."""
     return np.union1d(pins, [0, n - 1]).astype(np.int64)
+
+
+# The time model of needs(), fit to benchmarks/bench_lazy.py on this project's shared 2-core
+# machine (synthetic D = 93 curves, all k, one thread for the DP): the DP's seconds grow like
+# N^DP_EXPONENT from DP_SECONDS_AT_10000; the Gram product X @ X.T (BLAS) takes
+# GRAM_SECONDS_PER_FLOP per multiply-add (N^2 D of them); a smaller k_max saves up to half the
+# DP (level 2 and the first levels are most of its work).
+DP_SECONDS_AT_10000 = 45.0
+DP_EXPONENT = 2.3
+GRAM_SECONDS_PER_FLOP = 1.0e-9 / 8.0
+#: D assumed by needs() when not given: a 31-joint take's joint positions.
+DEFAULT_D = 93
+#: method="exact" warns (saying what it needs) when its estimate exceeds this many seconds.
+WARN_SECONDS = 60.0
+
+
+def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float, float]:
+    """(bytes, seconds): the exact method's estimated peak memory and time on this kind of
+    machine, for n frames, optimal sets up to k_max keyframes (None: n) and d position
+    coordinates (None: 93, a 31-joint take).
+
+    Memory: the Gram matrix (8 n^2 bytes), the DP values of every level (8 bytes per level
+    and frame, level m holding frames m - 1 .. n - 1), 2-byte back-pointers (4 from 65,536
+    frames) and the curve (8 n d bytes, a few copies), beyond what the process already
+    holds. Time: a fit to measured runs (``benchmarks/bench_lazy.py``; module constants),
+    the Gram product and the DP on smooth motion; rough motion or many held poses may cost
+    more. Both are estimates to decide up front whether a run is reasonable.
+    """
+    n = check_int(n, "n", 1)
+    k = n if k_max is None else check_k(k_max, n, "k_max", lo=min(2, n))
+    d = DEFAULT_D if d is None else check_int(d, "d", 0)
+    values = 8.0 * (k * n - k * (k - 1) / 2.0)
+    back = (2.0 if n < 65536 else 4.0) * (k + 1) * n
+    nbytes = 8.0 * n * n + values + back + 3 * 8.0 * n * d + 128.0 * n
+    dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (0.5 + 0.5 * k / n)
+    return nbytes, dp + GRAM_SECONDS_PER_FLOP * n * n * d
+
+
+def available_memory() -> float | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gib(nbytes: float) -> str:
+    return f"{nbytes / 2**30:.1f} GiB"
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min"
+
+
+def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
+               stacklevel: int = 3) -> None:
+    """Before the exact method starts: a ValueError saying what it needs (:func:`needs`) if
+    this machine lacks the memory, a warning if it will take long."""
+    nbytes, seconds = needs(n, k_max, d)
+    avail = available_memory()
+    if avail is not None and nbytes > 0.9 * avail:
+        raise ValueError(
+            f"method='exact' on {n} frames needs about {_gib(nbytes)} of memory (the Gram "
+            f"matrix, 8 N^2 bytes, and the DP values of every level) and about "
+            f"{_duration(seconds)}; {_gib(avail)} is available. Use method='auto', "
+            "'banded' or 'segmented' (linear in N), or fewer frames (a step), or a smaller "
+            "k_max")
+    if seconds > WARN_SECONDS:
+        warnings.warn(f"method='exact' on {n} frames: expect about {_duration(seconds)} and "
+                      f"{_gib(nbytes)} of memory", stacklevel=stacklevel)
