@@ -12,7 +12,7 @@ import numpy as np
 
 from keyposes._kernels.lazy import N_STATS, _lazy_dp
 from keyposes._prepared import PreparedCurve, overflow_message
-from keyposes._validation import check_frames, check_k
+from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
 
 
@@ -32,13 +32,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
     """``salient_poses(error_table(parts), k_max=k_max, fixed=fixed)`` without the table:
     the same Selections, bitwise, and (``.stats``) the work the lazy DP did."""
     n = parts.n_frames
-    k_max = n if k_max is None else check_k(k_max, n, "k_max")
-    pins = check_frames(fixed, n, "fixed")
-    anchors = np.union1d(pins, [0, n - 1])
+    k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
-    if n_seg > 1 and k_max < anchors.size:
-        raise ValueError(f"k_max={k_max} is less than the {anchors.size} keyframes the pins "
-                         "and both ends need")
     m_cap = k_max - n_seg + 1
     G, gd, scale2, has_pos = gram(parts)
     w2 = parts.wp * parts.wp

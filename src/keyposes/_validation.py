@@ -140,6 +140,22 @@ def check_frames(frames, n: int, name: str) -> np.ndarray:
     return uniq
 
 
+def check_pins(k_max, fixed, n: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """(k_max, pins, anchors) of an all-k DP over n frames with pinned frames ``fixed``.
+
+    ``k_max`` None means n; ``pins`` are the sorted unique pinned frames and ``anchors`` the
+    pins with both ends, the bounds of the DP's segments. Several segments need at least one
+    keyframe per anchor, so a smaller k_max is a ValueError.
+    """
+    k_max = n if k_max is None else check_k(k_max, n, "k_max")
+    pins = check_frames(fixed, n, "fixed")
+    anchors = np.union1d(pins, [0, n - 1])
+    if anchors.size > 2 and k_max < anchors.size:
+        raise ValueError(f"k_max={k_max} is less than the {anchors.size} keyframes the pins "
+                         "and both ends need")
+    return k_max, pins, anchors
+
+
 def check_keyframes(keyframes, n: int, name: str = "keyframes", *, first: int = 0) -> np.ndarray:
     """Keyframes as int64 row indices: at least 2, whole numbers, strictly increasing, each a
     frame of the take (numbered ``first .. first + n - 1``); returned as ``frame - first``.

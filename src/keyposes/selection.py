@@ -15,7 +15,7 @@ from keyposes._kernels.dp import (
     _minmax_convolve,
     _pack_columns,
 )
-from keyposes._validation import as_int, check_frames, check_k, check_tolerance
+from keyposes._validation import as_int, check_pins, check_tolerance
 
 __all__ = ["Selections", "salient_poses"]
 
@@ -358,13 +358,8 @@ def salient_poses(
     """
     E = _as_table(E)
     n = E.shape[0]
-    k_max = n if k_max is None else check_k(k_max, n, "k_max")
-    pins = check_frames(fixed, n, "fixed")
-    anchors = np.union1d(pins, [0, n - 1])
+    k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
-    if n_seg > 1 and k_max < anchors.size:
-        raise ValueError(f"k_max={k_max} is less than the {anchors.size} keyframes the pins "
-                         "and both ends need")
     m_cap = k_max - n_seg + 1  # most keyframes one segment can take
     segments = [
         segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune))

@@ -226,7 +226,7 @@ def _take(curve, idx):
         spheres,
         weights=curve.weights,
         frames=np.asarray(curve.frames)[idx],
-        labels=getattr(curve, "labels", None),
+        labels=curve.labels,
     )
 
 
@@ -286,7 +286,7 @@ def _check_length(anim):
     n = len(anim.positions)
     if n < MIN_FRAMES:
         raise InputError(
-            f"{getattr(anim, 'source', 'the file')} has {n} frame(s); need at least "
+            f"{anim.source} has {n} frame(s); need at least "
             f"{MIN_FRAMES} frames to analyse"
         )
 

@@ -90,13 +90,11 @@ def check_ranks(ranks, n, name="ranks"):
 
 
 def animation_frames(animation):
-    """The file frame numbers of an animation's rows (its ``frames``, or 0..N-1)."""
+    """The file frame numbers of an animation's rows: 0..N-1 (a BVH file's frames)."""
     if not hasattr(animation, "positions") or not hasattr(animation, "parents"):
         raise TypeError(f"animation: expected an Animation (from keyposes.load_bvh), got "
                         f"{type(animation).__name__}")
-    n = np.asarray(animation.positions).shape[0]
-    return np.asarray(getattr(animation, "frames", None)
-                      if getattr(animation, "frames", None) is not None else np.arange(n))
+    return np.arange(np.asarray(animation.positions).shape[0])
 
 
 def xaxis(frames, frame_time, first_frame):

@@ -15,14 +15,6 @@ from keyposes.plot._axes import (
 from keyposes.plot._view import drawn_joints, head_joint, right_side, view_basis
 
 
-def _frame_indices(animation, frames):
-    all_frames = getattr(animation, "frames", None)
-    frames = np.asarray(frames, dtype=np.int64)
-    if all_frames is None:
-        return frames
-    return np.searchsorted(np.asarray(all_frames), frames)
-
-
 def plot_poses(
     animation,
     frames,
@@ -76,7 +68,7 @@ def plot_poses(
     ax = new_ax(ax, figsize=(max(4, 1.2 * frames.size), 3))
     order = np.argsort(frames, kind="stable")
     frames, ranks = frames[order], ranks[order]
-    pos, parents = _skeleton_points(animation, _frame_indices(animation, frames))
+    pos, parents = _skeleton_points(animation, np.asarray(frames, dtype=np.int64))
     if pos.shape[0] == 0:
         ax.set_axis_off()
         ax.text(0.5, 0.5, "no key poses to draw: the diagram has no spikes besides its ends "
