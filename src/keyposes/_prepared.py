@@ -15,12 +15,12 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from keyposes._defaults import ERRORS
-from keyposes._kernels.band import _band_chunk
-from keyposes._kernels.table import BLOCK, _error_table
+from keyposes._kernels.band import _band_chunk_task, _band_gram_cols, _band_gram_rows
+from keyposes._kernels.table import BLOCK, _error_table_task
+from keyposes._tasks import counters, n_threads, run_tasks
 from keyposes._validation import as_float_array, as_positions, as_real, sphere_part
 
 __all__ = ["PreparedCurve", "prepare"]
@@ -108,11 +108,31 @@ class PreparedCurve:
         for q, c0 in enumerate(range(0, max(n - 2, 0), CHUNK)):
             c1 = min(c0 + CHUNK, n)
             X, P = self.local_parts(c0, min(c1 + band, n))
-            _band_chunk(X, self.wp, P, self.wr, self.line, c1 - c0, band, Ec, c0,
-                        n_tasks(c1 - c0, 16))
+            Gb, Gr, gd, scale2 = self._band_gram(X, band)
+            T = n_tasks(c1 - c0, 16)
+            counts = counters(T)
+            run_tasks(_band_chunk_task, [(X, self.wp, P, self.wr, self.line, c1 - c0, band, Ec,
+                                          c0, Gb, Gr, gd, scale2, t, T, counts[t])
+                                         for t in range(T)],
+                      counts=counts, progress=progress,
+                      span=(steps[0] + q, steps[0] + q + 1), total=steps[1])
             if progress is not None:
                 progress(steps[0] + q + 1, steps[1])
         return self.unscale(Ec)
+
+    def _band_gram(self, X: np.ndarray, band: int):
+        """(Gb, Gr, gd, scale2): a chunk's Gram band by rows and by columns, its diagonal and
+        largest diagonal entry (zeros without a position part)."""
+        M = X.shape[0]
+        Gb = np.zeros((M, band + 1))
+        Gr = np.zeros((M, band + 1))
+        if X.shape[1] and self.wp > 0:
+            T = min(M, 4 * n_threads())
+            cuts = np.linspace(0, M, T + 1).astype(np.int64)
+            run_tasks(_band_gram_rows, [(X, band, Gb, cuts[t], cuts[t + 1]) for t in range(T)])
+            run_tasks(_band_gram_cols, [(Gb, band, Gr, cuts[t], cuts[t + 1]) for t in range(T)])
+        gd = Gb[:, 0].copy()
+        return Gb, Gr, gd, float(gd.max(initial=0.0))
 
     def unscale(self, E: np.ndarray) -> np.ndarray:
         """Multiply a finished table (or band table) from the kernels by the scale, in place;
@@ -128,14 +148,22 @@ class PreparedCurve:
 
     def _table(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
         n = X.shape[0]
-        GE = X @ X.T if X.shape[1] and self.wp > 0 else np.zeros((n, n))
-        _error_table(GE, X, self.wp, P, self.wr, self.line, n_tasks(n, BLOCK))
+        has_pos = X.shape[1] and self.wp > 0
+        GE = X @ X.T if has_pos else np.zeros((n, n))
+        gd = np.diagonal(GE).copy() if has_pos else np.zeros(n)
+        scale2 = float(gd.max(initial=0.0))
+        T = n_tasks(n, BLOCK)
+        counts = counters(T)
+        run_tasks(_error_table_task, [(GE, X, self.wp, P, self.wr, self.line, gd, scale2, t,
+                                       T, counts[t]) for t in range(T)])
+        for i in range(n):  # only the strict upper triangle is the table; E[i, i+1] = 0
+            GE[i, : i + 2] = 0.0
         return self.unscale(GE)
 
 
 def n_tasks(n_rows: int, block: int) -> int:
     """Parallel tasks for ``n_rows`` rows in blocks of ``block``: a few per thread."""
-    return max(1, min(-(-n_rows // block), 4 * numba.get_num_threads()))
+    return max(1, min(-(-n_rows // block), 4 * n_threads()))
 
 
 def detrend(X: np.ndarray) -> np.ndarray:

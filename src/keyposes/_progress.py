@@ -7,6 +7,17 @@ and a long step never looks hung. Off a terminal nothing is drawn, or, with
 
 The label can change while the line is shown (``relabel``): the command line says
 "compiling (first run only)" while Numba compiles a kernel (:func:`compile_watch`).
+
+Progress from inside a kernel: a **counter** is an int64 array of shape (2,), ``[done,
+total]``, in units the kernel chooses (rows of a table, columns of a DP sweep). The kernel
+sets ``total`` (or its caller does, before the call) and raises ``done`` as it goes, never
+past ``total``; it is the only writer. A parallel loop gives each task its own counter (the
+rows of a ``(T, 2)`` array, :func:`keyposes._tasks.counters`), so no two threads write one
+slot, and the reader sums them. The reader, on another thread while the kernel runs (it
+releases the GIL), takes ``done / total`` without a lock: an aligned int64 is read whole, and
+a stale value only draws an older bar. :func:`keyposes._tasks.run_tasks` runs kernels on
+threads and passes their counters to a ``progress(done, total)`` hook every
+``_tasks.POLL`` seconds; the error table and the band table count rows this way.
 """
 
 from __future__ import annotations

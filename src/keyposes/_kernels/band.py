@@ -16,7 +16,7 @@ band's Gram rows, so a band entry equals the full table's entry to rounding.
 
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
 from keyposes._kernels.table import BLOCK, _interp_lanes, _interval, _row_scratch
@@ -25,83 +25,82 @@ from keyposes._kernels.table import BLOCK, _interp_lanes, _interval, _row_scratc
 BLOCK_SHIFT = 4
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, parallel=True)
-def _band_gram(Xs, L):
-    """(Gb, Gr): the Gram band of ``Xs`` by rows and by columns (see the module layout)."""
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
+def _band_gram_rows(Xs, L, Gb, r0, r1):
+    """Rows r0..r1-1 of the Gram band by rows, ``Gb[r, d] = Xs_r . Xs_{r+d}`` (zeros past
+    the last frame): a task of the band's Gram matrix (see the module layout)."""
     M, D = Xs.shape
-    Gb = np.zeros((M, L + 1))
-    Gr = np.zeros((M, L + 1))
-    for r in prange(M):
+    for r in range(r0, r1):
         for d in range(min(L, M - 1 - r) + 1):
             s = 0.0
             for c in range(D):
                 s += Xs[r, c] * Xs[r + d, c]
             Gb[r, d] = s
-    for q in prange(M):
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
+def _band_gram_cols(Gb, L, Gr, q0, q1):
+    """Rows q0..q1-1 of the Gram band by columns, ``Gr[q, e] = Gb[q - L + e, L - e]``."""
+    for q in range(q0, q1):
         for e in range(L + 1):
             p = q - L + e
             if p >= 0:
                 Gr[q, e] = Gb[p, q - p]
-    return Gb, Gr
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, parallel=True)
-def _band_chunk(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, n_tasks):
-    """Band table rows ``c0 .. c0 + n_rows - 1`` into ``Ec`` (column form, global rows).
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
+def _band_chunk_task(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, Gb, Gr, gd, scale2, task,
+                     n_tasks, count):
+    """Task ``task`` of ``n_tasks`` of the band table rows ``c0 .. c0 + n_rows - 1`` into
+    ``Ec`` (column form, global rows): blocks ``task, task + n_tasks, ...`` of ``BLOCK``
+    rows, run on threads (:mod:`keyposes._tasks`).
 
-    ``Xs`` (M, D) and ``Ps`` (S, M, 3) hold the chunk's frames ``c0 .. c0 + M - 1``. Each
-    interval (i, j) is written once, to ``Ec[c0 + j, j - i]``: race-free.
+    ``Xs`` (M, D) and ``Ps`` (S, M, 3) hold the chunk's frames ``c0 .. c0 + M - 1``; ``Gb``
+    and ``Gr`` their Gram band (``_band_gram_rows``, ``_band_gram_cols``; zeros without a
+    position part), ``gd`` its diagonal and ``scale2`` the largest of it. Each interval
+    (i, j) is written once, to ``Ec[c0 + j, j - i]``: race-free. ``count`` is the task's
+    progress counter ``[rows done, rows]`` (:mod:`keyposes._progress`).
     """
     M = Xs.shape[0]
     has_pos = Xs.shape[1] > 0 and wp > 0.0
     has_sph = Ps.shape[0] > 0
-    if has_pos:
-        Gb, Gr = _band_gram(Xs, L)
-    else:
-        Gb = np.zeros((M, L + 1))
-        Gr = np.zeros((M, L + 1))
-    gd = np.empty(M)
-    scale2 = 0.0
-    for f in range(M):
-        gd[f] = Gb[f, 0]
-        scale2 = max(scale2, gd[f])
     w2 = wp * wp
     n_blocks = (n_rows + BLOCK - 1) // BLOCK
-    for task in prange(n_tasks):
-        gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(
-            M, Ps.shape[0])
-        for blk in range(task, n_blocks, n_tasks):
-            i0 = blk * BLOCK
-            i1 = min(i0 + BLOCK, n_rows)
-            if has_pos:
-                for i in range(i0, i1):
-                    gii = gd[i]
-                    for f in range(i, min(i + L + 1, M)):
-                        g = Gb[i, f - i]
-                        gi[i - i0, f] = g
-                        pf[i - i0, f] = gd[f] - 2.0 * g + gii
-            # Columns every row of the block reaches inside the band go as vector lanes.
-            lanes_ok = has_pos and not has_sph and not line and i1 - i0 == BLOCK
-            if lanes_ok:
+    count[1] = len(range(task, n_blocks, n_tasks)) * BLOCK
+    gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(M, Ps.shape[0])
+    for blk in range(task, n_blocks, n_tasks):
+        i0 = blk * BLOCK
+        i1 = min(i0 + BLOCK, n_rows)
+        if has_pos:
+            for i in range(i0, i1):
+                gii = gd[i]
+                for f in range(i, min(i + L + 1, M)):
+                    g = Gb[i, f - i]
+                    gi[i - i0, f] = g
+                    pf[i - i0, f] = gd[f] - 2.0 * g + gii
+        # Columns every row of the block reaches inside the band go as vector lanes.
+        lanes_ok = has_pos and not has_sph and not line and i1 - i0 == BLOCK
+        if lanes_ok:
+            for b in range(BLOCK):
+                for f in range(i0 + b, min(i0 + b + L + 1, M)):
+                    gT[f, b] = gi[b, f]
+                    pT[f, b] = pf[b, f]
+        for j in range(i0 + 2, min(i1 - 1 + L, M - 1) + 1):
+            if lanes_ok and i1 <= j <= i0 + L:
+                _interp_lanes(Gr[j], L - j, Xs, gd, i0, j, scale2, gT, pT, lanes, inv,
+                              c1, c2, e, w2)
                 for b in range(BLOCK):
-                    for f in range(i0 + b, min(i0 + b + L + 1, M)):
-                        gT[f, b] = gi[b, f]
-                        pT[f, b] = pf[b, f]
-            for j in range(i0 + 2, min(i1 - 1 + L, M - 1) + 1):
-                if lanes_ok and i1 <= j <= i0 + L:
-                    _interp_lanes(Gr[j], L - j, Xs, gd, i0, j, scale2, gT, pT, lanes, inv,
-                                  c1, c2, e, w2)
-                    for b in range(BLOCK):
-                        Ec[c0 + j, j - i0 - b] = e[b]
-                    continue
-                for i in range(max(i0, j - L), min(i1, j - 1)):
-                    # Gr[j, f + L - j] = G[f, j]: the core kernel on the band layout
-                    Ec[c0 + j, j - i] = _interval(Gr[j], L - j, Xs, gd, i, j, line, scale2,
-                                                  gi[i - i0], pf[i - i0], out, has_pos, Ps,
-                                                  wr, w2, arc, lo, hi)
+                    Ec[c0 + j, j - i0 - b] = e[b]
+                continue
+            for i in range(max(i0, j - L), min(i1, j - 1)):
+                # Gr[j, f + L - j] = G[f, j]: the core kernel on the band layout
+                Ec[c0 + j, j - i] = _interval(Gr[j], L - j, Xs, gd, i, j, line, scale2,
+                                              gi[i - i0], pf[i - i0], out, has_pos, Ps,
+                                              wr, w2, arc, lo, hi)
+        count[0] += BLOCK
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _band_lower_bound(Ec, L):
     """Half the smallest window maximum: a lower bound on E[i, j] for every j - i > L.
 
@@ -116,12 +115,12 @@ def _band_lower_bound(Ec, L):
         return np.inf
     colmax = np.zeros(N)
     rowmax = np.zeros(N)
-    for j in prange(N):
+    for j in range(N):
         m = 0.0
         for d in range(1, min(L, j) + 1):
             m = max(m, Ec[j, d])
         colmax[j] = m
-    for i in prange(N):
+    for i in range(N):
         m = 0.0
         for d in range(1, min(L, N - 1 - i) + 1):
             m = max(m, Ec[i + d, d])
@@ -133,7 +132,7 @@ def _band_lower_bound(Ec, L):
     return 0.5 * mu
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _band_block_bounds(Ec, a, n, L):
     """(Emin, Emax, Tail): bounds on a column's errors by blocks of predecessors.
 
@@ -148,7 +147,7 @@ def _band_block_bounds(Ec, a, n, L):
     Emin = np.full((n, nb), np.inf)
     Emax = np.full((n, nb), -np.inf)
     Tail = np.full((n, nb), np.inf)
-    for j in prange(1, n):
+    for j in range(1, n):
         col = a + j
         bj = j >> BLOCK_SHIFT
         for i in range(max(0, j - L), j):

@@ -4,7 +4,7 @@ Layouts: ``X`` is (N, D) float64 C-contiguous, already detrended (interpolation 
 centred (line error). ``GE`` is an (N, N) float64 buffer holding the Gram matrix ``X @ X.T`` on
 entry; on exit its upper triangle holds the error table and everything else is zero. Rows are
 independent: row ``i`` reads its own row (copied first), the diagonal and the lower triangles of
-later rows, and writes only ``GE[i, i+1:]``, so the parallel loop is race-free.
+later rows, and writes only ``GE[i, i+1:]``, so tasks over rows are race-free.
 
 Sphere parts ``P`` are (S, N, 3) unit vectors with ``wr[s] = weight * radius``.
 """
@@ -413,56 +413,51 @@ def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e,
         e[b] = math.sqrt(w2 * max(emax, 0.0))
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
-def _error_table(GE, X, wp, P, wr, line, n_tasks):
-    """Fill ``GE`` (Gram matrix of ``X`` on entry, or zeros when D == 0) with the table.
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
+    """Task ``task`` of ``n_tasks`` of the table: blocks ``task, task + n_tasks, ...`` of
+    ``BLOCK`` rows, written into ``GE`` (the Gram matrix of ``X`` on entry, or zeros when
+    D == 0); ``gd`` is the Gram diagonal and ``scale2`` its largest entry (both 0 without a
+    position part). The tasks run on threads (:mod:`keyposes._tasks`): dealt round-robin, a
+    few per thread, they balance the triangle. ``count`` is the task's progress counter
+    ``[rows done, rows]`` (:mod:`keyposes._progress`). Afterwards the caller zeroes
+    everything but the strict upper triangle (the tasks read the later rows' lower
+    triangles) and ``E[i, i+1]``.
 
-    Rows go in blocks of ``BLOCK``: each later row ``GE[j]`` is read once per block rather
-    than once per row, and (interpolation error on positions only) the block's rows are
-    computed as vector lanes by :func:`_interp_lanes`. Blocks are dealt round-robin to
-    ``n_tasks`` tasks (a few per thread), which balances the triangle.
+    Each later row ``GE[j]`` is read once per block rather than once per row, and
+    (interpolation error on positions only) the block's rows are computed as vector lanes
+    by :func:`_interp_lanes`.
     """
     N = GE.shape[0]
     has_pos = X.shape[1] > 0 and wp > 0.0
     has_sph = P.shape[0] > 0
-    gd = np.zeros(N)
-    scale2 = 0.0
-    if has_pos:
-        for f in range(N):
-            gd[f] = GE[f, f]
-            scale2 = max(scale2, gd[f])
     w2 = wp * wp
     n_blocks = (N + BLOCK - 1) // BLOCK
-    for task in prange(n_tasks):
-        gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(N, P.shape[0])
-        for blk in range(task, n_blocks, n_tasks):
-            i0 = blk * BLOCK
-            i1 = min(i0 + BLOCK, N)
-            if has_pos:
-                for i in range(i0, i1):
-                    _gram_row_prepare(GE, gd, i, gi[i - i0], pf[i - i0])
-            lanes_ok = has_pos and not has_sph and not line and i1 - i0 == BLOCK
-            if lanes_ok:
+    count[1] = len(range(task, n_blocks, n_tasks)) * BLOCK
+    gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(N, P.shape[0])
+    for blk in range(task, n_blocks, n_tasks):
+        i0 = blk * BLOCK
+        i1 = min(i0 + BLOCK, N)
+        if has_pos:
+            for i in range(i0, i1):
+                _gram_row_prepare(GE, gd, i, gi[i - i0], pf[i - i0])
+        lanes_ok = has_pos and not has_sph and not line and i1 - i0 == BLOCK
+        if lanes_ok:
+            for b in range(BLOCK):
+                for f in range(i0 + b, N):
+                    gT[f, b] = gi[b, f]
+                    pT[f, b] = pf[b, f]
+        for j in range(i0 + 2, N):
+            if lanes_ok and j >= i1:
+                _interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
+                              e, w2)
                 for b in range(BLOCK):
-                    for f in range(i0 + b, N):
-                        gT[f, b] = gi[b, f]
-                        pT[f, b] = pf[b, f]
-            for j in range(i0 + 2, N):
-                if lanes_ok and j >= i1:
-                    _interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
-                                  e, w2)
-                    for b in range(BLOCK):
-                        GE[i0 + b, j] = e[b]
-                    continue
-                for i in range(i0, min(i1, j - 1)):
-                    GE[i, j] = _interval(GE[j], 0, X, gd, i, j, line, scale2, gi[i - i0],
-                                         pf[i - i0], out, has_pos, P, wr, w2, arc, lo, hi)
-    # Everything but the strict upper triangle is zero; E[i, i+1] = 0 by definition.
-    for i in prange(N):
-        for f in range(i + 1):
-            GE[i, f] = 0.0
-        if i + 1 < N:
-            GE[i, i + 1] = 0.0
+                    GE[i0 + b, j] = e[b]
+                continue
+            for i in range(i0, min(i1, j - 1)):
+                GE[i, j] = _interval(GE[j], 0, X, gd, i, j, line, scale2, gi[i - i0],
+                                     pf[i - i0], out, has_pos, P, wr, w2, arc, lo, hi)
+        count[0] += BLOCK
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, parallel=True)
