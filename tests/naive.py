@@ -240,6 +240,34 @@ def set_cost(E, frames):
     return max(float(E[a, b]) for a, b in itertools.pairwise(frames))
 
 
+def curve_set_cost(positions, frames, spheres=None, *, weights=None):
+    """max over consecutive chosen frames (a, b) of the interpolation error E[a][b], from the
+    curve itself (as error_table, without the table: O(N D) for a set)."""
+    spheres = [] if spheres is None else list(spheres)
+    parts = []
+    if positions is not None:
+        parts.append(("pos", _as_rows(positions), None))
+    for u in spheres:
+        u = np.asarray(u, dtype=np.float64)
+        norms = np.sqrt(np.sum(u * u, axis=1))
+        unit = [[float(x) / float(n) for x in row] for row, n in zip(u, norms, strict=True)]
+        parts.append(("sph", unit, float(np.mean(norms))))
+    weights = [1.0] * len(parts) if weights is None else [float(w) for w in weights]
+    worst = 0.0
+    for i, j in itertools.pairwise(sorted(int(f) for f in frames)):
+        for f in range(i + 1, j):
+            t = (f - i) / (j - i)
+            total = 0.0
+            for (kind, rows, r), w in zip(parts, weights, strict=True):
+                if kind == "pos":
+                    d = interp_position_error(rows[i], rows[j], rows[f], t)
+                else:
+                    d = sphere_error(rows[i], rows[j], rows[f], t, r)
+                total += (w * d) ** 2
+            worst = max(worst, math.sqrt(total))
+    return worst
+
+
 def brute_force(E, fixed=(), return_sets=False):
     """Minimax cost per k over all subsets containing 0, N-1 and every frame in ``fixed``.
 

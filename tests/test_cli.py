@@ -885,7 +885,7 @@ def test_out_of_memory_while_analysing_names_the_table(tiny, capsys, monkeypatch
     monkeypatch.setattr(keyposes, "analyze", huge)
     code, _, err = run_main(["diagram", tiny, "--method", "exact"], capsys)
     assert code == 1 and err.count("\n") == 1
-    assert f"the exact method holds an {N_TINY} x {N_TINY} table" in err
+    assert "the exact method needs about" in err
     code, _, err = run_main(["diagram", tiny, "--method", "segmented"], capsys)
     assert code == 1 and "table" not in err and "out of memory analysing" in err
 

@@ -211,13 +211,14 @@ def test_analysis_keyposes_takes_the_options_by_name():
 
 def test_registry_resolves_and_costs(monkeypatch):
     assert methods.resolve("auto", 12000) == "exact"
-    assert methods.resolve("auto", 12001) == "segmented"
+    assert methods.resolve("auto", 12001) == "refined"
     assert methods.resolve("banded", 10) == "banded"
     with pytest.raises(ValueError, match="method must be one of"):
         methods.resolve("fast", 10)
-    assert methods.cost("exact", 600) == 600**3 / 6
+    assert methods.cost("exact", 600) == methods.exact_needs(600)[1] / 0.7e-9
     assert methods.cost("segmented", 10**5) < methods.cost("exact", 10**5)
-    assert set(methods.REGISTRY) == {"exact", "segmented", "banded"}
+    assert methods.cost("refined", 10**5) < methods.cost("exact", 10**5)
+    assert set(methods.REGISTRY) == {"exact", "segmented", "banded", "refined"}
 
 
 def test_with_motion_reruns_forward_kinematics():

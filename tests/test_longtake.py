@@ -351,7 +351,11 @@ def test_analyze_methods(take, monkeypatch):
     res = keyposes.analyze(X)
     assert res.method == "exact" and res.table is None and res.status(10) == "exact"
     monkeypatch.setattr(keyposes._defaults, "AUTO_EXACT_MAX", 500)
+    monkeypatch.setattr(keyposes._defaults, "REFINE_FRAMES", 300)
     res = keyposes.analyze(X, window=300)
+    assert res.method == "refined" and res.table is None
+    assert res.status(3) == "approximate"
+    res = keyposes.analyze(X, method="segmented", window=300)
     assert res.method == "segmented" and res.table is None
     assert res.status(50) == "approximate"
     assert res.keyframes(50).shape == (50,)

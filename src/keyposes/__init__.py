@@ -38,6 +38,7 @@ _EXPORTS = {
     "KeyCurves": "keyposes.reduction",
     "KeyposeMatch": "keyposes.distance",
     "LongTakeSelections": "keyposes.methods.result",
+    "RefinedSelections": "keyposes.methods.result",
     "Reduction": "keyposes.reduction",
     "SaliencyDiagram": "keyposes.diagram",
     "Selections": "keyposes.selection",
@@ -58,6 +59,7 @@ _EXPORTS = {
     "match_keyposes": "keyposes.distance",
     "nearest_takes": "keyposes.distance",
     "reduce": "keyposes.reduction",
+    "refined": "keyposes.methods.refined",
     "saliency_diagram": "keyposes.diagram",
     "salient_poses": "keyposes.selection",
     "sample": "keyposes._sample",
@@ -84,7 +86,8 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (py.typed)
     from keyposes.gain import keyframe_gains
     from keyposes.io.bvh import load_bvh
     from keyposes.methods.banded import banded
-    from keyposes.methods.result import LongTakeSelections
+    from keyposes.methods.refined import refined
+    from keyposes.methods.result import LongTakeSelections, RefinedSelections
     from keyposes.methods.segmented import segmented
     from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
     from keyposes.selection import Selections, salient_poses
@@ -120,6 +123,7 @@ __all__ = [
     "KeyCurves",
     "KeyposeMatch",
     "LongTakeSelections",
+    "RefinedSelections",
     "Reduction",
     "SaliencyDiagram",
     "Selections",
@@ -144,6 +148,7 @@ __all__ = [
     "match_keyposes",
     "nearest_takes",
     "reduce",
+    "refined",
     "saliency_diagram",
     "salient_poses",
     "sample",

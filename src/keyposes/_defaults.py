@@ -11,10 +11,15 @@ SIGMA = 2.0
 
 #: The long-take methods. ``method="auto"`` runs the exact method up to AUTO_EXACT_MAX frames
 #: (the table-free lazy DP: 1.5 GB and ~45 s of one core at 10,000 frames on this project's
-#: shared 2-core machine, growing like N^2.3; about a minute at 12,000), the segmented
-#: variant beyond.
-METHODS = ("auto", "exact", "banded", "segmented")
+#: shared 2-core machine, growing like N^2.3; about a minute at 12,000), the refined method
+#: beyond.
+METHODS = ("auto", "exact", "banded", "segmented", "refined")
 AUTO_EXACT_MAX = 12000
+#: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
+#: step leaving at most REFINE_FRAMES frames, each keyframe then refined within +-s frames at
+#: full resolution, for k up to REFINE_K (and up to the segmented variant's smallest k).
+REFINE_FRAMES = 3000
+REFINE_K = 50
 #: Segmented variant: window length (frames) and cut threshold (a fraction of the highest
 #: spike in the window's later half).
 WINDOW = 600

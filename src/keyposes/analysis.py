@@ -41,7 +41,7 @@ class Analysis:
         The take's own frame number of each row (``arange(N)`` for plain arrays; a Curve's
         ``frames`` when it was cut or subsampled from a file).
     method : str
-        The method that ran: ``"exact"``, ``"banded"`` or ``"segmented"``.
+        The method that ran: ``"exact"``, ``"refined"``, ``"banded"`` or ``"segmented"``.
     """
 
     table: np.ndarray | None
@@ -52,9 +52,16 @@ class Analysis:
 
     def status(self, k: int) -> str:
         """How good the result for k keyframes is: ``"exact"`` (the exact method ran),
-        ``"certified"`` (banded, proven equal to the exact optimum) or ``"approximate"``
-        (a valid k-set whose largest error may exceed the optimum)."""
+        ``"certified"`` (proven equal to the exact optimum by the banded DP's bound) or
+        ``"approximate"`` (a valid k-set whose largest error may exceed the optimum)."""
         return self.selections.status(k)
+
+    @property
+    def parameters(self) -> dict | None:
+        """What the method ran with, when it says (the refined method: ``step``, the k
+        ranges of its parts, ``window``, ``band``); None otherwise."""
+        own = getattr(self.selections, "parameters", None)
+        return dict(own) if own is not None else None
 
     def keyposes(self, n: int | None = None, *, include_ends: bool = False,
                  by: str = "height", min_distance: float | None = None) -> np.ndarray:
@@ -104,30 +111,35 @@ def analyze(
     sigma, k_range, weighting
         As in :func:`saliency_diagram` (``weighting="gain"`` reads the table, or computes
         the entries it needs from the curve when the method keeps no table).
-    method : {"auto", "exact", "banded", "segmented"}
+    method : {"auto", "exact", "refined", "banded", "segmented"}
         ``"exact"``: the exact DP of :func:`salient_poses` on the error table, bitwise,
         without building the table: it evaluates the few entries (and frames of them) the
         DP needs; O(N^2) memory (8 N^2 bytes for the Gram matrix, 4 N k_max for the DP),
         refused up front, saying what it needs, when the machine lacks it.
-        ``"segmented"``, ``"banded"``: the long-take methods of :func:`segmented` and
-        :func:`banded` (linear in N). ``"auto"`` (default): exact up to 12,000 frames
-        (``keyposes.methods.resolve``), segmented beyond. A window or band that covers the
-        whole take runs the exact method, with a warning.
+        ``"refined"``: every k from 2 to k_max on a long take (:func:`refined`): small k
+        from the exact DP on a subsample, refined at full resolution; larger k from the
+        segmented variant and the banded DP's certified results. ``"segmented"``,
+        ``"banded"``: the long-take methods of :func:`segmented` and :func:`banded` (linear
+        in N). ``"auto"`` (default): exact up to 12,000 frames (``keyposes.methods.
+        resolve``), refined beyond. A window or band that covers the whole take, or a take
+        that fits the refined method's subsample, runs the exact method, with a warning.
     window, threshold
-        The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1]).
+        The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1])
+        (also the refined method's, for its larger k).
     band : int
-        The banded DP's longest interval (>= 2 frames).
+        The banded DP's longest interval (>= 2 frames) (also the refined method's).
     uncertified : bool
         Banded: also the band's optimum for the k the certificate cannot prove (status
         ``"approximate"``), as in :func:`banded`.
     progress : callable(done, total), optional
-        Progress hook of the long-take methods (windows, table chunks, DP levels).
+        Progress hook of the long-take methods (windows, table chunks, DP levels, refined
+        k).
 
     Returns
     -------
     Analysis
         ``.table``, ``.selections``, ``.diagram``, ``.frames``, ``.keyposes(n)``,
-        ``.method`` and ``.status(k)``.
+        ``.method``, ``.parameters`` and ``.status(k)``.
 
     Examples
     --------

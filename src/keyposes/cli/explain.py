@@ -31,8 +31,10 @@ def method_used(result, settings, n):
 
     ``reason`` says why the method ran: the one asked for, the automatic rule (with the
     numbers it compared), or a fallback the library made (a window or band covering the
-    take runs the exact method). ``parameters`` are the values the method ran with, the
-    defaults filled in; an analysis that reports its own (``result.parameters``) is believed.
+    take, or a take that fits the refined method's subsample, runs the exact method).
+    ``parameters`` are the values the method ran with, the defaults filled in; an analysis
+    that reports its own (``result.parameters``: the refined method's step and the k ranges
+    of its parts) is believed.
     """
     ran = str(result.method)
     requested = settings.method
@@ -40,11 +42,17 @@ def method_used(result, settings, n):
     if requested == "auto":
         sign = "<=" if chosen == "exact" else ">"
         reason = f"auto: {n} analysed frames {sign} {_defaults.AUTO_EXACT_MAX}"
+        if chosen != "exact":
+            reason += ", the exact method's limit"
     else:
         reason = f"--method {requested}"
     if ran != chosen:
-        what = "--window" if chosen == "segmented" else "--band"
-        reason += f"; the {chosen} method's {what} covers the take, so the exact method ran"
+        if chosen == "refined":
+            reason += (f"; the take fits the refined method's subsample of "
+                       f"{_defaults.REFINE_FRAMES} frames, so the exact method ran")
+        else:
+            what = "--window" if chosen == "segmented" else "--band"
+            reason += f"; the {chosen} method's {what} covers the take, so the exact method ran"
     own = getattr(result, "parameters", None)
     if own is not None:
         parameters = dict(own)
@@ -60,21 +68,83 @@ def method_used(result, settings, n):
     return {"name": ran, "requested": requested, "reason": reason, "parameters": parameters}
 
 
+def refined_parts(p):
+    """The refined method's parts in words, from its parameters (see method_used)."""
+    from keyposes.cli.run import ordinal
+
+    lo, hi = p["refined_k"]
+    step = p["step"]
+    parts = [f"k {lo}..{hi} by the exact DP on every {ordinal(step)} frame, each keyframe "
+             f"then refined within +-{p['refine_window']} frames at full resolution"]
+    if "segmented_k" in p:
+        a, b = p["segmented_k"]
+        parts.append(f"k {a}..{b} also by the segmented method (--window {p['window']}), "
+                     "the better set kept")
+    if "certified_k" in p:
+        a, b = p["certified_k"]
+        parts.append(f"the banded DP (--band {p['band']}) proves k {a}..{b} where certified")
+    return "; ".join(parts) + "; every C_k is the true error of its set"
+
+
 def method_note(used):
     """The stderr line about the method, or None when it says nothing new (the exact method
     on a take short enough for it, as asked)."""
-    if used["name"] == "exact" and "covers the take" not in used["reason"]:
+    if used["name"] == "exact" and "so the exact method ran" not in used["reason"]:
         return None
-    shown = ", ".join(f"{k} {v}" for k, v in used["parameters"].items() if k != "k_max")
+    p = used["parameters"]
+    if used["name"] == "refined":
+        return f"method: refined ({used['reason']}): {refined_parts(p)}"
+    shown = ", ".join(f"{k} {v}" for k, v in p.items() if k != "k_max")
     return f"method: {used['name']} ({used['reason']}{'; ' + shown if shown else ''})"
+
+
+def method_title(run):
+    """What the picture's title says about the method: "" for the exact method, else e.g.
+    "refined method, approximate" (the status of the k shown where one is given)."""
+    ran = str(run.result.method)
+    if ran == "exact":
+        return ""
+    if ran == "refined":
+        p = run.result.parameters
+        proven = " or certified" if "certified_k" in p else ""
+        return f"refined method (subsample step {p['step']}; C_k approximate{proven})"
+    return f"{ran} method" + (", approximate" if ran == "segmented" else "")
+
+
+def _gib(nbytes):
+    return f"{nbytes / 2**30:.1f} GiB"
+
+
+def _duration(seconds):
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min"
+
+
+def check_exact_fits(n, settings, k_max=None, d=None):
+    """Before any work: an InputError saying what the exact method would need when it would
+    run on n frames and this machine lacks the memory."""
+    from keyposes import methods
+
+    if resolved_method(n, settings) != "exact":
+        return
+    nbytes, seconds = methods.exact_needs(n, k_max, d)
+    avail = methods.available_memory()
+    if avail is not None and nbytes > 0.9 * avail:
+        asked = "--method exact" if settings.method == "exact" else "the exact method"
+        raise InputError(
+            f"{asked} on {n} analysed frames needs about {_gib(nbytes)} of memory and about "
+            f"{_duration(seconds)}; this machine has {_gib(avail)} available. Use --method "
+            "refined (every k; small k close to the optimum) or auto, or fewer frames "
+            "(--step, --frames), or a smaller largest -k")
 
 
 def out_of_memory(n, settings):
     what = f"out of memory analysing {n} frames"
     if resolved_method(n, settings) == "exact":
-        gib = 8.0 * n * n / 2**30
-        what += f" (the exact method holds an {n} x {n} table, {gib:.1f} GiB)"
-    return what + "; analyse fewer frames (--step, --frames) or use --method segmented"
+        from keyposes import methods
+
+        nbytes, _ = methods.exact_needs(n)
+        what += f" (the exact method needs about {_gib(nbytes)})"
+    return what + "; analyse fewer frames (--step, --frames) or use --method refined"
 
 
 # Library phrases that name Python parameters, and what the command line calls them.
@@ -102,6 +172,8 @@ def _cli_terms(e, *, k_option):
         text = text.replace(old, new)
     more = "raise the largest -k or --band" if k_option else "raise --band"
     text = text.replace("raise k_max or band", more).replace("raise k_max or --band", more)
+    if "cuts between windows" in text:
+        text += "; --method refined or auto gives every k"
     return text.replace("k_max=", "k=")
 
 

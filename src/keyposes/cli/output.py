@@ -207,5 +207,13 @@ def save_figures(figs, console):
         console.note(f"wrote {p}")
 
 
-def title(run):
-    return f"{run.source}  ({run.settings.label()})"
+def title(run, *, sigma=True):
+    """A picture's title: the file, the settings and, when not the exact method, the method
+    that ran (the refined method's subsample step and what its C_k are)."""
+    from keyposes.cli.explain import method_title
+
+    label = run.settings.label(sigma=sigma)
+    how = method_title(run)
+    if how and run.settings.method == run.result.method:
+        label = label.replace(f", {run.result.method} method", "")
+    return f"{run.source}  ({label}{'; ' + how if how else ''})"

@@ -13,6 +13,7 @@ from keyposes import _defaults
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.explain import (
     analysis_failed,
+    check_exact_fits,
     method_note,
     method_used,
     out_of_memory,
@@ -327,6 +328,7 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
     from keyposes import analyze
 
     n = len(curve.frames)
+    check_exact_fits(n, settings, k_max)
     fixed = tuple(int(i) for i in np.searchsorted(curve.frames, settings.fixed))
     t0 = time.perf_counter()
     label = f"analysing {n} frames"
@@ -343,7 +345,7 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
     if settings.uncertified:
         extra["uncertified"] = True
     with console.phase(label, expected) as phase, phase.watch_compiling():
-        if settings.method in ("segmented", "banded", "auto"):
+        if settings.method in ("segmented", "banded", "refined", "auto"):
             extra["progress"] = phase.hook
         try:
             result = analyze(

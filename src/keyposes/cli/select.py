@@ -22,6 +22,7 @@ from keyposes.cli.output import (
     errors_curve,
     save_figures,
     settings_json,
+    title,
     write_csv,
     write_json,
 )
@@ -156,10 +157,12 @@ def _selection(result, k):
         err = float(sel.error(k))
     except ValueError as e:
         raise InputError(one_line(e)) from e
+    source = getattr(sel, "source", None)
     return {
         "k": k,
         "error": err if math.isfinite(err) else None,
         "status": result.result.status(k),
+        "by": str(source[k]) if source is not None else str(result.result.method),
         "keyframes": [
             {"frame": int(f), "time": round(float(result.time_of(f)), 6)}
             for f in result.frames[idx]
@@ -176,7 +179,8 @@ def _out_of_reach(result, available):
                 + ("" if settings.uncertified else
                    ", or pass --uncertified for the band's unproven optimum"))
     if result.result.method == "segmented":
-        return f"{span} (its cuts between windows are keyframes)"
+        return (f"{span} (its cuts between windows are keyframes); --method refined or auto "
+                "gives every k")
     return span
 
 
@@ -196,6 +200,6 @@ def _draw(args, result, ks, console):
             ks,
             frame_time=result.frame_time,
             first_frame=result.first_frame,
-            title=f"{args.file}  ({result.settings.label(sigma=False)})",
+            title=title(result, sigma=False),
         )
     save_figures([(fig, Path(args.plot))], console)

@@ -11,7 +11,7 @@ Examples
 --------
 >>> from keyposes import methods
 >>> methods.resolve("auto", 1000), methods.resolve("auto", 100_000)
-('exact', 'segmented')
+('exact', 'refined')
 >>> methods.cost("exact", 1000) > methods.cost("banded", 1000, band=300)
 True
 """
@@ -19,14 +19,24 @@ True
 from __future__ import annotations
 
 import importlib
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import keyposes._defaults
-from keyposes._defaults import BAND, METHODS, WINDOW
+from keyposes._defaults import BAND, METHODS, REFINE_FRAMES, WINDOW
 from keyposes._validation import check_choice
 
-__all__ = ["REGISTRY", "Method", "cost", "resolve"]
+__all__ = ["REGISTRY", "Method", "available_memory", "cost", "exact_needs", "resolve"]
+
+# The table kernel's rate, seconds per (interval, in-between frame) evaluation, measured on
+# this project's 2-core machine (the command line's SECONDS_PER_UNIT): cost() gives the exact
+# method's estimated seconds in these units.
+SECONDS_PER_EVALUATION = 0.7e-9
+# Until keyposes.methods.exact.needs exists: the lazy DP's seconds at 10,000 frames (one
+# thread, synthetic D = 93) and their growth exponent (benchmarks/bench_lazy.py).
+SECONDS_AT_10000 = 45.0
+TIME_EXPONENT = 2.3
 
 
 @dataclass(frozen=True)
@@ -44,8 +54,45 @@ class Method:
         return importlib.import_module(self.module).run
 
 
-def _exact_cost(n, **_):
-    return n**3 / 6.0
+def exact_needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float, float]:
+    """(bytes, seconds): what the exact method needs for n frames (k_max levels, D columns).
+
+    ``keyposes.methods.exact.needs`` where it exists; otherwise the Gram matrix (8 N^2
+    bytes), the DP values and back-pointers of every level, and the measured growth of the
+    lazy DP's time (45 s at 10,000 frames, like N^2.3).
+
+    >>> nbytes, seconds = exact_needs(10_000)
+    >>> round(nbytes / 1e9, 1) >= 0.8, seconds > 1.0
+    (True, True)
+    """
+    needs = getattr(importlib.import_module("keyposes.methods.exact"), "needs", None)
+    if needs is not None:
+        return needs(n, k_max=k_max, d=d)
+    k = n if k_max is None else min(k_max, n)
+    values = 8.0 * (k * n - k * (k - 1) / 2.0)  # level m holds frames m - 1 .. n - 1
+    back = (2.0 if n < 65536 else 4.0) * (k + 1) * n
+    seconds = SECONDS_AT_10000 * (n / 10000.0) ** TIME_EXPONENT * (0.5 + 0.5 * k / n)
+    return 8.0 * n * n + values + back, seconds
+
+
+def available_memory() -> float | None:
+    """Bytes of memory available to a new allocation (Linux MemAvailable, else the free
+    physical pages), or None where the system does not say."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _exact_cost(n, k_max=None, **_):
+    return exact_needs(n, k_max)[1] / SECONDS_PER_EVALUATION
 
 
 def _segmented_cost(n, window=WINDOW, **_):
@@ -58,6 +105,13 @@ def _banded_cost(n, band=BAND, **_):
     return n * b * b / 2.0
 
 
+def _refined_cost(n, window=WINDOW, band=BAND, **_):
+    # the subsampled exact DP, the refinement (about the segmented variant's work again) and
+    # the long-take parts for larger k
+    sub = min(n, REFINE_FRAMES)
+    return _exact_cost(sub) + 2.0 * _segmented_cost(n, window) + _banded_cost(n, band)
+
+
 _COMMON = ("k_max", "fixed", "progress")
 REGISTRY: dict[str, Method] = {
     "exact": Method("exact", "keyposes.methods.exact", _COMMON, _exact_cost),
@@ -65,23 +119,27 @@ REGISTRY: dict[str, Method] = {
                         _COMMON + ("window", "threshold", "sigma"), _segmented_cost),
     "banded": Method("banded", "keyposes.methods.banded", _COMMON + ("band", "uncertified"),
                      _banded_cost),
+    "refined": Method("refined", "keyposes.methods.refined",
+                      _COMMON + ("window", "threshold", "sigma", "band"), _refined_cost),
 }
 
 
 def resolve(method: str, n: int) -> str:
     """The method that runs for ``method`` on a take of ``n`` frames.
 
-    ``"auto"``: the exact method up to ``AUTO_EXACT_MAX`` frames (12,000), the segmented
-    variant beyond; any other registered name is itself. A ValueError for an unknown name.
+    ``"auto"``: the exact method up to ``AUTO_EXACT_MAX`` frames (12,000), the refined
+    method beyond (every k, small k close to the optimum); any other registered name is
+    itself. A ValueError for an unknown name.
     """
     check_choice(method, "method", METHODS)
     if method == "auto":
-        return "exact" if n <= keyposes._defaults.AUTO_EXACT_MAX else "segmented"
+        return "exact" if n <= keyposes._defaults.AUTO_EXACT_MAX else "refined"
     return method
 
 
 def cost(method: str, n: int, **params) -> float:
-    """Estimated work of ``method`` (after :func:`resolve`) on n frames: the number of
-    (interval, in-between frame) evaluations of its tables; ``window=``/``band=`` as given
-    (None: the default)."""
+    """Estimated work of ``method`` (after :func:`resolve`) on n frames, in (interval,
+    in-between frame) evaluations of the table kernel (0.7 ns each here): the long-take
+    methods' table entries; for the exact method, its estimated seconds
+    (:func:`exact_needs`) in those units. ``window=``/``band=`` as given (None: default)."""
     return REGISTRY[resolve(method, n)].estimate(n, **params)

@@ -25,7 +25,7 @@ from keyposes.methods.exact import fallback, pieces
 from keyposes.methods.result import LongTakeSelections, Outcome
 from keyposes.selection import Segment
 
-__all__ = ["banded", "run"]
+__all__ = ["banded", "certified", "run"]
 
 # Certified when the banded optimum is below the bound by this relative margin, and by this
 # fraction of the data's extent (the tables' documented accuracy): a bound at the rounding
@@ -52,13 +52,8 @@ def run(
     band = check_band(band)
     progress = check_progress(progress)
     pins = check_frames(fixed, n, "fixed")
-    anchors = pieces(n, pins)
-    k_min = anchors.size + sum(-(-int(b - a) // band) - 1
-                               for a, b in zip(anchors[:-1], anchors[1:], strict=True))
-    if k_max is None:
-        k_max = min(n, max(BANDED_K_MAX, 6 * k_min))
-    else:
-        k_max = check_k(k_max, n, "k_max")
+    k_min = fewest_keyframes(n, pins, band)
+    k_max = default_k_max(n, k_min) if k_max is None else check_k(k_max, n, "k_max")
     if band >= n - 1:
         return fallback(prepared, k_max, pins,
                         f"band={band} >= the {n - 1} frame steps of the take", band=band)
@@ -67,6 +62,32 @@ def run(
                          f"has fewer than {k_min} keyframes; raise k_max or band")
     uncertified = check_bool(uncertified, "uncertified")
     return Outcome(_banded(prepared, pins, band, k_max, uncertified, progress))
+
+
+def fewest_keyframes(n: int, pins: np.ndarray, band: int) -> int:
+    """The fewest keyframes a set of intervals of at most ``band`` frames (and the pins) has."""
+    anchors = pieces(n, pins)
+    return anchors.size + sum(-(-int(b - a) // band) - 1
+                              for a, b in zip(anchors[:-1], anchors[1:], strict=True))
+
+
+def default_k_max(n: int, k_min: int) -> int:
+    """The banded DP's default largest k: min(N, max(2000, 6 k_min))."""
+    return min(n, max(BANDED_K_MAX, 6 * k_min))
+
+
+def certified(prepared: PreparedCurve, *, band: int, k_max: int, pins: np.ndarray,
+              progress: Progress = None) -> LongTakeSelections | None:
+    """The banded DP's certified results for k up to ``k_max`` (default range where the band
+    allows), or None where it cannot certify anything: no bound (sphere parts, line error),
+    a band covering the take, too few keyframes for the band, or a bound at rounding level.
+    Arguments already validated."""
+    n = prepared.n_frames
+    k_min = fewest_keyframes(n, pins, band)
+    k_max = min(k_max, default_k_max(n, k_min))
+    if not prepared.bound_holds or band >= n - 1 or k_max < k_min:
+        return None
+    return _banded(prepared, pins, band, k_max, False, progress, quiet=True)
 
 
 def banded(
@@ -149,7 +170,8 @@ def banded(
                progress=progress).selections
 
 
-def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress):
+def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress, quiet=False):
+    """The banded DP; ``quiet``: None instead of an error when nothing can be certified."""
     n = parts.n_frames
     n_chunks = parts.n_band_chunks
     anchors = pieces(n, pins)
@@ -163,6 +185,8 @@ def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress):
     # Results below `proof` are certified; without `uncertified` the DP keeps only those.
     proof = bound * (1.0 - CERT_RTOL) - CERT_ATOL * parts.extent
     if np.isfinite(bound) and proof <= 0.0 and not uncertified:
+        if quiet:
+            return None
         raise ValueError(f"nothing can be certified with band={band}: the bound on longer "
                          f"intervals ({bound:.3g}) is at the table's rounding level (a hold or "
                          f"straight stretch longer than {band} frames); raise band, or pass "
@@ -179,6 +203,8 @@ def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress):
                              certify_below=proof if np.isfinite(bound) else None,
                              band=band, capped=bool(np.isfinite(cap)))
     if np.isfinite(cap) and not np.isfinite(sel.errors).any():
+        if quiet:
+            return None
         # With pins, every piece between them needs a certified value for some total k.
         raise ValueError(f"no k up to k_max={k_max} could be certified with band={band} "
                          f"(bound {bound:.4g}); raise k_max or band, or pass "

@@ -11,7 +11,7 @@ from keyposes._kernels.band import _minmax_convolve_scan
 from keyposes._kernels.dp import _allocation_weights
 from keyposes.selection import Selections
 
-__all__ = ["LongTakeSelections", "Outcome"]
+__all__ = ["LongTakeSelections", "Outcome", "RefinedSelections"]
 
 
 class Outcome(NamedTuple):
@@ -152,3 +152,103 @@ class LongTakeSelections(Selections):
         a long-take call whose window or band covers the take; ``params`` (``window=`` or
         ``band=``) record what was asked."""
         return cls(sel.segments, sel.n_frames, sel.k_max, sel.fixed, method="exact", **params)
+
+
+class RefinedSelections(Selections):
+    """Keyframe sets of the refined method: one valid set for every k from the fewest the
+    pins allow to k_max, each from the part of the method that did best for that k.
+
+    A :class:`~keyposes.Selections` (``keyframes(k)``, ``error(k)``, ``errors``, ``ks``,
+    ``status(k)``, the saliency diagram's ``frame_weights``) that combines
+
+    * small k: sets of the exact DP on every ``step``-th frame, each keyframe then moved
+      within +-``step`` frames by an exact DP over those windows at full resolution;
+    * larger k: the segmented variant's sets and, where its certificate holds, the banded
+      DP's (``status(k) == "certified"``).
+
+    Every ``errors[k]`` is the largest interval error of ``keyframes(k)`` at full resolution.
+
+    Attributes
+    ----------
+    method : str
+        ``"refined"``.
+    source : ndarray of str, shape (k_max + 1,)
+        Which part gave each k: ``"refined"``, ``"segmented"`` or ``"banded"`` ("" where
+        there is no result).
+    certified : ndarray of bool, shape (k_max + 1,)
+        ``certified[k]``: the banded DP proved the result for k optimal.
+    parameters : dict
+        What ran: ``step``, ``refined_k`` ([first, last]), and ``window`` / ``band`` with
+        the k ranges their parts gave (``segmented_k``, ``banded_k``), or None.
+    """
+
+    method = "refined"
+
+    def __init__(self, n_frames, k_max, fixed, sets, errors, parts, parameters):
+        self.n_frames = int(n_frames)
+        self.k_max = int(k_max)
+        self.fixed = fixed
+        self._sets = sets  # k -> frames of the refined sets
+        self._parts = parts  # name -> Selections of segmented / banded (or absent)
+        self.errors = np.asarray(errors, dtype=np.float64)
+        self.errors.flags.writeable = False
+        self.source = np.full(self.k_max + 1, "", dtype="<U9")
+        cert = np.zeros(self.k_max + 1, dtype=bool)
+        for k in range(self.k_max + 1):
+            if k in sets:
+                self.source[k] = "refined"
+        for name, sel in parts.items():
+            for k in np.flatnonzero(self._won(name, sel)):
+                self.source[k] = name
+                if name == "banded":
+                    cert[k] = bool(sel.certified[k])
+        cert.flags.writeable = False
+        self.certified = cert
+        self.parameters = dict(parameters)
+
+    def _won(self, name, sel):
+        """The ks where part ``name`` holds the value in ``errors`` (mask, k_max + 1)."""
+        theirs = np.full(self.k_max + 1, np.nan)
+        m = min(self.k_max, sel.k_max) + 1
+        theirs[:m] = sel.errors[:m]
+        return np.isfinite(theirs) & (theirs == self.errors)
+
+    @property
+    def segments(self):
+        """Not defined for combined sets: raises AttributeError."""
+        raise AttributeError("the refined method's sets are not made of DP segments")
+
+    @property
+    def iterations(self) -> int:
+        return 0
+
+    def keyframes(self, k: int) -> np.ndarray:
+        """The k-set (sorted frames, both ends and every pin included); see the class."""
+        k = self._check_k(k)
+        src = str(self.source[k])
+        if src == "refined":
+            return self._sets[k].copy()
+        return self._parts[src].keyframes(k)
+
+    def status(self, k: int) -> str:
+        """``"certified"`` where the banded DP proved the k-set optimal, else
+        ``"approximate"`` (a valid k-set whose largest error may exceed the optimum)."""
+        k = self._check_k(k)
+        return "certified" if self.certified[k] else "approximate"
+
+    def frame_weights(self, ks) -> np.ndarray:
+        """``sum over k in ks of [f in S(k)] / k`` (the parts' own estimates for theirs)."""
+        ks = np.asarray(ks, dtype=np.int64)
+        h = np.zeros(self.n_frames)
+        src = self.source[ks]
+        for k in ks[src == "refined"]:
+            h[self._sets[int(k)]] += 1.0 / k
+        for name, sel in self._parts.items():
+            mine = ks[src == name]
+            if mine.size:
+                h += sel.frame_weights(mine)
+        return h
+
+    def __repr__(self) -> str:
+        return (f"RefinedSelections(n_frames={self.n_frames}, k_max={self.k_max}, "
+                f"step={self.parameters.get('step')})")

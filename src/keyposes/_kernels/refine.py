@@ -1,0 +1,135 @@
+"""The refined method's kernel: the exact minimax DP over keyframes confined to windows.
+
+Keyframe i of a chain may only sit in frames ``lo[i]..hi[i]`` (the windows are disjoint and
+ascending; an end or pin has a window of one frame). The DP finds the chain of those
+windows with the smallest largest interval error, evaluating interval errors directly from
+the prepared curve (layouts as in :mod:`keyposes._kernels.table`), and lazily: an interval
+whose partial maximum over a few sampled frames already reaches the best value so far for
+its end is dropped without a full scan. Values are squared, in kernel units.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
+from keyposes._kernels.table import _sphere_arcs, _sphere_exact
+
+# Frames sampled before the full scan of an interval (a lower bound that drops most pairs).
+SAMPLES = 24
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc):
+    """The squared combined error of frame f against the interval (i, j) (kernel units)."""
+    D = X.shape[1]
+    s = 0.0
+    if D and wp > 0.0:
+        if line:
+            uv = 0.0
+            for d in range(D):
+                uv += (X[f, d] - X[i, d]) * (X[j, d] - X[i, d])
+            c = uv / vv if vv > 0.0 else 0.0
+            for d in range(D):
+                r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
+                s += r * r
+        else:
+            t = (f - i) / (j - i)
+            a = 1.0 - t
+            for d in range(D):
+                r = X[f, d] - a * X[i, d] - t * X[j, d]
+                s += r * r
+        s *= wp * wp
+    if P.shape[0] > 0:
+        s += _sphere_exact(P, wr, i, j, f, arc)
+    return s
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _capped_sq(X, wp, P, wr, line, i, j, cap, arc):
+    """max over i < f < j of the squared frame error, exactly when it is below ``cap``;
+    otherwise some partial maximum >= cap (the scan stops there)."""
+    if j - i < 2:
+        return 0.0
+    if P.shape[0] > 0:
+        _sphere_arcs(P, i, j, arc)
+    vv = 0.0
+    if line:
+        for d in range(X.shape[1]):
+            v = X[j, d] - X[i, d]
+            vv += v * v
+    emax = 0.0
+    lo, hi = i + 1, j  # frames scanned first: all, or around the samples' largest
+    if j - i - 1 > 2 * SAMPLES:
+        top = i + 1
+        for q in range(1, SAMPLES + 1):
+            f = i + (q * (j - i)) // (SAMPLES + 1)
+            e = _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc)
+            if e > emax:
+                emax = e
+                top = f
+        if emax >= cap:
+            return emax
+        gap = (j - i) // (SAMPLES + 1) + 1
+        lo, hi = max(i + 1, top - gap), min(j, top + gap + 1)
+    for f in range(lo, hi):
+        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        if emax >= cap:
+            return emax
+    for f in range(i + 1, lo):
+        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        if emax >= cap:
+            return emax
+    for f in range(hi, j):
+        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        if emax >= cap:
+            return emax
+    return emax
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _window_chain(X, wp, P, wr, line, lo, hi, ctr, cap, frames):
+    """The best chain through the windows ``lo[i]..hi[i]`` (i = 0..K-1).
+
+    ``ctr[i]`` (inside window i) is tried first as each keyframe's predecessor; ``cap`` is
+    a squared value any useful chain stays at or below (an incumbent's). Writes the chain to
+    ``frames`` and returns its squared value, or inf when no chain stays within ``cap``.
+    """
+    K = lo.shape[0]
+    W = 1
+    for i in range(K):
+        W = max(W, hi[i] - lo[i] + 1)
+    val = np.full((K, W), np.inf)
+    back = np.zeros((K, W), dtype=np.int64)
+    val[0, 0] = 0.0
+    arc = np.empty((P.shape[0], 3))
+    for i in range(1, K):
+        na = hi[i - 1] - lo[i - 1] + 1
+        for cb in range(hi[i] - lo[i] + 1):
+            b = lo[i] + cb
+            # first the predecessor shifted as b is from its centre
+            c0 = min(max(ctr[i - 1] + b - ctr[i], lo[i - 1]), hi[i - 1]) - lo[i - 1]
+            best = cap
+            arg = -1
+            for q in range(na):
+                ca = c0 if q == 0 else (q - 1 if q <= c0 else q)
+                v = val[i - 1, ca]
+                if not (v < best or (arg < 0 and v <= best)):
+                    continue  # max(v, E) cannot beat the best so far
+                e = _capped_sq(X, wp, P, wr, line, lo[i - 1] + ca, b, best, arc)
+                c = max(v, e)
+                if c < best or (arg < 0 and c <= best):
+                    best = c
+                    arg = ca
+            if arg >= 0:
+                val[i, cb] = best
+                back[i, cb] = arg
+    cb = 0
+    total = val[K - 1, 0]
+    if not total < np.inf:
+        return math.inf
+    for i in range(K - 1, -1, -1):
+        frames[i] = lo[i] + cb
+        cb = back[i, cb]
+    return total

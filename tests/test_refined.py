@@ -1,0 +1,146 @@
+"""The refined method: every k on a long take, each C_k the true error of its set."""
+
+import numpy as np
+import pytest
+from tests import naive
+
+import keyposes
+from keyposes import _defaults, methods
+from keyposes.methods import refined as refined_method
+
+N = 400
+
+
+def smooth(n=N, d=9, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 60.0 * 2 * np.pi
+    X = np.zeros((n, d))
+    for h in (1, 2, 3):
+        X += rng.normal(size=d) / h * np.sin(np.outer(t, rng.uniform(0.5, 1.5, d) * h)
+                                             + rng.uniform(0, 2 * np.pi, d))
+    return 10.0 * X
+
+
+@pytest.fixture
+def limits(monkeypatch):
+    """A take of N = 400 frames is 'long': auto limit 150, subsample of 60, small k to 8."""
+    monkeypatch.setattr(_defaults, "AUTO_EXACT_MAX", 150)
+    monkeypatch.setattr(_defaults, "REFINE_FRAMES", 60)
+    monkeypatch.setattr(_defaults, "REFINE_K", 8)
+
+
+@pytest.fixture(scope="module")
+def take():
+    X = smooth()
+    return X, keyposes.salient_poses(keyposes.error_table(X))
+
+
+def _check_sets(sel, exact, X, ks, fixed=(), spheres=None):
+    for k in ks:
+        f = sel.keyframes(k)
+        assert f.size == k and f[0] == 0 and f[-1] == X.shape[0] - 1
+        assert np.all(np.diff(f) > 0) and np.isin(fixed, f).all()
+        true = naive.curve_set_cost(X, f, spheres)
+        assert sel.error(k) == pytest.approx(true, rel=1e-9, abs=1e-12)
+        assert sel.error(k) >= exact.error(k) * (1 - 1e-9)
+        assert sel.status(k) in ("approximate", "certified")
+        if sel.status(k) == "certified":
+            assert sel.error(k) == pytest.approx(exact.error(k), rel=1e-9)
+
+
+def test_auto_beyond_the_limit_gives_every_k(limits, take):
+    X, exact = take
+    res = keyposes.analyze(X, window=80, band=40)
+    sel = res.selections
+    assert res.method == "refined" == sel.method
+    assert sel.ks.tolist() == list(range(2, N + 1))
+    p = sel.parameters
+    assert p["step"] == 7 and p["refined_k"][0] == 2 and p["window"] == 80
+    assert p["segmented_k"][0] <= p["refined_k"][1] + 1  # no k is left out
+    _check_sets(sel, exact, X, [*range(2, 13), 30, 100, 250, N - 1, N])
+    assert {"refined", "segmented", "banded"} >= set(sel.source[2:])
+    assert (sel.source[2:9] == "refined").all()
+    assert res.status(3) == "approximate"
+    if sel.certified.any():
+        k = int(np.flatnonzero(sel.certified)[0])
+        assert res.status(k) == "certified" and sel.source[k] == "banded"
+
+
+def test_small_k_close_to_the_optimum(limits, take):
+    X, exact = take
+    sel = keyposes.analyze(X, k_max=8).selections
+    r = sel.errors[2:9] / exact.errors[2:9]
+    # a coarse subsample here (every 7th frame of a 60-frame cycle; 1.03 and 1.05
+    # measured); at 10,000 frames and every 4th, median 1.000 and worst 1.01 (bench_smallk)
+    assert np.median(r) <= 1.05 and r.max() <= 1.15, r
+
+
+def test_small_k_max_runs_the_refinement_only(limits, take):
+    X, exact = take
+    sel = keyposes.analyze(X, k_max=5).selections
+    assert sel.ks.tolist() == [2, 3, 4, 5]
+    assert sel.parameters == {"step": 7, "refine_window": 7, "refined_k": [2, 5]}
+    _check_sets(sel, exact, X, [2, 3, 4, 5])
+
+
+def test_pins_are_kept(limits):
+    X = smooth(seed=1)
+    fixed = (97, 250)
+    exact = keyposes.salient_poses(keyposes.error_table(X), fixed=fixed)
+    sel = keyposes.analyze(X, fixed=fixed, window=80, band=40).selections
+    assert sel.ks[0] == 4 and sel.ks[-1] == N
+    _check_sets(sel, exact, X, [4, 5, 6, 9, 40, 300], fixed)
+    with pytest.raises(ValueError, match="k must be between 4 and"):
+        sel.keyframes(3)
+
+
+def test_sphere_parts_nothing_certified(limits):
+    X = smooth(n=240, d=3, seed=2)
+    rng = np.random.default_rng(3)
+    u = np.cumsum(rng.normal(scale=0.05, size=(240, 3)), axis=0) + [1.0, 0.0, 0.0]
+    u *= 2.0 / np.linalg.norm(u, axis=1, keepdims=True)
+    exact = keyposes.salient_poses(keyposes.error_table(X, [u]))
+    sel = keyposes.analyze(X, [u], window=60, band=30).selections
+    assert sel.method == "refined" and not sel.certified.any()
+    assert "banded" not in sel.parameters
+    _check_sets(sel, exact, X, [2, 3, 5, 8, 20], spheres=[u])
+
+
+def test_diagram_counts_every_set(limits, take):
+    X, _ = take
+    sel = keyposes.analyze(X, window=80, band=40).selections
+    ks = [k for k in range(2, 60) if sel.source[k] != "segmented"]  # its cuts are estimated
+    assert len(ks) > 10
+    ref = naive.saliency_raw({k: sel.keyframes(k).tolist() for k in ks}, ks, N) * len(ks)
+    assert sel.frame_weights(ks) == pytest.approx(ref, abs=1e-12)
+    assert keyposes.saliency_diagram(sel).raw.shape == (N,)
+
+
+def test_short_take_runs_the_exact_method():
+    X = smooth(n=120)
+    with pytest.warns(UserWarning, match="running the exact method"):
+        sel = keyposes.refined(X)
+    exact = keyposes.salient_poses(keyposes.error_table(X))
+    assert sel.method == "exact" and sel.status(3) == "exact"
+    assert np.array_equal(sel.errors, exact.errors, equal_nan=True)
+
+
+def test_resolve_and_cost():
+    assert methods.resolve("auto", _defaults.AUTO_EXACT_MAX + 1) == "refined"
+    assert methods.resolve("refined", 10) == "refined"
+    assert methods.cost("refined", 100_000) < methods.cost("exact", 100_000)
+    assert refined_method.subsample_step(30_000) == 11
+    assert refined_method.subsample_step(3_001) == 2
+    assert refined_method.subsample_step(3_000) == 1
+
+
+@pytest.mark.parametrize("kw, exc, match", [
+    ({"window": 2}, ValueError, "window"),
+    ({"band": 1}, ValueError, "band"),
+    ({"k_max": 1}, ValueError, "k_max"),
+    ({"fixed": [500]}, ValueError, "fixed"),
+    ({"threshold": 0}, ValueError, "threshold"),
+])
+def test_bad_parameters(limits, kw, exc, match):
+    with pytest.raises(exc, match=match):
+        keyposes.refined(smooth(), **kw)
