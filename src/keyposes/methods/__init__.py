@@ -19,7 +19,6 @@ True
 from __future__ import annotations
 
 import importlib
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -33,10 +32,6 @@ __all__ = ["REGISTRY", "Method", "available_memory", "cost", "exact_needs", "res
 # this project's 2-core machine (the command line's SECONDS_PER_UNIT): cost() gives the exact
 # method's estimated seconds in these units.
 SECONDS_PER_EVALUATION = 0.7e-9
-# Until keyposes.methods.exact.needs exists: the lazy DP's seconds at 10,000 frames (one
-# thread, synthetic D = 93) and their growth exponent (benchmarks/bench_lazy.py).
-SECONDS_AT_10000 = 45.0
-TIME_EXPONENT = 2.3
 
 
 @dataclass(frozen=True)
@@ -55,40 +50,20 @@ class Method:
 
 
 def exact_needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float, float]:
-    """(bytes, seconds): what the exact method needs for n frames (k_max levels, D columns).
-
-    ``keyposes.methods.exact.needs`` where it exists; otherwise the Gram matrix (8 N^2
-    bytes), the DP values and back-pointers of every level, and the measured growth of the
-    lazy DP's time (45 s at 10,000 frames, like N^2.3).
+    """(bytes, seconds): what the exact method needs for n frames, k_max levels and d
+    position coordinates (:func:`keyposes.methods.exact.needs`; imported on first use).
 
     >>> nbytes, seconds = exact_needs(10_000)
-    >>> round(nbytes / 1e9, 1) >= 0.8, seconds > 1.0
+    >>> nbytes >= 8 * 10_000**2, seconds > 1.0
     (True, True)
     """
-    needs = getattr(importlib.import_module("keyposes.methods.exact"), "needs", None)
-    if needs is not None:
-        return needs(n, k_max=k_max, d=d)
-    k = n if k_max is None else min(k_max, n)
-    values = 8.0 * (k * n - k * (k - 1) / 2.0)  # level m holds frames m - 1 .. n - 1
-    back = (2.0 if n < 65536 else 4.0) * (k + 1) * n
-    seconds = SECONDS_AT_10000 * (n / 10000.0) ** TIME_EXPONENT * (0.5 + 0.5 * k / n)
-    return 8.0 * n * n + values + back, seconds
+    return importlib.import_module("keyposes.methods.exact").needs(n, k_max=k_max, d=d)
 
 
 def available_memory() -> float | None:
     """Bytes of memory available to a new allocation (Linux MemAvailable, else the free
     physical pages), or None where the system does not say."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    try:
-        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
+    return importlib.import_module("keyposes.methods.exact").available_memory()
 
 
 def _exact_cost(n, k_max=None, **_):
