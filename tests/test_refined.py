@@ -144,3 +144,16 @@ def test_resolve_and_cost():
 def test_bad_parameters(limits, kw, exc, match):
     with pytest.raises(exc, match=match):
         keyposes.refined(smooth(), **kw)
+
+
+def test_banded_part_shorter_than_k_max(limits, take, monkeypatch):
+    import keyposes.methods.banded as banded_module
+
+    monkeypatch.setattr(banded_module, "BANDED_K_MAX", 60)
+    X, exact = take
+    sel = keyposes.analyze(X, window=80, band=40).selections
+    assert sel.ks.tolist() == list(range(2, N + 1))
+    cert = np.flatnonzero(sel.certified)
+    top = 6 * (-(-(N - 1) // 40) + 1)  # the banded DP's k range: max(60, 6 k_min) = 66
+    assert cert.size and cert[-1] <= top and sel.parameters["certified_k"][1] <= top
+    _check_sets(sel, exact, X, [int(cert[0]), top, top + 1, N])

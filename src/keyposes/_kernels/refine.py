@@ -89,47 +89,47 @@ def _capped_sq(X, wp, P, wr, line, i, j, cap, arc):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _window_chain(X, wp, P, wr, line, lo, hi, ctr, cap, frames):
-    """The best chain through the windows ``lo[i]..hi[i]`` (i = 0..K-1).
+def _window_chain(X, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frames):
+    """The best chain with keyframe i at a frame ``ctr[i] + stride * (q - J)``, q = 0..2J,
+    inside ``lo[i]..hi[i]`` (i = 0..K-1; the windows are disjoint and ascending).
 
-    ``ctr[i]`` (inside window i) is tried first as each keyframe's predecessor; ``cap`` is
-    a squared value any useful chain stays at or below (an incumbent's). Writes the chain to
-    ``frames`` and returns its squared value, or inf when no chain stays within ``cap``.
+    ``cap`` is a squared value any useful chain stays at or below (an incumbent's). Writes
+    the chain to ``frames`` and returns its squared value, or inf when no chain stays within
+    ``cap``. Each keyframe's predecessor is first tried shifted as the keyframe is.
     """
     K = lo.shape[0]
-    W = 1
-    for i in range(K):
-        W = max(W, hi[i] - lo[i] + 1)
+    W = 2 * J + 1
     val = np.full((K, W), np.inf)
     back = np.zeros((K, W), dtype=np.int64)
-    val[0, 0] = 0.0
+    val[0, J] = 0.0
     arc = np.empty((P.shape[0], 3))
     for i in range(1, K):
-        na = hi[i - 1] - lo[i - 1] + 1
-        for cb in range(hi[i] - lo[i] + 1):
-            b = lo[i] + cb
-            # first the predecessor shifted as b is from its centre
-            c0 = min(max(ctr[i - 1] + b - ctr[i], lo[i - 1]), hi[i - 1]) - lo[i - 1]
+        for qb in range(W):
+            b = ctr[i] + stride * (qb - J)
+            if b < lo[i] or b > hi[i]:
+                continue
+            q0 = min(max(qb, 0), W - 1)
             best = cap
             arg = -1
-            for q in range(na):
-                ca = c0 if q == 0 else (q - 1 if q <= c0 else q)
-                v = val[i - 1, ca]
+            for r in range(W):
+                qa = q0 if r == 0 else (r - 1 if r <= q0 else r)
+                v = val[i - 1, qa]
                 if not (v < best or (arg < 0 and v <= best)):
-                    continue  # max(v, E) cannot beat the best so far
-                e = _capped_sq(X, wp, P, wr, line, lo[i - 1] + ca, b, best, arc)
+                    continue  # max(v, E) cannot beat the best so far (or v is no frame)
+                a = ctr[i - 1] + stride * (qa - J)
+                e = _capped_sq(X, wp, P, wr, line, a, b, best, arc)
                 c = max(v, e)
                 if c < best or (arg < 0 and c <= best):
                     best = c
-                    arg = ca
+                    arg = qa
             if arg >= 0:
-                val[i, cb] = best
-                back[i, cb] = arg
-    cb = 0
-    total = val[K - 1, 0]
+                val[i, qb] = best
+                back[i, qb] = arg
+    total = val[K - 1, J]
     if not total < np.inf:
         return math.inf
+    q = J
     for i in range(K - 1, -1, -1):
-        frames[i] = lo[i] + cb
-        cb = back[i, cb]
+        frames[i] = ctr[i] + stride * (q - J)
+        q = back[i, q]
     return total

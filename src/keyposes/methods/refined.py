@@ -37,7 +37,8 @@ from keyposes.methods.result import Outcome, RefinedSelections
 
 __all__ = ["refined", "run", "subsample_step"]
 
-# Re-centred window DPs per k at most (a keyframe on a window's edge asks for another).
+# Window DPs per level of the refinement at most (another while a keyframe ends on a
+# window's edge).
 PASSES = 4
 
 Progress = Callable[[int, int], object] | None
@@ -108,7 +109,7 @@ def run(
         m = min(k_max, sel.k_max) + 1
         theirs[:m] = sel.errors[:m]
         if name == "banded":  # only its proven values
-            theirs[~sel.certified[: k_max + 1]] = np.nan
+            theirs[:m][~sel.certified[:m]] = np.nan
         better = np.isfinite(theirs) & ~(best <= theirs)
         best[better] = theirs[better]
     sets = {k: f for k, f in sets.items() if errors[k] == best[k]}
@@ -225,34 +226,48 @@ def _spread(frames):
 
 def refine(parts: PreparedCurve, frames: np.ndarray, pins: np.ndarray, radius: int,
            passes: int = PASSES) -> np.ndarray:
-    """The best chain with each keyframe within +-radius of ``frames`` (ends and pins stay),
-    re-centred up to ``passes`` times while a keyframe ends on a window's edge."""
+    """The best chain found with each keyframe within about +-radius of ``frames`` (ends
+    and pins stay): coarse to fine, every ``ceil(r / 4)``-th frame within +-r, then r = that
+    stride, down to every frame; each level re-centred up to ``passes`` times while a
+    keyframe ends on its window's edge."""
     frames = np.asarray(frames, dtype=np.int64)
     fixed = np.isin(frames, pins)
     fixed[[0, -1]] = True
+    r = max(int(radius), 1)
+    while True:
+        stride = -(-r // 4)
+        J = -(-r // stride)
+        frames = _level(parts, frames, fixed, stride, J, passes)
+        if stride == 1:
+            return frames
+        r = stride
+
+
+def _level(parts, frames, fixed, stride, J, passes):
+    """Window DPs on the grid of ``stride`` frames, +-J steps around the keyframes."""
     for _ in range(passes):
-        lo, hi, edge_lo, edge_hi = _windows(frames, fixed, radius)
+        lo, hi = _windows(frames, fixed, stride * J)
         now = true_errors(parts, frames).max() / parts.scale
         cap = now * now * (1.0 + 1e-9) if math.isfinite(now) else math.inf
         out = np.empty_like(frames)
         v = _window_chain(parts.X, parts.wp, parts.P, parts.wr, parts.line, lo, hi, frames,
-                          cap, out)
+                          stride, J, cap, out)
         if not math.isfinite(v) or np.array_equal(out, frames):
             break
-        on_edge = ((out == edge_lo) | (out == edge_hi)) & ~fixed
+        edge = np.abs(out - frames) == stride * J
         frames = out
-        if not on_edge.any():
+        if not (edge & ~fixed).any():
             break
     return frames
 
 
 def _windows(c: np.ndarray, fixed: np.ndarray, r: int):
-    """Disjoint windows around the keyframes c (split at the midpoints), one frame for the
-    fixed ones; also each window's unclipped ends c -+ r (a keyframe there may move on)."""
+    """Disjoint windows c -+ r around the keyframes c (split at the midpoints between
+    them), one frame for the fixed ones."""
     lo, hi = c - r, c + r
     mid = (c[:-1] + c[1:]) // 2
     hi[:-1] = np.minimum(hi[:-1], mid)
     lo[1:] = np.maximum(lo[1:], mid + 1)
     lo[fixed] = c[fixed]
     hi[fixed] = c[fixed]
-    return (np.ascontiguousarray(lo), np.ascontiguousarray(hi), c - r, c + r)
+    return np.ascontiguousarray(lo), np.ascontiguousarray(hi)
