@@ -43,3 +43,14 @@ def test_long_take_benchmark_helpers_run():
     q = bench.quality(400, window=150, band=60)
     assert 1.0 <= q["seg_median"] and q["band_cert_equal"]
     assert -1.0 <= q["seg_corr"] <= 1.0 and -1.0 <= q["band_corr"] <= 1.0
+
+
+def test_small_k_benchmark_helpers_run(tmp_path, monkeypatch):
+    bench = _load("bench_smallk")
+    monkeypatch.setattr(bench, "CACHE", str(tmp_path / "exact.json"))
+    monkeypatch.setattr(bench, "K_MAX", 6)
+    monkeypatch.setattr(keyposes._defaults, "REFINE_FRAMES", 100)
+    assert bench.jumps_take(3000).shape == (3000, 93)
+    q = bench.quality("smooth", 400)
+    assert q["step"] == 5 and 1.0 <= q["median"] <= q["worst"] and q["below"] == 0
+    assert (tmp_path / "exact.json").exists()

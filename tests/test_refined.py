@@ -157,3 +157,9 @@ def test_banded_part_shorter_than_k_max(limits, take, monkeypatch):
     top = 6 * (-(-(N - 1) // 40) + 1)  # the banded DP's k range: max(60, 6 k_min) = 66
     assert cert.size and cert[-1] <= top and sel.parameters["certified_k"][1] <= top
     _check_sets(sel, exact, X, [int(cert[0]), top, top + 1, N])
+
+
+def test_cost_of_a_fractional_take():
+    """The command line's --step auto asks for the cost of n / step frames."""
+    assert methods.cost("exact", 1000 / 3) == methods.cost("exact", 334)
+    assert methods.cost("refined", 40_000 / 3) > 0

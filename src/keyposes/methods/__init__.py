@@ -19,6 +19,7 @@ True
 from __future__ import annotations
 
 import importlib
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -67,7 +68,8 @@ def available_memory() -> float | None:
 
 
 def _exact_cost(n, k_max=None, **_):
-    return exact_needs(n, k_max)[1] / SECONDS_PER_EVALUATION
+    n = max(math.ceil(n), 1)  # the command line's --step auto asks for n / step frames
+    return exact_needs(n, None if k_max is None else min(k_max, n))[1] / SECONDS_PER_EVALUATION
 
 
 def _segmented_cost(n, window=WINDOW, **_):
