@@ -15,17 +15,25 @@ from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
 
+# Rows of the Gram matrix compared with its columns to trust it symmetric.
+SYMMETRY_ROWS = 16
+
 
 def gram(parts: PreparedCurve):
-    """(G, gd, scale2, has_pos): the Gram matrix of the positions as the table kernel has it
-    (the same product, so the same rounding), its diagonal and largest diagonal entry."""
+    """(G, gd, scale2, has_pos, sym): the Gram matrix of the positions as the table kernel
+    has it (the same product, so the same rounding), its diagonal and largest diagonal entry,
+    and whether it is bitwise symmetric (NumPy computes ``X @ X.T`` as one triangle and
+    copies it; checked on a few rows): then the kernel reads G[i, j] as G[j, i], from the
+    row of its column."""
     n = parts.n_frames
     has_pos = parts.X.shape[1] > 0 and parts.wp > 0.0
     if not has_pos:
-        return np.zeros((1, 1)), np.zeros(n), 0.0, False
+        return np.zeros((1, 1)), np.zeros(n), 0.0, False, False
     G = parts.X @ parts.X.T
     gd = np.ascontiguousarray(np.diagonal(G))
-    return G, gd, float(gd.max()), True
+    rows = np.unique(np.linspace(0, n - 1, min(n, SYMMETRY_ROWS)).astype(np.int64))
+    sym = all(np.array_equal(G[r], G[:, r]) for r in rows)
+    return G, gd, float(gd.max()), True, sym
 
 
 def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
@@ -35,7 +43,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
     k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
     m_cap = k_max - n_seg + 1
-    G, gd, scale2, has_pos = gram(parts)
+    G, gd, scale2, has_pos, sym = gram(parts)
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     segments = []
@@ -43,10 +51,13 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
         a, b = int(a), int(b)
         m = b - a + 1
         m_max = min(m, m_cap)
-        off = np.zeros((m_max + 1, m), dtype=np.uint16 if m < 65536 else np.uint32)
+        # back-pointers by column while the kernel writes them (each column's in one place)
+        offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         seg_stats = np.zeros(N_STATS, dtype=np.int64)
         C = _lazy_dp(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
-                     has_pos, a, m, m_max, off, seg_stats)
+                     has_pos, sym, a, m, m_max, offT, seg_stats)
+        off = np.ascontiguousarray(offT.T)
+        del offT
         if not np.isfinite(C[2:]).all():
             raise ValueError(overflow_message())
         stats += seg_stats

@@ -55,16 +55,18 @@ INTERP, LINE, SPHERES, ZERO = 0, 1, 2, 3
 # table.BOUND_MARGIN.
 SPHERE_SLACK = 1e-7
 SPHERE_ROUND = 64.0 * 2.220446049250313e-16
-# Memo of the column's entries, by local row i: mi[STAMP, i] (the column the rest is for),
-# mi[STATE, i], the scanned frames mi[LO, i] .. mi[HI, i], the frame of the partial maximum
-# mi[ARGF, i], and (across columns) the scan seed mi[SEED, i]; mf[LB, i] the partial maximum
-# (squared kernel units), mf[EV, i] the complete entry (table units). Few arrays: each array
-# argument of a call costs two reference-count updates.
+# Memo of the column's entries, one record per local row i (one cache line each):
+# mi[i, STAMP] (the column the rest is for), mi[i, STATE], the scanned frames mi[i, LO] ..
+# mi[i, HI], the frame of the partial maximum mi[i, ARGF], and (across columns) the scan seed
+# mi[i, SEED]; mf[i, LB] the partial maximum (squared kernel units), mf[i, EV] the complete
+# entry (table units), mf[i, GIJ] = G[i, j] and mf[i, C2] = |X_j - X_i|^2 (_interp_term).
 STAMP, STATE, LO, HI, ARGF, SEED = 0, 1, 2, 3, 4, 5
-LB, EV = 0, 1
+LB, EV, GIJ, C2 = 0, 1, 2, 3
 UNTOUCHED, PARTIAL, DONE = 0, 1, 2
 # Scratch rows of the table kernels (scr[OUT], ...), length N.
 OUT, PF, SLO, SHI = 0, 1, 2, 3
+# Columns of DP values buffered before they are written to V (a cache line of float64).
+VCOLS = 8  # a power of two
 # stats: triples (frames evaluated), candidate visits, redos, entries completed, entries
 # touched.
 N_STATS = 5
@@ -107,7 +109,7 @@ def _complete(G, gd, X, P, wr, w2, scale2, scale, line, mode, has_pos, fa, fb, l
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off, stats):
+def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats):
     """C_m for m = 2..m_max of frames a .. a + n - 1 and the back-pointers ``off``, exactly as
     ``dp._minimax_dp`` over the error table of those frames (in the table's units: ``scale``
     multiplies the kernels' values, as ``errors._unscale`` does). See the module docstring.
@@ -140,12 +142,20 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
         vo[m + 1] = vo[m] + (n - m + 1)
     V = np.full(vo[m_max + 1], np.inf)  # level m, local frame i at vo[m] + i - (m - 1)
     V[0] = 0.0  # level 1: only the first frame
-    mi = np.zeros((6, n), dtype=np.int64)
-    mi[STAMP] = -1
-    mi[SEED] = -1
-    mf = np.zeros((2, n))
+    # The last VCOLS columns' values stay in vbuf[j % VCOLS, m] (written column by column in
+    # one place) until they go to V together, a cache line of each level at a time.
+    vbuf = np.full((VCOLS, m_max + 1), np.inf)
+    vbuf[0, 1] = 0.0
+    flushed = np.int64(-1)  # V holds columns 0 .. flushed
+    mi = np.zeros((n, 8), dtype=np.int32)
+    mi[:, STAMP] = -1
+    mi[:, SEED] = -1
+    mf = np.zeros((n, 4))  # two records per cache line, as mi
     scr = np.zeros((4, N))
     arc = np.zeros((P.shape[0], 3))
+    invt = np.zeros(n)  # invt[d] = 1 / d, as the table computes it
+    for d in range(1, n):
+        invt[d] = 1.0 / d
     alive = np.empty(n, dtype=np.int64)
     dropped = np.empty(n, dtype=np.int64)
     revived = np.empty(n, dtype=np.int64)
@@ -155,28 +165,48 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
     sph_abs = SPHERE_ROUND * (wr * wr).sum()
     inf = np.inf
 
-    def scan(fa, fb, f0, f1, lb, arg):
+    def scan(i, fa, fb, f0, f1, lb, arg):
         """Grow the partial maximum ``lb`` of entry (fa, fb) (global frames, squared kernel
-        units) over frames f0..f1; returns (lb, frame of the maximum). G is indexed in place
-        (a row view costs a reference count)."""
+        units; memo row i) over frames f0..f1; returns (lb, frame of the maximum). G is
+        indexed in place (a row view costs a reference count)."""
         stats[0] += f1 - f0 + 1
+        gii = gd[fa]
+        gij = mf[i, GIJ]
+        c1 = 2.0 * gij - 2.0 * gii
+        c2 = mf[i, C2]
+        inv = invt[fb - fa]
+        if mode == INTERP:  # one loop per mode: the hot one stays small, in two chains
+            lb1 = lb
+            arg1 = arg
+            f = f0
+            while f < f1:
+                g0 = G[fa, f]
+                v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0, G[fb, f], c1, c2, (f - fa) * inv)
+                g1 = G[fa, f + 1]
+                v1 = _interp_term(gd[f + 1] - 2.0 * g1 + gii, g1, G[fb, f + 1], c1, c2,
+                                  (f + 1 - fa) * inv)
+                if v0 > lb:
+                    lb = v0
+                    arg = f
+                if v1 > lb1:
+                    lb1 = v1
+                    arg1 = f + 1
+                f += 2
+            if f == f1:
+                g0 = G[fa, f]
+                v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0, G[fb, f], c1, c2, (f - fa) * inv)
+                if v0 > lb:
+                    lb = v0
+                    arg = f
+            if lb1 > lb:
+                lb = lb1
+                arg = arg1
+            return lb, arg
         if mode == SPHERES:
             _sphere_arcs(P, fa, fb, arc)
-        gii = gd[fa]
-        gij = G[fa, fb] if has_pos else 0.0
         gdj = gd[fb]
-        c2 = gii + gdj - 2.0 * gij
-        c1 = 2.0 * gij - 2.0 * gii
-        inv = 1.0 / (fb - fa)
-        inv_c2 = 1.0 / c2 if c2 > tiny else 0.0
-        if mode == INTERP:  # one loop per mode: the hot one stays small
-            for f in range(f0, f1 + 1):
-                g = G[fa, f]
-                v = _interp_term(gd[f] - 2.0 * g + gii, g, G[fb, f], c1, c2, (f - fa) * inv)
-                if v > lb:
-                    arg = f
-                lb = max(lb, v)
-        elif mode == LINE and c2 > tiny:
+        if mode == LINE and c2 > tiny:
+            inv_c2 = 1.0 / c2
             for f in range(f0, f1 + 1):
                 g = G[fa, f]
                 q, delta = _line_gram(G[fb, f], g, gd[f] - 2.0 * g + gii, gd[f], gii, gij, gdj,
@@ -207,70 +237,89 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
 
     def settle(i, j, thr, tie_loses):
         """Evaluate entry (i, j) of the column (local frames) far enough to compare it with
-        ``thr``: True when it is complete (``mf[EV, i]``), False when its lower bound exceeds
+        ``thr``: True when it is complete (``mf[i, EV]``), False when its lower bound exceeds
         ``thr`` (or equals it and ``tie_loses``). Scans grow outward from the seed: the seed
-        and one frame each side first, then doubling the range."""
-        if mi[STAMP, i] != j:
-            mi[STAMP, i] = j
-            mi[STATE, i] = UNTOUCHED
-        if mi[STATE, i] == DONE:
+        alone first, then a frame each side, then doubling the range; against ``thr = inf``
+        the whole entry at once."""
+        if mi[i, STAMP] != j:
+            mi[i, STAMP] = j
+            mi[i, STATE] = UNTOUCHED
+        if mi[i, STATE] == DONE:
             return True
         fa = a + i
         fb = a + j
-        if mi[STATE, i] == UNTOUCHED:
+        if mi[i, STATE] == UNTOUCHED:
             if fb - fa < 2 or mode == ZERO:
-                mf[EV, i] = 0.0
-                mi[STATE, i] = DONE
+                mf[i, EV] = 0.0
+                mi[i, STATE] = DONE
                 return True
-            s = mi[SEED, i]
+            s = np.int64(mi[i, SEED])
             s = (fa + fb) // 2 if s < 0 else min(max(s, fa + 1), fb - 1)
-            mi[STATE, i] = PARTIAL
+            mi[i, STATE] = PARTIAL
             stats[4] += 1
-            mi[LO, i] = s  # an empty range at the seed
-            mi[HI, i] = s - 1
-            mf[LB, i] = 0.0
-            mi[ARGF, i] = s
+            if has_pos:
+                gii = gd[fa]
+                gij = G[fb, fa] if sym else G[fa, fb]  # row fb is the column's own
+                mf[i, GIJ] = gij
+                mf[i, C2] = gii + gd[fb] - 2.0 * gij  # |X_j - X_i|^2
+            mi[i, LO] = s  # an empty range at the seed
+            mi[i, HI] = s - 1
+            mf[i, LB] = 0.0
+            mi[i, ARGF] = s
+            if mode == INTERP and thr < inf:
+                # the seed alone, its Gram entry G[fa, s] read as G[s, fa] when G is
+                # symmetric: the seeds of neighbouring rows are often the same frame, so
+                # one cache line serves several rows
+                gii = gd[fa]
+                gij = mf[i, GIJ]
+                g0 = G[s, fa] if sym else G[fa, s]
+                v0 = _interp_term(gd[s] - 2.0 * g0 + gii, g0, G[fb, s], 2.0 * gij - 2.0 * gii,
+                                  mf[i, C2], (s - fa) * invt[fb - fa])
+                stats[0] += 1
+                mi[i, HI] = s
+                mf[i, LB] = max(v0, 0.0)
         while True:
-            l0 = mi[LO, i]
-            h0 = mi[HI, i]
-            if l0 <= fa + 1 and h0 >= fb - 1 and h0 >= l0:
-                mf[EV, i] = _complete(G, gd, X, P, wr, w2, scale2, scale, line, mode, has_pos,
-                                      fa, fb, mf[LB, i], scr, arc)
-                mi[STATE, i] = DONE
-                mi[SEED, i] = mi[ARGF, i]
+            l0 = np.int64(mi[i, LO])
+            h0 = np.int64(mi[i, HI])
+            if h0 < l0:  # the first chunk: the seed alone (l0)
+                l1 = l0
+                h1 = l0
+            elif l0 <= fa + 1 and h0 >= fb - 1:
+                mf[i, EV] = _complete(G, gd, X, P, wr, w2, scale2, scale, line, mode, has_pos,
+                                      fa, fb, mf[i, LB], scr, arc)
+                mi[i, STATE] = DONE
+                mi[i, SEED] = mi[i, ARGF]
                 stats[3] += 1
                 return True
-            if h0 >= l0:
-                v = _lower(mf[LB, i], mode, w2, scale2, scale, sph_abs * (fb - fa + 4))
+            else:
+                v = _lower(mf[i, LB], mode, w2, scale2, scale, sph_abs * (fb - fa + 4))
                 if v > thr or (tie_loses and v >= thr):
-                    mi[SEED, i] = mi[ARGF, i]
+                    mi[i, SEED] = mi[i, ARGF]
                     return False
                 ext = max(1, (h0 - l0 + 1) // 2)
                 l1 = max(fa + 1, l0 - ext)
                 h1 = min(fb - 1, h0 + ext)
-            else:  # the first chunk: the seed and a frame each side
-                l1 = max(fa + 1, l0 - 1)
-                h1 = min(fb - 1, l0 + 1)
-                h0 = l1 - 1
-                l0 = l1
-            b = mf[LB, i]
-            arg = mi[ARGF, i]
+            if thr == inf:
+                l1 = fa + 1
+                h1 = fb - 1
+            b = mf[i, LB]
+            arg = np.int64(mi[i, ARGF])
             for side in range(2):
                 f0, f1 = (l1, l0 - 1) if side == 0 else (h0 + 1, h1)
                 if f1 >= f0:
-                    b, arg = scan(fa, fb, f0, f1, b, arg)
-            mi[LO, i] = l1
-            mi[HI, i] = h1
-            mf[LB, i] = b
-            mi[ARGF, i] = arg
+                    b, arg = scan(i, fa, fb, f0, f1, b, arg)
+            mi[i, LO] = l1
+            mi[i, HI] = h1
+            mf[i, LB] = b
+            mi[i, ARGF] = arg
 
     def bound(i, j):
         """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
-        if mi[STAMP, i] != j or mi[STATE, i] == UNTOUCHED:
+        if mi[i, STAMP] != j or mi[i, STATE] == UNTOUCHED:
             return 0.0
-        if mi[STATE, i] == DONE:
-            return mf[EV, i]
-        return _lower(mf[LB, i], mode, w2, scale2, scale, sph_abs * (j - i + 4))
+        if mi[i, STATE] == DONE:
+            return mf[i, EV]
+        return _lower(mf[i, LB], mode, w2, scale2, scale, sph_abs * (j - i + 4))
 
     def consider(i, j, p, best, arg):
         """Candidate i with C_{m-1}[i] = p against (best, arg): (best, arg, dropped?)."""
@@ -278,7 +327,7 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
         lb = bound(i, j)
         if (lb > best or (tie_loses and lb >= best)) or not settle(i, j, best, tie_loses):
             return best, arg, True
-        e = mf[EV, i]
+        e = mf[i, EV]
         v = p if p > e else e
         if v < best or (v == best and i < arg):
             return v, i, False
@@ -299,7 +348,7 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
             if m == 2:
                 g = np.int64(0)
             elif m <= j:
-                g = j - 1 - np.int64(off[m, j - 1])
+                g = j - 1 - np.int64(offT[j - 1, m])
             else:
                 g = np.int64(j - 1)
             best = inf
@@ -318,20 +367,38 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
                 count = na if phase == 0 else nd
                 w = 0
                 nr = 0
-                for r in range(-1 if phase == 0 else 0, count):
+                r = -1 if phase == 0 else 0
+                k0 = 0  # the live list is ascending: those below lo_i are its first entries
+                while phase == 0 and k0 < na and alive[k0] < lo_i:
+                    k0 += 1
+                while r < count:
+                    if phase == 0 and r >= 0:
+                        # the fast path: pass over the live candidates that C_{m-1} rules out
+                        r = max(r, k0)
+                        while r < count:
+                            i = alive[r]
+                            p = V[vb + i] if i <= flushed else vbuf[i & (VCOLS - 1), m - 1]
+                            if p < best or (p == best and i < arg):
+                                break
+                            alive[w] = i
+                            w += 1
+                            r += 1
+                        if r >= count:
+                            break
                     i = g if r < 0 else src[r]
+                    r += 1
                     if i < lo_i:
                         continue  # below every later level's range too
-                    p = V[vb + i]
+                    p = V[vb + i] if i <= flushed else vbuf[i & (VCOLS - 1), m - 1]
                     lost = False
-                    if (r < 0 or i != g) and (p < best or (p == best and i < arg)):
+                    if (r == 0 or i != g) and (p < best or (p == best and i < arg)):
                         best, arg, lost = consider(i, j, p, best, arg)
                     if phase == 0:
                         if lost:
                             dropped[nd] = i
                             nd += 1
                             dropmin = min(dropmin, bound(i, j))
-                        elif r >= 0:
+                        elif r > 0:
                             alive[w] = i
                             w += 1
                         continue
@@ -349,8 +416,13 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, a, n, m_max, off
                     nd = w
                     if nr:
                         na = _merge(alive, na, revived, nr, merged)
-            V[vo[m] + j - (m - 1)] = best
-            off[m, j] = j - arg
+            vbuf[j & (VCOLS - 1), m] = best
+            offT[j, m] = j - arg
+        if j % VCOLS == VCOLS - 1 or j == n - 1:
+            for m in range(1, min(j + 1, m_max) + 1):
+                for c in range(max(flushed + 1, m - 1), j + 1):
+                    V[vo[m] + c - (m - 1)] = vbuf[c & (VCOLS - 1), m]
+            flushed = j
     C = np.full(m_max + 1, np.nan)
     for m in range(2, m_max + 1):
         C[m] = V[vo[m] + n - m]
