@@ -514,10 +514,10 @@ def test_a_take_that_kills_its_worker_is_an_error_record(takes, tmp_path):
 
             original = batch_module.analyze_bytes
 
-            def analyze_or_die(name, data, settings):
+            def analyze_or_die(name, data, settings, *limit):
                 if name.endswith("crash.bvh"):
                     os._exit(3)
-                return original(name, data, settings)
+                return original(name, data, settings, *limit)
 
             batch_module.analyze_bytes = analyze_or_die
 

@@ -56,6 +56,7 @@ _EXPORTS = {
     "joint_shares": "keyposes.contributions",
     "keyframe_gains": "keyposes.gain",
     "load_bvh": "keyposes.io.bvh",
+    "locators_from_rotations": "keyposes.curve",
     "match_keyposes": "keyposes.distance",
     "nearest_takes": "keyposes.distance",
     "reduce": "keyposes.reduction",
@@ -72,7 +73,7 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (py.typed)
     from keyposes.analysis import Analysis, analyze
     from keyposes.animation import Animation
     from keyposes.contributions import JointOffsets, JointShares, joint_offsets, joint_shares
-    from keyposes.curve import Curve, curve_from_animation
+    from keyposes.curve import Curve, curve_from_animation, locators_from_rotations
     from keyposes.diagram import SaliencyDiagram, Spikes, saliency_diagram
     from keyposes.distance import (
         KeyposeMatch,
@@ -145,6 +146,7 @@ __all__ = [
     "keyframe_gains",
     "load_batch",
     "load_bvh",
+    "locators_from_rotations",
     "match_keyposes",
     "nearest_takes",
     "reduce",

@@ -25,7 +25,7 @@ import numpy as np
 
 from keyposes._defaults import CURVE_MODE
 from keyposes._defaults import RADIUS_FRACTION as DEFAULT_RADIUS_FRACTION
-from keyposes._rotations import qrotate
+from keyposes._rotations import as_quaternions, check_seed, locator_offsets, qrotate
 from keyposes._validation import (
     as_float_array,
     as_positions,
@@ -37,7 +37,7 @@ from keyposes._validation import (
 )
 from keyposes.animation import Animation, resolve_joints
 
-__all__ = ["Curve", "curve_from_animation", "locator_positions"]
+__all__ = ["Curve", "curve_from_animation", "locator_positions", "locators_from_rotations"]
 
 class Curve:
     """A curve: an optional position part and sphere parts (rotation locators), with weights.
@@ -288,10 +288,7 @@ def curve_from_animation(
     rotation_weight = 1.0 if rotation_weight is None else check_real(rotation_weight,
                                                                      "rotation_weight")
 
-    if seed is not None:
-        seed = check_int(seed, "seed", 0)
-        if not (isinstance(locators, str) and locators == "random"):
-            raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
+    seed = check_seed(seed, locators)
     if rotation_joints is not None and mode == "translation":
         raise ValueError("rotation_joints: not used with mode='translation'")
     joint_idx = resolve_joints(anim, joints, "joints")
@@ -319,6 +316,80 @@ def curve_from_animation(
         + [float(rotation_weight)] * len(spheres)
     )
     return Curve(positions, spheres, weights=weights, frames=frames, labels=labels)
+
+
+def locators_from_rotations(
+    rotations,
+    *,
+    radius: float | None = None,
+    locators: str | np.ndarray = "orthogonal",
+    seed: int | None = None,
+    scalar_first: bool = False,
+) -> list[np.ndarray]:
+    """Rotation locators from rotations given directly: the sphere parts of a curve.
+
+    What :func:`curve_from_animation` does with a BVH file's joint rotations, for rotations
+    from anywhere else (a rig, a simulation, an IMU): each locator is L(f) = R(f) o for a
+    fixed offset o, a point on a sphere of radius |o| that moves with the rotation only.
+
+    Parameters
+    ----------
+    rotations : scipy.spatial.transform.Rotation, sequence of Rotation, or array_like
+        One joint's rotations over N frames (a Rotation holding N rotations, or quaternions
+        of shape (N, 4)), or J joints' (a sequence of J Rotations of N rotations each, or
+        quaternions of shape (N, J, 4)). Quaternions are scalar-last ``(x, y, z, w)`` as in
+        scipy (``scalar_first=True`` for ``(w, x, y, z)``) and are normalised; rotation
+        matrices go in as ``Rotation.from_matrix(m)``.
+    radius : float > 0, optional
+        Locator radius r; default 1.0. A sphere part's error is r times an angle (radians at
+        r = 1), so r sets how much a rotation counts against the positions' units.
+    locators : {"orthogonal", "random"} or array_like of shape (K, 3), default "orthogonal"
+        As in :func:`curve_from_animation`: two offsets r (1, 0, 0) and r (0, 1, 0) per joint
+        (no rotation is invisible), one random direction per joint (drawn with `seed`), or
+        these K offsets on every joint (their norms are the radii; `radius` not given).
+    seed : int >= 0, optional
+        Seed of :func:`numpy.random.default_rng` for ``locators="random"``.
+    scalar_first : bool, default False
+        Quaternion arrays are ``(w, x, y, z)``.
+
+    Returns
+    -------
+    list of ndarray of float64, each of shape (N, 3)
+        The sphere parts, joint by joint and, within a joint, offset by offset: pass them as
+        ``spheres=`` to :func:`keyposes.error_table` or :func:`keyposes.analyze`, or to
+        :class:`Curve`.
+
+    Raises
+    ------
+    TypeError
+        `rotations` is not a Rotation, a sequence of them, or an array of real numbers.
+    ValueError
+        Quaternions of the wrong shape, non-finite or of zero norm; fewer than 2 frames;
+        Rotations of different lengths; a bad `radius`, `locators` or `seed`.
+
+    Examples
+    --------
+    A turn of 90 degrees about z that holds still halfway (frames 19 to 40): the optimal
+    4 keyframes are the hold's ends.
+
+    >>> import numpy as np, keyposes
+    >>> from scipy.spatial.transform import Rotation
+    >>> angle = np.concatenate([np.linspace(0, 45, 20), np.full(20, 45.0),
+    ...                         np.linspace(45, 90, 20)])
+    >>> turn = Rotation.from_euler("z", angle[:, None], degrees=True)  # 60 rotations
+    >>> spheres = keyposes.locators_from_rotations(turn)
+    >>> len(spheres), spheres[0].shape
+    (2, (60, 3))
+    >>> keyposes.salient_poses(keyposes.error_table(None, spheres)).keyframes(4).tolist()
+    [0, 19, 40, 59]
+    """
+    q = as_quaternions(rotations, scalar_first)
+    seed = check_seed(seed, locators)
+    if isinstance(locators, str) and radius is None:
+        radius = 1.0
+    offsets, _ = locator_offsets(locators, radius, seed, q.shape[1])
+    return [np.ascontiguousarray(qrotate(q[:, j], np.broadcast_to(off, (q.shape[0], 3))))
+            for j in range(q.shape[1]) for off in offsets[j]]
 
 
 def _frame_range(n_all: int, start, stop, step) -> np.ndarray:
@@ -357,39 +428,9 @@ def _locators(anim, frames, rot_idx, locators, radius, seed):
 
 
 def _locator_offsets(anim, locators, radius, seed, n_joints):
-    """Per chosen joint, the locator offsets (n_joints, K, 3), and K suffixes for labels."""
-    if isinstance(locators, str):
-        if radius is None:
-            size = anim.size()
-            radius = DEFAULT_RADIUS_FRACTION * size if size > 0 else 1.0
-        else:
-            radius = check_real(radius, "radius", strict=True)
-        radius = float(radius)
-        if locators == "orthogonal":
-            base = radius * np.eye(3)[:2]
-            return np.broadcast_to(base, (n_joints, 2, 3)), ("x", "y")
-        if locators == "random":
-            rng = np.random.default_rng(seed)
-            d = rng.standard_normal((n_joints, 1, 3))
-            d /= np.linalg.norm(d, axis=-1, keepdims=True)
-            return radius * d, ("random",)
-        raise ValueError(
-            f"locators: expected 'orthogonal', 'random' or an array of offsets, got {locators!r}"
-        )
-    if radius is not None:
-        raise ValueError(
-            "radius: not used when locators is an array of offsets (their norms "
-            "are the radii); give one or the other"
-        )
-    offs = as_float_array(locators, "locators")
-    if offs.ndim == 1:
-        offs = offs[None]
-    if offs.ndim != 2 or offs.shape[1] != 3 or offs.shape[0] == 0:
-        raise ValueError(
-            f"locators: expected an array of offsets of shape (K, 3), got shape {offs.shape}"
-        )
-    if (np.linalg.norm(offs, axis=1) <= 0).any():
-        raise ValueError("locators: every offset needs a non-zero length (the radius)")
-    return np.broadcast_to(offs, (n_joints,) + offs.shape), tuple(
-        str(i) for i in range(offs.shape[0])
-    )
+    """Per chosen joint, the locator offsets (n_joints, K, 3), and K suffixes for labels;
+    the default radius is a tenth of the skeleton's height."""
+    if isinstance(locators, str) and radius is None:
+        size = anim.size()
+        radius = DEFAULT_RADIUS_FRACTION * size if size > 0 else 1.0
+    return locator_offsets(locators, radius, seed, n_joints)

@@ -14,6 +14,15 @@ class BVHError(ValueError):
     """A malformed BVH file. The message gives the line number and what was expected."""
 
 
+class BVHSizeError(BVHError):
+    """A BVH file larger than the reader's ``max_bytes``, or gzip data inflating past it.
+    ``.max_bytes`` is the limit that was exceeded."""
+
+    def __init__(self, message: str, max_bytes: int):
+        super().__init__(message)
+        self.max_bytes = max_bytes
+
+
 class BVHWarning(UserWarning):
     """A recoverable oddity in a BVH file (e.g. a wrong frame count in the header)."""
 

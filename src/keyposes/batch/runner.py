@@ -13,12 +13,15 @@ from typing import Any
 
 import numpy as np
 
+from keyposes._defaults import MAX_BVH_BYTES
 from keyposes._progress import ProgressLine
+from keyposes._validation import check_int
 from keyposes.batch.inputs import expand, sha256, sha256_file, take_key
 from keyposes.batch.results import BatchSummary
 from keyposes.batch.settings import check_settings, complete_settings, dump_settings
 from keyposes.batch.store import DASK_HINT, Store, import_pyarrow
 from keyposes.batch.worker import analyze_take, error_dict, without_path
+from keyposes.exceptions import BVHSizeError
 
 _SCATTER_BYTES = 1 << 20  # send bigger files to the cluster with scatter, not inside the task
 _SEQUENTIAL = "sequential"
@@ -109,24 +112,32 @@ def _client_for(scheduler, workers: int | None, n_todo: int) -> Iterator[Any]:
         yield client
 
 
-def _read_bytes(path: str, handle) -> bytes | None:
-    """The file's bytes, or None once an unreadable file is handled as an error record."""
+def _read_bytes(path: str, handle, max_bytes: int) -> bytes | None:
+    """The file's bytes, or None once an unreadable file, or one of more than ``max_bytes``,
+    is handled as an error record."""
     try:
         with open(path, "rb") as fh:
-            return fh.read()
+            data = fh.read(max_bytes + 1)
     except OSError as exc:
         handle(path, None, error_dict(exc))
         return None
+    if len(data) > max_bytes:
+        handle(path, None, error_dict(BVHSizeError(
+            f"{path}: larger than max_bytes={max_bytes:,} bytes; give batch a larger "
+            "max_bytes (--max-read) to read it", max_bytes)))
+        return None
+    return data
 
 
-def _run_sequential(jobs, settings_json, handle) -> None:
+def _run_sequential(jobs, settings_json, handle, max_bytes) -> None:
     for path in jobs:
-        data = _read_bytes(path, handle)
+        data = _read_bytes(path, handle, max_bytes)
         if data is not None:
-            handle(path, sha256(data), analyze_take(path, data, settings_json))
+            handle(path, sha256(data), analyze_take(path, data, settings_json,
+                                                    max_bytes=max_bytes))
 
 
-def _run_dask(client, jobs, settings_json, handle) -> None:
+def _run_dask(client, jobs, settings_json, handle, max_bytes) -> None:
     """Run the takes on the cluster, a bounded number in flight, results handled as they come.
 
     Takes never raise inside the task, so a failed future means its worker died (or the task
@@ -136,11 +147,13 @@ def _run_dask(client, jobs, settings_json, handle) -> None:
     """
     host_threads = _host_threads(client)
     window = max(2, 2 * sum(host_threads.values()))
-    suspects = _run_window(client, jobs, settings_json, host_threads, window, handle, None)
-    _run_window(client, suspects, settings_json, host_threads, 1, handle, handle)
+    suspects = _run_window(client, jobs, settings_json, host_threads, window, handle, None,
+                           max_bytes)
+    _run_window(client, suspects, settings_json, host_threads, 1, handle, handle, max_bytes)
 
 
-def _run_window(client, jobs, settings_json, host_threads, window, handle, on_lost) -> list:
+def _run_window(client, jobs, settings_json, host_threads, window, handle, on_lost,
+                max_bytes) -> list:
     distributed = import_distributed()
     pending: dict[Any, tuple[str, str]] = {}
     completed = distributed.as_completed(loop=client.loop)
@@ -149,7 +162,7 @@ def _run_window(client, jobs, settings_json, host_threads, window, handle, on_lo
 
     def submit_next() -> bool:
         for path in queue:
-            data = _read_bytes(path, handle)
+            data = _read_bytes(path, handle, max_bytes)
             if data is None:
                 continue
             digest = sha256(data)
@@ -160,6 +173,7 @@ def _run_window(client, jobs, settings_json, host_threads, window, handle, on_lo
                 arg,
                 settings_json,
                 host_threads,
+                max_bytes,
                 key=f"keyposes-take-{take_key(path)}-{uuid.uuid4().hex[:8]}",
                 pure=False,
             )
@@ -205,6 +219,7 @@ def batch(
     scheduler=None,
     workers: int | None = None,
     quiet: bool = False,
+    max_bytes: int = MAX_BVH_BYTES,
     **settings,
 ) -> BatchSummary:
     """Analyse many BVH takes on a Dask cluster into one resumable result store.
@@ -235,6 +250,9 @@ def batch(
         the number of takes to analyse). Only with ``scheduler=None``.
     quiet : bool
         No progress bar (it goes to stderr) and no per-failure messages.
+    max_bytes : int, default 1 GiB
+        The most bytes read from a take, and the most a ``.bvh.gz`` may inflate to (as
+        :func:`keyposes.load_bvh`); a larger take becomes an error record.
     **settings
         Keyword arguments of ``curve_from_animation`` (e.g. ``joints``, ``mode``) and of
         ``analyze`` (e.g. ``sigma``, ``k_max``, ``error``). Unset ones take the library
@@ -283,6 +301,7 @@ def batch(
                 )
     elif not sequential:
         import_distributed()
+    max_bytes = check_int(max_bytes, "max_bytes", 1)
     complete = complete_settings(settings)
     check_settings(complete)
     settings_json = dump_settings(complete)
@@ -290,11 +309,11 @@ def batch(
     store = Store.open(out, create=True)
     with store.lock():
         return _run_batch(store, files, missing, settings_json, sequential, scheduler,
-                          workers, quiet, start)
+                          workers, quiet, start, max_bytes)
 
 
 def _run_batch(store, files, missing, settings_json, sequential, scheduler, workers, quiet,
-               start) -> BatchSummary:
+               start, max_bytes) -> BatchSummary:
     """The run itself, with the store held (see :func:`batch`)."""
     store.clean_temporaries()
     counts = _Counts()
@@ -339,10 +358,10 @@ def _run_batch(store, files, missing, settings_json, sequential, scheduler, work
         progress.update(counts)
         if todo:
             if sequential:
-                _run_sequential(todo, settings_json, handle)
+                _run_sequential(todo, settings_json, handle, max_bytes)
             else:
                 with _client_for(scheduler, workers, len(todo)) as client:
-                    _run_dask(client, todo, settings_json, handle)
+                    _run_dask(client, todo, settings_json, handle, max_bytes)
     finally:
         progress.close()
     return BatchSummary(

@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from keyposes._defaults import MAX_BVH_BYTES
+
 
 def limit_numba_threads(host_threads: Mapping[str, int] | None) -> None:
     """Give this worker's Numba its share of the host's cores (at least one thread).
@@ -39,13 +41,14 @@ def limit_numba_threads(host_threads: Mapping[str, int] | None) -> None:
     numba.set_num_threads(max(1, min(numba.config.NUMBA_NUM_THREADS, cores // max(1, busy))))
 
 
-def analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any]) -> dict[str, Any]:
+def analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any],
+                  max_bytes: int = MAX_BVH_BYTES) -> dict[str, Any]:
     """Analyse one take; the arrays a record needs. Raises whatever the library raises."""
     from keyposes.analysis import analyze
     from keyposes.curve import curve_from_animation
     from keyposes.io.bvh import parse_bvh
 
-    anim = parse_bvh(data, source=name)
+    anim = parse_bvh(data, source=name, max_bytes=max_bytes)
     curve = curve_from_animation(anim, **settings["curve"])
     res = analyze(curve, **settings["analysis"])
     frames = np.asarray(res.frames, dtype=np.int64)
@@ -65,7 +68,8 @@ def analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any]) -> dict[s
     }
 
 
-def analyze_take(name: str, data: bytes, settings_json: str, host_threads=None) -> dict:
+def analyze_take(name: str, data: bytes, settings_json: str, host_threads=None,
+                 max_bytes: int = MAX_BVH_BYTES) -> dict:
     """The task run on a worker (or in-process): never raises for a bad take."""
     start = time.perf_counter()
     # catch_warnings is process-wide: with several threads per worker a warning may be kept
@@ -74,7 +78,7 @@ def analyze_take(name: str, data: bytes, settings_json: str, host_threads=None) 
         warnings.simplefilter("always")
         try:
             limit_numba_threads(host_threads)
-            out = analyze_bytes(name, data, json.loads(settings_json))
+            out = analyze_bytes(name, data, json.loads(settings_json), max_bytes)
         except Exception as exc:  # isolated: the take becomes an error record
             out = error_dict(exc)
     messages = []

@@ -11,7 +11,7 @@ import textwrap
 
 from keyposes import _defaults
 from keyposes.cli.errors import UsageError
-from keyposes.cli.options import add_curve_options, int_at_least, positive_float
+from keyposes.cli.options import add_curve_options, add_read_limit, int_at_least, positive_float
 
 # The options that become batch() settings when given.
 SETTINGS = (
@@ -45,6 +45,7 @@ def add_parser(sub):
     p.add_argument("paths", nargs="+", metavar="PATH", help="BVH files, folders or glob patterns")
     p.add_argument("--out", required=True, metavar="STORE", help="result store folder")
     p.add_argument("-r", "--recursive", action="store_true", help="search folders recursively")
+    add_read_limit(p)
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -103,6 +104,7 @@ def run(args, console=None) -> int:
             scheduler=args.scheduler,
             workers=args.workers,
             quiet=args.quiet,
+            max_bytes=args.max_read,
             **settings,
         )
     except (ImportError, TypeError, ValueError, OSError) as exc:

@@ -15,6 +15,7 @@ from keyposes.cli.options import (
     add_curve_options,
     add_diagram_options,
     add_output_options,
+    add_read_limit,
     positive_float,
     wrap,
 )
@@ -64,6 +65,7 @@ def add_parser(sub):
     p.add_argument("files", metavar="FILE", nargs="*",
                    help="motion file(s): one take under several settings, or several takes "
                    "under one (.bvh or .bvh.gz)")
+    add_read_limit(p)
     g = p.add_argument_group("settings to compare (at least two runs in all)")
     g.add_argument(
         "--modes", nargs="+", choices=("translation", "rotation", "both"), metavar="MODE"
@@ -105,7 +107,7 @@ def run(args, console):
     args.file = args.files[0]
     base, combos, joint_sets = _combinations(args)
     check_outputs(args, [args.file])
-    anim = load(args.file)
+    anim = load(args.file, args.max_read)
     for js in joint_sets:
         for j in js or ():
             check_joint(anim, j)
@@ -295,7 +297,7 @@ def run_takes(args, console):
         raise UsageError("--plot draws one take's settings; with several files use --json")
     runs = []
     for path in args.files:
-        anim = load(path)
+        anim = load(path, args.max_read)
         settings = settings_from(args)
         runs.append(compute(path, anim, settings, prepare(anim, settings, console), console))
     if args.axis == "seconds":

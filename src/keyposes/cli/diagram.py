@@ -60,7 +60,7 @@ def add_parser(sub):
 
 def run(args, console):
     check_outputs(args, [args.file])
-    anim = load(args.file)
+    anim = load(args.file, args.max_read)
     return report_diagram(args, anim, args.file, console)
 
 

@@ -149,6 +149,40 @@ def _frame_range(text):
 
 def add_input(p):
     p.add_argument("file", metavar="FILE", help="motion file: .bvh or .bvh.gz")
+    add_read_limit(p)
+
+
+SIZE_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+
+
+def byte_size(text):
+    """A size in bytes: a whole number, or a number with K, M, G or T (powers of 1024; KB,
+    KiB, ... alike), e.g. ``500M`` or ``2G``."""
+    import re
+
+    m = re.fullmatch(r"\s*(\d+(?:\.\d*)?|\.\d+)\s*(?:([KMGT])(?:I?B)?|B)?\s*", text.upper())
+    if m is None:
+        raise argparse.ArgumentTypeError(
+            f"expected a size such as 500M or 2G (bytes, or K/M/G/T), got {text!r}")
+    size = float(m.group(1)) * SIZE_UNITS[m.group(2) or ""]
+    if size < 1 or size != math.floor(size):
+        raise argparse.ArgumentTypeError(
+            f"expected a whole number of bytes >= 1 (e.g. 500M, 2G), got {text!r}")
+    return int(size)
+
+
+def add_read_limit(p):
+    """--max-read SIZE: the most bytes a BVH file may have, or inflate to (load_bvh's
+    max_bytes)."""
+    p.add_argument(
+        "--max-read",
+        type=byte_size,
+        default=_defaults.MAX_BVH_BYTES,
+        metavar="SIZE",
+        help="read at most SIZE bytes of a BVH file, or of what a .bvh.gz inflates to, e.g. "
+        "500M or 2G (K, M, G, T are powers of 1024); a larger file is refused with a message "
+        "(default: 1G)",
+    )
 
 
 def add_curve_options(p, *, modes=True, batch=False):

@@ -90,7 +90,7 @@ def _check_paths(args):
 
 def run(args, console):
     _check_paths(args)
-    anim = load(args.file)
+    anim = load(args.file, args.max_read)
     settings = settings_from(args)
     result, k, keyframes, tol = chosen_keyframes(args, anim, settings, console)
     breakdowns = None

@@ -31,11 +31,13 @@ SECONDS_PER_UNIT = 0.7e-9
 MIN_FRAMES = 3
 
 
-def load(path):
-    """The animation in the file at ``path``; every failure is an InputError of one line."""
+def load(path, max_bytes=_defaults.MAX_BVH_BYTES):
+    """The animation in the file at ``path``, reading at most ``max_bytes`` (--max-read);
+    every failure is an InputError of one line."""
     import stat
 
-    from keyposes.io.bvh import BVHError, load_bvh
+    from keyposes.exceptions import BVHError, BVHSizeError
+    from keyposes.io.bvh import load_bvh
 
     p = Path(path)
     try:
@@ -50,7 +52,11 @@ def load(path):
         raise InputError(f"{path} is not a regular file (a pipe, device or socket); "
                          "expected a .bvh or .bvh.gz file")
     try:
-        return load_bvh(p)
+        return load_bvh(p, max_bytes=max_bytes)
+    except BVHSizeError as e:
+        raise InputError(
+            f"{path}: larger than --max-read {_size(e.max_bytes)} (or inflates past it); give "
+            "a larger --max-read (e.g. --max-read 4G) if it really is a motion file") from e
     except BVHError as e:
         text = one_line(e)  # the reader names the file and the line
         where = "" if str(path) in text else f"{path}: "
@@ -60,6 +66,14 @@ def load(path):
     except MemoryError:
         raise InputError(f"{path}: out of memory while reading it (is it a motion file?)") \
             from None
+
+
+def _size(n):
+    """Bytes as --max-read spells them: 1G, 500M, 1536K or 1000."""
+    for unit, factor in (("T", 2**40), ("G", 2**30), ("M", 2**20), ("K", 2**10)):
+        if n >= factor and n % factor == 0:
+            return f"{n // factor}{unit}"
+    return f"{n:,} bytes"
 
 
 def check_joint(anim, name, what="joint"):

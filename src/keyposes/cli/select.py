@@ -55,7 +55,7 @@ def add_parser(sub):
 
 def run(args, console):
     check_outputs(args, [args.file])
-    anim = load(args.file)
+    anim = load(args.file, args.max_read)
     settings = settings_from(args)
     result, ks, tol = analyse_for_keys(args, anim, settings, console)
     out = [_selection(result, k) for k in ks]

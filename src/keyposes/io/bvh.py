@@ -24,7 +24,7 @@ import numpy as np
 from keyposes._defaults import MAX_BVH_BYTES
 from keyposes._validation import check_int
 from keyposes.animation import CHANNELS, Animation, forward_kinematics
-from keyposes.exceptions import BVHError, BVHWarning
+from keyposes.exceptions import BVHError, BVHSizeError, BVHWarning
 from keyposes.io._motion import clip, parse_motion, show
 
 __all__ = ["Animation", "BVHError", "BVHWarning", "load_bvh", "parse_bvh"]
@@ -95,7 +95,7 @@ def load_bvh(path, *, max_bytes: int = MAX_BVH_BYTES) -> Animation:
     if isinstance(data, str):
         data = data.encode("utf-8")
     if len(data) > max_bytes:
-        raise BVHError(_too_big(source, max_bytes))
+        raise BVHSizeError(_too_big(source, max_bytes), max_bytes)
     return parse_bvh(data, source=source, max_bytes=max_bytes)
 
 
@@ -117,7 +117,7 @@ def _read_file(source: str, limit: int) -> bytes:
             raise OSError(errno.EINVAL, f"is {kind}; BVH files are read from regular files "
                           "only", source)
         if st.st_size > limit:
-            raise BVHError(_too_big(source, limit, st.st_size))
+            raise BVHSizeError(_too_big(source, limit, st.st_size), limit)
     except BaseException:
         os.close(fd)
         raise
@@ -278,8 +278,8 @@ def _gunzip(data: bytes, limit: int, source: str) -> bytes:
     except (OSError, EOFError, zlib.error) as exc:
         raise BVHError(f"{source}: not a readable gzip file ({clip(str(exc))})") from None
     if len(out) > limit:
-        raise BVHError(f"{source}: inflates to more than max_bytes={limit:,} bytes; pass a "
-                       "larger max_bytes to load_bvh / parse_bvh to read it")
+        raise BVHSizeError(f"{source}: inflates to more than max_bytes={limit:,} bytes; pass "
+                           "a larger max_bytes to load_bvh / parse_bvh to read it", limit)
     return out
 
 
