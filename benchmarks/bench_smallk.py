@@ -10,6 +10,7 @@ extent. The exact C_k (the lazy exact DP, ``method="exact"``, k_max = 50) takes 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_smallk.py            # N = 10,000 and 30,000
     NUMBA_NUM_THREADS=2 python benchmarks/bench_smallk.py --sizes 10000
     python benchmarks/bench_smallk.py --exact-only --sizes 30000     # fill the cache only
+    python benchmarks/bench_smallk.py --cached-only                  # no exact run
 
 Targets (issue 10): median ratio <= 1.02, worst <= 1.15.
 """
@@ -70,20 +71,27 @@ def exact_errors(name: str, n: int, recompute: bool = False) -> np.ndarray:
     return np.array([np.nan if e is None else e for e in cache[key]["errors"]])
 
 
-def quality(name: str, n: int) -> dict:
-    """The refined method at k_max = 50 against the exact C_k: ratios and seconds."""
-    Ce = exact_errors(name, n)
+def quality(name: str, n: int, cached_only: bool = False) -> dict:
+    """The refined method at k_max = 50 against the exact C_k: ratios and seconds (None
+    for the ratios when ``cached_only`` and the exact C_k are not in the cache)."""
+    have = f"{name}-{n}" in _load_cache()
+    Ce = exact_errors(name, n) if have or not cached_only else None
     X = TAKES[name](n)
     t0 = time.perf_counter()
     sel = refined.refined(X, k_max=K_MAX)
     seconds = time.perf_counter() - t0
+    out = {"take": name, "n": n, "step": sel.parameters["step"], "seconds": seconds,
+           "median": None, "p90": None, "worst": None, "worst_k": None, "below": None,
+           "exact_seconds": None}
+    if Ce is None:
+        return out
     ks = np.arange(2, K_MAX + 1)
     r = sel.errors[ks] / Ce[ks]
-    return {"take": name, "n": n, "step": sel.parameters["step"], "seconds": seconds,
-            "median": float(np.median(r)), "p90": float(np.percentile(r, 90)),
-            "worst": float(r.max()), "worst_k": int(ks[np.argmax(r)]),
-            "below": int((r < 1.0 - 1e-9).sum()), "exact_seconds": _load_cache()[
-                f"{name}-{n}"]["seconds"]}
+    out.update(median=float(np.median(r)), p90=float(np.percentile(r, 90)),
+               worst=float(r.max()), worst_k=int(ks[np.argmax(r)]),
+               below=int((r < 1.0 - 1e-9).sum()),
+               exact_seconds=_load_cache()[f"{name}-{n}"]["seconds"])
+    return out
 
 
 def main(argv=None):
@@ -92,10 +100,13 @@ def main(argv=None):
     p.add_argument("--takes", nargs="+", default=list(TAKES), choices=list(TAKES))
     p.add_argument("--exact-only", action="store_true", help="fill the cache, no table")
     p.add_argument("--recompute", action="store_true", help="recompute the exact C_k")
+    p.add_argument("--cached-only", action="store_true",
+                   help="no exact run: ratios only where the cache has the exact C_k")
     args = p.parse_args(argv)
-    for n in args.sizes:
-        for name in args.takes:
-            exact_errors(name, n, args.recompute)
+    if not args.cached_only:
+        for n in args.sizes:
+            for name in args.takes:
+                exact_errors(name, n, args.recompute)
     if args.exact_only:
         return
     threads = os.environ.get("NUMBA_NUM_THREADS", str(os.cpu_count()))
@@ -106,7 +117,11 @@ def main(argv=None):
     print("|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         for name in args.takes:
-            q = quality(name, n)
+            q = quality(name, n, args.cached_only)
+            if q["median"] is None:
+                print(f"| {name} | {n:,} | {q['step']} | {q['seconds']:.1f} | - | - | - | "
+                      "not cached |", flush=True)
+                continue
             print(f"| {name} | {n:,} | {q['step']} | {q['seconds']:.1f} | {q['median']:.4f} | "
                   f"{q['p90']:.4f} | {q['worst']:.4f} (k={q['worst_k']}) | "
                   f"{q['exact_seconds']:.0f} |", flush=True)

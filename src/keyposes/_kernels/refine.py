@@ -133,3 +133,14 @@ def _window_chain(X, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frames):
         frames[i] = ctr[i] + stride * (q - J)
         q = back[i, q]
     return total
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _chain_sq(X, wp, P, wr, line, frames):
+    """The largest squared interval error of the chain ``frames`` (kernel units), serial."""
+    arc = np.empty((P.shape[0], 3))
+    worst = 0.0
+    for i in range(frames.shape[0] - 1):
+        worst = max(worst, _capped_sq(X, wp, P, wr, line, frames[i], frames[i + 1], np.inf,
+                                      arc))
+    return worst

@@ -14,13 +14,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
 
 from keyposes import _defaults
 from keyposes._defaults import BAND, SIGMA, THRESHOLD, WINDOW
 from keyposes._kernels.intervals import interval_errors
-from keyposes._kernels.refine import _window_chain
+from keyposes._kernels.refine import _chain_sq, _window_chain
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
     check_band,
@@ -203,18 +205,26 @@ def _subsample(parts: PreparedCurve, pins: np.ndarray, step: int):
 
 
 def _refined_sets(parts, pins, step, k_lo, k_hi, progress):
-    """{k: refined frames} and errors (k_hi + 1,) for k = k_lo..k_hi."""
+    """{k: refined frames} and errors (k_hi + 1,) for k = k_lo..k_hi; the k are refined on
+    a few threads (the kernels are serial and release the GIL)."""
     idx, sub, sub_pins = _subsample(parts, pins, step)
     sel = exact.run(sub, k_max=min(k_hi, idx.size), fixed=sub_pins).selections
     errors = np.full(k_hi + 1, np.nan)
     sets = {}
-    for k in range(k_lo, k_hi + 1):
-        frames = idx[sel.keyframes(k)] if k <= sel.k_max else _spread(sets[k - 1])
-        frames = refine(parts, frames, pins, step)
-        sets[k] = frames
-        errors[k] = true_errors(parts, frames).max()
+    top = min(k_hi, sel.k_max)
+    with ThreadPoolExecutor(max_workers=max(1, numba.get_num_threads())) as pool:
+        jobs = {k: pool.submit(refine, parts, idx[sel.keyframes(k)], pins, step)
+                for k in range(k_lo, top + 1)}
+        for done, k in enumerate(jobs, 1):
+            sets[k] = jobs[k].result()
+            if progress is not None:
+                progress(done, k_hi - k_lo + 1)
+    for k in range(top + 1, k_hi + 1):  # more keyframes than the subsample has frames
+        sets[k] = refine(parts, _spread(sets[k - 1]), pins, step)
         if progress is not None:
             progress(k - k_lo + 1, k_hi - k_lo + 1)
+    for k in range(k_lo, k_hi + 1):
+        errors[k] = true_errors(parts, sets[k]).max()
     return sets, errors
 
 
@@ -247,7 +257,7 @@ def _level(parts, frames, fixed, stride, J, passes):
     """Window DPs on the grid of ``stride`` frames, +-J steps around the keyframes."""
     for _ in range(passes):
         lo, hi = _windows(frames, fixed, stride * J)
-        now = true_errors(parts, frames).max() / parts.scale
+        now = math.sqrt(_chain_sq(parts.X, parts.wp, parts.P, parts.wr, parts.line, frames))
         cap = now * now * (1.0 + 1e-9) if math.isfinite(now) else math.inf
         out = np.empty_like(frames)
         v = _window_chain(parts.X, parts.wp, parts.P, parts.wr, parts.line, lo, hi, frames,
