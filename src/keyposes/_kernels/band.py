@@ -88,7 +88,7 @@ def _band_chunk_task(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, Gb, Gr, gd, scale2
         for j in range(i0 + 2, min(i1 - 1 + L, M - 1) + 1):
             if lanes_ok and i1 <= j <= i0 + L:
                 _interp_lanes(Gr[j], L - j, Xs, gd, i0, j, scale2, gT, pT, lanes, inv,
-                              c1, c2, e, w2)
+                              c1, c2, e, w2, out)
                 for b in range(BLOCK):
                     Ec[c0 + j, j - i0 - b] = e[b]
                 continue

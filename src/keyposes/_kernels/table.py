@@ -375,14 +375,15 @@ def _row_scratch(M, S):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2):
+def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2, out):
     """e[b] = E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
 
     The lanes b are independent maxima, so the inner loop over b vectorises where a single
     max reduction over f would not. ``gj[f + goff] = G[f, j]`` (a row of the full Gram
     matrix with ``goff = 0``, or of a band layout), ``gT[f, b] = G[i0 + b, f]`` and
     ``pT[f, b] = |X_f - X_{i0+b}|^2`` hold the block's rows transposed; ``lanes[b] = b`` as
-    floats.
+    floats. ``out`` (N,) is contiguous scratch: every array a helper gets has one layout, so
+    each helper compiles once (a column of ``pT`` compiled two of them a second time).
     """
     for b in range(BLOCK):
         i = i0 + b
@@ -406,8 +407,7 @@ def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e,
     for b in range(BLOCK):
         i = i0 + b
         emax = e[b]
-        if emax <= TINY * scale2:  # cancelled: recompute directly (gT's column is spare)
-            out = pT[:, BLOCK]
+        if emax <= TINY * scale2:  # cancelled: recompute directly (``out`` is scratch)
             _interp_sq_direct(X, i, j, out)
             emax = _max_range(out, i + 1, j)
         e[b] = math.sqrt(w2 * max(emax, 0.0))
@@ -450,7 +450,7 @@ def _error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
         for j in range(i0 + 2, N):
             if lanes_ok and j >= i1:
                 _interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
-                              e, w2)
+                              e, w2, out)
                 for b in range(BLOCK):
                     GE[i0 + b, j] = e[b]
                 continue
