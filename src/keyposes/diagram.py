@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._defaults import SIGMA, WEIGHTINGS
+from keyposes._peaks import find_peaks
 from keyposes._validation import (
     check_bool,
     check_choice,
@@ -155,11 +156,8 @@ class SaliencyDiagram:
             n = check_int(n, "n", 0)
         d = (max(1.0, MIN_DISTANCE_SIGMAS * self.sigma) if min_distance is None
              else check_real(min_distance, "min_distance"))
-        from scipy.signal import find_peaks  # imported on first use: scipy.signal is slow
-
         v = self.values
-        peaks, props = find_peaks(v, prominence=0.0)
-        prom = props["prominences"]
+        peaks, prom = find_peaks(v)  # as scipy.signal.find_peaks(v, prominence=0.0)
         if include_ends:  # an end is a spike when it is at least its neighbour
             ends = np.unique(np.array([f for f, g in ((0, 1), (v.shape[0] - 1, v.shape[0] - 2))
                                        if v[f] >= v[g]], dtype=np.int64))
