@@ -54,11 +54,12 @@ def test_small_k_on_a_long_take_is_given(long_take, sample_file, tmp_path, capsy
                                   "k_max": 6}
     X = keyposes.curve_from_animation(keyposes.load_bvh(sample_file), step=8).positions
     for s in data["selections"]:
-        assert s["status"] == "approximate" and s["by"] == "refined"
+        assert s["status"] == ("exact" if s["k"] == 2 else "approximate")  # one 2-set
+        assert s["by"] == "refined"
         rows = [kf["frame"] // 8 for kf in s["keyframes"]]
         assert len(rows) == s["k"]
         assert s["error"] == pytest.approx(naive.curve_set_cost(X, rows), rel=1e-9)
-    assert "(approximate)" in out.splitlines()[0]
+    assert "(approximate)" in out.splitlines()[1] and "(" not in out.splitlines()[0]
 
 
 def test_every_k_with_larger_k(long_take, sample_file, tmp_path, capsys):

@@ -43,8 +43,8 @@ def _check_sets(sel, exact, X, ks, fixed=(), spheres=None):
         true = naive.curve_set_cost(X, f, spheres)
         assert sel.error(k) == pytest.approx(true, rel=1e-9, abs=1e-12)
         assert sel.error(k) >= exact.error(k) * (1 - 1e-9)
-        assert sel.status(k) in ("approximate", "certified")
-        if sel.status(k) == "certified":
+        assert sel.status(k) in ("approximate", "certified", "exact")
+        if sel.status(k) != "approximate":
             assert sel.error(k) == pytest.approx(exact.error(k), rel=1e-9)
 
 
@@ -60,7 +60,7 @@ def test_auto_beyond_the_limit_gives_every_k(limits, take):
     _check_sets(sel, exact, X, [*range(2, 13), 30, 100, 250, N - 1, N])
     assert {"refined", "segmented", "banded"} >= set(sel.source[2:])
     assert (sel.source[2:9] == "refined").all()
-    assert res.status(3) == "approximate"
+    assert res.status(3) == "approximate" and res.status(2) == "exact"  # the only 2-set
     if sel.certified.any():
         k = int(np.flatnonzero(sel.certified)[0])
         assert res.status(k) == "certified" and sel.source[k] == "banded"
@@ -90,6 +90,7 @@ def test_pins_are_kept(limits):
     sel = keyposes.analyze(X, fixed=fixed, window=80, band=40).selections
     assert sel.ks[0] == 4 and sel.ks[-1] == N
     _check_sets(sel, exact, X, [4, 5, 6, 9, 40, 300], fixed)
+    assert sel.status(4) == "exact" and sel.status(5) != "exact"  # 4: ends and pins only
     with pytest.raises(ValueError, match="k must be between 4 and"):
         sel.keyframes(3)
 

@@ -162,8 +162,9 @@ def refined(
     Returns
     -------
     RefinedSelections
-        ``.keyframes(k)``, ``.error(k)``, ``.errors``, ``.status(k)`` (``"certified"``
-        where the banded DP proved k, else ``"approximate"``), ``.source``, ``.parameters``.
+        ``.keyframes(k)``, ``.error(k)``, ``.errors``, ``.status(k)`` (``"exact"`` for the
+        fewest keyframes, the only such set; ``"certified"`` where the banded DP proved k;
+        else ``"approximate"``), ``.source``, ``.parameters``.
 
     Raises
     ------

@@ -231,9 +231,12 @@ class RefinedSelections(Selections):
         return self._parts[src].keyframes(k)
 
     def status(self, k: int) -> str:
-        """``"certified"`` where the banded DP proved the k-set optimal, else
-        ``"approximate"`` (a valid k-set whose largest error may exceed the optimum)."""
+        """``"exact"`` for the fewest keyframes (both ends and the pins: the only such set),
+        ``"certified"`` where the banded DP proved the k-set optimal, else ``"approximate"``
+        (a valid k-set whose largest error may exceed the optimum)."""
         k = self._check_k(k)
+        if k == np.union1d(self.fixed, [0, self.n_frames - 1]).size:
+            return "exact"
         return "certified" if self.certified[k] else "approximate"
 
     def frame_weights(self, ks) -> np.ndarray:
