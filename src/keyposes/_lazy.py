@@ -12,6 +12,7 @@ import numpy as np
 
 from keyposes._kernels.lazy import N_STATS, _lazy_dp
 from keyposes._prepared import PreparedCurve, overflow_message
+from keyposes._prepared import gram as gram_matrix
 from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
 
@@ -22,14 +23,14 @@ SYMMETRY_ROWS = 16
 def gram(parts: PreparedCurve):
     """(G, gd, scale2, has_pos, sym): the Gram matrix of the positions as the table kernel
     has it (the same product, so the same rounding), its diagonal and largest diagonal entry,
-    and whether it is bitwise symmetric (NumPy computes ``X @ X.T`` as one triangle and
-    copies it; checked on a few rows): then the kernel reads G[i, j] as G[j, i], from the
+    and whether it is bitwise symmetric (:func:`keyposes._prepared.gram` makes it so;
+    checked on a few rows): then the kernel reads G[i, j] as G[j, i], from the
     row of its column."""
     n = parts.n_frames
     has_pos = parts.X.shape[1] > 0 and parts.wp > 0.0
     if not has_pos:
         return np.zeros((1, 1)), np.zeros(n), 0.0, False, False
-    G = parts.X @ parts.X.T
+    G = gram_matrix(parts.X)
     gd = np.ascontiguousarray(np.diagonal(G))
     rows = np.unique(np.linspace(0, n - 1, min(n, SYMMETRY_ROWS)).astype(np.int64))
     sym = all(np.array_equal(G[r], G[:, r]) for r in rows)

@@ -36,6 +36,11 @@ SMALLEST = 5e-324  # the smallest positive float (a subnormal)
 OVERFLOW_CHECK = 2.0**900
 # Rows of the band table per chunk (each chunk is detrended on its own frames).
 CHUNK = 4096
+# The Gram matrix of more rows than this is computed in row blocks of this many: OpenBLAS's
+# one-call ``X @ X.T`` (syrk) segfaults on large matrices (measured at 30,000 x 93 on 2
+# threads; numpy issue #19685). Up to it, the one call (so small takes round as before).
+GRAM_BLOCK = 4096
+MIRROR_TILE = 128
 
 Progress = Callable[[int, int], object] | None
 
@@ -149,7 +154,7 @@ class PreparedCurve:
     def _table(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
         n = X.shape[0]
         has_pos = X.shape[1] and self.wp > 0
-        GE = X @ X.T if has_pos else np.zeros((n, n))
+        GE = gram(X) if has_pos else np.zeros((n, n))
         gd = np.diagonal(GE).copy() if has_pos else np.zeros(n)
         scale2 = float(gd.max(initial=0.0))
         T = n_tasks(n, BLOCK)
@@ -159,6 +164,34 @@ class PreparedCurve:
         for i in range(n):  # only the strict upper triangle is the table; E[i, i+1] = 0
             GE[i, : i + 2] = 0.0
         return self.unscale(GE)
+
+
+def gram(X: np.ndarray) -> np.ndarray:
+    """``X @ X.T``, bitwise symmetric: one product up to GRAM_BLOCK rows, beyond it the
+    upper triangle by row blocks (each ``X[a:b] @ X[a:].T``) mirrored into the lower one
+    (as fast as the one call, measured at 9,000 frames).
+
+    Examples
+    --------
+    >>> X = np.arange(12.0).reshape(6, 2)
+    >>> bool(np.array_equal(gram(X), X @ X.T))
+    True
+    """
+    n = X.shape[0]
+    if n <= GRAM_BLOCK:
+        return X @ X.T
+    G = np.empty((n, n))
+    for a in range(0, n, GRAM_BLOCK):
+        b = min(a + GRAM_BLOCK, n)
+        np.matmul(X[a:b], X[a:].T, out=G[a:b, a:])
+    T = MIRROR_TILE  # the lower triangle tile by tile (a strip at once is 2x slower)
+    for r in range(0, n, T):
+        tile = G[r : r + T, r : r + T]
+        low = np.tril_indices(tile.shape[0], -1)
+        tile[low] = tile.T[low]
+        for c in range(r + T, n, T):
+            G[c : c + T, r : r + T] = G[r : r + T, c : c + T].T
+    return G
 
 
 def n_tasks(n_rows: int, block: int) -> int:

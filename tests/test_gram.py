@@ -1,0 +1,41 @@
+"""The Gram matrix in row blocks (keyposes._prepared.gram): OpenBLAS's one-call X @ X.T
+segfaults on large takes, so beyond GRAM_BLOCK rows it is built by blocks and mirrored.
+The block sizes are shrunk here so small inputs take the blocked path."""
+
+import numpy as np
+import pytest
+
+import keyposes
+import keyposes._prepared as prepared
+from keyposes._lazy import lazy_salient_poses
+
+
+@pytest.fixture
+def small_blocks(monkeypatch):
+    monkeypatch.setattr(prepared, "GRAM_BLOCK", 7)
+    monkeypatch.setattr(prepared, "MIRROR_TILE", 3)
+
+
+@pytest.mark.parametrize("n", [8, 21, 50])
+def test_blocked_gram_is_symmetric_and_the_product(small_blocks, rng, n):
+    X = rng.standard_normal((n, 5))
+    G = prepared.gram(X)
+    assert np.array_equal(G, G.T)  # bitwise: the table kernel reads the lower triangle
+    np.testing.assert_allclose(G, X @ X.T, rtol=1e-13, atol=1e-13)
+
+
+def test_small_takes_keep_the_one_product(rng):
+    X = rng.standard_normal((30, 4))
+    assert np.array_equal(prepared.gram(X), X @ X.T)
+
+
+@pytest.mark.parametrize("error", ["interp", "line"])
+def test_table_and_lazy_agree_on_the_blocked_gram(small_blocks, rng, error):
+    X = np.cumsum(rng.standard_normal((60, 6)), axis=0)
+    X[20:26] = X[20]  # a held pose: ties
+    E = keyposes.error_table(X, error=error)
+    ref = keyposes.salient_poses(E)
+    sel = lazy_salient_poses(prepared.prepare(X, error=error))
+    np.testing.assert_array_equal(sel.errors, ref.errors)
+    for k in ref.ks:
+        np.testing.assert_array_equal(sel.keyframes(k), ref.keyframes(k))
