@@ -4,7 +4,9 @@ Run: ``pytest benchmarks/bench_lazy.py --benchmark-columns=median,min,max -s`` (
 the bundled jumps clip, and the same-process ratio against error_table + salient_poses), with
 ``KEYPOSES_BENCH_FULL=1`` also N = 10,000 and 20,000 in fresh processes (peak RSS).
 Targets (issue 10): N = 2,000 <= 0.25 s; jumps clip <= 0.5 s; N = 10,000 <= 10 s and 3 GB;
-N = 20,000 <= 60 s. The kernel runs on one thread; say the machine's load (``uptime``).
+N = 20,000 <= 60 s. The kernel runs on one thread; say the machine's load (``uptime``). On a
+shared machine the CPU seconds (``process_time``, printed beside the wall-clock medians) are
+the steadier figure: a loaded machine deschedules the kernel.
 """
 
 import os
@@ -49,7 +51,17 @@ def _report(benchmark, sel, n):
 def test_lazy_exact(benchmark, which):
     """All k by the lazy DP (Gram matrix included), warm."""
     parts = prepare(smooth_curve(2000) if which == "2000" else _jumps())
-    sel = benchmark.pedantic(lazy_salient_poses, args=(parts,), rounds=3, warmup_rounds=0)
+    cpu = []
+
+    def timed():
+        c0 = time.process_time()
+        sel = lazy_salient_poses(parts)
+        cpu.append(time.process_time() - c0)
+        return sel
+
+    sel = benchmark.pedantic(timed, rounds=3, warmup_rounds=0)
+    benchmark.extra_info.update(cpu=float(np.median(cpu)))
+    print(f"\nCPU seconds, median of {len(cpu)}: {np.median(cpu):.3f}", end="")
     _report(benchmark, sel, parts.n_frames)
 
 

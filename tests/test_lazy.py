@@ -149,3 +149,27 @@ def test_exact_refuses_what_does_not_fit(monkeypatch):
     monkeypatch.setattr(exact, "available_memory", lambda: 1e6)
     with pytest.raises(ValueError, match=r"needs about .* GiB of memory .* is available"):
         keyposes.analyze(np.arange(2000.0), method="exact")
+
+
+def test_progress_from_inside_the_kernel(rng):
+    # the kernel reports its columns itself (atomic stores read by this thread); the result
+    # is the same with or without a hook, and the last report is the whole work
+    X = np.cumsum(rng.normal(size=(300, 4)), axis=0)
+    seen = []
+    sel = lazy_salient_poses(prepare(X), fixed=[100], progress=lambda d, t: seen.append((d, t)))
+    ref = lazy_salient_poses(prepare(X), fixed=[100])
+    np.testing.assert_array_equal(sel.errors, ref.errors)
+    assert seen and seen[-1] == (seen[-1][1], 100 * 101 // 2 + 199 * 200 // 2)
+    done = [d for d, _ in seen]
+    assert done == sorted(done)
+
+
+def test_progress_hook_that_raises_stops_the_kernel(rng):
+    X = np.cumsum(rng.normal(size=(200, 3)), axis=0)
+
+    def hook(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        lazy_salient_poses(prepare(X), progress=hook)
+    _assert_same({"positions": X})  # nothing left behind

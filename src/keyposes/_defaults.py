@@ -10,9 +10,9 @@ from __future__ import annotations
 SIGMA = 2.0
 
 #: The long-take methods. ``method="auto"`` runs the exact method up to AUTO_EXACT_MAX frames
-#: (the table-free lazy DP: 1.5 GB and ~45 s of one core at 10,000 frames on this project's
-#: shared 2-core machine, growing like N^2.3; about a minute at 12,000), the refined method
-#: beyond.
+#: (the table-free lazy DP: 1.6 GB and ~35 s of one core at 10,000 frames on this project's
+#: shared 2-core machine, growing like N^2.3; about a minute and 2.3 GB at 12,000, see
+#: methods.exact.needs), the refined method beyond.
 METHODS = ("auto", "exact", "banded", "segmented", "refined")
 AUTO_EXACT_MAX = 12000
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest

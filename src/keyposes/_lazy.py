@@ -8,11 +8,15 @@ and a small share of the table's N^3 / 6 interval-frame evaluations.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
+
 import numpy as np
 
-from keyposes._kernels.lazy import N_STATS, _lazy_dp
+from keyposes._kernels.lazy import CELL_DONE, CELL_STOP, CELL_TOTAL, N_STATS, _lazy_dp
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
+from keyposes._tasks import POLL
 from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
 
@@ -37,9 +41,13 @@ def gram(parts: PreparedCurve):
     return G, gd, float(gd.max()), True, sym
 
 
-def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
+def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
+                       progress: Callable[[int, int], object] | None = None):
     """``salient_poses(error_table(parts), k_max=k_max, fixed=fixed)`` without the table:
-    the same Selections, bitwise, and (``.stats``) the work the lazy DP did."""
+    the same Selections, bitwise, and (``.stats``) the work the lazy DP did.
+
+    ``progress(done, total)``, if given, is called from this thread every ``_tasks.POLL``
+    seconds while the kernel runs in a worker thread (see :func:`run_polled`)."""
     n = parts.n_frames
     k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
@@ -47,6 +55,9 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
     G, gd, scale2, has_pos, sym = gram(parts)
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
+    cells = np.zeros(3, dtype=np.int64)
+    span = np.diff(anchors)
+    cells[CELL_TOTAL] = int((span * (span + 1) // 2).sum())  # the kernels' work units
     segments = []
     for a, b in zip(anchors[:-1], anchors[1:], strict=True):
         a, b = int(a), int(b)
@@ -55,8 +66,9 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         seg_stats = np.zeros(N_STATS, dtype=np.int64)
-        C = _lazy_dp(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
-                     has_pos, sym, a, m, m_max, offT, seg_stats)
+        args = (G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
+                has_pos, sym, a, m, m_max, offT, seg_stats, cells)
+        C = _lazy_dp(*args) if progress is None else run_polled(_lazy_dp, args, cells, progress)
         off = np.ascontiguousarray(offT.T)
         del offT
         if not np.isfinite(C[2:]).all():
@@ -67,3 +79,38 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=()):
     sel.stats = dict(zip(("triples", "visits", "redos", "entries", "touched"), map(int, stats),
                          strict=True))
     return sel
+
+
+def run_polled(kernel, args, cells, progress, tick: float = POLL):
+    """``kernel(*args)`` in a worker thread; meanwhile ``progress(done, total)`` (from
+    ``cells``) in this thread every ``tick`` seconds and once at the end.
+
+    ``cells`` is an int64 array ``[done, total, stop]``: a progress counter as
+    :mod:`keyposes._progress` describes (the kernel raises ``done`` with atomic stores,
+    ``_kernels.lazy._publish``) and a stop cell the kernel polls: if the hook raises or this
+    thread is interrupted (Ctrl-C), stop is set, the kernel returns early, and the exception
+    goes on (the kernel's partial result is discarded).
+    """
+    out = []
+
+    def work():
+        try:
+            out.append((True, kernel(*args)))
+        except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
+            out.append((False, exc))
+
+    worker = threading.Thread(target=work, name="keyposes-kernel", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(tick)
+            progress(int(cells[CELL_DONE]), int(cells[CELL_TOTAL]))
+    except BaseException:
+        cells[CELL_STOP] = 1
+        worker.join()
+        raise
+    ok, value = out[0]
+    if not ok:
+        raise value
+    return value
+

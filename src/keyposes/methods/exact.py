@@ -12,7 +12,7 @@ Examples
 >>> from keyposes.methods.exact import needs
 >>> nbytes, seconds = needs(10_000)
 >>> round(nbytes / 2**30, 1)  # the Gram matrix alone is 0.75 GiB
-1.3
+1.5
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 
 from keyposes._lazy import lazy_salient_poses
 from keyposes._prepared import PreparedCurve
-from keyposes._validation import check_int, check_k
+from keyposes._validation import check_int, check_k, check_progress
 from keyposes.methods.result import LongTakeSelections, Outcome
 
 __all__ = ["check_fits", "fallback", "needs", "pieces", "run"]
@@ -47,8 +47,9 @@ def run(
     k_max, fixed
         As in :func:`keyposes.salient_poses`.
     progress : callable(done, total), optional
-        Progress hook; the lazy DP reports no steps (the CLI's timer still ticks: the kernel
-        releases the GIL).
+        Progress hook, called from the calling thread a few times a second while the lazy
+        DP runs in a worker thread (``done`` counts the DP's columns weighted by their
+        length; the kernel reports them itself).
 
     Returns
     -------
@@ -62,8 +63,10 @@ def run(
         As salient_poses for k_max and pins; and up front when the machine lacks the
         memory the take needs (the message says how much, and how long it would take).
     """
+    progress = check_progress(progress)
     check_fits(prepared.n_frames, k_max, prepared.X.shape[1])
-    return Outcome(lazy_salient_poses(prepared, k_max=k_max, fixed=fixed), None)
+    return Outcome(lazy_salient_poses(prepared, k_max=k_max, fixed=fixed, progress=progress),
+                   None)
 
 
 def fallback(prepared: PreparedCurve, k_max: int, pins: np.ndarray, why: str,
@@ -83,12 +86,13 @@ def pieces(n: int, pins: np.ndarray) -> np.ndarray:
 
 # The time model of needs(), fit to benchmarks/bench_lazy.py on this project's shared 2-core
 # machine (synthetic D = 93 curves, all k, one thread for the DP): the DP's seconds grow like
-# N^DP_EXPONENT from DP_SECONDS_AT_10000; the Gram product X @ X.T (BLAS) takes
-# GRAM_SECONDS_PER_FLOP per multiply-add (N^2 D of them); a smaller k_max saves up to half the
-# DP (level 2 and the first levels are most of its work).
-DP_SECONDS_AT_10000 = 45.0
+# N^DP_EXPONENT from DP_SECONDS_AT_10000 (measured CPU seconds of the DP, at load ~6: 7.4 s at
+# N = 5,000, 35.5 s at 10,000); the Gram product X @ X.T (BLAS) takes GRAM_SECONDS_PER_FLOP
+# per multiply-add (N^2 D of them; 1.3-3.6 s at N = 10,000, D = 93); a smaller k_max saves up
+# to half the DP (level 2 and the first levels are most of its work).
+DP_SECONDS_AT_10000 = 35.0
 DP_EXPONENT = 2.3
-GRAM_SECONDS_PER_FLOP = 1.0e-9 / 8.0
+GRAM_SECONDS_PER_FLOP = 2.5e-10
 #: D assumed by needs() when not given: a 31-joint take's joint positions.
 DEFAULT_D = 93
 #: method="exact" warns (saying what it needs) when its estimate exceeds this many seconds.
@@ -102,16 +106,18 @@ def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float
 
     Memory: the Gram matrix (8 n^2 bytes), the DP values of every level (8 bytes per level
     and frame, level m holding frames m - 1 .. n - 1), 2-byte back-pointers (4 from 65,536
-    frames) and the curve (8 n d bytes, a few copies), beyond what the process already
-    holds. Time: a fit to measured runs (``benchmarks/bench_lazy.py``; module constants),
-    the Gram product and the DP on smooth motion; rough motion or many held poses may cost
-    more. Both are estimates to decide up front whether a run is reasonable.
+    frames; twice while they are turned from columns to levels at the end) and the curve
+    (8 n d bytes, a few copies), beyond what the process already holds (measured peak RSS
+    at N = 10,000: 1.6 GB, the estimate 1.6 GB). Time: a fit to measured runs
+    (``benchmarks/bench_lazy.py``; module constants), the Gram product and the DP on smooth
+    motion; rough motion or many held poses may cost more. Both are estimates to decide up
+    front whether a run is reasonable.
     """
     n = check_int(n, "n", 1)
     k = n if k_max is None else check_k(k_max, n, "k_max", lo=min(2, n))
     d = DEFAULT_D if d is None else check_int(d, "d", 0)
     values = 8.0 * (k * n - k * (k - 1) / 2.0)
-    back = (2.0 if n < 65536 else 4.0) * (k + 1) * n
+    back = 2.0 * (2.0 if n < 65536 else 4.0) * (k + 1) * n
     nbytes = 8.0 * n * n + values + back + 3 * 8.0 * n * d + 128.0 * n
     dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (0.5 + 0.5 * k / n)
     return nbytes, dp + GRAM_SECONDS_PER_FLOP * n * n * d
