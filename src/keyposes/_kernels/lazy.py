@@ -484,18 +484,44 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _merge(alive, na, revived, nr, merged):
-    """alive[:na] (ascending) merged with revived[:nr] (any order), in place; the new count."""
-    rv = np.sort(revived[:nr])
+    """alive[:na] (ascending) merged with revived[:nr] (any order; sorted in place), in
+    place; the new count. Plain loops: np.sort and slice assignment cost ~6 s of compile."""
+    _heapsort(revived, nr)
     p = 0
     q = 0
     k = 0
     while p < na or q < nr:
-        if q >= nr or (p < na and alive[p] < rv[q]):
+        if q >= nr or (p < na and alive[p] < revived[q]):
             merged[k] = alive[p]
             p += 1
         else:
-            merged[k] = rv[q]
+            merged[k] = revived[q]
             q += 1
         k += 1
-    alive[:k] = merged[:k]
+    for c in range(k):
+        alive[c] = merged[c]
     return k
+
+
+@njit(cache=True, nogil=True)
+def _heapsort(a, n):
+    """Sort a[:n] ascending in place (heapsort: O(n log n), no allocation)."""
+    for start in range(n // 2 - 1, -1, -1):
+        _sift(a, start, n)
+    for end in range(n - 1, 0, -1):
+        a[0], a[end] = a[end], a[0]
+        _sift(a, 0, end)
+
+
+@njit(cache=True, nogil=True)
+def _sift(a, root, n):
+    while True:
+        child = 2 * root + 1
+        if child >= n:
+            return
+        if child + 1 < n and a[child + 1] > a[child]:
+            child += 1
+        if a[root] >= a[child]:
+            return
+        a[root], a[child] = a[child], a[root]
+        root = child
