@@ -13,7 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from keyposes._kernels.lazy import CELL_DONE, CELL_STOP, CELL_TOTAL, N_STATS, _lazy_dp
+from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
+from keyposes._kernels.lazy import N_STATS, _lazy_dp
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
 from keyposes._tasks import POLL
@@ -87,7 +88,7 @@ def run_polled(kernel, args, cells, progress, tick: float = POLL):
 
     ``cells`` is an int64 array ``[done, total, stop]``: a progress counter as
     :mod:`keyposes._progress` describes (the kernel raises ``done`` with atomic stores,
-    ``_kernels.lazy._publish``) and a stop cell the kernel polls: if the hook raises or this
+    ``_kernels.cells.publish``) and a stop cell the kernel polls: if the hook raises or this
     thread is interrupted (Ctrl-C), stop is set, the kernel returns early, and the exception
     goes on (the kernel's partial result is discarded).
     """

@@ -25,11 +25,10 @@ Layouts (one segment: frames ``a .. a + n - 1`` of the take, local index i <-> f
 import math
 
 import numpy as np
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
 from keyposes._kernels._config import FASTMATH
+from keyposes._kernels.cells import CELL_DONE, CELL_STOP, peek, publish
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
@@ -69,50 +68,9 @@ UNTOUCHED, PARTIAL, DONE = 0, 1, 2
 OUT, PF, SLO, SHI = 0, 1, 2, 3
 # Columns of DP values buffered before they are written to V (a cache line of float64).
 VCOLS = 8  # a power of two
-# Progress cells, an int64 array [done, total, stop]: a progress counter as keyposes._progress
-# describes (the kernel raises cells[CELL_DONE] column by column with atomic stores, read by
-# another thread while the kernel runs without the GIL; the caller sets cells[CELL_TOTAL]), and
-# a stop cell: once cells[CELL_STOP] is nonzero the kernel returns early, C and the
-# back-pointers incomplete. Work units: column j of a segment done = j (j + 1) / 2.
-CELL_DONE, CELL_TOTAL, CELL_STOP = 0, 1, 2
 # stats: triples (frames evaluated), candidate visits, redos, entries completed, entries
 # touched.
 N_STATS = 5
-
-
-def _cell_pointer(context, builder, signature, args):
-    aryty = signature.args[0]
-    ary = context.make_array(aryty)(context, builder, args[0])
-    return cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
-
-
-@intrinsic
-def _publish(typingctx, cells, k, value):
-    """cells[k] = value as an atomic (relaxed) store: never kept in a register, so a thread
-    reading ``cells`` sees the kernel's progress while it runs."""
-    if not (isinstance(cells, types.Array) and cells.dtype == types.int64):
-        return None
-
-    def codegen(context, builder, signature, args):
-        val = context.cast(builder, args[2], signature.args[2], types.int64)
-        builder.store_atomic(val, _cell_pointer(context, builder, signature, args),
-                             "monotonic", 8)
-        return context.get_dummy_value()
-
-    return types.void(cells, k, value), codegen
-
-
-@intrinsic
-def _peek(typingctx, cells, k):
-    """cells[k] as an atomic (relaxed) load: written by another thread while the kernel runs."""
-    if not (isinstance(cells, types.Array) and cells.dtype == types.int64):
-        return None
-
-    def codegen(context, builder, signature, args):
-        return builder.load_atomic(_cell_pointer(context, builder, signature, args),
-                                   "monotonic", 8)
-
-    return types.int64(cells, k), codegen
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
@@ -382,9 +340,9 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max
             return v, i, False
         return best, arg, e > best or (e == best and i > arg)
 
-    done0 = _peek(cells, CELL_DONE)
+    done0 = peek(cells, CELL_DONE)
     for j in range(1, n):
-        if _peek(cells, CELL_STOP) != 0:
+        if peek(cells, CELL_STOP) != 0:
             break
         na = 0  # level 2 has the single candidate 0
         nd = 0
@@ -475,7 +433,7 @@ def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max
                 for c in range(max(flushed + 1, m - 1), j + 1):
                     V[vo[m] + c - (m - 1)] = vbuf[c & (VCOLS - 1), m]
             flushed = j
-        _publish(cells, CELL_DONE, done0 + j * (j + 1) // 2)
+        publish(cells, CELL_DONE, done0 + j * (j + 1) // 2)
     C = np.full(m_max + 1, np.nan)
     for m in range(2, m_max + 1):
         C[m] = V[vo[m] + n - m]
