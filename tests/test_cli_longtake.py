@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tests import naive
 
 import keyposes
+import naive
 from keyposes import _defaults
 from keyposes.cli import main
 

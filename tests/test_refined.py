@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-from tests import naive
 
 import keyposes
+import naive
 from keyposes import _defaults, methods
 from keyposes.methods import refined as refined_method
 
