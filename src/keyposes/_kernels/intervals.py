@@ -15,6 +15,32 @@ from keyposes._kernels.table import _sphere_arcs, _sphere_exact
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc):
+    """The squared combined error of frame f against the interval (i, j) (kernel units)."""
+    D = X.shape[1]
+    s = 0.0
+    if D and wp > 0.0:
+        if line:
+            uv = 0.0
+            for d in range(D):
+                uv += (X[f, d] - X[i, d]) * (X[j, d] - X[i, d])
+            c = uv / vv if vv > 0.0 else 0.0
+            for d in range(D):
+                r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
+                s += r * r
+        else:
+            t = (f - i) / (j - i)
+            a = 1.0 - t
+            for d in range(D):
+                r = X[f, d] - a * X[i, d] - t * X[j, d]
+                s += r * r
+        s *= wp * wp
+    if P.shape[0] > 0:
+        s += _sphere_exact(P, wr, i, j, f, arc)
+    return s
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def _one_interval(X, wp, P, wr, line, i, j, arc):
     """E[i, j] in kernel units: the largest combined frame error over i < f < j."""
     D = X.shape[1]
@@ -26,30 +52,9 @@ def _one_interval(X, wp, P, wr, line, i, j, arc):
         for d in range(D):
             v = X[j, d] - X[i, d]
             vv += v * v
-    inv = 1.0 / (j - i)
-    w2 = wp * wp
     emax = 0.0
     for f in range(i + 1, j):
-        s = 0.0
-        if D and wp > 0.0:
-            if line:
-                uv = 0.0
-                for d in range(D):
-                    uv += (X[f, d] - X[i, d]) * (X[j, d] - X[i, d])
-                c = uv / vv if vv > 0.0 else 0.0
-                for d in range(D):
-                    r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
-                    s += r * r
-            else:
-                t = (f - i) * inv
-                a = 1.0 - t
-                for d in range(D):
-                    r = X[f, d] - a * X[i, d] - t * X[j, d]
-                    s += r * r
-            s *= w2
-        if has_sph:
-            s += _sphere_exact(P, wr, i, j, f, arc)
-        emax = max(emax, s)
+        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
     return math.sqrt(emax)
 
 

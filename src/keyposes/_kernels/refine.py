@@ -14,36 +14,11 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
-from keyposes._kernels.table import _sphere_arcs, _sphere_exact
+from keyposes._kernels.intervals import _frame_sq
+from keyposes._kernels.table import _sphere_arcs
 
 # Frames sampled before the full scan of an interval (a lower bound that drops most pairs).
 SAMPLES = 24
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc):
-    """The squared combined error of frame f against the interval (i, j) (kernel units)."""
-    D = X.shape[1]
-    s = 0.0
-    if D and wp > 0.0:
-        if line:
-            uv = 0.0
-            for d in range(D):
-                uv += (X[f, d] - X[i, d]) * (X[j, d] - X[i, d])
-            c = uv / vv if vv > 0.0 else 0.0
-            for d in range(D):
-                r = (X[f, d] - X[i, d]) - c * (X[j, d] - X[i, d])
-                s += r * r
-        else:
-            t = (f - i) / (j - i)
-            a = 1.0 - t
-            for d in range(D):
-                r = X[f, d] - a * X[i, d] - t * X[j, d]
-                s += r * r
-        s *= wp * wp
-    if P.shape[0] > 0:
-        s += _sphere_exact(P, wr, i, j, f, arc)
-    return s
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
