@@ -26,8 +26,7 @@ from keyposes._kernels.refine import _chain_sq, _window_chain
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
     check_band,
-    check_frames,
-    check_k,
+    check_pins,
     check_progress,
     check_sigma,
     check_threshold,
@@ -76,12 +75,8 @@ def run(
     sigma = check_sigma(sigma)
     band = check_band(band)
     progress = check_progress(progress)
-    k_max = n if k_max is None else check_k(k_max, n, "k_max")
-    pins = check_frames(fixed, n, "fixed")
-    need = exact.pieces(n, pins).size
-    if k_max < need:
-        raise ValueError(f"k_max={k_max} is less than the {need} keyframes the pins and both "
-                         "ends need")
+    k_max, pins, anchors = check_pins(k_max, fixed, n)
+    need = anchors.size
     step = subsample_step(n)
     if step == 1:
         return exact.fallback(prepared, k_max, pins, f"the {n} frames fit the refined "

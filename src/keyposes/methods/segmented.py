@@ -18,8 +18,7 @@ from keyposes._kernels.band import _path_costs
 from keyposes._kernels.dp import _cut_inclusion
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
-    check_frames,
-    check_k,
+    check_pins,
     check_progress,
     check_sigma,
     check_threshold,
@@ -51,12 +50,7 @@ def run(
     threshold = check_threshold(threshold)
     progress = check_progress(progress)
     sigma = check_sigma(sigma)
-    k_max = n if k_max is None else check_k(k_max, n, "k_max")
-    pins = check_frames(fixed, n, "fixed")
-    need = pieces(n, pins).size
-    if k_max < need:
-        raise ValueError(f"k_max={k_max} is less than the {need} keyframes the pins and both "
-                         "ends need")
+    k_max, pins, _ = check_pins(k_max, fixed, n)
     if window >= n:
         return fallback(prepared, k_max, pins, f"window={window} >= the {n} frames of the take",
                         window=window)
