@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
-from keyposes._kernels.lazy import N_STATS, _lazy_dp
+from keyposes._kernels.lazy import N_STATS, entry_mode, lazy_dp
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
 from keyposes._tasks import POLL
@@ -56,6 +56,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     G, gd, scale2, has_pos, sym = gram(parts)
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
+    kernel = lazy_dp(entry_mode(parts.P.shape[0], has_pos, parts.line))
     cells = np.zeros(3, dtype=np.int64)
     span = np.diff(anchors)
     cells[CELL_TOTAL] = int((span * (span + 1) // 2).sum())  # the kernels' work units
@@ -69,7 +70,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         seg_stats = np.zeros(N_STATS, dtype=np.int64)
         args = (G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                 has_pos, sym, a, m, m_max, offT, seg_stats, cells)
-        C = _lazy_dp(*args) if progress is None else run_polled(_lazy_dp, args, cells, progress)
+        C = kernel(*args) if progress is None else run_polled(kernel, args, cells, progress)
         off = np.ascontiguousarray(offT.T)
         del offT
         if not np.isfinite(C[2:]).all():
