@@ -23,6 +23,7 @@ from keyposes.selection import Selections
 __all__ = ["SaliencyDiagram", "Spikes", "saliency_diagram"]
 
 TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
+RADIUS_NUMPY = 256  # kernel radii (frames) blurred by numpy's passes; wider ones by scipy
 # Below this sigma the kernel's radius, int(TRUNCATE * sigma + 0.5), is 0 frames: the blur is
 # the identity (as scipy.ndimage would do for such sigma, but without its 1 / sigma^2).
 SIGMA_NONE = 0.5 / TRUNCATE
@@ -219,15 +220,46 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
         out = np.maximum(out, 0.0)
         return out / out.sum()
     radius = int(TRUNCATE * sigma + 0.5)
-    from scipy.ndimage import gaussian_filter1d  # imported on first use: slow to import
-
-    y = gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
-                          truncate=TRUNCATE)
+    y = _gaussian_full(h, sigma, radius)
     out = y[radius : radius + n].copy()
     # Fold the spill (at most n frames each side) back in, mirrored at the half-sample borders.
     out[:radius] += y[:radius][::-1]
     out[n - radius :] += y[radius + n :][::-1]
     return out / out.sum()
+
+
+def _gaussian_full(h: np.ndarray, sigma: float, radius: int) -> np.ndarray:
+    """``h`` convolved with the Gaussian of ``sigma`` truncated at ``radius``: the n + 2
+    radius values of ``scipy.ndimage.gaussian_filter1d(np.pad(h, radius), sigma,
+    mode="constant", truncate=TRUNCATE)``, bitwise (the same weights, and scipy's sum for a
+    symmetric kernel: the centre times its weight, then the pairs of samples at distance
+    radius, ..., 1 times theirs). Importing scipy.ndimage took a fifth of a second of every
+    ``keyposes diagram``; beyond a radius of RADIUS_NUMPY frames scipy's loop is the faster.
+
+    >>> import numpy as np
+    >>> from scipy.ndimage import gaussian_filter1d
+    >>> h = np.random.default_rng(1).random(300)
+    >>> all(np.array_equal(_gaussian_full(h, s, int(TRUNCATE * s + 0.5)), gaussian_filter1d(
+    ...     np.pad(h, int(TRUNCATE * s + 0.5)), s, mode="constant", truncate=TRUNCATE))
+    ...     for s in (0.4, 1.0, 2.0, 3.7, 12.5))
+    True
+    """
+    if radius > RADIUS_NUMPY:
+        from scipy.ndimage import gaussian_filter1d
+
+        return gaussian_filter1d(np.pad(h, radius), sigma, mode="constant", cval=0.0,
+                                 truncate=TRUNCATE)
+    x = np.arange(-radius, radius + 1)
+    weights = np.exp(-0.5 / (sigma * sigma) * x**2)
+    weights = weights / weights.sum()
+    n, m = h.shape[0], h.shape[0] + 2 * radius
+    padded = np.zeros(n + 4 * radius)
+    padded[2 * radius : 2 * radius + n] = h
+    out = padded[radius : radius + m] * weights[radius]
+    for d in range(radius, 0, -1):
+        out += (padded[radius - d : radius - d + m] + padded[radius + d : radius + d + m]) \
+            * weights[radius - d]
+    return out
 
 
 def saliency_diagram(

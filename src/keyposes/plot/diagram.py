@@ -202,8 +202,10 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None, h
                         ha="right", fontsize="small", color=SPIKE)
     if logy:
         ax.set_yscale("log")
+        _plain_decades(ax.yaxis)
     if logx:
         ax.set_xscale("log")
+        _plain_decades(ax.xaxis)
     ax.set_xlabel("number of keyframes k")
     ax.set_ylabel(f"C_k: largest error ({units or 'file units'})")
     if height is not None and height > 0:
@@ -211,6 +213,35 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None, h
                                                      lambda p: p * height / 100))
         sec.set_ylabel("% of figure height", fontsize="small")
         sec.tick_params(labelsize="small")
+        if logy:
+            _plain_decades(sec.yaxis, minor=())
     ax.grid(True, which="major", alpha=0.3)
     ax.set_title(title or "error of the best k keyframes", fontsize="medium")
     return ax
+
+
+def decade_label(value, _pos=None):
+    """A log axis' tick label as a plain number: 0.01, 1, 1000; 1e-05 beyond 0.001..10,000.
+
+    Matplotlib's default writes 10^k in mathtext, whose parser takes about half a second to
+    set up in each new process: most of the C_k curve's drawing time in a one-off
+    ``keyposes diagram``.
+
+    >>> [decade_label(v) for v in (0.01, 1.0, 1000.0, 1e-5, 3e6)]
+    ['0.01', '1', '1000', '1e-05', '3e+06']
+    """
+    if value == 0 or not np.isfinite(value):
+        return ""
+    return f"{value:.6g}" if 1e-3 <= abs(value) < 1e5 else f"{value:.3g}"
+
+
+def _plain_decades(axis, minor=(2.0, 5.0)):
+    """Plain-number labels on a log axis (`decade_label`); unlabelled minor ticks at
+    ``minor`` times each power of ten (none if empty). Each tick is a few Python objects
+    that take milliseconds to make: matplotlib's eight minor ticks a decade on the C_k
+    curve's three log axes took a third of a second to draw."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
+
+    axis.set_major_formatter(FuncFormatter(decade_label))
+    axis.set_minor_formatter(NullFormatter())
+    axis.set_minor_locator(LogLocator(subs=minor) if minor else NullLocator())

@@ -82,11 +82,11 @@ def plot_summary(
         frame_time = float(animation.frame_time)
     if not panels:
         raise ValueError("panels: nothing to draw (poses and trail need the animation)")
-    rows, heights = _layout(panels)
+    rows = _layout(panels)
     if figsize is None:
-        figsize = (12, 3.2 * sum(heights) + 0.6)
-    fig = Figure(figsize=figsize, layout="constrained")
-    axes = fig.subplot_mosaic(rows, height_ratios=heights)
+        figsize = (12, 3.2 * sum(share for _, _, share in rows) + 0.6)
+    fig = Figure(figsize=figsize)
+    axes = _place(fig, rows, title=bool(title), frame_axis=bool(frame_time))
     diag, _, frames = result_parts(result)
     kp_idx = np.asarray(diag.keyposes(n), dtype=np.int64)
     kp_frames = frames[kp_idx]
@@ -111,30 +111,66 @@ def plot_summary(
                        ranks=np.arange(1, kp_frames.size + 1),
                        frame_range=(frames[0], frames[-1]), ax=axes[f"trail {view}"])
     if title:
-        fig.suptitle(title, fontsize="large")
+        fig.suptitle(title, fontsize="large", y=1 - TITLE_PAD / fig.get_size_inches()[1],
+                     va="top")
     return fig
 
 
+# The summary's fixed layout, in inches (a constrained layout took longer than everything
+# else in the picture: it measures every tick label of every axis twice before the draw).
+# Each row of panels gets the space of its titles and tick labels above (HEAD) and below
+# (FOOT) the axes; the rest of the height is shared by the rows in proportion to their
+# heights. Sized for the labels these panels draw (checked on the bundled clip, on
+# tests/test_plot.py's small figure, one panel at a time and without the animation or the
+# frame time: no panel's labels overlap another's or leave the figure; tests/test_plot.py
+# keeps the first of these).
+LEFT, RIGHT, GAP = 0.85, 0.8, 1.3  # figure edges; between side-by-side panels
+TITLE_PAD, TITLE_SPACE = 0.1, 0.4  # the figure title's offset from the top; its row
+HEAD = {"diagram": 0.3, "poses": 0.3, "bottom": 0.3}
+FRAME_AXIS = 0.3  # above the diagram: its secondary axis in frame numbers
+FOOT = {"diagram": 0.5, "poses": 0.05, "bottom": 0.5}
+
+
 def _layout(panels):
-    """The mosaic (rows of 6 cells) and row heights: the diagram, the poses, then the C_k
-    curve and the trail's side and top views side by side."""
-    rows, heights = [], []
+    """The rows of panels, top to bottom, as (row name, panel names, relative height): the
+    diagram, the poses, then the C_k curve and the trail's side and top views side by side."""
+    rows = []
     if "diagram" in panels:
-        rows.append(["diagram"] * 6)
-        heights.append(1.25)
+        rows.append(("diagram", ["diagram"], 1.25))
     if "poses" in panels:
-        rows.append(["poses"] * 6)
-        heights.append(1.3)
+        rows.append(("poses", ["poses"], 1.3))
     bottom = []
     if "errors" in panels:
-        bottom.append(["errors"])
+        bottom.append("errors")
     if "trail" in panels:
-        bottom.append(["trail side", "trail top"])
+        bottom += ["trail side", "trail top"]
     if bottom:
-        cells = [name for group in bottom for name in group]
-        rows.append([name for name in cells for _ in range(6 // len(cells))])
-        heights.append(1.35)
-    return rows, heights
+        rows.append(("bottom", bottom, 1.35))
+    return rows
+
+
+def _place(fig, rows, *, title, frame_axis):
+    """Axes for ``rows`` (from `_layout`) at fixed margins: {panel name: Axes}."""
+    width, height = fig.get_size_inches()
+    heads = [HEAD[name] + (FRAME_AXIS if name == "diagram" and frame_axis else 0.0)
+             for name, _, _ in rows]
+    decorations = sum(heads) + sum(FOOT[name] for name, _, _ in rows)
+    free = height - decorations - (TITLE_SPACE if title else TITLE_PAD)
+    free = max(free, 0.2 * height)  # a tiny figsize: crowded rather than negative
+    total = sum(share for _, _, share in rows)
+    axes = {}
+    top = height - (TITLE_SPACE if title else TITLE_PAD)
+    for (name, cells, share), head in zip(rows, heads, strict=True):
+        top -= head
+        h = free * share / total
+        bottom = top - h
+        n = len(cells)
+        w = (width - LEFT - RIGHT - GAP * (n - 1)) / n
+        for i, cell in enumerate(cells):
+            x0 = LEFT + i * (w + GAP)
+            axes[cell] = fig.add_axes((x0 / width, bottom / height, w / width, h / height))
+        top = bottom - FOOT[name]
+    return axes
 
 
 def plot_compare(

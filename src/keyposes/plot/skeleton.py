@@ -133,12 +133,19 @@ def _figure_parts(names, parents):
 
 
 def _stick_figure(ax, x, y, parents, keep, right, colour):
-    """One figure's bones; right-side limbs fainter than left ones (a depth cue)."""
+    """One figure's bones; right-side limbs fainter than left ones (a depth cue).
+
+    One Line2D per bone, made directly rather than by ``ax.plot`` (whose argument parsing
+    took most of the figures' time) and added without autoscaling: the caller sets the
+    limits."""
+    from matplotlib.lines import Line2D
+
     for j, p in enumerate(parents):
         if p < 0 or not keep[j]:
             continue
-        ax.plot([x[p], x[j]], [y[p], y[j]], color=colour, alpha=0.45 if right[j] else 1.0,
-                linewidth=2.8, solid_capstyle="round")
+        ax.add_artist(Line2D([x[p], x[j]], [y[p], y[j]], color=colour,
+                             alpha=0.45 if right[j] else 1.0, linewidth=2.8,
+                             solid_capstyle="round"))
     ax.plot([x[0]], [y[0]], "o", color=colour, markersize=4)
 
 

@@ -130,13 +130,16 @@ def _frame_range(frame_range, all_frames):
     return keep
 
 
-def _draw_path(ax, proj):
-    """The path, fading from light (start) to dark (end) so its direction reads at once."""
+def _draw_path(ax, proj, pieces=60):
+    """The path, fading from light (start) to dark (end) so its direction reads at once:
+    ``pieces`` polylines of rising grey (one segment per frame drew the same fade, slower)."""
     from matplotlib.collections import LineCollection
 
-    segments = np.stack([proj[:-1], proj[1:]], axis=1)
-    line = LineCollection(segments, cmap="Greys", norm=None, linewidths=1.2, zorder=1)
-    line.set_array(np.linspace(0.3, 0.8, max(len(segments), 1)))
+    cuts = np.unique(np.linspace(0, len(proj) - 1, pieces + 1).round().astype(np.int64))
+    lines = [proj[a : b + 1] for a, b in zip(cuts[:-1], cuts[1:], strict=True)] or [proj]
+    line = LineCollection(lines, cmap="Greys", norm=None, linewidths=1.2, zorder=1,
+                          capstyle="round", joinstyle="round")
+    line.set_array(np.linspace(0.3, 0.8, len(lines)))
     line.set_clim(0.0, 1.0)
     ax.add_collection(line)
     ax.autoscale_view()
