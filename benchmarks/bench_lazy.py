@@ -4,9 +4,11 @@ Run: ``pytest benchmarks/bench_lazy.py --benchmark-columns=median,min,max -s`` (
 the bundled jumps clip, and the same-process ratio against error_table + salient_poses), with
 ``KEYPOSES_BENCH_FULL=1`` also N = 10,000 and 20,000 in fresh processes (peak RSS).
 Targets (issue 10): N = 2,000 <= 0.25 s; jumps clip <= 0.5 s; N = 10,000 <= 10 s and 3 GB;
-N = 20,000 <= 60 s. The kernel runs on one thread; say the machine's load (``uptime``). On a
-shared machine the CPU seconds (``process_time``, printed beside the wall-clock medians) are
-the steadier figure: a loaded machine deschedules the kernel.
+N = 20,000 <= 60 s. The kernel runs on ``keyposes._lazy.MAX_THREADS`` threads at most (1 for
+now; see there); say the machine's load (``uptime``). On a shared machine
+the CPU seconds (``process_time``, printed beside the wall-clock medians) are the steadier
+figure for one thread: a loaded machine deschedules the kernel. ``test_threads`` compares one
+and two threads in the same process.
 """
 
 import os
@@ -44,7 +46,8 @@ def _report(benchmark, sel, n):
     share = st["triples"] / (n**3 / 6.0)
     benchmark.extra_info.update(st, share=share)
     print(f"\nN = {n}: triples {st['triples']:.3g} ({100 * share:.2f}% of N^3/6), visits "
-          f"{st['visits']:.3g}, entries completed {st['entries']:.3g}, redos {st['redos']}")
+          f"{st['visits']:.3g}, entries completed {st['entries']:.3g}, redos {st['redos']}, "
+          f"levels that waited {st['waits']:.3g}")
 
 
 @pytest.mark.parametrize("which", ["2000", "jumps"])
@@ -63,6 +66,26 @@ def test_lazy_exact(benchmark, which):
     benchmark.extra_info.update(cpu=float(np.median(cpu)))
     print(f"\nCPU seconds, median of {len(cpu)}: {np.median(cpu):.3f}", end="")
     _report(benchmark, sel, parts.n_frames)
+
+
+@pytest.mark.parametrize("which", ["2000", "jumps"])
+def test_threads(benchmark, which, monkeypatch):
+    """One thread against two, same process, alternating: wall-clock medians of 3 each."""
+    import keyposes._lazy as lazy
+
+    parts = prepare(smooth_curve(2000) if which == "2000" else _jumps())
+    times = {1: [], 2: []}
+    for _ in range(3):
+        for nt in (1, 2):
+            monkeypatch.setattr(lazy, "n_threads", lambda nt=nt: nt)
+            monkeypatch.setattr(lazy, "MAX_THREADS", nt)
+            t0 = time.perf_counter()
+            lazy_salient_poses(parts)
+            times[nt].append(time.perf_counter() - t0)
+    one, two = np.median(times[1]), np.median(times[2])
+    benchmark.extra_info.update(one=one, two=two, ratio=two / one)
+    print(f"\n{which}: one thread {one:.3f} s, two threads {two:.3f} s, ratio {two / one:.2f}")
+    benchmark.pedantic(lambda: None, rounds=1)
 
 
 @pytest.mark.parametrize("n", [2000, 5000])

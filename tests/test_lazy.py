@@ -4,6 +4,8 @@
 ``salient_poses(error_table(...))``'s, and so every set the tie rule picks.
 """
 
+import contextlib
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -173,3 +175,60 @@ def test_progress_hook_that_raises_stops_the_kernel(rng):
     with pytest.raises(KeyboardInterrupt):
         lazy_salient_poses(prepare(X), progress=hook)
     _assert_same({"positions": X})  # nothing left behind
+
+
+@contextlib.contextmanager
+def _on_two_threads():
+    """Every segment on two threads (columns by parity), whatever the machine."""
+    import keyposes._lazy as lazy
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(lazy, "PARALLEL_MIN", 2)
+        mp.setattr(lazy, "MAX_THREADS", 2)
+        mp.setattr(lazy, "n_threads", lambda: 2)
+        yield
+
+
+@pytest.fixture
+def two_threads():
+    with _on_two_threads():
+        yield
+
+
+@given(curve=curves(max_n=30, max_spheres=1), error=st.sampled_from(["interp", "line"]),
+       data=st.data())
+def test_two_threads_same_result(curve, error, data):
+    # the pipeline's waits and the shared ring of DP values change nothing: bitwise the table's
+    n = (curve["positions"] if curve["positions"] is not None else curve["spheres"][0]).shape[0]
+    pins = _pins(data, n)
+    kw = {"error": error} if curve["positions"] is not None and not curve["spheres"] else {}
+    with _on_two_threads():
+        _assert_same(curve, fixed=pins, **kw)
+
+
+@pytest.mark.parametrize("kind", ["walk", "integer", "held"])
+def test_two_threads_larger(two_threads, rng, kind):
+    n = 700  # several blocks of the ring (RING = 64 columns) and of V's flushes
+    X = np.cumsum(rng.normal(size=(n, 5)), axis=0)
+    if kind == "integer":
+        X = np.round(X / 4.0)
+    elif kind == "held":
+        X = np.repeat(np.round(X[: n // 5]), 5, axis=0)
+    _assert_same({"positions": X}, k_max=300 if kind == "integer" else None)
+    _assert_same({"positions": X}, fixed=[n // 2], error="line")
+
+
+def test_two_threads_progress_and_stop(two_threads, rng):
+    X = np.cumsum(rng.normal(size=(600, 3)), axis=0)
+    seen = []
+    sel = lazy_salient_poses(prepare(X), progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (599 * 600 // 2, 599 * 600 // 2)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+    ref = keyposes.salient_poses(keyposes.error_table(X))
+    np.testing.assert_array_equal(sel.errors, ref.errors)
+
+    def hook(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        lazy_salient_poses(prepare(X), progress=hook)

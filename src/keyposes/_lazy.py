@@ -14,15 +14,30 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
-from keyposes._kernels.lazy import N_STATS, entry_mode, lazy_dp
+from keyposes._kernels.lazy import (
+    N_STATS,
+    PROG_FLUSHED,
+    PROG_STRIDE,
+    RING,
+    entry_mode,
+    lazy_dp,
+    level_offsets,
+)
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
-from keyposes._tasks import POLL
+from keyposes._tasks import POLL, n_threads
 from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
 
 # Rows of the Gram matrix compared with its columns to trust it symmetric.
 SYMMETRY_ROWS = 16
+# Threads the kernel may use (columns by parity, see _kernels/lazy.py), for segments of at
+# least PARALLEL_MIN frames and as many as Numba has (NUMBA_NUM_THREADS); the results are the
+# same on any number. 1: on this project's shared 2-core machine, with the other core busy,
+# two threads measured 0.9-1.2x the time of one (a thread that waits for a descheduled one
+# loses its turn); set 2 where both cores are free (not yet measured quiet).
+PARALLEL_MIN = 256
+MAX_THREADS = 1
 
 
 def gram(parts: PreparedCurve):
@@ -57,6 +72,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     kernel = lazy_dp(entry_mode(parts.P.shape[0], has_pos, parts.line))
+    threads = min(n_threads(), MAX_THREADS)
     cells = np.zeros(3, dtype=np.int64)
     span = np.diff(anchors)
     cells[CELL_TOTAL] = int((span * (span + 1) // 2).sum())  # the kernels' work units
@@ -67,10 +83,27 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         m_max = min(m, m_cap)
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
-        seg_stats = np.zeros(N_STATS, dtype=np.int64)
-        args = (G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
-                has_pos, sym, a, m, m_max, offT, seg_stats, cells)
-        C = kernel(*args) if progress is None else run_polled(kernel, args, cells, progress)
+        nth = threads if m >= PARALLEL_MIN else 1
+        seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
+        vo = level_offsets(m, m_max)
+        V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)
+        V[0] = 0.0
+        vbuf = np.full((RING, m_max + 1), np.inf)
+        vbuf[0, 1] = 0.0
+        prog = np.zeros(PROG_STRIDE * (nth + 1), dtype=np.int64)
+        prog[PROG_FLUSHED] = -1
+        done0 = int(cells[CELL_DONE])
+        tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
+                  has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
+                  done0) for t in range(nth)]
+        if progress is None and nth == 1:
+            kernel(*tasks[0])
+        else:
+            run_polled(kernel, tasks, cells, progress)
+        C = np.full(m_max + 1, np.nan)
+        C[2:] = V[vo[2:m_max + 1] + m - np.arange(2, m_max + 1)]  # C_k: the last frame's
+        del V, vbuf
+        seg_stats = seg_stats.sum(axis=0)
         off = np.ascontiguousarray(offT.T)
         del offT
         if not np.isfinite(C[2:]).all():
@@ -78,41 +111,47 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         stats += seg_stats
         segments.append(Segment(a, b, C, off, int(seg_stats[1])))
     sel = Selections(segments, n, k_max, pins)
-    sel.stats = dict(zip(("triples", "visits", "redos", "entries", "touched"), map(int, stats),
-                         strict=True))
+    names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields")
+    sel.stats = dict(zip(names, map(int, stats), strict=True))
     return sel
 
 
-def run_polled(kernel, args, cells, progress, tick: float = POLL):
-    """``kernel(*args)`` in a worker thread; meanwhile ``progress(done, total)`` (from
-    ``cells``) in this thread every ``tick`` seconds and once at the end.
+def run_polled(kernel, tasks, cells, progress=None, tick: float = POLL):
+    """``kernel(*args)`` for every ``args`` in ``tasks``, each in a worker thread (they run
+    together); meanwhile ``progress(done, total)`` (from ``cells``), if given, in this thread
+    every ``tick`` seconds and once at the end. The results, in task order.
 
     ``cells`` is an int64 array ``[done, total, stop]``: a progress counter as
     :mod:`keyposes._progress` describes (the kernel raises ``done`` with atomic stores,
-    ``_kernels.cells.publish``) and a stop cell the kernel polls: if the hook raises or this
-    thread is interrupted (Ctrl-C), stop is set, the kernel returns early, and the exception
-    goes on (the kernel's partial result is discarded).
+    ``_kernels.cells.publish``) and a stop cell the kernels poll: if the hook raises, a kernel
+    raises, or this thread is interrupted (Ctrl-C), stop is set, the kernels return early, and
+    the exception goes on (the partial results are discarded).
     """
-    out = []
+    out = [None] * len(tasks)
 
-    def work():
+    def work(t):
         try:
-            out.append((True, kernel(*args)))
+            out[t] = (True, kernel(*tasks[t]))
         except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
-            out.append((False, exc))
+            out[t] = (False, exc)
+            cells[CELL_STOP] = 1
 
-    worker = threading.Thread(target=work, name="keyposes-kernel", daemon=True)
-    worker.start()
+    workers = [threading.Thread(target=work, args=(t,), name="keyposes-kernel", daemon=True)
+               for t in range(len(tasks))]
+    for worker in workers:
+        worker.start()
     try:
-        while worker.is_alive():
-            worker.join(tick)
-            progress(int(cells[CELL_DONE]), int(cells[CELL_TOTAL]))
+        for worker in workers:
+            while worker.is_alive():
+                worker.join(tick)
+                if progress is not None:
+                    progress(int(cells[CELL_DONE]), int(cells[CELL_TOTAL]))
     except BaseException:
         cells[CELL_STOP] = 1
-        worker.join()
+        for worker in workers:
+            worker.join()
         raise
-    ok, value = out[0]
-    if not ok:
-        raise value
-    return value
-
+    for ok, value in out:
+        if not ok:
+            raise value
+    return [value for _, value in out]

@@ -7,6 +7,7 @@ and a stop cell: once ``cells[CELL_STOP]`` is nonzero (read with :func:`peek`) t
 returns early. The lazy DP's work units: column j of a segment done = j (j + 1) / 2.
 """
 
+from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -18,6 +19,57 @@ def _cell_pointer(context, builder, signature, args):
     aryty = signature.args[0]
     ary = context.make_array(aryty)(context, builder, args[0])
     return cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+
+
+def _store(ordering):
+    def store(typingctx, cells, k, value):
+        if not (isinstance(cells, types.Array) and cells.dtype == types.int64):
+            return None
+
+        def codegen(context, builder, signature, args):
+            val = context.cast(builder, args[2], signature.args[2], types.int64)
+            builder.store_atomic(val, _cell_pointer(context, builder, signature, args),
+                                 ordering, 8)
+            return context.get_dummy_value()
+
+        return types.void(cells, k, value), codegen
+
+    return store
+
+
+def _load(ordering):
+    def load(typingctx, cells, k):
+        if not (isinstance(cells, types.Array) and cells.dtype == types.int64):
+            return None
+
+        def codegen(context, builder, signature, args):
+            return builder.load_atomic(_cell_pointer(context, builder, signature, args),
+                                       ordering, 8)
+
+        return types.int64(cells, k), codegen
+
+    return load
+
+
+release = intrinsic(_store("release"))
+release.__doc__ = """cells[k] = value as a release store: every write this thread made before it is
+seen by a thread that reads the cell with :func:`acquire` (and sees this value)."""
+acquire = intrinsic(_load("acquire"))
+acquire.__doc__ = """cells[k] as an acquire load (see :func:`release`)."""
+
+
+@intrinsic
+def yield_cpu(typingctx):
+    """sched_yield(): a thread waiting on another gives way to it (on a loaded machine the
+    other may be waiting for this core)."""
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(32), [])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "sched_yield")
+        builder.call(fn, [])
+        return context.get_dummy_value()
+
+    return types.void(), codegen
 
 
 @intrinsic
@@ -47,3 +99,25 @@ def peek(typingctx, cells, k):
                                    "monotonic", 8)
 
     return types.int64(cells, k), codegen
+
+
+@intrinsic
+def prefetch(typingctx, arr, i, k):
+    """A hint to bring the cache line of ``arr[i, k]`` (a 2-d array) in for reading: no effect
+    on any value, and no fault for an index out of range (nothing is read)."""
+    if not (isinstance(arr, types.Array) and arr.ndim == 2):
+        return None
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        idx = [context.cast(builder, v, t, types.intp)
+               for v, t in zip(args[1:], signature.args[1:], strict=True)]
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, idx, wraparound=False)
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+
+    return types.void(arr, i, k), codegen

@@ -12,13 +12,22 @@ by the table's own expressions (``table._interp_term``; ``table._interval`` for 
 sphere parts) in the table's units, and every decision keeps the tie rule (smallest i wins
 among bitwise-equal values), whatever the order in which candidates are visited.
 
+Two threads (``nth = 2``, one kernel call each, ``tid`` 0 and 1) share the columns by parity,
+as a pipeline: level m of column j needs C_{m-1} of every earlier column, so it waits (an
+acquire load of ``prog``, spinning, then ``sched_yield``) until column j - 1 has done level
+m - 1; level 2 (the entry (0, j) in full) waits for nothing. Each thread keeps its own memo,
+so its seeds come from column j - 2 (about 20% more triples than one thread); the first
+candidate is column j - 1's choice if that level is done, else column j - 2's. Which
+candidates are visited first changes the work, never the result.
+
 Layouts (one segment: frames ``a .. a + n - 1`` of the take, local index i <-> frame a + i):
 
 * ``G`` (N, N) float64: the Gram matrix ``X @ X.T`` of the prepared positions (not modified),
   ``gd`` its diagonal, ``scale2`` its largest diagonal entry; (1, 1) when there are no
   position parts. ``X`` (N, D), ``P`` (S, N, 3), ``wr`` (S,) as in ``table.py``.
 * ``V``: the DP values of every level, packed by level: level m holds local frames
-  m - 1 .. n - 1 at ``V[vo[m] + i - (m - 1)]``.
+  m - 1 .. n - 1 at ``V[vo[m] + i - (m - 1)]`` (``level_offsets``); the latest columns are in
+  the ring ``vbuf`` until their block of VCOLS columns is in V (``prog[PROG_FLUSHED]``).
 * ``off`` (m_max + 1, n) uint16/uint32: back-pointers ``off[m, j] = j - i``, as ``dp.py``.
 """
 
@@ -28,7 +37,16 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH
-from keyposes._kernels.cells import CELL_DONE, CELL_STOP, peek, publish
+from keyposes._kernels.cells import (
+    CELL_DONE,
+    CELL_STOP,
+    acquire,
+    peek,
+    prefetch,
+    publish,
+    release,
+    yield_cpu,
+)
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
@@ -66,11 +84,26 @@ LB, EV, GIJ, C2 = 0, 1, 2, 3
 UNTOUCHED, PARTIAL, DONE = 0, 1, 2
 # Scratch rows of the table kernels (scr[OUT], ...), length N.
 OUT, PF, SLO, SHI = 0, 1, 2, 3
-# Columns of DP values buffered before they are written to V (a cache line of float64).
+# The DP values of the last columns stay in a ring, vbuf[j % RING, m] (written column by
+# column in one place), until a block of VCOLS columns goes to V together, a cache line of
+# each level at a time. The ring is longer than the block: with two threads, a column may
+# read the values of columns up to 2 VCOLS + 1 back from it before they are in V.
 VCOLS = 8  # a power of two
+RING = 64  # a power of two
+# Threads' progress cells (int64, see cells.release/acquire): prog[PROG_FLUSHED] the last column
+# in V, prog[PROG_STRIDE * (t + 1)] thread t's (column * (m_max + 2) + level), a cache line
+# apart.
+PROG_FLUSHED = 0
+PROG_STRIDE = 8
+# A thread waiting for the other gives way (sched_yield) after this many reads.
+SPINS = 200
+# Live candidates after one that passes whose seed's Gram line is prefetched.
+SEED_AHEAD = 2
+# Live candidates whose next-level DP values are prefetched at each level.
+PREFETCH = 16
 # stats: triples (frames evaluated), candidate visits, redos, entries completed, entries
-# touched.
-N_STATS = 5
+# touched, levels that waited for the other thread, times it gave way (sched_yield).
+N_STATS = 7
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
@@ -87,6 +120,16 @@ def _complete(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr, ar
             pf[f] = gd[f] - 2.0 * gi[f] + gii
     return _interval(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
                      scr[SLO], scr[SHI]) * scale
+
+
+@njit(cache=True, nogil=True)
+def level_offsets(n, m_max):
+    """vo: level m of the DP values (local frames m - 1 .. n - 1) starts at V[vo[m]];
+    V has vo[m_max + 1] entries."""
+    vo = np.zeros(m_max + 2, dtype=np.int64)
+    for m in range(1, m_max + 1):
+        vo[m + 1] = vo[m] + (n - m + 1)
+    return vo
 
 
 def lazy_dp(mode):
@@ -118,10 +161,15 @@ def _make_lazy_dp(mode):
 
     @njit(cache=True, nogil=True, fastmath=FASTMATH)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
-                 cells):
-        """C_m for m = 2..m_max of frames a .. a + n - 1 and the back-pointers ``off``, exactly as
-        ``dp._minimax_dp`` over the error table of those frames (in the table's units: ``scale``
-        multiplies the kernels' values, as ``errors._unscale`` does). See the module docstring.
+                 cells, V, vbuf, prog, tid, nth, done0):
+        """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
+        and the back-pointers ``offT``, exactly as ``dp._minimax_dp`` over the error table of
+        those frames (in the table's units: ``scale`` multiplies the kernels' values, as
+        ``errors._unscale`` does), for the columns j = 1 + tid, 1 + tid + nth, ... (see the
+        module docstring: ``nth`` calls together do every column). C_k of the segment is then
+        ``V[vo[k] + n - k]``. The caller sets V[0] = vbuf[0, 1] = 0 (level 1), the rest of
+        ``V``, ``vbuf`` to inf, ``prog`` to 0 but ``prog[PROG_FLUSHED] = -1``, and ``done0`` to
+        ``cells[CELL_DONE]`` before the call.
 
         Per column j, level 2 is the entry (0, j) in full. Level m first tries the predecessor
         that column j - 1 chose at level m, then the column's live candidates in ascending order:
@@ -131,7 +179,7 @@ def _make_lazy_dp(mode):
         level's best reaches the smallest dropped bound, that level is redone over the dropped
         candidates too (those that could win return to the live list). Every comparison orders
         by (value, index), so the smallest i wins among equal values in any visiting order.
-        Returns C; ``stats`` gains triples, visits, redos and completed entries; ``cells``
+        ``stats`` gains triples, visits, redos, completed entries and waits; ``cells``
         (see CELL_DONE, CELL_TOTAL, CELL_STOP) gains the work done, column by column, and can
         stop the run.
 
@@ -140,16 +188,11 @@ def _make_lazy_dp(mode):
         (which were half the run time).
         """
         N = X.shape[0]
-        vo = np.zeros(m_max + 2, dtype=np.int64)
-        for m in range(1, m_max + 1):
-            vo[m + 1] = vo[m] + (n - m + 1)
-        V = np.full(vo[m_max + 1], np.inf)  # level m, local frame i at vo[m] + i - (m - 1)
-        V[0] = 0.0  # level 1: only the first frame
-        # The last VCOLS columns' values stay in vbuf[j % VCOLS, m] (written column by column in
-        # one place) until they go to V together, a cache line of each level at a time.
-        vbuf = np.full((VCOLS, m_max + 1), np.inf)
-        vbuf[0, 1] = 0.0
-        flushed = np.int64(-1)  # V holds columns 0 .. flushed
+        vo = level_offsets(n, m_max)
+        big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
+        myslot = PROG_STRIDE * (tid + 1)
+        seen = np.int64(-1)  # the last progress read of the other thread
+        V2 = V.reshape((1, V.size))  # (for prefetch)
         mi = np.zeros((n, 8), dtype=np.int32)
         mi[:, STAMP] = -1
         mi[:, SEED] = -1
@@ -360,25 +403,74 @@ def _make_lazy_dp(mode):
                 return v, i, False
             return best, arg, e > best or (e == best and i > arg)
 
-        done0 = peek(cells, CELL_DONE)
-        for j in range(1, n):
-            if peek(cells, CELL_STOP) != 0:
+        stop = False
+        for j in range(1 + tid, n, nth):
+            if stop or peek(cells, CELL_STOP) != 0:
                 break
             na = 0  # level 2 has the single candidate 0
             nd = 0
             dropmin = inf
-            for m in range(2, min(j + 1, m_max) + 1):
+            flushed = acquire(prog, PROG_FLUSHED)  # V holds columns 0 .. flushed
+            slot = j & (RING - 1)
+            vbuf[slot, 1] = inf  # level 1: only the first frame
+            # column j - 1 (another thread's when nth > 1): level m > 2 here needs its level
+            # m - 1 (C_{m-1}[j - 1]); its choice at level m, the first candidate, only if it is
+            # there already (else column j - 2's); and column j is complete only once column
+            # j - 1 is (the extra step m = last + 1)
+            pslot = PROG_STRIDE * ((j - 2) % nth + 1)
+            wait = nth > 1 and j >= 2
+            last = min(j + 1, m_max)
+            for m in range(2, last + 2):
+                if wait and m > 2:
+                    need = (j - 1) * big + (m - 1 if m <= last else min(j, m_max))
+                    spins = 0
+                    if seen < need:
+                        seen = acquire(prog, pslot)
+                        if seen < need:
+                            stats[5] += 1
+                    while seen < need:
+                        seen = acquire(prog, pslot)
+                        if seen < need:
+                            spins += 1
+                            if spins >= SPINS:
+                                stats[6] += 1
+                                if peek(cells, CELL_STOP) != 0:
+                                    stop = True
+                                    break
+                                yield_cpu()
+                                spins = 0
+                    if stop:
+                        break
+                if m > last:
+                    break
                 if m == 3:
                     for i in range(1, j):
                         alive[na] = i
                         na += 1
                 lo_i = m - 2
                 vb = vo[m - 1] - (m - 2)  # V[vb + i] = C_{m-1}[i]
+                if m < m_max:
+                    # the next level's C_m of the first live candidates: from memory while
+                    # this level runs (the lines were last read a column ago)
+                    vn = vo[m] - (m - 1)  # (a stale flushed only skips some)
+                    for r in range(min(na, PREFETCH)):
+                        if alive[r] <= flushed:
+                            prefetch(V2, 0, vn + alive[r])
                 # first the predecessor column j - 1 chose at this level (r = -1)
                 if m == 2:
                     g = np.int64(0)
                 elif m <= j:
-                    g = j - 1 - np.int64(offT[j - 1, m])
+                    there = True
+                    if wait:
+                        if seen < (j - 1) * big + m:
+                            seen = acquire(prog, pslot)
+                        there = seen >= (j - 1) * big + m
+                    if there:
+                        g = j - 1 - np.int64(offT[j - 1, m])
+                    elif m < j:
+                        g = j - 2 - np.int64(offT[j - 2, m])
+                    else:
+                        g = np.int64(j - 1)
                 else:
                     g = np.int64(j - 1)
                 best = inf
@@ -407,7 +499,7 @@ def _make_lazy_dp(mode):
                             r = max(r, k0)
                             while r < count:
                                 i = alive[r]
-                                p = V[vb + i] if i <= flushed else vbuf[i & (VCOLS - 1), m - 1]
+                                p = V[vb + i] if i <= flushed else vbuf[i & (RING - 1), m - 1]
                                 if p < best or (p == best and i < arg):
                                     break
                                 alive[w] = i
@@ -415,11 +507,19 @@ def _make_lazy_dp(mode):
                                 r += 1
                             if r >= count:
                                 break
+                            if mode == INTERP and sym:
+                                # the seeds of the next live candidates, often the next to
+                                # pass: their Gram lines from memory meanwhile
+                                for r2 in range(r + 1, min(r + 1 + SEED_AHEAD, count)):
+                                    i2 = alive[r2]
+                                    if mi[i2, STAMP] != j and j - i2 >= 2:
+                                        s2 = min(max(np.int64(mi[i2, SEED]), i2 + 1), j - 1)
+                                        prefetch(G, a + s2, a + i2)
                         i = g if r < 0 else src[r]
                         r += 1
                         if i < lo_i:
                             continue  # below every later level's range too
-                        p = V[vb + i] if i <= flushed else vbuf[i & (VCOLS - 1), m - 1]
+                        p = V[vb + i] if i <= flushed else vbuf[i & (RING - 1), m - 1]
                         lost = False
                         if (r == 0 or i != g) and (p < best or (p == best and i < arg)):
                             best, arg, lost = consider(i, j, p, best, arg)
@@ -446,18 +546,22 @@ def _make_lazy_dp(mode):
                         nd = w
                         if nr:
                             na = _merge(alive, na, revived, nr, merged)
-                vbuf[j & (VCOLS - 1), m] = best
+                vbuf[slot, m] = best
                 offT[j, m] = j - arg
-            if j % VCOLS == VCOLS - 1 or j == n - 1:
-                for m in range(1, min(j + 1, m_max) + 1):
-                    for c in range(max(flushed + 1, m - 1), j + 1):
-                        V[vo[m] + c - (m - 1)] = vbuf[c & (VCOLS - 1), m]
-                flushed = j
+                if nth > 1:
+                    release(prog, myslot, j * big + m)
+            if stop:
+                break
+            # (column j - 1 is complete: the count never goes back)
             publish(cells, CELL_DONE, done0 + j * (j + 1) // 2)
-        C = np.full(m_max + 1, np.nan)
-        for m in range(2, m_max + 1):
-            C[m] = V[vo[m] + n - m]
-        return C
+            if j % VCOLS == VCOLS - 1 or j == n - 1:
+                # columns j - j % VCOLS .. j are complete (column j waited for column j - 1,
+                # which waited for j - 2, ...): to V, then say so
+                for m in range(1, last + 1):
+                    for c in range(max(j - j % VCOLS, m - 1), j + 1):
+                        V[vo[m] + c - (m - 1)] = vbuf[c & (RING - 1), m]
+                release(prog, PROG_FLUSHED, j)
+        return 0
 
     return _lazy_dp
 
