@@ -17,7 +17,7 @@ as a pipeline: level m of column j needs C_{m-1} of every earlier column, so it 
 acquire load of ``prog``, spinning, then ``sched_yield``) until column j - 1 has done level
 m - 1; level 2 (the entry (0, j) in full) waits for nothing. Each thread keeps its own memo,
 so its seeds come from column j - 2 (about 20% more triples than one thread); the first
-candidate is column j - 1's choice if that level is done, else column j - 2's. Which
+candidate is at column j - 1's offset if that level is done, else column j - 2's. Which
 candidates are visited first changes the work, never the result.
 
 Layouts (one segment: frames ``a .. a + n - 1`` of the take, local index i <-> frame a + i):
@@ -172,7 +172,8 @@ def _make_lazy_dp(mode):
         ``cells[CELL_DONE]`` before the call.
 
         Per column j, level 2 is the entry (0, j) in full. Level m first tries the predecessor
-        that column j - 1 chose at level m, then the column's live candidates in ascending order:
+        at the offset (j - i) column j - 1 chose at level m, then the column's live candidates
+        in ascending order:
         a candidate whose C_{m-1}[i] cannot beat the best is passed over; the others have their
         entry settled against the best (``settle``); one that loses on its entry is dropped from
         the column's candidates, with its lower bound. C_m is not monotone in m: when a later
@@ -456,7 +457,9 @@ def _make_lazy_dp(mode):
                     for r in range(min(na, PREFETCH)):
                         if alive[r] <= flushed:
                             prefetch(V2, 0, vn + alive[r])
-                # first the predecessor column j - 1 chose at this level (r = -1)
+                # first (r = -1) the predecessor at the offset column j - 1 chose at this level:
+                # its frame + 1 (measured: the winner 95% of the time on smooth motion, 60% on
+                # the bundled clip, against 3% and 23% for its frame)
                 if m == 2:
                     g = np.int64(0)
                 elif m <= j:
@@ -466,9 +469,9 @@ def _make_lazy_dp(mode):
                             seen = acquire(prog, pslot)
                         there = seen >= (j - 1) * big + m
                     if there:
-                        g = j - 1 - np.int64(offT[j - 1, m])
+                        g = j - np.int64(offT[j - 1, m])
                     elif m < j:
-                        g = j - 2 - np.int64(offT[j - 2, m])
+                        g = j - np.int64(offT[j - 2, m])
                     else:
                         g = np.int64(j - 1)
                 else:
