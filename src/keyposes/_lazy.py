@@ -71,7 +71,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     G, gd, scale2, has_pos, sym = gram(parts)
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
-    kernel = lazy_dp(entry_mode(parts.P.shape[0], has_pos, parts.line))
+    mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
     threads = min(n_threads(), MAX_THREADS)
     cells = np.zeros(3, dtype=np.int64)
     span = np.diff(anchors)
@@ -84,6 +84,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         nth = threads if m >= PARALLEL_MIN else 1
+        kernel = lazy_dp(mode, nth)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)
@@ -102,7 +103,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
             run_polled(kernel, tasks, cells, progress)
         C = np.full(m_max + 1, np.nan)
         C[2:] = V[vo[2:m_max + 1] + m - np.arange(2, m_max + 1)]  # C_k: the last frame's
-        del V, vbuf
+        del V, vbuf, tasks  # (the tasks hold V too)
         seg_stats = seg_stats.sum(axis=0)
         off = np.ascontiguousarray(offT.T)
         del offT

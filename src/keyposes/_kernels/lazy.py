@@ -132,13 +132,15 @@ def level_offsets(n, m_max):
     return vo
 
 
-def lazy_dp(mode):
-    """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`), compiled (or
-    loaded from the cache) on its first use: each mode is its own kernel, which neither
-    compiles nor runs the other modes' code."""
-    kernel = _KERNELS.get(mode)
+def lazy_dp(mode, threads=1):
+    """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`) run by ``threads``
+    calls together (1, or more: the pipeline's waits), compiled (or loaded from the cache) on
+    its first use: each variant is its own kernel, which neither compiles nor runs the others'
+    code."""
+    key = (mode, threads > 1)
+    kernel = _KERNELS.get(key)
     if kernel is None:
-        kernel = _KERNELS[mode] = _make_lazy_dp(mode)
+        kernel = _KERNELS[key] = _make_lazy_dp(*key)
     return kernel
 
 
@@ -155,9 +157,10 @@ def entry_mode(n_spheres, has_pos, line):
 _KERNELS = {}
 
 
-def _make_lazy_dp(mode):
-    """``_lazy_dp`` for one entry mode: ``mode`` is a constant of the closure, so Numba prunes
-    every other mode's branches before typing them (each variant caches on its own)."""
+def _make_lazy_dp(mode, par):
+    """``_lazy_dp`` for one entry mode, on one thread or several (``par``, then ``nth`` > 1):
+    both are constants of the closure, so Numba prunes the other branches before typing them
+    (each variant caches on its own)."""
 
     @njit(cache=True, nogil=True, fastmath=FASTMATH)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
@@ -419,10 +422,10 @@ def _make_lazy_dp(mode):
             # there already (else column j - 2's); and column j is complete only once column
             # j - 1 is (the extra step m = last + 1)
             pslot = PROG_STRIDE * ((j - 2) % nth + 1)
-            wait = nth > 1 and j >= 2
+            wait = j >= 2  # (with par)
             last = min(j + 1, m_max)
             for m in range(2, last + 2):
-                if wait and m > 2:
+                if par and wait and m > 2:
                     need = (j - 1) * big + (m - 1 if m <= last else min(j, m_max))
                     spins = 0
                     if seen < need:
@@ -464,7 +467,7 @@ def _make_lazy_dp(mode):
                     g = np.int64(0)
                 elif m <= j:
                     there = True
-                    if wait:
+                    if par and wait:
                         if seen < (j - 1) * big + m:
                             seen = acquire(prog, pslot)
                         there = seen >= (j - 1) * big + m
@@ -551,7 +554,7 @@ def _make_lazy_dp(mode):
                             na = _merge(alive, na, revived, nr, merged)
                 vbuf[slot, m] = best
                 offT[j, m] = j - arg
-                if nth > 1:
+                if par:
                     release(prog, myslot, j * big + m)
             if stop:
                 break
