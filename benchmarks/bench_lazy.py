@@ -4,8 +4,9 @@ Run: ``pytest benchmarks/bench_lazy.py --benchmark-columns=median,min,max -s`` (
 the bundled jumps clip, and the same-process ratio against error_table + salient_poses), with
 ``KEYPOSES_BENCH_FULL=1`` also N = 10,000 and 20,000 in fresh processes (peak RSS).
 Targets (issue 10): N = 2,000 <= 0.25 s; jumps clip <= 0.5 s; N = 10,000 <= 10 s and 3 GB;
-N = 20,000 <= 60 s. The kernel runs on ``keyposes._lazy.MAX_THREADS`` threads at most (1 for
-now; see there); say the machine's load (``uptime``). On a shared machine
+N = 20,000 <= 60 s. The kernel runs on two threads when Numba has two (NUMBA_NUM_THREADS) and
+the machine a core to spare (``keyposes._lazy.kernel_threads``); say the machine's load
+(``uptime``). On a shared machine
 the CPU seconds (``process_time``, printed beside the wall-clock medians) are the steadier
 figure for one thread: a loaded machine deschedules the kernel. ``test_threads`` compares one
 and two threads in the same process.
@@ -79,6 +80,7 @@ def test_threads(benchmark, which, monkeypatch):
         for nt in (1, 2):
             monkeypatch.setattr(lazy, "n_threads", lambda nt=nt: nt)
             monkeypatch.setattr(lazy, "MAX_THREADS", nt)
+            monkeypatch.setattr(lazy, "machine_load", lambda: 0.0)
             t0 = time.perf_counter()
             lazy_salient_poses(parts)
             times[nt].append(time.perf_counter() - t0)

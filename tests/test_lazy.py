@@ -185,6 +185,7 @@ def _on_two_threads():
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(lazy, "PARALLEL_MIN", 2)
         mp.setattr(lazy, "MAX_THREADS", 2)
+        mp.setattr(lazy, "machine_load", lambda: 0.0)
         mp.setattr(lazy, "n_threads", lambda: 2)
         yield
 
@@ -232,3 +233,17 @@ def test_two_threads_progress_and_stop(two_threads, rng):
 
     with pytest.raises(KeyboardInterrupt):
         lazy_salient_poses(prepare(X), progress=hook)
+
+
+def test_threads_only_with_a_core_to_spare(monkeypatch):
+    import keyposes._lazy as lazy
+
+    monkeypatch.setattr(lazy, "n_threads", lambda: 2)
+    monkeypatch.setattr(lazy.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(lazy, "machine_load", lambda: 0.8)
+    assert lazy.kernel_threads() == 2
+    monkeypatch.setattr(lazy, "machine_load", lambda: 1.9)  # the other core busy
+    assert lazy.kernel_threads() == 1
+    monkeypatch.setattr(lazy, "n_threads", lambda: 1)  # NUMBA_NUM_THREADS=1
+    monkeypatch.setattr(lazy, "machine_load", lambda: 0.0)
+    assert lazy.kernel_threads() == 1

@@ -8,6 +8,7 @@ and a small share of the table's N^3 / 6 interval-frame evaluations.
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Callable
 
@@ -33,11 +34,14 @@ from keyposes.selection import Segment, Selections
 SYMMETRY_ROWS = 16
 # Threads the kernel may use (columns by parity, see _kernels/lazy.py), for segments of at
 # least PARALLEL_MIN frames and as many as Numba has (NUMBA_NUM_THREADS); the results are the
-# same on any number. 1: on this project's shared 2-core machine, with the other core busy,
-# two threads measured 0.9-1.2x the time of one (a thread that waits for a descheduled one
-# loses its turn); set 2 where both cores are free (not yet measured quiet).
+# same on any number. Measured on this project's 2-core machine (same process, alternating):
+# quiet, two threads take 0.69x the time of one at N = 5,000 and 10,000, 0.84x at 2,000, 0.71x
+# on the bundled clip; with the other core busy, 0.9-1.7x (a thread that waits for a
+# descheduled one loses its turn). So two threads only while the machine has a core to spare:
+# a load average (1 minute, this process included) below cores - threads + LOAD_SLACK.
 PARALLEL_MIN = 256
-MAX_THREADS = 1
+MAX_THREADS = 2
+LOAD_SLACK = 1.5
 
 
 def gram(parts: PreparedCurve):
@@ -72,7 +76,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
-    threads = min(n_threads(), MAX_THREADS)
+    threads = kernel_threads()
     cells = np.zeros(3, dtype=np.int64)
     span = np.diff(anchors)
     cells[CELL_TOTAL] = int((span * (span + 1) // 2).sum())  # the kernels' work units
@@ -115,6 +119,24 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields")
     sel.stats = dict(zip(names, map(int, stats), strict=True))
     return sel
+
+
+def machine_load() -> float:
+    """The 1-minute load average (0.0 where the system has none)."""
+    try:
+        return os.getloadavg()[0]
+    except (OSError, AttributeError):
+        return 0.0
+
+
+def kernel_threads() -> int:
+    """Threads for the lazy DP: Numba's (up to MAX_THREADS), fewer while the machine is busy
+    (see LOAD_SLACK)."""
+    threads = min(n_threads(), MAX_THREADS)
+    cores = os.cpu_count() or 1
+    while threads > 1 and machine_load() >= cores - threads + LOAD_SLACK:
+        threads -= 1
+    return threads
 
 
 def run_polled(kernel, tasks, cells, progress=None, tick: float = POLL):
