@@ -25,8 +25,15 @@ def test_short_chord_far_frame_example():
     np.testing.assert_allclose(E, ref, rtol=1e-12, atol=0.0)
 
 
+# Coordinates below 1e-100 are taken as 0: their squares underflow in the reference (which
+# works in file units), not in the kernels (which scale the data first), so there the
+# reference is the one that is wrong (found: [1.15e-306, 0, 1.15e-306] gave E[0, 2] = 1.15e-306,
+# the true distance, against the reference's 0).
+COORDINATE = st.floats(-1.0, 1.0).map(lambda v: v if abs(v) > 1e-100 else 0.0)
+
+
 @given(X=arrays(np.float64, st.tuples(st.integers(3, 9), st.integers(1, 3)),
-                elements=st.floats(-1.0, 1.0)),
+                elements=COORDINATE),
        scales=arrays(np.float64, 9, elements=st.sampled_from([1e-4, 1e-2, 1.0])),
        time_weight=st.sampled_from([0.0, 0.0, 1e-3]))
 def test_entries_relative_to_themselves(X, scales, time_weight):
@@ -41,3 +48,11 @@ def test_entries_relative_to_themselves(X, scales, time_weight):
     far = np.abs(X).max() * 2 + time_weight * X.shape[0]
     tol = 1e-9 * ref + ulp * (1.0 + far / chord)
     assert np.all(np.abs(E - ref) <= tol), np.max(np.abs(E - ref) - tol)
+
+
+def test_tiny_coordinates_keep_their_distance():
+    # frames 0 and 2 coincide, so E[0, 2] is frame 1's distance to them: 1.15e-306, whose
+    # square underflows; the kernels scale the data first and keep it
+    X = np.array([[1.15e-306], [0.0], [1.15e-306]])
+    E = keyposes.error_table(X, error="line")
+    assert E[0, 2] == pytest.approx(1.15e-306, rel=1e-12)
