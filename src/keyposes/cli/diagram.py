@@ -16,7 +16,6 @@ from keyposes.cli.output import (
     csv_number,
     emit,
     picture_paths,
-    prefetch_plotting,
     run_json,
     save_figures,
     table,
@@ -24,7 +23,7 @@ from keyposes.cli.output import (
     write_csv,
     write_json,
 )
-from keyposes.cli.run import check_joint, compute, load, prepare, settings_from
+from keyposes.cli.run import analyse, check_joint, load, settings_from
 
 EPILOG = """\
 examples:
@@ -69,11 +68,7 @@ def report_diagram(args, anim, source, console):
     """Analyse ``anim`` and write what ``args`` asks for (shared with ``keyposes demo``)."""
     if args.trail_joint is not None:
         check_joint(anim, args.trail_joint, "--trail-joint joint")
-    settings = settings_from(args)
-    curve = prepare(anim, settings, console)
-    if args.plot:
-        prefetch_plotting()  # while the analysis runs
-    result = compute(source, anim, settings, curve, console)
+    result = analyse(source, anim, settings_from(args), console)
     rows = result.keypose_rows(args.keyposes)
     if not rows:
         console.note("the diagram has no spikes besides its ends; try a smaller --sigma")

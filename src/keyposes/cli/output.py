@@ -79,7 +79,7 @@ def check_outputs(args, inputs):
 
 
 def _require_matplotlib():
-    # Looked up, not imported: prefetch_plotting imports it while the analysis runs.
+    # Looked up, not imported (a fifth of a second): the drawing imports it.
     import importlib.util
 
     try:
@@ -90,31 +90,6 @@ def _require_matplotlib():
         raise InputError(
             'pictures need matplotlib: pip install "keyposes[plot]" (or drop --plot)'
         )
-
-
-def prefetch_plotting():
-    """Import matplotlib and keyposes.plot, and look up the default font, in a background
-    thread, so that the drawing after the analysis finds them loaded.
-
-    The analysis spends most of its time in Numba kernels that release the GIL (and a first
-    run in LLVM, which does too), so on a machine with a second core the import (0.6 s warm,
-    more on a first run, which also compiles matplotlib's modules to bytecode) costs no wall
-    time. Any failure is left for the drawing to report."""
-    import threading
-
-    def work():
-        try:
-            import matplotlib.figure  # noqa: F401
-            from matplotlib import collections, font_manager, lines, patches, ticker  # noqa: F401
-            from matplotlib.backends import backend_agg  # noqa: F401
-
-            import keyposes.plot  # noqa: F401
-
-            font_manager.get_font(font_manager.findfont(font_manager.FontProperties()))
-        except Exception:  # the drawing reports it, if it matters
-            pass
-
-    threading.Thread(target=work, name="keyposes-prefetch-plotting", daemon=True).start()
 
 
 def write_failed(path, e):
