@@ -86,12 +86,13 @@ def pieces(n: int, pins: np.ndarray) -> np.ndarray:
 
 # The time model of needs(), fit to benchmarks/bench_lazy.py on this project's shared 2-core
 # machine (synthetic D = 93 curves, all k, one thread for the DP): the DP's seconds grow like
-# N^DP_EXPONENT from DP_SECONDS_AT_10000 (measured CPU seconds of the DP, at load ~6: 7.4 s at
-# N = 5,000, 35.5 s at 10,000); the Gram product X @ X.T (BLAS) takes GRAM_SECONDS_PER_FLOP
-# per multiply-add (N^2 D of them; 1.3-3.6 s at N = 10,000, D = 93); a smaller k_max saves up
-# to half the DP (level 2 and the first levels are most of its work).
-DP_SECONDS_AT_10000 = 35.0
-DP_EXPONENT = 2.3
+# N^DP_EXPONENT from DP_SECONDS_AT_10000 (measured CPU seconds of the one-thread DP, session 5:
+# 5.5 s at N = 5,000, 20.8 s at 10,000, 109.5 s at 20,000; two threads, when the machine has
+# a core to spare, take about 0.7x the wall time); the Gram product X @ X.T (BLAS) takes
+# GRAM_SECONDS_PER_FLOP per multiply-add (N^2 D of them; 1.3-3.6 s at N = 10,000, D = 93); a
+# smaller k_max saves up to half the DP (level 2 and the first levels are most of its work).
+DP_SECONDS_AT_10000 = 21.0
+DP_EXPONENT = 2.4
 GRAM_SECONDS_PER_FLOP = 2.5e-10
 #: D assumed by needs() when not given: a 31-joint take's joint positions.
 DEFAULT_D = 93
