@@ -247,3 +247,24 @@ def test_threads_only_with_a_core_to_spare(monkeypatch):
     monkeypatch.setattr(lazy, "n_threads", lambda: 1)  # NUMBA_NUM_THREADS=1
     monkeypatch.setattr(lazy, "machine_load", lambda: 0.0)
     assert lazy.kernel_threads() == 1
+
+
+def test_busy_machine_runs_the_same_kernel_on_one_thread(monkeypatch):
+    # on a busy machine the two-thread kernel runs as one call (nth = 1): the same compiled
+    # variant (no second compilation), and the same result as the table path, pins included
+    import keyposes._kernels.lazy as kernels
+    import keyposes._lazy as lazy
+
+    monkeypatch.setattr(lazy, "PARALLEL_MIN", 2)
+    monkeypatch.setattr(lazy, "MAX_THREADS", 2)
+    monkeypatch.setattr(lazy, "n_threads", lambda: 2)
+    monkeypatch.setattr(lazy.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(lazy, "machine_load", lambda: 5.0)
+    built = []
+    real = kernels.lazy_dp
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads: built.append(threads)
+                        or real(mode, threads))
+    X = np.random.default_rng(7).standard_normal((120, 3)).cumsum(axis=0)
+    sel = _assert_same({"positions": X}, fixed=(40,))
+    assert built == [2, 2]  # both segments: the kernel built for two threads
+    assert sel.stats["waits"] == 0  # and no call waited for another

@@ -150,7 +150,7 @@ def test_summary_has_the_diagram_on_top_and_saves_at_its_size(result, anim, tmp_
 
 def test_summary_layout_has_no_overlapping_panels(result, anim, tmp_path):
     fig = plot.plot_summary(result, anim)
-    fig.draw_without_rendering()  # runs the constrained layout
+    fig.draw_without_rendering()  # places every artist (the fixed margins)
     boxes = [ax.get_tightbbox() for ax in fig.axes if ax.get_label() != "<colorbar>"]
     main = [b for ax, b in zip(fig.axes, boxes, strict=True) if ax.get_title()]
     for i, a in enumerate(main):

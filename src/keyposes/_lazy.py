@@ -15,12 +15,12 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
+from keyposes._kernels.entries import entry_mode
 from keyposes._kernels.lazy import (
     N_STATS,
     PROG_FLUSHED,
     PROG_STRIDE,
     RING,
-    entry_mode,
     lazy_dp,
     level_offsets,
 )
@@ -76,6 +76,10 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
+    # One kernel variant per process, built for the threads Numba may use: the busy-machine
+    # fallback to one thread runs the same compiled kernel (nth = 1), not another one
+    # (compiling the other variant costs a first run ~15 s more)
+    built_for = min(n_threads(), MAX_THREADS)
     threads = kernel_threads()
     cells = np.zeros(3, dtype=np.int64)
     span = np.diff(anchors)
@@ -88,7 +92,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         nth = threads if m >= PARALLEL_MIN else 1
-        kernel = lazy_dp(mode, nth)
+        kernel = lazy_dp(mode, built_for)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)

@@ -47,12 +47,35 @@ from keyposes._kernels.cells import (
     release,
     yield_cpu,
 )
+from keyposes._kernels.entries import (
+    ARGF,
+    C2,
+    DONE,
+    EV,
+    GIJ,
+    HI,
+    INTERP,
+    LB,
+    LINE,
+    LO,
+    OUT,
+    PARTIAL,
+    SEED,
+    SPHERE_ROUND,
+    SPHERE_SLACK,
+    SPHERES,
+    STAMP,
+    STATE,
+    UNTOUCHED,
+    ZERO,
+    _complete,
+    _merge,
+)
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
     _interp_sq_direct,
     _interp_term,
-    _interval,
     _line_gram,
     _line_sq_frame,
     _max_range,
@@ -60,30 +83,6 @@ from keyposes._kernels.table import (
     _sphere_exact,
 )
 
-# Entry modes: interpolation error of positions only (Gram partial maxima, exact when
-# complete), line error (Gram values minus their rounding bound), sphere parts (exact per
-# frame, the table's bound-guided maximum when complete), no part with a weight (E = 0).
-INTERP, LINE, SPHERES, ZERO = 0, 1, 2, 3
-# Sphere parts: a partial maximum prunes only this far below its value. The table evaluates
-# the exact arcsine form only where its cheaper slerp bounds reach the largest lower bound
-# (table._sphere_interval), and those bounds round differently (measured: on a held pose the
-# exact form's largest value, 1.9e-33, sat at a frame whose bound was 0, so the table's entry
-# is 0). The bounds' slerp points are off by at most ~(n + 4) 4 eps on the unit sphere over
-# an interval of n frames, which moves a squared chord by at most 4 times that: an absolute
-# allowance of SPHERE_ROUND (n + 4) sum(wr^2), and a relative SPHERE_SLACK beyond
-# table.BOUND_MARGIN.
-SPHERE_SLACK = 1e-7
-SPHERE_ROUND = 64.0 * 2.220446049250313e-16
-# Memo of the column's entries, one record per local row i (one cache line each):
-# mi[i, STAMP] (the column the rest is for), mi[i, STATE], the scanned frames mi[i, LO] ..
-# mi[i, HI], the frame of the partial maximum mi[i, ARGF], and (across columns) the scan seed
-# mi[i, SEED]; mf[i, LB] the partial maximum (squared kernel units), mf[i, EV] the complete
-# entry (table units), mf[i, GIJ] = G[i, j] and mf[i, C2] = |X_j - X_i|^2 (_interp_term).
-STAMP, STATE, LO, HI, ARGF, SEED = 0, 1, 2, 3, 4, 5
-LB, EV, GIJ, C2 = 0, 1, 2, 3
-UNTOUCHED, PARTIAL, DONE = 0, 1, 2
-# Scratch rows of the table kernels (scr[OUT], ...), length N.
-OUT, PF, SLO, SHI = 0, 1, 2, 3
 # The DP values of the last columns stay in a ring, vbuf[j % RING, m] (written column by
 # column in one place), until a block of VCOLS columns goes to V together, a cache line of
 # each level at a time. The ring is longer than the block: with two threads, a column may
@@ -106,22 +105,6 @@ PREFETCH = 16
 N_STATS = 7
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _complete(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr, arc):
-    """The table's entry (fa, fb), in its units, in the LINE and SPHERES modes (INTERP
-    completes from its Gram maximum, see ``settle``)."""
-    out = scr[OUT]
-    pf = scr[PF]
-    gi = G[fa] if has_pos else G[0]
-    gj = G[fb] if has_pos else G[0]
-    if has_pos:
-        gii = gd[fa]
-        for f in range(fa, fb + 1):
-            pf[f] = gd[f] - 2.0 * gi[f] + gii
-    return _interval(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
-                     scr[SLO], scr[SHI]) * scale
-
-
 @njit(cache=True, nogil=True)
 def level_offsets(n, m_max):
     """vo: level m of the DP values (local frames m - 1 .. n - 1) starts at V[vo[m]];
@@ -133,25 +116,15 @@ def level_offsets(n, m_max):
 
 
 def lazy_dp(mode, threads=1):
-    """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`) run by ``threads``
-    calls together (1, or more: the pipeline's waits), compiled (or loaded from the cache) on
-    its first use: each variant is its own kernel, which neither compiles nor runs the others'
-    code."""
+    """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`) run by up to
+    ``threads`` calls together (1, or more: the pipeline's waits, which a single call with
+    ``nth = 1`` passes at once), compiled (or loaded from the cache) on its first use: each
+    variant is its own kernel, which neither compiles nor runs the others' code."""
     key = (mode, threads > 1)
     kernel = _KERNELS.get(key)
     if kernel is None:
         kernel = _KERNELS[key] = _make_lazy_dp(*key)
     return kernel
-
-
-def entry_mode(n_spheres, has_pos, line):
-    """The entry mode of a curve: SPHERES with sphere parts, ZERO without any part with a
-    weight, LINE for line error, INTERP otherwise."""
-    if n_spheres > 0:
-        return SPHERES
-    if not has_pos:
-        return ZERO
-    return LINE if line else INTERP
 
 
 _KERNELS = {}
@@ -570,48 +543,3 @@ def _make_lazy_dp(mode, par):
         return 0
 
     return _lazy_dp
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _merge(alive, na, revived, nr, merged):
-    """alive[:na] (ascending) merged with revived[:nr] (any order; sorted in place), in
-    place; the new count. Plain loops: np.sort and slice assignment cost ~6 s of compile."""
-    _heapsort(revived, nr)
-    p = 0
-    q = 0
-    k = 0
-    while p < na or q < nr:
-        if q >= nr or (p < na and alive[p] < revived[q]):
-            merged[k] = alive[p]
-            p += 1
-        else:
-            merged[k] = revived[q]
-            q += 1
-        k += 1
-    for c in range(k):
-        alive[c] = merged[c]
-    return k
-
-
-@njit(cache=True, nogil=True)
-def _heapsort(a, n):
-    """Sort a[:n] ascending in place (heapsort: O(n log n), no allocation)."""
-    for start in range(n // 2 - 1, -1, -1):
-        _sift(a, start, n)
-    for end in range(n - 1, 0, -1):
-        a[0], a[end] = a[end], a[0]
-        _sift(a, 0, end)
-
-
-@njit(cache=True, nogil=True)
-def _sift(a, root, n):
-    while True:
-        child = 2 * root + 1
-        if child >= n:
-            return
-        if child + 1 < n and a[child + 1] > a[child]:
-            child += 1
-        if a[root] >= a[child]:
-            return
-        a[root], a[child] = a[child], a[root]
-        root = child

@@ -1,0 +1,107 @@
+"""The lazy DP's entries (``lazy.py``): their modes, the memo's layout, completing an entry
+in the LINE and SPHERES modes, and merging revived candidates into the live list.
+
+Each is a constant or a small kernel of the sweep in ``lazy.py``; kept apart so that the sweep's
+module holds the sweep.
+"""
+
+from numba import njit
+
+from keyposes._kernels._config import FASTMATH
+from keyposes._kernels.table import _interval
+
+# Entry modes: interpolation error of positions only (Gram partial maxima, exact when
+# complete), line error (Gram values minus their rounding bound), sphere parts (exact per
+# frame, the table's bound-guided maximum when complete), no part with a weight (E = 0).
+INTERP, LINE, SPHERES, ZERO = 0, 1, 2, 3
+# Sphere parts: a partial maximum prunes only this far below its value. The table evaluates
+# the exact arcsine form only where its cheaper slerp bounds reach the largest lower bound
+# (table._sphere_interval), and those bounds round differently (measured: on a held pose the
+# exact form's largest value, 1.9e-33, sat at a frame whose bound was 0, so the table's entry
+# is 0). The bounds' slerp points are off by at most ~(n + 4) 4 eps on the unit sphere over
+# an interval of n frames, which moves a squared chord by at most 4 times that: an absolute
+# allowance of SPHERE_ROUND (n + 4) sum(wr^2), and a relative SPHERE_SLACK beyond
+# table.BOUND_MARGIN.
+SPHERE_SLACK = 1e-7
+SPHERE_ROUND = 64.0 * 2.220446049250313e-16
+# Memo of the column's entries, one record per local row i (one cache line each):
+# mi[i, STAMP] (the column the rest is for), mi[i, STATE], the scanned frames mi[i, LO] ..
+# mi[i, HI], the frame of the partial maximum mi[i, ARGF], and (across columns) the scan seed
+# mi[i, SEED]; mf[i, LB] the partial maximum (squared kernel units), mf[i, EV] the complete
+# entry (table units), mf[i, GIJ] = G[i, j] and mf[i, C2] = |X_j - X_i|^2 (_interp_term).
+STAMP, STATE, LO, HI, ARGF, SEED = 0, 1, 2, 3, 4, 5
+LB, EV, GIJ, C2 = 0, 1, 2, 3
+UNTOUCHED, PARTIAL, DONE = 0, 1, 2
+# Scratch rows of the table kernels (scr[OUT], ...), length N.
+OUT, PF, SLO, SHI = 0, 1, 2, 3
+
+
+def entry_mode(n_spheres, has_pos, line):
+    """The entry mode of a curve: SPHERES with sphere parts, ZERO without any part with a
+    weight, LINE for line error, INTERP otherwise."""
+    if n_spheres > 0:
+        return SPHERES
+    if not has_pos:
+        return ZERO
+    return LINE if line else INTERP
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _complete(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr, arc):
+    """The table's entry (fa, fb), in its units, in the LINE and SPHERES modes (INTERP
+    completes from its Gram maximum, see ``settle``)."""
+    out = scr[OUT]
+    pf = scr[PF]
+    gi = G[fa] if has_pos else G[0]
+    gj = G[fb] if has_pos else G[0]
+    if has_pos:
+        gii = gd[fa]
+        for f in range(fa, fb + 1):
+            pf[f] = gd[f] - 2.0 * gi[f] + gii
+    return _interval(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
+                     scr[SLO], scr[SHI]) * scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _merge(alive, na, revived, nr, merged):
+    """alive[:na] (ascending) merged with revived[:nr] (any order; sorted in place), in
+    place; the new count. Plain loops: np.sort and slice assignment cost ~6 s of compile."""
+    _heapsort(revived, nr)
+    p = 0
+    q = 0
+    k = 0
+    while p < na or q < nr:
+        if q >= nr or (p < na and alive[p] < revived[q]):
+            merged[k] = alive[p]
+            p += 1
+        else:
+            merged[k] = revived[q]
+            q += 1
+        k += 1
+    for c in range(k):
+        alive[c] = merged[c]
+    return k
+
+
+@njit(cache=True, nogil=True)
+def _heapsort(a, n):
+    """Sort a[:n] ascending in place (heapsort: O(n log n), no allocation)."""
+    for start in range(n // 2 - 1, -1, -1):
+        _sift(a, start, n)
+    for end in range(n - 1, 0, -1):
+        a[0], a[end] = a[end], a[0]
+        _sift(a, 0, end)
+
+
+@njit(cache=True, nogil=True)
+def _sift(a, root, n):
+    while True:
+        child = 2 * root + 1
+        if child >= n:
+            return
+        if child + 1 < n and a[child + 1] > a[child]:
+            child += 1
+        if a[root] >= a[child]:
+            return
+        a[root], a[child] = a[child], a[root]
+        root = child
