@@ -81,6 +81,7 @@ def test_threads(benchmark, which, monkeypatch):
             monkeypatch.setattr(lazy, "n_threads", lambda nt=nt: nt)
             monkeypatch.setattr(lazy, "MAX_THREADS", nt)
             monkeypatch.setattr(lazy, "machine_load", lambda: 0.0)
+            monkeypatch.setattr(lazy, "PARALLEL_MIN", 2)  # (the defaults: one below 4,000)
             t0 = time.perf_counter()
             lazy_salient_poses(parts)
             times[nt].append(time.perf_counter() - t0)

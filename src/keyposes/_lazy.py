@@ -39,7 +39,11 @@ SYMMETRY_ROWS = 16
 # on the bundled clip; with the other core busy, 0.9-1.7x (a thread that waits for a
 # descheduled one loses its turn). So two threads only while the machine has a core to spare:
 # a load average (1 minute, this process included) below cores - threads + LOAD_SLACK.
-PARALLEL_MIN = 256
+# Below PARALLEL_MIN frames a segment runs the one-thread kernel, which compiles ~1.6 s
+# faster (_lazy_dp 12.7 vs 14.3 s CPU, benchmarks/bench_coldstart.py) and loses ~0.3 s a run
+# on the bundled clip (0.91 vs 0.64 s, 2,752 frames, quiet), under ~1 s up to 4,000 frames:
+# short takes, the demo's first run among them, compile only the smaller kernel.
+PARALLEL_MIN = 4000
 MAX_THREADS = 2
 LOAD_SLACK = 1.5
 
@@ -76,9 +80,9 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
-    # One kernel variant per process, built for the threads Numba may use: the busy-machine
-    # fallback to one thread runs the same compiled kernel (nth = 1), not another one
-    # (compiling the other variant costs a first run ~15 s more)
+    # Long segments: the kernel built for the threads Numba may use, whatever the load: the
+    # busy-machine fallback to one thread runs the same compiled kernel (nth = 1), not
+    # another one (compiling the other variant costs a first run ~20 s more)
     built_for = min(n_threads(), MAX_THREADS)
     threads = kernel_threads()
     cells = np.zeros(3, dtype=np.int64)
@@ -92,7 +96,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         nth = threads if m >= PARALLEL_MIN else 1
-        kernel = lazy_dp(mode, built_for)
+        kernel = lazy_dp(mode, built_for if m >= PARALLEL_MIN else 1)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)
