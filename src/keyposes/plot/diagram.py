@@ -221,7 +221,7 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None, h
 
 
 def decade_label(value, _pos=None):
-    """A log axis' tick label as a plain number: 0.01, 1, 1000; 1e-05 beyond 0.001..10,000.
+    """A log axis' tick label as a plain number: 0.01, 1, 1000; 1e-05 outside [0.001, 1e5).
 
     Matplotlib's default writes 10^k in mathtext, whose parser takes about half a second to
     set up in each new process: most of the C_k curve's drawing time in a one-off
