@@ -57,6 +57,14 @@ def _close_figures():
     plt.close("all")
 
 
+def bones(ax):
+    """Each stick figure's bone segments, (B, 2, 2) arrays: one LineCollection a figure."""
+    from matplotlib.collections import LineCollection
+
+    return [np.asarray(c.get_segments()) for c in ax.collections
+            if isinstance(c, LineCollection)]
+
+
 def png_size(path):
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
@@ -104,9 +112,8 @@ def test_poses_stand_upright_whatever_the_up_axis(up):
     assert [s for s in labels if s.startswith("#")] == ["#2", "#3", "#1"]
     assert any("frame 25" in s and "0.83 s" in s for s in labels)
     # The head (joint 2) is drawn above the hips (joint 0) in every figure.
-    lines = ax.get_lines()
-    neck = [ln for ln in lines if len(ln.get_xdata()) == 2][1]  # chest -> head segment
-    assert neck.get_ydata()[1] > neck.get_ydata()[0]
+    neck = bones(ax)[0][1]  # the first figure's chest -> head segment
+    assert neck[1, 1] > neck[0, 1]
     from keyposes.plot._view import view_basis
 
     up_vec, forward, _ = view_basis(anim.positions, anim.names)
@@ -123,8 +130,9 @@ def test_poses_draw_end_sites_rotated_with_their_joint():
     assert pos.shape == (2, 6, 3) and parents.tolist() == [-1, 0, 1, 0, 0, 2]
     np.testing.assert_allclose(pos[:, 5] - pos[:, 2], [[-4.0, 0.0, 0.0]] * 2, atol=1e-12)
     ax = plot.plot_poses(anim, [0, 2])
+    assert [len(figure) for figure in bones(ax)] == [5, 5]  # 4 bones + the head top
     segments = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2]
-    assert len(segments) == 2 * 5 + 1  # 4 bones + the head top, twice; the ground line
+    assert len(segments) == 1  # the ground line
 
 
 def test_trail_marks_key_poses_by_rank(anim):
@@ -158,6 +166,28 @@ def test_summary_layout_has_no_overlapping_panels(result, anim, tmp_path):
             overlap_w = min(a.x1, b.x1) - max(a.x0, b.x0)
             overlap_h = min(a.y1, b.y1) - max(a.y0, b.y0)
             assert overlap_w <= 1 or overlap_h <= 1
+
+
+def test_summary_titles_sit_just_above_their_panels(result, anim):
+    # plot_summary places the titles itself (figures.TITLE_OFFSET, FRAME_AXIS_TITLE_OFFSET):
+    # the diagram's just above its frame-number axis, the others just above their axes.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = plot.plot_summary(result, anim, title="hop.bvh")
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    for ax in fig.axes:
+        if not ax.get_title():
+            continue
+        title = ax.title.get_window_extent(renderer)
+        below = ax.get_window_extent(renderer).y1
+        if ax.get_title().startswith("saliency diagram"):
+            (frame_axis,) = ax.child_axes
+            assert frame_axis.xaxis.get_label_text() == "frame"
+            below = frame_axis.xaxis.get_tightbbox(renderer).y1
+        assert 0 < title.y0 - below < 10, ax.get_title()
+        assert title.y1 < fig._suptitle.get_window_extent(renderer).y0
 
 
 def test_summary_of_a_diagram_without_spikes_says_so(anim):

@@ -110,10 +110,24 @@ def plot_summary(
             plot_trail(animation, kp_frames, joint=trail_joint, view=view,
                        ranks=np.arange(1, kp_frames.size + 1),
                        frame_range=(frames[0], frames[-1]), ax=axes[f"trail {view}"])
+    _fix_titles(axes, frame_axis=bool(frame_time))
     if title:
         fig.suptitle(title, fontsize="large", y=1 - TITLE_PAD / fig.get_size_inches()[1],
                      va="top")
     return fig
+
+
+def _fix_titles(axes, *, frame_axis):
+    """The panels' titles at fixed offsets above their axes, as matplotlib would place them
+    (it measures every tick label of the panel and of its twins at each draw to find them, a
+    quarter of the picture's drawing time): TITLE_OFFSET points, the diagram's above its
+    frame-number axis (FRAME_AXIS_TITLE_OFFSET)."""
+    for name, ax in axes.items():
+        text = ax.get_title()
+        if text:
+            top = name == "diagram" and frame_axis
+            ax.set_title(text, fontsize="medium", y=1.0,
+                         pad=FRAME_AXIS_TITLE_OFFSET if top else TITLE_OFFSET)
 
 
 # The summary's fixed layout, in inches (a constrained layout took longer than everything
@@ -129,6 +143,11 @@ TITLE_PAD, TITLE_SPACE = 0.1, 0.4  # the figure title's offset from the top; its
 HEAD = {"diagram": 0.3, "poses": 0.3, "bottom": 0.3}
 FRAME_AXIS = 0.3  # above the diagram: its secondary axis in frame numbers
 FOOT = {"diagram": 0.5, "poses": 0.05, "bottom": 0.5}
+# Points between an axes' top and its title (matplotlib's default, axes.titlepad); above the
+# diagram's frame-number axis (its ticks, small tick labels and small label), where
+# matplotlib's own placement put it (tests/test_plot.py checks it clears that axis).
+TITLE_OFFSET = 6.0
+FRAME_AXIS_TITLE_OFFSET = 32.7
 
 
 def _layout(panels):
@@ -310,6 +329,9 @@ def plot_selections(result, ks, *, frame_time=None, first_frame=0, title=None, f
     return fig
 
 
+PNG_LEVEL = 1
+
+
 def save_figure(fig, path, *, dpi=100):
     """Write a figure to ``path`` (format from the extension: .png, .svg, .pdf).
 
@@ -343,6 +365,9 @@ def save_figure(fig, path, *, dpi=100):
     path.parent.mkdir(parents=True, exist_ok=True)
     # Written to a hidden file beside it and renamed into place: a failed write (a full disk)
     # leaves no half picture, and an older picture of that name stays as it was.
-    replace_atomically(path, lambda fh: fig.savefig(fh, dpi=dpi, format=suffix[1:]),
+    # PNG at zlib level 1 instead of Pillow's 6: a third of the encoding time, a tenth more
+    # bytes (the demo's picture: 0.12 against 0.18 s, 300 against 273 kB)
+    extra = {"pil_kwargs": {"compress_level": PNG_LEVEL}} if suffix == ".png" else {}
+    replace_atomically(path, lambda fh: fig.savefig(fh, dpi=dpi, format=suffix[1:], **extra),
                        binary=True)
     return path

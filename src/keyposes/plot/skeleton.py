@@ -135,18 +135,22 @@ def _figure_parts(names, parents):
 def _stick_figure(ax, x, y, parents, keep, right, colour):
     """One figure's bones; right-side limbs fainter than left ones (a depth cue).
 
-    One Line2D per bone, made directly rather than by ``ax.plot`` (whose argument parsing
-    took most of the figures' time) and added without autoscaling: the caller sets the
-    limits."""
+    The bones are one LineCollection (one segment each, drawn in joint order like separate
+    lines; a Line2D per bone took most of the figures' time) and the root one marker, both
+    made directly rather than by ``ax.plot`` and added without autoscaling: the caller sets
+    the limits."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import to_rgba
     from matplotlib.lines import Line2D
 
-    for j, p in enumerate(parents):
-        if p < 0 or not keep[j]:
-            continue
-        ax.add_artist(Line2D([x[p], x[j]], [y[p], y[j]], color=colour,
-                             alpha=0.45 if right[j] else 1.0, linewidth=2.8,
-                             solid_capstyle="round"))
-    ax.plot([x[0]], [y[0]], "o", color=colour, markersize=4)
+    bones = [j for j, p in enumerate(parents) if p >= 0 and keep[j]]
+    if bones:
+        segments = [((x[parents[j]], y[parents[j]]), (x[j], y[j])) for j in bones]
+        colours = [to_rgba(colour, 0.45 if right[j] else 1.0) for j in bones]
+        ax.add_collection(LineCollection(segments, colors=colours, linewidths=2.8,
+                                         capstyle="round", zorder=2), autolim=False)
+    ax.add_line(Line2D([x[0]], [y[0]], marker="o", linestyle="none", color=colour,
+                       markersize=4, zorder=2))
 
 
 def _skeleton_points(animation, rows):

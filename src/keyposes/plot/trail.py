@@ -79,7 +79,8 @@ def plot_trail(
     ranks = check_ranks(ranks, frames.size)
     ax = new_ax(ax, figsize=(5, 4))
     up, forward, left = view_basis(positions, names)
-    ground = positions[..., up_axis(positions)].min()
+    u = up_axis(positions)
+    ground = positions[..., u].min()
     x = (path - path[0]) @ forward
     y = path @ up - ground if view == "side" else (path - path[0]) @ left
     _draw_path(ax, np.c_[x, y])
@@ -88,7 +89,7 @@ def plot_trail(
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("forward (file units)")
     ax.set_ylabel("height (file units)" if view == "side" else "to the left (file units)")
-    height = figure_height(positions, up_axis(positions))
+    height = figure_height(positions, u)
     if height > 0:
         sec = ax.secondary_yaxis("right", functions=(lambda v: 100 * v / height,
                                                      lambda p: p * height / 100))
