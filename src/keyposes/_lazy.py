@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
-from keyposes._kernels.entries import entry_mode
+from keyposes._kernels.entries import SEED, SPHERE_ROUND, STAMP, entry_mode
 from keyposes._kernels.lazy import (
     N_STATS,
     PROG_FLUSHED,
@@ -80,6 +80,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
+    sph_abs = SPHERE_ROUND * float((parts.wr * parts.wr).sum())
     # Long segments: the kernel built for the threads Numba may use, whatever the load: the
     # busy-machine fallback to one thread runs the same compiled kernel (nth = 1), not
     # another one (compiling the other variant costs a first run ~20 s more)
@@ -106,9 +107,12 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         prog = np.zeros(PROG_STRIDE * (nth + 1), dtype=np.int64)
         prog[PROG_FLUSHED] = -1
         done0 = int(cells[CELL_DONE])
+        invt = np.zeros(m)  # invt[d] = 1 / d, as the table computes it
+        invt[1:] = 1.0 / np.arange(1, m)
         tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                   has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
-                  done0) for t in range(nth)]
+                  done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs)
+                 for t in range(nth)]
         if progress is None and nth == 1:
             kernel(*tasks[0])
         else:
@@ -127,6 +131,19 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields")
     sel.stats = dict(zip(names, map(int, stats), strict=True))
     return sel
+
+
+def workspace(n, N, S):
+    """One kernel call's own arrays for a segment of n frames (N in the take, S sphere
+    parts), allocated here so that the kernel compiles no allocation: the memo (mi: stamps
+    and seeds -1; mf), the table kernels' scratch (scr, arc), then the candidate lists
+    (alive, dropped, revived, merged). See _kernels/lazy.py."""
+    mi = np.zeros((n, 8), dtype=np.int32)
+    mi[:, STAMP] = -1
+    mi[:, SEED] = -1
+    lists = np.empty((4, n), dtype=np.int64)
+    return (mi, np.zeros((n, 4)), np.zeros((4, N)), np.zeros((S, 3)), lists[0], lists[1],
+            lists[2], lists[3])
 
 
 def machine_load() -> float:

@@ -62,11 +62,32 @@ def _complete(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr, ar
                      scr[SLO], scr[SHI]) * scale
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, no_cfunc_wrapper=True)
 def _merge(alive, na, revived, nr, merged):
     """alive[:na] (ascending) merged with revived[:nr] (any order; sorted in place), in
-    place; the new count. Plain loops: np.sort and slice assignment cost ~6 s of compile."""
-    _heapsort(revived, nr)
+    place; the new count. Plain loops, one function (np.sort and slice assignment cost ~6 s
+    of compile; a heapsort and its sift as two functions, called with a literal 0 too, four
+    compilations)."""
+    # heapsort of revived[:nr]: build the heap (start > 0), then take its top (end > 1)
+    start = nr // 2
+    end = nr
+    while end > 1:
+        if start > 0:
+            start -= 1
+        else:
+            end -= 1
+            revived[0], revived[end] = revived[end], revived[0]
+        root = start
+        while True:  # sift revived[root] down in revived[:end]
+            child = 2 * root + 1
+            if child >= end:
+                break
+            if child + 1 < end and revived[child + 1] > revived[child]:
+                child += 1
+            if revived[root] >= revived[child]:
+                break
+            revived[root], revived[child] = revived[child], revived[root]
+            root = child
     p = 0
     q = 0
     k = 0
@@ -81,27 +102,3 @@ def _merge(alive, na, revived, nr, merged):
     for c in range(k):
         alive[c] = merged[c]
     return k
-
-
-@njit(cache=True, nogil=True)
-def _heapsort(a, n):
-    """Sort a[:n] ascending in place (heapsort: O(n log n), no allocation)."""
-    for start in range(n // 2 - 1, -1, -1):
-        _sift(a, start, n)
-    for end in range(n - 1, 0, -1):
-        a[0], a[end] = a[end], a[0]
-        _sift(a, 0, end)
-
-
-@njit(cache=True, nogil=True)
-def _sift(a, root, n):
-    while True:
-        child = 2 * root + 1
-        if child >= n:
-            return
-        if child + 1 < n and a[child + 1] > a[child]:
-            child += 1
-        if a[root] >= a[child]:
-            return
-        a[root], a[child] = a[child], a[root]
-        root = child

@@ -61,7 +61,6 @@ from keyposes._kernels.entries import (
     OUT,
     PARTIAL,
     SEED,
-    SPHERE_ROUND,
     SPHERE_SLACK,
     SPHERES,
     STAMP,
@@ -105,13 +104,11 @@ PREFETCH = 16
 N_STATS = 7
 
 
-@njit(cache=True, nogil=True)
 def level_offsets(n, m_max):
     """vo: level m of the DP values (local frames m - 1 .. n - 1) starts at V[vo[m]];
-    V has vo[m_max + 1] entries."""
+    V has vo[m_max + 1] entries. (NumPy: the kernel gets it as an argument.)"""
     vo = np.zeros(m_max + 2, dtype=np.int64)
-    for m in range(1, m_max + 1):
-        vo[m + 1] = vo[m] + (n - m + 1)
+    vo[2:] = np.cumsum(n - np.arange(1, m_max + 1, dtype=np.int64) + 1)
     return vo
 
 
@@ -130,6 +127,34 @@ def lazy_dp(mode, threads=1):
 _KERNELS = {}
 
 
+# The kernel's steps: inlined into it before typing (``inline="always"``), so an array
+# argument is a plain variable there, not a call's reference count. ``mode`` is the kernel's
+# constant: the other modes' branches are pruned after inlining, before typing.
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _lower(mode, lb, sph_abs, w2, scale, tiny):
+    """A lower bound, in the table's units, on an entry whose partial maximum is ``lb``
+    (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND)."""
+    if mode == INTERP:
+        # below TINY the table recomputes the interval directly: no Gram bound
+        return math.sqrt(w2 * lb) * scale if lb > tiny else 0.0
+    elif mode == LINE:
+        return math.sqrt(w2 * max(lb, 0.0)) * scale
+    else:
+        return math.sqrt(max(lb * (1.0 - SPHERE_SLACK) - sph_abs, 0.0)) * scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny):
+    """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
+    if mi[i, STAMP] != j or mi[i, STATE] == UNTOUCHED:
+        return 0.0
+    if mi[i, STATE] == DONE:
+        return mf[i, EV]
+    return _lower(mode, mf[i, LB], sph_abs * (j - i + 4), w2, scale, tiny)
+
+
 def _make_lazy_dp(mode, par):
     """``_lazy_dp`` for one entry mode, on one thread or several (``par``, then ``nth`` > 1):
     both are constants of the closure, so Numba prunes the other branches before typing them
@@ -137,7 +162,8 @@ def _make_lazy_dp(mode, par):
 
     @njit(cache=True, nogil=True, fastmath=FASTMATH)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
-                 cells, V, vbuf, prog, tid, nth, done0):
+                 cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
+                 revived, merged, invt, sph_abs):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
         and the back-pointers ``offT``, exactly as ``dp._minimax_dp`` over the error table of
         those frames (in the table's units: ``scale`` multiplies the kernels' values, as
@@ -145,247 +171,38 @@ def _make_lazy_dp(mode, par):
         module docstring: ``nth`` calls together do every column). C_k of the segment is then
         ``V[vo[k] + n - k]``. The caller sets V[0] = vbuf[0, 1] = 0 (level 1), the rest of
         ``V``, ``vbuf`` to inf, ``prog`` to 0 but ``prog[PROG_FLUSHED] = -1``, and ``done0`` to
-        ``cells[CELL_DONE]`` before the call.
+        ``cells[CELL_DONE]`` before the call; and gives the call its own workspace
+        (``_lazy.workspace``): the memo ``mi``, ``mf``, the scratch ``scr``, ``arc``, the candidate
+        lists, with ``vo = level_offsets(n, m_max)``, ``invt[d] = 1 / d`` and ``sph_abs`` =
+        SPHERE_ROUND * sum(wr^2).
 
         Per column j, level 2 is the entry (0, j) in full. Level m first tries the predecessor
         at the offset (j - i) column j - 1 chose at level m, then the column's live candidates
         in ascending order:
         a candidate whose C_{m-1}[i] cannot beat the best is passed over; the others have their
-        entry settled against the best (``settle``); one that loses on its entry is dropped from
-        the column's candidates, with its lower bound. C_m is not monotone in m: when a later
-        level's best reaches the smallest dropped bound, that level is redone over the dropped
-        candidates too (those that could win return to the live list). Every comparison orders
-        by (value, index), so the smallest i wins among equal values in any visiting order.
+        entry settled against the best (``_settle``); one that loses on its entry is dropped
+        from the column's candidates, with its lower bound. C_m is not monotone in m: when a
+        later level's best reaches the smallest dropped bound, that level is redone over the
+        dropped candidates too (those that could win return to the live list). Every
+        comparison orders by (value, index), so the smallest i wins among equal values in any
+        visiting order.
         ``stats`` gains triples, visits, redos, completed entries and waits; ``cells``
         (see CELL_DONE, CELL_TOTAL, CELL_STOP) gains the work done, column by column, and can
         stop the run.
-
-        The inner steps are closures over the arrays rather than functions: Numba inlines them
-        without the two reference-count updates that each array argument of a call costs
-        (which were half the run time).
         """
-        N = X.shape[0]
-        vo = level_offsets(n, m_max)
         big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
         myslot = PROG_STRIDE * (tid + 1)
         seen = np.int64(-1)  # the last progress read of the other thread
         V2 = V.reshape((1, V.size))  # (for prefetch)
-        mi = np.zeros((n, 8), dtype=np.int32)
-        mi[:, STAMP] = -1
-        mi[:, SEED] = -1
-        mf = np.zeros((n, 4))  # two records per cache line, as mi
-        scr = np.zeros((4, N))
-        arc = np.zeros((P.shape[0], 3))
-        invt = np.zeros(n)  # invt[d] = 1 / d, as the table computes it
-        for d in range(1, n):
-            invt[d] = 1.0 / d
-        alive = np.empty(n, dtype=np.int64)
-        dropped = np.empty(n, dtype=np.int64)
-        revived = np.empty(n, dtype=np.int64)
-        merged = np.empty(n, dtype=np.int64)
         rnd = LINE_ROUNDING * (X.shape[1] + 4)
         tiny = TINY * scale2
-        sph_abs = SPHERE_ROUND * (wr * wr).sum()
         inf = np.inf
-
-        def lower(lb, sph_abs):
-            """A lower bound, in the table's units, on an entry whose partial maximum is
-            ``lb`` (``sph_abs``: the sphere parts' absolute allowance for this interval, see
-            SPHERE_ROUND)."""
-            if mode == INTERP:
-                # below TINY the table recomputes the interval directly: no Gram bound
-                return math.sqrt(w2 * lb) * scale if lb > tiny else 0.0
-            elif mode == LINE:
-                return math.sqrt(w2 * max(lb, 0.0)) * scale
-            else:
-                return math.sqrt(max(lb * (1.0 - SPHERE_SLACK) - sph_abs, 0.0)) * scale
-
-        def scan(i, fa, fb, f0, f1, lb, arg):
-            """Grow the partial maximum ``lb`` of entry (fa, fb) (global frames, squared kernel
-            units; memo row i) over frames f0..f1; returns (lb, frame of the maximum). G is
-            indexed in place (a row view costs a reference count)."""
-            stats[0] += f1 - f0 + 1
-            gii = gd[fa]
-            gij = mf[i, GIJ]
-            c1 = 2.0 * gij - 2.0 * gii
-            c2 = mf[i, C2]
-            inv = invt[fb - fa]
-            if mode == INTERP:  # one loop per mode: the hot one stays small, in two chains
-                lb1 = lb
-                arg1 = arg
-                f = f0
-                while f < f1:
-                    g0 = G[fa, f]
-                    v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0, G[fb, f], c1, c2, (f - fa) * inv)
-                    g1 = G[fa, f + 1]
-                    v1 = _interp_term(gd[f + 1] - 2.0 * g1 + gii, g1, G[fb, f + 1], c1, c2,
-                                      (f + 1 - fa) * inv)
-                    if v0 > lb:
-                        lb = v0
-                        arg = f
-                    if v1 > lb1:
-                        lb1 = v1
-                        arg1 = f + 1
-                    f += 2
-                if f == f1:
-                    g0 = G[fa, f]
-                    v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0, G[fb, f], c1, c2, (f - fa) * inv)
-                    if v0 > lb:
-                        lb = v0
-                        arg = f
-                if lb1 > lb:
-                    lb = lb1
-                    arg = arg1
-                return lb, arg
-            elif mode == LINE:
-                gdj = gd[fb]
-                if c2 > tiny:
-                    inv_c2 = 1.0 / c2
-                    for f in range(f0, f1 + 1):
-                        g = G[fa, f]
-                        q, delta = _line_gram(G[fb, f], g, gd[f] - 2.0 * g + gii, gd[f], gii,
-                                              gij, gdj, inv_c2, rnd)
-                        v = q - delta
-                        if v > lb:
-                            arg = f
-                        lb = max(lb, v)
-                else:  # the table measures short chords directly; so do the bounds
-                    for f in range(f0, f1 + 1):
-                        v = _line_sq_frame(X, fa, fb, f)
-                        if v > lb:
-                            arg = f
-                        lb = max(lb, v)
-            elif mode == SPHERES:
-                _sphere_arcs(P, fa, fb, arc)
-                for f in range(f0, f1 + 1):
-                    base = 0.0
-                    if has_pos:
-                        g = G[fa, f]
-                        q = _interp_term(gd[f] - 2.0 * g + gii, g, G[fb, f], c1, c2,
-                                         (f - fa) * inv)
-                        # above TINY the table keeps the Gram value; below it, 0 is a lower
-                        # bound
-                        base = w2 * q if q > tiny else 0.0
-                    v = base + _sphere_exact(P, wr, fa, fb, f, arc)
-                    if v > lb:
-                        arg = f
-                    lb = max(lb, v)
-            return lb, arg
-
-        def settle(i, j, thr, tie_loses):
-            """Evaluate entry (i, j) of the column (local frames) far enough to compare it with
-            ``thr``: True when it is complete (``mf[i, EV]``), False when its lower bound exceeds
-            ``thr`` (or equals it and ``tie_loses``). Scans grow outward from the seed: the seed
-            alone first, then a frame each side, then doubling the range; against ``thr = inf``
-            the whole entry at once."""
-            if mi[i, STAMP] != j:
-                mi[i, STAMP] = j
-                mi[i, STATE] = UNTOUCHED
-            if mi[i, STATE] == DONE:
-                return True
-            fa = a + i
-            fb = a + j
-            if mi[i, STATE] == UNTOUCHED:
-                if fb - fa < 2 or mode == ZERO:
-                    mf[i, EV] = 0.0
-                    mi[i, STATE] = DONE
-                    return True
-                s = np.int64(mi[i, SEED])
-                s = (fa + fb) // 2 if s < 0 else min(max(s, fa + 1), fb - 1)
-                mi[i, STATE] = PARTIAL
-                stats[4] += 1
-                if has_pos:
-                    gii = gd[fa]
-                    gij = G[fb, fa] if sym else G[fa, fb]  # row fb is the column's own
-                    mf[i, GIJ] = gij
-                    mf[i, C2] = gii + gd[fb] - 2.0 * gij  # |X_j - X_i|^2
-                mi[i, LO] = s  # an empty range at the seed
-                mi[i, HI] = s - 1
-                mf[i, LB] = 0.0
-                mi[i, ARGF] = s
-                if mode == INTERP and thr < inf:
-                    # the seed alone, its Gram entry G[fa, s] read as G[s, fa] when G is
-                    # symmetric: the seeds of neighbouring rows are often the same frame, so
-                    # one cache line serves several rows
-                    gii = gd[fa]
-                    gij = mf[i, GIJ]
-                    g0 = G[s, fa] if sym else G[fa, s]
-                    v0 = _interp_term(gd[s] - 2.0 * g0 + gii, g0, G[fb, s], 2.0 * gij - 2.0 * gii,
-                                      mf[i, C2], (s - fa) * invt[fb - fa])
-                    stats[0] += 1
-                    mi[i, HI] = s
-                    mf[i, LB] = max(v0, 0.0)
-            while True:
-                l0 = np.int64(mi[i, LO])
-                h0 = np.int64(mi[i, HI])
-                if h0 < l0:  # the first chunk: the seed alone (l0)
-                    l1 = l0
-                    h1 = l0
-                elif l0 <= fa + 1 and h0 >= fb - 1:
-                    lb = mf[i, LB]
-                    if mode == INTERP:
-                        if lb <= tiny:  # as the table: recompute the interval directly
-                            out = scr[OUT]
-                            _interp_sq_direct(X, fa, fb, out)
-                            lb = _max_range(out, fa + 1, fb)
-                        mf[i, EV] = math.sqrt(w2 * lb) * scale
-                    elif mode == ZERO:
-                        mf[i, EV] = 0.0
-                    else:
-                        mf[i, EV] = _complete(G, gd, X, P, wr, w2, scale2, scale, line,
-                                              has_pos, fa, fb, scr, arc)
-                    mi[i, STATE] = DONE
-                    mi[i, SEED] = mi[i, ARGF]
-                    stats[3] += 1
-                    return True
-                else:
-                    v = lower(mf[i, LB], sph_abs * (fb - fa + 4))
-                    if v > thr or (tie_loses and v >= thr):
-                        mi[i, SEED] = mi[i, ARGF]
-                        return False
-                    ext = max(1, (h0 - l0 + 1) // 2)
-                    l1 = max(fa + 1, l0 - ext)
-                    h1 = min(fb - 1, h0 + ext)
-                if thr == inf:
-                    l1 = fa + 1
-                    h1 = fb - 1
-                b = mf[i, LB]
-                arg = np.int64(mi[i, ARGF])
-                for side in range(2):
-                    f0, f1 = (l1, l0 - 1) if side == 0 else (h0 + 1, h1)
-                    if f1 >= f0:
-                        b, arg = scan(i, fa, fb, f0, f1, b, arg)
-                mi[i, LO] = l1
-                mi[i, HI] = h1
-                mf[i, LB] = b
-                mi[i, ARGF] = arg
-
-        def bound(i, j):
-            """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
-            if mi[i, STAMP] != j or mi[i, STATE] == UNTOUCHED:
-                return 0.0
-            if mi[i, STATE] == DONE:
-                return mf[i, EV]
-            return lower(mf[i, LB], sph_abs * (j - i + 4))
-
-        def consider(i, j, p, best, arg):
-            """Candidate i with C_{m-1}[i] = p against (best, arg): (best, arg, dropped?)."""
-            tie_loses = i > arg
-            lb = bound(i, j)
-            if (lb > best or (tie_loses and lb >= best)) or not settle(i, j, best, tie_loses):
-                return best, arg, True
-            e = mf[i, EV]
-            v = p if p > e else e
-            if v < best or (v == best and i < arg):
-                return v, i, False
-            return best, arg, e > best or (e == best and i > arg)
-
         stop = False
         for j in range(1 + tid, n, nth):
             if stop or peek(cells, CELL_STOP) != 0:
                 break
-            na = 0  # level 2 has the single candidate 0
-            nd = 0
+            na = np.int64(0)  # level 2 has the single candidate 0
+            nd = np.int64(0)
             dropmin = inf
             flushed = acquire(prog, PROG_FLUSHED)  # V holds columns 0 .. flushed
             slot = j & (RING - 1)
@@ -466,10 +283,10 @@ def _make_lazy_dp(mode, par):
                         dropmin = inf
                     src = alive if phase == 0 else dropped
                     count = na if phase == 0 else nd
-                    w = 0
-                    nr = 0
-                    r = -1 if phase == 0 else 0
-                    k0 = 0  # the live list is ascending: those below lo_i are its first entries
+                    w = np.int64(0)
+                    nr = np.int64(0)
+                    r = np.int64(-1 if phase == 0 else 0)
+                    k0 = np.int64(0)  # the live list is ascending: those below lo_i come first
                     while phase == 0 and k0 < na and alive[k0] < lo_i:
                         k0 += 1
                     while r < count:
@@ -501,18 +318,204 @@ def _make_lazy_dp(mode, par):
                         p = V[vb + i] if i <= flushed else vbuf[i & (RING - 1), m - 1]
                         lost = False
                         if (r == 0 or i != g) and (p < best or (p == best and i < arg)):
-                            best, arg, lost = consider(i, j, p, best, arg)
-                        if phase == 0:
-                            if lost:
-                                dropped[nd] = i
-                                nd += 1
-                                dropmin = min(dropmin, bound(i, j))
-                            elif r > 0:
+                            # the candidate against (best, arg): passed over on its bound, else
+                            # its entry settled against the best; lost when it cannot win
+                            tie_loses = i > arg
+                            lb = _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
+                            lost = lb > best or (tie_loses and lb >= best)
+                            if not lost:
+                                # settle: evaluate entry (i, j) far enough to compare it with
+                                # thr = best: complete (mf[i, EV]), or its lower bound exceeds
+                                # thr (or equals it and tie_loses). Scans grow outward from
+                                # the seed: the seed alone first, then a frame each side, then
+                                # doubling the range; against thr = inf the whole entry at once
+                                thr = best
+                                if mi[i, STAMP] != j:
+                                    mi[i, STAMP] = j
+                                    mi[i, STATE] = UNTOUCHED
+                                complete = mi[i, STATE] == DONE
+                                fa = a + i
+                                fb = a + j
+                                if not complete and mi[i, STATE] == UNTOUCHED:
+                                    if fb - fa < 2 or mode == ZERO:
+                                        mf[i, EV] = 0.0
+                                        mi[i, STATE] = DONE
+                                        complete = True
+                                    else:
+                                        s = np.int64(mi[i, SEED])
+                                        s = (fa + fb) // 2 if s < 0 else min(max(s, fa + 1),
+                                                                             fb - 1)
+                                        mi[i, STATE] = PARTIAL
+                                        stats[4] += 1
+                                        if has_pos:
+                                            gii = gd[fa]
+                                            # row fb is the column's own
+                                            gij = G[fb, fa] if sym else G[fa, fb]
+                                            mf[i, GIJ] = gij
+                                            mf[i, C2] = gii + gd[fb] - 2.0 * gij  # |X_j - X_i|^2
+                                        mi[i, LO] = s  # an empty range at the seed
+                                        mi[i, HI] = s - 1
+                                        mf[i, LB] = 0.0
+                                        mi[i, ARGF] = s
+                                        if mode == INTERP and thr < inf:
+                                            # the seed alone, its Gram entry G[fa, s] read as
+                                            # G[s, fa] when G is symmetric: the seeds of
+                                            # neighbouring rows are often the same frame, so
+                                            # one cache line serves several rows
+                                            gii = gd[fa]
+                                            gij = mf[i, GIJ]
+                                            g0 = G[s, fa] if sym else G[fa, s]
+                                            v0 = _interp_term(gd[s] - 2.0 * g0 + gii, g0,
+                                                              G[fb, s], 2.0 * gij - 2.0 * gii,
+                                                              mf[i, C2], (s - fa) * invt[fb - fa])
+                                            stats[0] += 1
+                                            mi[i, HI] = s
+                                            mf[i, LB] = max(v0, 0.0)
+                                while not complete:
+                                    l0 = np.int64(mi[i, LO])
+                                    h0 = np.int64(mi[i, HI])
+                                    if h0 < l0:  # the first chunk: the seed alone (l0)
+                                        l1 = l0
+                                        h1 = l0
+                                    elif l0 <= fa + 1 and h0 >= fb - 1:
+                                        lb = mf[i, LB]
+                                        if mode == INTERP:
+                                            if lb <= tiny:  # as the table: directly
+                                                out = scr[OUT]
+                                                _interp_sq_direct(X, fa, fb, out)
+                                                lb = _max_range(out, fa + 1, fb)
+                                            mf[i, EV] = math.sqrt(w2 * lb) * scale
+                                        elif mode == ZERO:
+                                            mf[i, EV] = 0.0
+                                        else:
+                                            mf[i, EV] = _complete(G, gd, X, P, wr, w2, scale2,
+                                                                  scale, line, has_pos, fa, fb,
+                                                                  scr, arc)
+                                        mi[i, STATE] = DONE
+                                        mi[i, SEED] = mi[i, ARGF]
+                                        stats[3] += 1
+                                        complete = True
+                                        break
+                                    else:
+                                        v = _lower(mode, mf[i, LB], sph_abs * (fb - fa + 4), w2,
+                                                   scale, tiny)
+                                        if v > thr or (tie_loses and v >= thr):
+                                            mi[i, SEED] = mi[i, ARGF]
+                                            break
+                                        ext = max(1, (h0 - l0 + 1) // 2)
+                                        l1 = max(fa + 1, l0 - ext)
+                                        h1 = min(fb - 1, h0 + ext)
+                                    if thr == inf:
+                                        l1 = fa + 1
+                                        h1 = fb - 1
+                                    lb = mf[i, LB]
+                                    fm = np.int64(mi[i, ARGF])
+                                    for side in range(2):
+                                        f0, f1 = (l1, l0 - 1) if side == 0 else (h0 + 1, h1)
+                                        if f1 < f0:
+                                            continue
+                                        # scan: grow the partial maximum lb of entry (fa, fb)
+                                        # (global frames, squared kernel units) over frames
+                                        # f0..f1, fm its frame. G is indexed in place (a row
+                                        # view costs a reference count)
+                                        stats[0] += f1 - f0 + 1
+                                        gii = gd[fa]
+                                        gij = mf[i, GIJ]
+                                        c1 = 2.0 * gij - 2.0 * gii
+                                        c2 = mf[i, C2]
+                                        inv = invt[fb - fa]
+                                        if mode == INTERP:  # one loop per mode: in two chains
+                                            lb1 = lb
+                                            fm1 = fm
+                                            f = f0
+                                            while f < f1:
+                                                g0 = G[fa, f]
+                                                v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0,
+                                                                  G[fb, f], c1, c2,
+                                                                  (f - fa) * inv)
+                                                g1 = G[fa, f + 1]
+                                                v1 = _interp_term(gd[f + 1] - 2.0 * g1 + gii,
+                                                                  g1, G[fb, f + 1], c1, c2,
+                                                                  (f + 1 - fa) * inv)
+                                                if v0 > lb:
+                                                    lb = v0
+                                                    fm = f
+                                                if v1 > lb1:
+                                                    lb1 = v1
+                                                    fm1 = f + 1
+                                                f += 2
+                                            if f == f1:
+                                                g0 = G[fa, f]
+                                                v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0,
+                                                                  G[fb, f], c1, c2,
+                                                                  (f - fa) * inv)
+                                                if v0 > lb:
+                                                    lb = v0
+                                                    fm = f
+                                            if lb1 > lb:
+                                                lb = lb1
+                                                fm = fm1
+                                        elif mode == LINE:
+                                            gdj = gd[fb]
+                                            if c2 > tiny:
+                                                inv_c2 = 1.0 / c2
+                                                for f in range(f0, f1 + 1):
+                                                    gaf = G[fa, f]
+                                                    q, delta = _line_gram(
+                                                        G[fb, f], gaf, gd[f] - 2.0 * gaf + gii,
+                                                        gd[f], gii, gij, gdj, inv_c2, rnd)
+                                                    v = q - delta
+                                                    if v > lb:
+                                                        fm = f
+                                                    lb = max(lb, v)
+                                            else:  # short chords directly, as the table
+                                                for f in range(f0, f1 + 1):
+                                                    v = _line_sq_frame(X, fa, fb, f)
+                                                    if v > lb:
+                                                        fm = f
+                                                    lb = max(lb, v)
+                                        elif mode == SPHERES:
+                                            _sphere_arcs(P, fa, fb, arc)
+                                            for f in range(f0, f1 + 1):
+                                                base = 0.0
+                                                if has_pos:
+                                                    gaf = G[fa, f]
+                                                    q = _interp_term(gd[f] - 2.0 * gaf + gii, gaf,
+                                                                     G[fb, f], c1, c2,
+                                                                     (f - fa) * inv)
+                                                    # above TINY the table keeps the Gram
+                                                    # value; below it, 0 is a lower bound
+                                                    base = w2 * q if q > tiny else 0.0
+                                                v = base + _sphere_exact(P, wr, fa, fb, f, arc)
+                                                if v > lb:
+                                                    fm = f
+                                                lb = max(lb, v)
+                                    mi[i, LO] = l1
+                                    mi[i, HI] = h1
+                                    mf[i, LB] = lb
+                                    mi[i, ARGF] = fm
+                                if not complete:
+                                    lost = True
+                                else:
+                                    e = mf[i, EV]
+                                    v = p if p > e else e
+                                    if v < best or (v == best and i < arg):
+                                        best = v
+                                        arg = i
+                                    else:
+                                        lost = e > best or (e == best and i > arg)
+                        if phase == 0 and not lost:
+                            if r > 0:
                                 alive[w] = i
                                 w += 1
                             continue
-                        lb = bound(i, j)
-                        if not (lb > best or (lb == best and i > arg)):  # may win a later level
+                        # dropped at this level (phase 0), or back from the dropped (phase 1)
+                        lb = _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
+                        if phase == 0:
+                            dropped[nd] = i
+                            nd += 1
+                            dropmin = min(dropmin, lb)
+                        elif not (lb > best or (lb == best and i > arg)):  # may win a later level
                             revived[nr] = i
                             nr += 1
                         else:
