@@ -77,7 +77,6 @@ from keyposes._kernels.table import (
     _interp_term,
     _line_gram,
     _line_sq_frame,
-    _max_range,
     _sphere_arcs,
     _sphere_exact,
 )
@@ -148,7 +147,7 @@ def _lower(mode, lb, sph_abs, w2, scale, tiny):
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
 def _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny):
     """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
-    if mi[i, STAMP] != j or mi[i, STATE] == UNTOUCHED:
+    if (mi[i, STAMP] != j) | (mi[i, STATE] == UNTOUCHED):
         return 0.0
     if mi[i, STATE] == DONE:
         return mf[i, EV]
@@ -160,7 +159,7 @@ def _make_lazy_dp(mode, par):
     both are constants of the closure, so Numba prunes the other branches before typing them
     (each variant caches on its own)."""
 
-    @njit(cache=True, nogil=True, fastmath=FASTMATH)
+    @njit(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy", no_cfunc_wrapper=True)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
                  revived, merged, invt, sph_abs):
@@ -238,8 +237,8 @@ def _make_lazy_dp(mode, par):
                 if m > last:
                     break
                 if m == 3:
-                    for i in range(1, j):
-                        alive[na] = i
+                    for i1 in range(1, j):
+                        alive[na] = i1
                         na += 1
                 lo_i = m - 2
                 vb = vo[m - 1] - (m - 2)  # V[vb + i] = C_{m-1}[i]
@@ -247,9 +246,9 @@ def _make_lazy_dp(mode, par):
                     # the next level's C_m of the first live candidates: from memory while
                     # this level runs (the lines were last read a column ago)
                     vn = vo[m] - (m - 1)  # (a stale flushed only skips some)
-                    for r in range(min(na, PREFETCH)):
-                        if alive[r] <= flushed:
-                            prefetch(V2, 0, vn + alive[r])
+                    for rp in range(min(na, PREFETCH)):
+                        if alive[rp] <= flushed:
+                            prefetch(V2, 0, vn + alive[rp])
                 # first (r = -1) the predecessor at the offset column j - 1 chose at this level:
                 # its frame + 1 (measured: the winner 95% of the time on smooth motion, 60% on
                 # the bundled clip, against 3% and 23% for its frame)
@@ -290,15 +289,15 @@ def _make_lazy_dp(mode, par):
                     while phase == 0 and k0 < na and alive[k0] < lo_i:
                         k0 += 1
                     while r < count:
-                        if phase == 0 and r >= 0:
+                        if (phase == 0) & (r >= 0):
                             # the fast path: pass over the live candidates that C_{m-1} rules out
                             r = max(r, k0)
                             while r < count:
-                                i = alive[r]
-                                p = V[vb + i] if i <= flushed else vbuf[i & (RING - 1), m - 1]
-                                if p < best or (p == best and i < arg):
+                                ia = alive[r]
+                                pa = V[vb + ia] if ia <= flushed else vbuf[ia & (RING - 1), m - 1]
+                                if (pa < best) | ((pa == best) & (ia < arg)):
                                     break
-                                alive[w] = i
+                                alive[w] = ia
                                 w += 1
                                 r += 1
                             if r >= count:
@@ -308,7 +307,7 @@ def _make_lazy_dp(mode, par):
                                 # pass: their Gram lines from memory meanwhile
                                 for r2 in range(r + 1, min(r + 1 + SEED_AHEAD, count)):
                                     i2 = alive[r2]
-                                    if mi[i2, STAMP] != j and j - i2 >= 2:
+                                    if (mi[i2, STAMP] != j) & (j - i2 >= 2):
                                         s2 = min(max(np.int64(mi[i2, SEED]), i2 + 1), j - 1)
                                         prefetch(G, a + s2, a + i2)
                         i = g if r < 0 else src[r]
@@ -316,13 +315,16 @@ def _make_lazy_dp(mode, par):
                         if i < lo_i:
                             continue  # below every later level's range too
                         p = V[vb + i] if i <= flushed else vbuf[i & (RING - 1), m - 1]
+                        # the memo's bound on the entry, kept up to date by settle below: the
+                        # bound of a dropped candidate (the only copy of _bound: each inlined
+                        # copy costs compile time)
+                        lbc = _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
                         lost = False
-                        if (r == 0 or i != g) and (p < best or (p == best and i < arg)):
+                        if ((r == 0) | (i != g)) & ((p < best) | ((p == best) & (i < arg))):
                             # the candidate against (best, arg): passed over on its bound, else
                             # its entry settled against the best; lost when it cannot win
                             tie_loses = i > arg
-                            lb = _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
-                            lost = lb > best or (tie_loses and lb >= best)
+                            lost = (lbc > best) | (tie_loses & (lbc >= best))
                             if not lost:
                                 # settle: evaluate entry (i, j) far enough to compare it with
                                 # thr = best: complete (mf[i, EV]), or its lower bound exceeds
@@ -342,17 +344,17 @@ def _make_lazy_dp(mode, par):
                                         mi[i, STATE] = DONE
                                         complete = True
                                     else:
-                                        s = np.int64(mi[i, SEED])
-                                        s = (fa + fb) // 2 if s < 0 else min(max(s, fa + 1),
-                                                                             fb - 1)
+                                        s0 = np.int64(mi[i, SEED])
+                                        s = (fa + fb) // 2 if s0 < 0 else min(max(s0, fa + 1),
+                                                                              fb - 1)
                                         mi[i, STATE] = PARTIAL
                                         stats[4] += 1
                                         if has_pos:
-                                            gii = gd[fa]
+                                            gi0 = gd[fa]
                                             # row fb is the column's own
-                                            gij = G[fb, fa] if sym else G[fa, fb]
-                                            mf[i, GIJ] = gij
-                                            mf[i, C2] = gii + gd[fb] - 2.0 * gij  # |X_j - X_i|^2
+                                            gj0 = G[fb, fa] if sym else G[fa, fb]
+                                            mf[i, GIJ] = gj0
+                                            mf[i, C2] = gi0 + gd[fb] - 2.0 * gj0  # |X_j - X_i|^2
                                         mi[i, LO] = s  # an empty range at the seed
                                         mi[i, HI] = s - 1
                                         mf[i, LB] = 0.0
@@ -362,28 +364,32 @@ def _make_lazy_dp(mode, par):
                                             # G[s, fa] when G is symmetric: the seeds of
                                             # neighbouring rows are often the same frame, so
                                             # one cache line serves several rows
-                                            gii = gd[fa]
-                                            gij = mf[i, GIJ]
-                                            g0 = G[s, fa] if sym else G[fa, s]
-                                            v0 = _interp_term(gd[s] - 2.0 * g0 + gii, g0,
-                                                              G[fb, s], 2.0 * gij - 2.0 * gii,
-                                                              mf[i, C2], (s - fa) * invt[fb - fa])
+                                            gis = gd[fa]
+                                            gjs = mf[i, GIJ]
+                                            gs = G[s, fa] if sym else G[fa, s]
+                                            vs0 = _interp_term(gd[s] - 2.0 * gs + gis, gs,
+                                                               G[fb, s], 2.0 * gjs - 2.0 * gis,
+                                                               mf[i, C2], (s - fa) * invt[fb - fa])
                                             stats[0] += 1
                                             mi[i, HI] = s
-                                            mf[i, LB] = max(v0, 0.0)
+                                            mf[i, LB] = max(vs0, 0.0)
                                 while not complete:
                                     l0 = np.int64(mi[i, LO])
                                     h0 = np.int64(mi[i, HI])
                                     if h0 < l0:  # the first chunk: the seed alone (l0)
                                         l1 = l0
                                         h1 = l0
-                                    elif l0 <= fa + 1 and h0 >= fb - 1:
-                                        lb = mf[i, LB]
+                                    elif (l0 <= fa + 1) & (h0 >= fb - 1):
+                                        lb = mf[i, LB]  # (complete: the entry's maximum)
                                         if mode == INTERP:
                                             if lb <= tiny:  # as the table: directly
                                                 out = scr[OUT]
                                                 _interp_sq_direct(X, fa, fb, out)
-                                                lb = _max_range(out, fa + 1, fb)
+                                                # max(0, out[fa + 1:fb]), as _max_range (a
+                                                # maximum of values >= 0: in any order)
+                                                lb = 0.0
+                                                for fd in range(fa + 1, fb):
+                                                    lb = max(lb, out[fd])
                                             mf[i, EV] = math.sqrt(w2 * lb) * scale
                                         elif mode == ZERO:
                                             mf[i, EV] = 0.0
@@ -397,10 +403,11 @@ def _make_lazy_dp(mode, par):
                                         complete = True
                                         break
                                     else:
-                                        v = _lower(mode, mf[i, LB], sph_abs * (fb - fa + 4), w2,
-                                                   scale, tiny)
-                                        if v > thr or (tie_loses and v >= thr):
+                                        vl = _lower(mode, mf[i, LB], sph_abs * (fb - fa + 4),
+                                                    w2, scale, tiny)
+                                        if (vl > thr) | (tie_loses & (vl >= thr)):
                                             mi[i, SEED] = mi[i, ARGF]
+                                            lbc = vl  # (= _bound now)
                                             break
                                         ext = max(1, (h0 - l0 + 1) // 2)
                                         l1 = max(fa + 1, l0 - ext)
@@ -408,13 +415,14 @@ def _make_lazy_dp(mode, par):
                                     if thr == inf:
                                         l1 = fa + 1
                                         h1 = fb - 1
-                                    lb = mf[i, LB]
+                                    pm = mf[i, LB]
                                     fm = np.int64(mi[i, ARGF])
                                     for side in range(2):
-                                        f0, f1 = (l1, l0 - 1) if side == 0 else (h0 + 1, h1)
+                                        f0 = l1 if side == 0 else h0 + 1
+                                        f1 = l0 - 1 if side == 0 else h1
                                         if f1 < f0:
                                             continue
-                                        # scan: grow the partial maximum lb of entry (fa, fb)
+                                        # scan: grow the partial maximum pm of entry (fa, fb)
                                         # (global frames, squared kernel units) over frames
                                         # f0..f1, fm its frame. G is indexed in place (a row
                                         # view costs a reference count)
@@ -425,103 +433,103 @@ def _make_lazy_dp(mode, par):
                                         c2 = mf[i, C2]
                                         inv = invt[fb - fa]
                                         if mode == INTERP:  # one loop per mode: in two chains
-                                            lb1 = lb
+                                            pm1 = pm
                                             fm1 = fm
-                                            f = f0
-                                            while f < f1:
-                                                g0 = G[fa, f]
-                                                v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0,
-                                                                  G[fb, f], c1, c2,
-                                                                  (f - fa) * inv)
-                                                g1 = G[fa, f + 1]
-                                                v1 = _interp_term(gd[f + 1] - 2.0 * g1 + gii,
-                                                                  g1, G[fb, f + 1], c1, c2,
-                                                                  (f + 1 - fa) * inv)
-                                                if v0 > lb:
-                                                    lb = v0
-                                                    fm = f
-                                                if v1 > lb1:
-                                                    lb1 = v1
-                                                    fm1 = f + 1
-                                                f += 2
-                                            if f == f1:
-                                                g0 = G[fa, f]
-                                                v0 = _interp_term(gd[f] - 2.0 * g0 + gii, g0,
-                                                                  G[fb, f], c1, c2,
-                                                                  (f - fa) * inv)
-                                                if v0 > lb:
-                                                    lb = v0
-                                                    fm = f
-                                            if lb1 > lb:
-                                                lb = lb1
+                                            fs = f0
+                                            while fs < f1:
+                                                g0 = G[fa, fs]
+                                                v0 = _interp_term(gd[fs] - 2.0 * g0 + gii, g0,
+                                                                  G[fb, fs], c1, c2,
+                                                                  (fs - fa) * inv)
+                                                g1 = G[fa, fs + 1]
+                                                v1 = _interp_term(gd[fs + 1] - 2.0 * g1 + gii,
+                                                                  g1, G[fb, fs + 1], c1, c2,
+                                                                  (fs + 1 - fa) * inv)
+                                                if v0 > pm:
+                                                    pm = v0
+                                                    fm = fs
+                                                if v1 > pm1:
+                                                    pm1 = v1
+                                                    fm1 = fs + 1
+                                                fs += 2
+                                            if fs == f1:
+                                                gt = G[fa, fs]
+                                                vt = _interp_term(gd[fs] - 2.0 * gt + gii, gt,
+                                                                  G[fb, fs], c1, c2,
+                                                                  (fs - fa) * inv)
+                                                if vt > pm:
+                                                    pm = vt
+                                                    fm = fs
+                                            if pm1 > pm:
+                                                pm = pm1
                                                 fm = fm1
                                         elif mode == LINE:
                                             gdj = gd[fb]
                                             if c2 > tiny:
                                                 inv_c2 = 1.0 / c2
-                                                for f in range(f0, f1 + 1):
-                                                    gaf = G[fa, f]
+                                                for fl in range(f0, f1 + 1):
+                                                    gaf = G[fa, fl]
                                                     q, delta = _line_gram(
-                                                        G[fb, f], gaf, gd[f] - 2.0 * gaf + gii,
-                                                        gd[f], gii, gij, gdj, inv_c2, rnd)
-                                                    v = q - delta
-                                                    if v > lb:
-                                                        fm = f
-                                                    lb = max(lb, v)
+                                                        G[fb, fl], gaf, gd[fl] - 2.0 * gaf + gii,
+                                                        gd[fl], gii, gij, gdj, inv_c2, rnd)
+                                                    vq = q - delta
+                                                    if vq > pm:
+                                                        fm = fl
+                                                    pm = max(pm, vq)
                                             else:  # short chords directly, as the table
-                                                for f in range(f0, f1 + 1):
-                                                    v = _line_sq_frame(X, fa, fb, f)
-                                                    if v > lb:
-                                                        fm = f
-                                                    lb = max(lb, v)
+                                                for fl in range(f0, f1 + 1):
+                                                    vq = _line_sq_frame(X, fa, fb, fl)
+                                                    if vq > pm:
+                                                        fm = fl
+                                                    pm = max(pm, vq)
                                         elif mode == SPHERES:
                                             _sphere_arcs(P, fa, fb, arc)
-                                            for f in range(f0, f1 + 1):
+                                            for fp in range(f0, f1 + 1):
                                                 base = 0.0
                                                 if has_pos:
-                                                    gaf = G[fa, f]
-                                                    q = _interp_term(gd[f] - 2.0 * gaf + gii, gaf,
-                                                                     G[fb, f], c1, c2,
-                                                                     (f - fa) * inv)
+                                                    gaf = G[fa, fp]
+                                                    q = _interp_term(gd[fp] - 2.0 * gaf + gii, gaf,
+                                                                     G[fb, fp], c1, c2,
+                                                                     (fp - fa) * inv)
                                                     # above TINY the table keeps the Gram
                                                     # value; below it, 0 is a lower bound
                                                     base = w2 * q if q > tiny else 0.0
-                                                v = base + _sphere_exact(P, wr, fa, fb, f, arc)
-                                                if v > lb:
-                                                    fm = f
-                                                lb = max(lb, v)
+                                                vp = base + _sphere_exact(P, wr, fa, fb, fp, arc)
+                                                if vp > pm:
+                                                    fm = fp
+                                                pm = max(pm, vp)
                                     mi[i, LO] = l1
                                     mi[i, HI] = h1
-                                    mf[i, LB] = lb
+                                    mf[i, LB] = pm
                                     mi[i, ARGF] = fm
                                 if not complete:
                                     lost = True
                                 else:
                                     e = mf[i, EV]
-                                    v = p if p > e else e
-                                    if v < best or (v == best and i < arg):
-                                        best = v
+                                    lbc = e  # (= _bound now)
+                                    vc = p if p > e else e
+                                    if (vc < best) | ((vc == best) & (i < arg)):
+                                        best = vc
                                         arg = i
                                     else:
-                                        lost = e > best or (e == best and i > arg)
+                                        lost = (e > best) | ((e == best) & (i > arg))
                         if phase == 0 and not lost:
                             if r > 0:
                                 alive[w] = i
                                 w += 1
                             continue
                         # dropped at this level (phase 0), or back from the dropped (phase 1)
-                        lb = _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
                         if phase == 0:
                             dropped[nd] = i
                             nd += 1
-                            dropmin = min(dropmin, lb)
-                        elif not (lb > best or (lb == best and i > arg)):  # may win a later level
+                            dropmin = min(dropmin, lbc)
+                        elif not ((lbc > best) | ((lbc == best) & (i > arg))):  # may win later
                             revived[nr] = i
                             nr += 1
                         else:
                             dropped[w] = i
                             w += 1
-                            dropmin = min(dropmin, lb)
+                            dropmin = min(dropmin, lbc)
                     if phase == 0:
                         na = w
                     else:
@@ -536,7 +544,7 @@ def _make_lazy_dp(mode, par):
                 break
             # (column j - 1 is complete: the count never goes back)
             publish(cells, CELL_DONE, done0 + j * (j + 1) // 2)
-            if j % VCOLS == VCOLS - 1 or j == n - 1:
+            if (j % VCOLS == VCOLS - 1) | (j == n - 1):
                 # columns j - j % VCOLS .. j are complete (column j waited for column j - 1,
                 # which waited for j - 2, ...): to V, then say so
                 for m in range(1, last + 1):
