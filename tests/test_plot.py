@@ -311,3 +311,22 @@ def test_save_figure_leaves_no_half_file(result, tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.png"]  # no temporary files
     with pytest.raises(TypeError, match="fig"):
         plot.save_figure(None, tmp_path / "x.png")
+
+
+def test_trail_legend_keeps_off_the_path():
+    # a root that climbs to the upper right: the legend takes another corner
+    n = 50
+    t = np.linspace(0, 1, n)
+    anim = stick_animation(n)
+    anim.positions = anim.positions.copy()
+    anim.positions[:, :3, 1] += 30 * t[:, None] ** 3
+    ax = plot.plot_trail(anim, [10, 40])
+    corner = ax.get_legend()._loc
+    assert corner != 1  # matplotlib's code for "upper right"
+    fig = ax.get_figure()
+    fig.draw_without_rendering()
+    box = ax.get_legend().get_window_extent()
+    path = ax.transData.transform(np.concatenate(ax.collections[0].get_segments()))
+    inside = ((path[:, 0] >= box.x0) & (path[:, 0] <= box.x1) & (path[:, 1] >= box.y0)
+              & (path[:, 1] <= box.y1))
+    assert not inside.any()

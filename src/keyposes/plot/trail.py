@@ -95,10 +95,35 @@ def plot_trail(
                                                      lambda p: p * height / 100))
         sec.set_ylabel("% of figure height", fontsize="small")
         sec.tick_params(labelsize="small")
-    ax.legend(loc="best", fontsize="x-small", frameon=False)
+    ax.legend(loc=_free_corner(ax, np.c_[x, y]), fontsize="x-small", frameon=False)
     ax.set_title(title or f"trail of {name}, {view} view, key poses by rank",
                  fontsize="medium")
     return ax
+
+
+# The legend's candidate corners, in order of preference, and the box its two small entries
+# take there (fractions of the axes: x from, x to, y from, y to).
+CORNERS = (
+    ("upper right", (0.75, 1.0, 0.84, 1.0)),
+    ("upper left", (0.0, 0.25, 0.84, 1.0)),
+    ("lower right", (0.75, 1.0, 0.0, 0.16)),
+    ("lower left", (0.0, 0.25, 0.0, 0.16)),
+)
+
+
+def _free_corner(ax, pts):
+    """The corner whose legend-sized box holds the fewest of ``pts`` (the path and its
+    marks), the first such in CORNERS: matplotlib's ``loc="best"`` made cheap (it tests
+    every candidate box against every vertex at the draw, a tenth of the trail's drawing
+    time). The limits are those of the draw (``apply_aspect``: the equal aspect widens
+    one axis's data limits)."""
+    ax.apply_aspect()
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    u = (pts[:, 0] - x0) / ((x1 - x0) or 1.0)
+    v = (pts[:, 1] - y0) / ((y1 - y0) or 1.0)
+    counts = [int(((u >= a) & (u <= b) & (v >= c) & (v <= d)).sum())
+              for _, (a, b, c, d) in CORNERS]
+    return CORNERS[counts.index(min(counts))][0]
 
 
 def _joint_index(joint, names, n_joints):
