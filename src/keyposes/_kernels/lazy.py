@@ -198,7 +198,7 @@ def _make_lazy_dp(mode, par):
         inf = np.inf
         stop = False
         for j in range(1 + tid, n, nth):
-            if stop or peek(cells, CELL_STOP) != 0:
+            if stop | (peek(cells, CELL_STOP) != 0):
                 break
             na = np.int64(0)  # level 2 has the single candidate 0
             nd = np.int64(0)
@@ -281,12 +281,12 @@ def _make_lazy_dp(mode, par):
                         stats[1] += nd
                         dropmin = inf
                     src = alive if phase == 0 else dropped
-                    count = na if phase == 0 else nd
+                    count = na + phase * (nd - na)
                     w = np.int64(0)
                     nr = np.int64(0)
-                    r = np.int64(-1 if phase == 0 else 0)
+                    r = np.int64(phase - 1)  # (-1: the first candidate g, in phase 0)
                     k0 = np.int64(0)  # the live list is ascending: those below lo_i come first
-                    while phase == 0 and k0 < na and alive[k0] < lo_i:
+                    while (phase == 0) & (k0 < na) & (alive[k0] < lo_i):  # (alive[na] exists)
                         k0 += 1
                     while r < count:
                         if (phase == 0) & (r >= 0):
@@ -418,8 +418,10 @@ def _make_lazy_dp(mode, par):
                                     pm = mf[i, LB]
                                     fm = np.int64(mi[i, ARGF])
                                     for side in range(2):
-                                        f0 = l1 if side == 0 else h0 + 1
-                                        f1 = l0 - 1 if side == 0 else h1
+                                        # (l1 .. l0 - 1, then h0 + 1 .. h1: arithmetic, not
+                                        # branches)
+                                        f0 = l1 + side * (h0 + 1 - l1)
+                                        f1 = l0 - 1 + side * (h1 - l0 + 1)
                                         if f1 < f0:
                                             continue
                                         # scan: grow the partial maximum pm of entry (fa, fb)
@@ -513,7 +515,7 @@ def _make_lazy_dp(mode, par):
                                         arg = i
                                     else:
                                         lost = (e > best) | ((e == best) & (i > arg))
-                        if phase == 0 and not lost:
+                        if (phase == 0) & (not lost):
                             if r > 0:
                                 alive[w] = i
                                 w += 1
