@@ -39,8 +39,9 @@ SYMMETRY_ROWS = 16
 # on the bundled clip; with the other core busy, 0.9-1.7x (a thread that waits for a
 # descheduled one loses its turn). So two threads only while the machine has a core to spare:
 # a load average (1 minute, this process included) below cores - threads + LOAD_SLACK.
-# Below PARALLEL_MIN frames a segment runs the one-thread kernel, which compiles ~1.6 s
-# faster (_lazy_dp 12.7 vs 14.3 s CPU, benchmarks/bench_coldstart.py) and loses ~0.3 s a run
+# Below PARALLEL_MIN frames a segment runs the one-thread kernel, which compiles ~2 s
+# faster (_lazy_dp 13.0 vs 15.0 s CPU with its nested compiles, same machine, alternating,
+# 2026-12-22; 28.3 vs 29.8 s before issue 14's changes) and loses ~0.3 s a run
 # on the bundled clip (0.91 vs 0.64 s, 2,752 frames, quiet), under ~1 s up to 4,000 frames:
 # short takes, the demo's first run among them, compile only the smaller kernel.
 PARALLEL_MIN = 4000
