@@ -123,6 +123,19 @@ def test_warmup_runs_the_pipelines(everything, capsys):
                        {"exact", "segmented"})
 
 
+def test_warmup_builds_the_long_take_kernel():
+    """Takes of PARALLEL_MIN frames or more run the lazy DP kernel built for the machine's
+    threads; warmup's short pieces must have compiled (or loaded) that one too."""
+    from keyposes._kernels.entries import INTERP
+    from keyposes._kernels.lazy import lazy_dp
+    from keyposes._lazy import MAX_THREADS
+    from keyposes._tasks import n_threads
+
+    assert main(["warmup", "-q"]) == 0
+    assert lazy_dp(INTERP, 1).signatures
+    assert lazy_dp(INTERP, min(n_threads(), MAX_THREADS)).signatures
+
+
 def _bvh(X):
     """A one-joint BVH whose root moves along X (N, 2) in the x-y plane."""
     rows = "".join(f"{x:.6f} {y:.6f} 0 0 0 0\n" for x, y in X)

@@ -67,12 +67,15 @@ def gram(parts: PreparedCurve):
 
 
 def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
-                       progress: Callable[[int, int], object] | None = None):
+                       progress: Callable[[int, int], object] | None = None,
+                       parallel_min: int = PARALLEL_MIN):
     """``salient_poses(error_table(parts), k_max=k_max, fixed=fixed)`` without the table:
     the same Selections, bitwise, and (``.stats``) the work the lazy DP did.
 
     ``progress(done, total)``, if given, is called from this thread every ``_tasks.POLL``
-    seconds while the kernel runs in a worker thread (see :func:`run_polled`)."""
+    seconds while the kernel runs in a worker thread (see :func:`run_polled`). Segments of
+    ``parallel_min`` frames or more run the kernel built for the machine's threads (see
+    PARALLEL_MIN; ``keyposes warmup`` passes 0 to compile it on a short take)."""
     n = parts.n_frames
     k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
@@ -97,8 +100,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         m_max = min(m, m_cap)
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
-        nth = threads if m >= PARALLEL_MIN else 1
-        kernel = lazy_dp(mode, built_for if m >= PARALLEL_MIN else 1)
+        nth = threads if m >= parallel_min else 1
+        kernel = lazy_dp(mode, built_for if m >= parallel_min else 1)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)

@@ -3,8 +3,10 @@
 A fresh install compiles each kernel the first time it runs (tens of seconds in all); the
 compiled code is cached on disk, so later processes load it in a fraction of a second. This
 command runs the default pipeline once on a short piece of the bundled clip: the exact method
-(what ``keyposes diagram`` runs up to the automatic limit) and the segmented method (beyond
-it); ``--all`` adds the banded method, the line error and rotation locators.
+(what ``keyposes diagram`` runs up to the automatic limit: its one-thread kernel, and on a
+machine with more threads the kernel that takes of ``_lazy.PARALLEL_MIN`` frames or more run)
+and the segmented method (beyond it); ``--all`` adds the banded method, the line error and
+rotation locators.
 """
 
 from __future__ import annotations
@@ -60,6 +62,9 @@ def run(args, console):
     import warnings
 
     from keyposes import analyze, curve_from_animation, sample
+    from keyposes._lazy import lazy_salient_poses
+    from keyposes._prepared import prepare
+    from keyposes._tasks import n_threads
 
     anim = sample("jumps")
     compiled, seconds = 0, 0.0
@@ -70,6 +75,13 @@ def run(args, console):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # a window or band covering the short piece
                 analyze(curve, **settings)
+        compiled += phase.compiled
+        seconds += phase.compile_seconds
+    if n_threads() > 1:  # the long takes' kernel (the pipelines above run short ones)
+        with console.phase("warming up: exact method, long takes") as phase, \
+                phase.watch_compiling():
+            curve = curve_from_animation(anim, stop=FRAMES, mode="translation")
+            lazy_salient_poses(prepare(curve), parallel_min=0)
         compiled += phase.compiled
         seconds += phase.compile_seconds
     total = time.perf_counter() - start
