@@ -68,14 +68,16 @@ def gram(parts: PreparedCurve):
 
 def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
                        progress: Callable[[int, int], object] | None = None,
-                       parallel_min: int = PARALLEL_MIN):
+                       parallel_min: int | None = None):
     """``salient_poses(error_table(parts), k_max=k_max, fixed=fixed)`` without the table:
     the same Selections, bitwise, and (``.stats``) the work the lazy DP did.
 
     ``progress(done, total)``, if given, is called from this thread every ``_tasks.POLL``
     seconds while the kernel runs in a worker thread (see :func:`run_polled`). Segments of
-    ``parallel_min`` frames or more run the kernel built for the machine's threads (see
-    PARALLEL_MIN; ``keyposes warmup`` passes 0 to compile it on a short take)."""
+    ``parallel_min`` frames or more (default PARALLEL_MIN) run the kernel built for the
+    machine's threads (``keyposes warmup`` passes 0 to compile it on a short take)."""
+    if parallel_min is None:
+        parallel_min = PARALLEL_MIN
     n = parts.n_frames
     k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
