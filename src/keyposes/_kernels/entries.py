@@ -48,7 +48,8 @@ def entry_mode(n_spheres, has_pos, line):
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, no_cpython_wrapper=True,
       no_cfunc_wrapper=True)
-def _complete(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr, arc):
+def complete_entry(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr,
+                   arc):
     """The table's entry (fa, fb), in its units, in the LINE and SPHERES modes (INTERP
     completes from its Gram maximum, see ``settle``)."""
     out = scr[OUT]
@@ -64,7 +65,7 @@ def _complete(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, scr, ar
 
 
 @njit(cache=True, nogil=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-def _merge(alive, na, revived, nr, merged):
+def merge_revived(alive, na, revived, nr, merged):
     """alive[:na] (ascending) merged with revived[:nr] (any order; sorted in place), in
     place; the new count. Plain loops, one function (np.sort and slice assignment cost ~6 s
     of compile; a heapsort and its sift as two functions, called with a literal 0 too, four

@@ -67,8 +67,8 @@ from keyposes._kernels.entries import (
     STATE,
     UNTOUCHED,
     ZERO,
-    _complete,
-    _merge,
+    complete_entry,
+    merge_revived,
 )
 from keyposes._kernels.table import (
     LINE_ROUNDING,
@@ -394,9 +394,9 @@ def _make_lazy_dp(mode, par):
                                         elif mode == ZERO:
                                             mf[i, EV] = 0.0
                                         else:
-                                            mf[i, EV] = _complete(G, gd, X, P, wr, w2, scale2,
-                                                                  scale, line, has_pos, fa, fb,
-                                                                  scr, arc)
+                                            mf[i, EV] = complete_entry(
+                                                G, gd, X, P, wr, w2, scale2, scale, line,
+                                                has_pos, fa, fb, scr, arc)
                                         mi[i, STATE] = DONE
                                         mi[i, SEED] = mi[i, ARGF]
                                         stats[3] += 1
@@ -537,7 +537,7 @@ def _make_lazy_dp(mode, par):
                     else:
                         nd = w
                         if nr:
-                            na = _merge(alive, na, revived, nr, merged)
+                            na = merge_revived(alive, na, revived, nr, merged)
                 vbuf[slot, m] = best
                 offT[j, m] = j - arg
                 if par:
