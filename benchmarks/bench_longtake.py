@@ -155,9 +155,9 @@ def banded_split(n, band=DEFAULT_BAND):
     t0 = time.perf_counter()
     Ec = parts.band_table(band)
     t1 = time.perf_counter()
-    cap = float(kb._band_lower_bound(Ec, band)) * (1.0 - CERT_RTOL)
-    reach = kb._band_reach(Ec, 0, n, band, cap)
-    Emin, Emax, Tail = kb._band_block_bounds(Ec, 0, n, band)
+    cap = float(kb.band_lower_bound(Ec, band)) * (1.0 - CERT_RTOL)
+    reach = kb.band_reach(Ec, 0, n, band, cap)
+    Emin, Emax, Tail = kb.band_block_bounds(Ec, 0, n, band)
     t2 = time.perf_counter()
     m_max = min(n, max(BANDED_K_MAX, 6 * (-(-(n - 1) // band) + 1)))
     prev = np.full(n, np.inf)
@@ -166,7 +166,7 @@ def banded_split(n, band=DEFAULT_BAND):
     C = np.full(m_max + 1, np.nan)
     steps = 0
     for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
-        steps += kb._band_dp(Ec, 0, n, band, m0, min(m0 + LEVELS_PER_STEP, m_max + 1), m_max,
+        steps += kb.band_dp(Ec, 0, n, band, m0, min(m0 + LEVELS_PER_STEP, m_max + 1), m_max,
                              cap, reach, Emin, Emax, Tail, prev, C, off)
     t3 = time.perf_counter()
     return {"n": n, "table": t1 - t0, "bounds": t2 - t1, "dp": t3 - t2, "scanned": steps}

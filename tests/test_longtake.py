@@ -14,13 +14,13 @@ import keyposes._defaults
 import naive
 from keyposes import _prepared
 from keyposes._kernels.band import (
-    _band_block_bounds,
-    _band_dp,
-    _band_lower_bound,
-    _band_reach,
-    _minmax_convolve_scan,
+    band_block_bounds,
+    band_dp,
+    band_lower_bound,
+    band_reach,
+    minmax_convolve_scan,
 )
-from keyposes._kernels.dp import _backtrack, _minmax_convolve
+from keyposes._kernels.dp import backtrack, minmax_convolve
 from keyposes._prepared import prepare
 from keyposes.methods import segmented as seg_method
 from keyposes.selection import segment_dp
@@ -118,7 +118,7 @@ def test_banded_certified_equal_exact(take):
 def test_banded_bound_is_a_lower_bound_on_long_intervals(take):
     X, E, _ = take
     L = 120
-    bound = _band_lower_bound(prepare(X).band_table(L), L)
+    bound = band_lower_bound(prepare(X).band_table(L), L)
     n = E.shape[0]
     i, j = np.triu_indices(n, L + 1)
     assert E[i, j].min() >= bound * (1 - RTOL)
@@ -271,7 +271,7 @@ def test_long_take_diagram_matches_enumerated_sets(take):
 
 
 def test_cut_inclusion_counts_the_windows_sets(take):
-    from keyposes._kernels.dp import _cut_inclusion
+    from keyposes._kernels.dp import cut_inclusion
 
     X, E, _ = take
     n, cut = 120, 70
@@ -283,7 +283,7 @@ def test_cut_inclusion_counts_the_windows_sets(take):
         den[m] = den.get(m, 0) + 1
         num[m] = num.get(m, 0) + int(cut in frames)
     seg = sel.segments[0]
-    q = _cut_inclusion(seg.offsets, n - 1, cut, seg.m_max)
+    q = cut_inclusion(seg.offsets, n - 1, cut, seg.m_max)
     for m in range(q.shape[0]):
         expected = num[m] / den[m] if m in den else 1.0
         assert q[m] == pytest.approx(expected, abs=1e-15), m
@@ -323,8 +323,8 @@ def test_minmax_convolve_scan_equals_reference(seed, nf, nc, inf_f, inf_c):
     F[: min(inf_f, nf)] = np.inf
     C[: min(inf_c, nc) + 1] = np.inf  # C[0] (no interval) is always impossible
     n_max = nf + nc + 2
-    H0, ch0 = _minmax_convolve(F, C, n_max)
-    H1, ch1 = _minmax_convolve_scan(F, C, n_max)
+    H0, ch0 = minmax_convolve(F, C, n_max)
+    H1, ch1 = minmax_convolve_scan(F, C, n_max)
     np.testing.assert_array_equal(H1, H0)
     np.testing.assert_array_equal(ch1, ch0)
 
@@ -463,22 +463,22 @@ def test_banded_dp_equals_core_dp_on_a_masked_table(kind, a):
     Em = E.copy()
     Em[i, j] = big
     ref = keyposes.salient_poses(Em)
-    Emin, Emax, Tail = _band_block_bounds(Ec, a, n, L)
+    Emin, Emax, Tail = band_block_bounds(Ec, a, n, L)
     for cap in (np.inf, float(np.median(E[E > 0]))):
-        reach = _band_reach(Ec, a, n, L, cap)
+        reach = band_reach(Ec, a, n, L, cap)
         off = np.zeros((n + 1, n), dtype=np.uint16)
         C = np.full(n + 1, np.nan)
         prev = np.full(n, np.inf)
         prev[0] = 0.0
         for m0 in range(2, n + 1, 50):
-            _band_dp(Ec, a, n, L, m0, min(m0 + 50, n + 1), n, cap, reach, Emin, Emax, Tail,
+            band_dp(Ec, a, n, L, m0, min(m0 + 50, n + 1), n, cap, reach, Emin, Emax, Tail,
                      prev, C, off)
         ks = ref.ks[ref.errors[ref.ks] < min(big, cap)]
         assert ks.size > 20
         np.testing.assert_array_equal(np.flatnonzero(np.isfinite(C)), ks)
         np.testing.assert_array_equal(C[ks], ref.errors[ks])
         for k in ks:
-            np.testing.assert_array_equal(_backtrack(off, k, n - 1), ref.keyframes(k))
+            np.testing.assert_array_equal(backtrack(off, k, n - 1), ref.keyframes(k))
 
 
 def test_band_block_bounds_against_numpy():
@@ -488,7 +488,7 @@ def test_band_block_bounds_against_numpy():
     n, L, a, S = 90, 23, 7, 4
     rng = np.random.default_rng(2)
     Ec = rng.random((n + a, L + 1))
-    Emin, Emax, Tail = _band_block_bounds(Ec, a, n, L)
+    Emin, Emax, Tail = band_block_bounds(Ec, a, n, L)
     for j in range(1, n):
         for r in range(Emin.shape[1]):
             b = (j >> S) - r

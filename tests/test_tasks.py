@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import keyposes
-from keyposes._kernels.table import BLOCK, _error_table_task
+from keyposes._kernels.table import BLOCK, error_table_task
 from keyposes._prepared import CHUNK, prepare
 from keyposes._tasks import counters, fraction, run_tasks
 
@@ -61,7 +61,7 @@ def test_the_table_kernel_counts_every_row_block():
     T = 3
     counts = counters(T)
     for t in range(T):  # serial here: the tasks write disjoint rows
-        _error_table_task(GE, parts.X, parts.wp, parts.P, parts.wr, False, gd,
+        error_table_task(GE, parts.X, parts.wp, parts.P, parts.wr, False, gd,
                           float(gd.max()), t, T, counts[t])
     n_blocks = -(-n // BLOCK)
     assert counts[:, 0].tolist() == counts[:, 1].tolist()

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._defaults import ERRORS
-from keyposes._kernels.band import _band_chunk_task, _band_gram_cols, _band_gram_rows
-from keyposes._kernels.table import BLOCK, _error_table_task
+from keyposes._kernels.band import band_chunk_task, band_gram_cols, band_gram_rows
+from keyposes._kernels.table import BLOCK, error_table_task
 from keyposes._tasks import counters, n_threads, run_tasks
 from keyposes._validation import as_float_array, as_positions, as_real, sphere_part
 
@@ -116,7 +116,7 @@ class PreparedCurve:
             Gb, Gr, gd, scale2 = self._band_gram(X, band)
             T = n_tasks(c1 - c0, 16)
             counts = counters(T)
-            run_tasks(_band_chunk_task, [(X, self.wp, P, self.wr, self.line, c1 - c0, band, Ec,
+            run_tasks(band_chunk_task, [(X, self.wp, P, self.wr, self.line, c1 - c0, band, Ec,
                                           c0, Gb, Gr, gd, scale2, t, T, counts[t])
                                          for t in range(T)],
                       counts=counts, progress=progress,
@@ -134,8 +134,8 @@ class PreparedCurve:
         if X.shape[1] and self.wp > 0:
             T = min(M, 4 * n_threads())
             cuts = np.linspace(0, M, T + 1).astype(np.int64)
-            run_tasks(_band_gram_rows, [(X, band, Gb, cuts[t], cuts[t + 1]) for t in range(T)])
-            run_tasks(_band_gram_cols, [(Gb, band, Gr, cuts[t], cuts[t + 1]) for t in range(T)])
+            run_tasks(band_gram_rows, [(X, band, Gb, cuts[t], cuts[t + 1]) for t in range(T)])
+            run_tasks(band_gram_cols, [(Gb, band, Gr, cuts[t], cuts[t + 1]) for t in range(T)])
         gd = Gb[:, 0].copy()
         return Gb, Gr, gd, float(gd.max(initial=0.0))
 
@@ -159,7 +159,7 @@ class PreparedCurve:
         scale2 = float(gd.max(initial=0.0))
         T = n_tasks(n, BLOCK)
         counts = counters(T)
-        run_tasks(_error_table_task, [(GE, X, self.wp, P, self.wr, self.line, gd, scale2, t,
+        run_tasks(error_table_task, [(GE, X, self.wp, P, self.wr, self.line, gd, scale2, t,
                                        T, counts[t]) for t in range(T)])
         for i in range(n):  # only the strict upper triangle is the table; E[i, i+1] = 0
             GE[i, : i + 2] = 0.0

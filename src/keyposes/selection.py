@@ -8,12 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._kernels.dp import (
-    _accumulate,
-    _allocation_weights,
-    _backtrack,
-    _minimax_dp,
-    _minmax_convolve,
-    _pack_columns,
+    accumulate,
+    allocation_weights,
+    backtrack,
+    minimax_dp,
+    minmax_convolve,
+    pack_columns,
 )
 from keyposes._validation import as_int, check_pins, check_tolerance
 
@@ -42,9 +42,9 @@ class Segment:
 def segment_dp(E: np.ndarray, start: int, stop: int, m_max: int, prune: bool) -> Segment:
     """Run the DP on the sub-table of frames start..stop for 2..m_max keyframes."""
     n = stop - start + 1
-    T, valid = _pack_columns(E, start, n)
+    T, valid = pack_columns(E, start, n)
     off = np.zeros((m_max + 1, n), dtype=np.uint16 if n < 65536 else np.uint32)
-    C, iters = _minimax_dp(T, valid, n, m_max, prune, off)
+    C, iters = minimax_dp(T, valid, n, m_max, prune, off)
     return Segment(start, stop, C, off, int(iters))
 
 
@@ -100,7 +100,7 @@ class Selections:
                 F = np.full(n_max + 1, np.inf)
                 F[: min(C.shape[0], n_max + 1)] = C[: n_max + 1]
                 continue
-            F, choices[s] = _minmax_convolve(F, C, n_max)
+            F, choices[s] = minmax_convolve(F, C, n_max)
         errors = np.full(self.k_max + 1, np.nan)
         errors[1:] = F  # k = n + 1
         return errors, choices
@@ -176,7 +176,7 @@ class Selections:
         k = self._check_k(k)
         parts = []
         for seg, m in zip(self._segments, self._allocation(k), strict=True):
-            frames = _backtrack(seg.offsets, m, seg.n - 1) + seg.start
+            frames = backtrack(seg.offsets, m, seg.n - 1) + seg.start
             parts.append(frames if not parts else frames[1:])
         return np.concatenate(parts)
 
@@ -255,13 +255,13 @@ class Selections:
         ks = np.asarray(ks, dtype=np.int64)
         if len(self._segments) == 1:
             seg = self._segments[0]
-            _accumulate(seg.offsets, seg.n - 1, ks, 1.0 / ks, h, seg.start, False)
+            accumulate(seg.offsets, seg.n - 1, ks, 1.0 / ks, h, seg.start, False)
             return h
         lens = np.array([seg.n for seg in self._segments], dtype=np.int64)
-        W = _allocation_weights(self._choices, ks, lens)
+        W = allocation_weights(self._choices, ks, lens)
         for s, seg in enumerate(self._segments):
             ms = np.flatnonzero(W[s])
-            _accumulate(seg.offsets, seg.n - 1, ms, W[s, ms], h, seg.start, True)
+            accumulate(seg.offsets, seg.n - 1, ms, W[s, ms], h, seg.start, True)
         h[-1] += (1.0 / ks).sum()
         return h
 

@@ -10,7 +10,7 @@ inside the chunk frames are numbered locally. The chunk's Gram band is kept twic
 ``G[i, f]`` and ``G[f, j]`` are contiguous in ``f``. Back-pointers ``off[m, j] = j - i`` fit
 uint16 for every L < 65,536.
 
-The entries come from ``table.py``'s own kernels (``_interval``, ``_interp_lanes``) on the
+The entries come from ``table.py``'s own kernels (``interval_error``, ``interp_lanes``) on the
 band's Gram rows, so a band entry equals the full table's entry to rounding.
 """
 
@@ -19,14 +19,14 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
-from keyposes._kernels.table import BLOCK, _interp_lanes, _interval, _row_scratch
+from keyposes._kernels.table import BLOCK, interp_lanes, interval_error, row_scratch
 
-# The DP bounds predecessors in blocks of 2**BLOCK_SHIFT (see _band_block_bounds).
+# The DP bounds predecessors in blocks of 2**BLOCK_SHIFT (see band_block_bounds).
 BLOCK_SHIFT = 4
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
-def _band_gram_rows(Xs, L, Gb, r0, r1):
+def band_gram_rows(Xs, L, Gb, r0, r1):
     """Rows r0..r1-1 of the Gram band by rows, ``Gb[r, d] = Xs_r . Xs_{r+d}`` (zeros past
     the last frame): a task of the band's Gram matrix (see the module layout)."""
     M, D = Xs.shape
@@ -39,7 +39,7 @@ def _band_gram_rows(Xs, L, Gb, r0, r1):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
-def _band_gram_cols(Gb, L, Gr, q0, q1):
+def band_gram_cols(Gb, L, Gr, q0, q1):
     """Rows q0..q1-1 of the Gram band by columns, ``Gr[q, e] = Gb[q - L + e, L - e]``."""
     for q in range(q0, q1):
         for e in range(L + 1):
@@ -49,14 +49,14 @@ def _band_gram_cols(Gb, L, Gr, q0, q1):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
-def _band_chunk_task(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, Gb, Gr, gd, scale2, task,
+def band_chunk_task(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, Gb, Gr, gd, scale2, task,
                      n_tasks, count):
     """Task ``task`` of ``n_tasks`` of the band table rows ``c0 .. c0 + n_rows - 1`` into
     ``Ec`` (column form, global rows): blocks ``task, task + n_tasks, ...`` of ``BLOCK``
     rows, run on threads (:mod:`keyposes._tasks`).
 
     ``Xs`` (M, D) and ``Ps`` (S, M, 3) hold the chunk's frames ``c0 .. c0 + M - 1``; ``Gb``
-    and ``Gr`` their Gram band (``_band_gram_rows``, ``_band_gram_cols``; zeros without a
+    and ``Gr`` their Gram band (``band_gram_rows``, ``band_gram_cols``; zeros without a
     position part), ``gd`` its diagonal and ``scale2`` the largest of it. Each interval
     (i, j) is written once, to ``Ec[c0 + j, j - i]``: race-free. ``count`` is the task's
     progress counter ``[rows done, rows]`` (:mod:`keyposes._progress`).
@@ -67,7 +67,7 @@ def _band_chunk_task(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, Gb, Gr, gd, scale2
     w2 = wp * wp
     n_blocks = (n_rows + BLOCK - 1) // BLOCK
     count[1] = len(range(task, n_blocks, n_tasks)) * BLOCK
-    gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(M, Ps.shape[0])
+    gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = row_scratch(M, Ps.shape[0])
     for blk in range(task, n_blocks, n_tasks):
         i0 = blk * BLOCK
         i1 = min(i0 + BLOCK, n_rows)
@@ -87,21 +87,21 @@ def _band_chunk_task(Xs, wp, Ps, wr, line, n_rows, L, Ec, c0, Gb, Gr, gd, scale2
                     pT[f, b] = pf[b, f]
         for j in range(i0 + 2, min(i1 - 1 + L, M - 1) + 1):
             if lanes_ok and i1 <= j <= i0 + L:
-                _interp_lanes(Gr[j], L - j, Xs, gd, i0, j, scale2, gT, pT, lanes, inv,
+                interp_lanes(Gr[j], L - j, Xs, gd, i0, j, scale2, gT, pT, lanes, inv,
                               c1, c2, e, w2, out)
                 for b in range(BLOCK):
                     Ec[c0 + j, j - i0 - b] = e[b]
                 continue
             for i in range(max(i0, j - L), min(i1, j - 1)):
                 # Gr[j, f + L - j] = G[f, j]: the core kernel on the band layout
-                Ec[c0 + j, j - i] = _interval(Gr[j], L - j, Xs, gd, i, j, line, scale2,
+                Ec[c0 + j, j - i] = interval_error(Gr[j], L - j, Xs, gd, i, j, line, scale2,
                                               gi[i - i0], pf[i - i0], out, has_pos, Ps,
                                               wr, w2, arc, lo, hi)
         count[0] += BLOCK
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _band_lower_bound(Ec, L):
+def band_lower_bound(Ec, L):
     """Half the smallest window maximum: a lower bound on E[i, j] for every j - i > L.
 
     An interval longer than L contains [i, i + L + 1], hence the intervals of rows i and i + 1
@@ -133,7 +133,7 @@ def _band_lower_bound(Ec, L):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _band_block_bounds(Ec, a, n, L):
+def band_block_bounds(Ec, a, n, L):
     """(Emin, Emax, Tail): bounds on a column's errors by blocks of predecessors.
 
     Predecessors of local column j are grouped by block ``b = i >> BLOCK_SHIFT`` and
@@ -241,14 +241,14 @@ def _band_column(Ec, a, j, lo, L, cap, cap_below, top, V, t, bmin, bmax, Emin, E
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, off):
+def band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, off):
     """Levels m = m0 .. m1 - 1 of the minimax DP on frames a .. a + n - 1 over the band.
 
     Resumable: ``prev`` holds level m0 - 1 on entry (``prev[0] = 0`` and inf elsewhere for
     m0 = 2) and level m1 - 1 on exit. Fills ``C[m]`` and ``off[m, :]``. Tie rule as
-    ``dp._minimax_dp`` (smallest predecessor wins); each column is solved by
+    ``dp.minimax_dp`` (smallest predecessor wins); each column is solved by
     ``_band_column`` from the block bounds ``Emin``, ``Emax``, ``Tail`` of
-    ``_band_block_bounds``, so the work per column does not grow with the spacing of the
+    ``band_block_bounds``, so the work per column does not grow with the spacing of the
     keyframes and no property of the table is assumed.
 
     One sweep over the columns computes all the levels: column j of level m needs level
@@ -260,7 +260,7 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, 
     than L from every value below ``cap`` of the level before is skipped. ``cap = inf``
     gives the plain banded DP. Column j is also skipped at levels m > m_max - reach[j]
     (``reach[j]``: fewest intervals below ``cap`` from j to the last frame, see
-    ``_band_reach``): no set of at most m_max keyframes through it exists, and every
+    ``band_reach``): no set of at most m_max keyframes through it exists, and every
     predecessor that could give a value below ``cap`` to a column that is kept is kept
     too, so nothing else changes. Skipped columns stay inf (their ``off`` untouched).
     Serial (one core). ``FASTMATH`` flags (no nnan/ninf): the inf sentinels compare
@@ -313,8 +313,8 @@ def _band_dp(Ec, a, n, L, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev, C, 
 
 
 @njit(cache=True, nogil=True)
-def _minmax_convolve_scan(F, C, n_max):
-    """Same result as ``dp._minmax_convolve`` (H[n] = min over c of max(F[n - c], C[c]),
+def minmax_convolve_scan(F, C, n_max):
+    """Same result as ``dp.minmax_convolve`` (H[n] = min over c of max(F[n - c], C[c]),
     ties to the smallest c, (inf, 0) where nothing is finite), in far fewer steps.
 
     For each n the scan starts at the previous n's choice and walks outward; it stops going
@@ -383,7 +383,7 @@ def _minmax_convolve_scan(F, C, n_max):
 
 
 @njit(cache=True, nogil=True)
-def _path_costs(off, E, last, m_max):
+def path_costs(off, E, last, m_max):
     """C[m] = the largest E over the optimal m-set ending at ``last`` (back-pointers ``off``
     of an all-k DP from frame 0), m = 2..m_max: a prefix's C curve without rerunning the DP.
     Max is exact, so C[m] is bitwise the DP's own value."""
@@ -400,7 +400,7 @@ def _path_costs(off, E, last, m_max):
 
 
 @njit(cache=True, nogil=True)
-def _band_reach(Ec, a, n, L, cap):
+def band_reach(Ec, a, n, L, cap):
     """reach[j] = fewest intervals (i, i') of the band with E < ``cap`` leading from local
     frame j to the last frame n - 1 (a large number where there is none): a backward
     shortest path over the band, O(n L)."""

@@ -13,7 +13,7 @@ from keyposes._kernels._config import FASTMATH
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _pack_columns(E, a, n):
+def pack_columns(E, a, n):
     """Pack the table of frames a..a+n-1 by columns and test the inclusion bound per column.
 
     Serial: O(n^2) against the table's O(n^3), and a parallel launch costs a scheduler time
@@ -39,12 +39,12 @@ def _pack_columns(E, a, n):
     return T, valid
 
 
-# Levels of the DP computed in one sweep over the columns (see _minimax_dp).
+# Levels of the DP computed in one sweep over the columns (see minimax_dp).
 SWEEP_LEVELS = 32
 
 
 @njit(cache=True, nogil=True)
-def _minimax_dp(T, valid, n, k_max, prune, off):
+def minimax_dp(T, valid, n, k_max, prune, off):
     """C_m = min over m-sets of the largest table value, for m = 2..k_max; fills ``off``.
 
     Tie rule: among predecessors with bitwise-equal value the smallest wins. Pruning stops the
@@ -95,7 +95,7 @@ def _minimax_dp(T, valid, n, k_max, prune, off):
 
 
 @njit(cache=True, nogil=True)
-def _backtrack(off, m, last):
+def backtrack(off, m, last):
     """Local frames of the optimal m-set ending at local frame ``last``."""
     out = np.empty(m, dtype=np.int64)
     j = last
@@ -107,7 +107,7 @@ def _backtrack(off, m, last):
 
 
 @njit(cache=True, nogil=True)
-def _accumulate(off, last, ms, weights, h, start, skip_last):
+def accumulate(off, last, ms, weights, h, start, skip_last):
     """h[start + f] += weights[q] for every frame f of the optimal ms[q]-set.
 
     ``skip_last`` leaves out the set's last frame (shared with the next segment).
@@ -126,7 +126,7 @@ def _accumulate(off, last, ms, weights, h, start, skip_last):
 
 
 @njit(cache=True, nogil=True)
-def _minmax_convolve(F, C, n_max):
+def minmax_convolve(F, C, n_max):
     """H[n] = min over c of max(F[n - c], C[c]); ties give the smallest c. Arrays by count.
 
     ``F`` and ``C`` are indexed by number of intervals (inf where impossible); returns
@@ -150,7 +150,7 @@ def _minmax_convolve(F, C, n_max):
 
 
 @njit(cache=True, nogil=True)
-def _allocation_weights(choices, ks, counts):
+def allocation_weights(choices, ks, counts):
     """Per segment s and its number of keyframes m, the sum of 1/K over the totals K in ks
     whose optimal allocation gives segment s exactly m keyframes. ``choices[s, n]`` is the
     number of intervals segment s takes when segments 0..s share n intervals."""
@@ -168,7 +168,7 @@ def _allocation_weights(choices, ks, counts):
 
 
 @njit(cache=True, nogil=True)
-def _cut_inclusion(off, last, cut, k_max):
+def cut_inclusion(off, last, cut, k_max):
     """How often a window's optimal sets contain frame ``cut``, by what precedes it.
 
     For each optimal k-set of the window (k = 2..k_max, ending at local frame ``last``), m =

@@ -8,7 +8,7 @@ module holds the sweep.
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH
-from keyposes._kernels.table import _interval
+from keyposes._kernels.table import interval_error
 
 # Entry modes: interpolation error of positions only (Gram partial maxima, exact when
 # complete), line error (Gram values minus their rounding bound), sphere parts (exact per
@@ -28,7 +28,7 @@ SPHERE_ROUND = 64.0 * 2.220446049250313e-16
 # mi[i, STAMP] (the column the rest is for), mi[i, STATE], the scanned frames mi[i, LO] ..
 # mi[i, HI], the frame of the partial maximum mi[i, ARGF], and (across columns) the scan seed
 # mi[i, SEED]; mf[i, LB] the partial maximum (squared kernel units), mf[i, EV] the complete
-# entry (table units), mf[i, GIJ] = G[i, j] and mf[i, C2] = |X_j - X_i|^2 (_interp_term).
+# entry (table units), mf[i, GIJ] = G[i, j] and mf[i, C2] = |X_j - X_i|^2 (interp_term).
 STAMP, STATE, LO, HI, ARGF, SEED = 0, 1, 2, 3, 4, 5
 LB, EV, GIJ, C2 = 0, 1, 2, 3
 UNTOUCHED, PARTIAL, DONE = 0, 1, 2
@@ -60,7 +60,7 @@ def complete_entry(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, sc
         gii = gd[fa]
         for f in range(fa, fb + 1):
             pf[f] = gd[f] - 2.0 * gi[f] + gii
-    return _interval(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
+    return interval_error(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
                      scr[SLO], scr[SHI]) * scale
 
 

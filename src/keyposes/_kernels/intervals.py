@@ -11,11 +11,11 @@ import numpy as np
 from numba import njit, prange
 
 from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
-from keyposes._kernels.table import _sphere_arcs, _sphere_exact
+from keyposes._kernels.table import sphere_arcs, sphere_exact
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc):
+def frame_sq(X, wp, P, wr, line, i, j, f, vv, arc):
     """The squared combined error of frame f against the interval (i, j) (kernel units)."""
     D = X.shape[1]
     s = 0.0
@@ -36,7 +36,7 @@ def _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc):
                 s += r * r
         s *= wp * wp
     if P.shape[0] > 0:
-        s += _sphere_exact(P, wr, i, j, f, arc)
+        s += sphere_exact(P, wr, i, j, f, arc)
     return s
 
 
@@ -46,7 +46,7 @@ def _one_interval(X, wp, P, wr, line, i, j, arc):
     D = X.shape[1]
     has_sph = P.shape[0] > 0
     if has_sph:
-        _sphere_arcs(P, i, j, arc)
+        sphere_arcs(P, i, j, arc)
     vv = 0.0
     if line:
         for d in range(D):
@@ -54,7 +54,7 @@ def _one_interval(X, wp, P, wr, line, i, j, arc):
             vv += v * v
     emax = 0.0
     for f in range(i + 1, j):
-        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        emax = max(emax, frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
     return math.sqrt(emax)
 
 

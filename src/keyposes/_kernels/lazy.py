@@ -8,7 +8,7 @@ outward from a seed: where entry (i, j - 1) had its maximum) and, once complete,
 value. No (i, j, f) triple is evaluated twice within a column.
 
 Results are bitwise those of ``error_table`` + ``salient_poses``: a completed entry is computed
-by the table's own expressions (``table._interp_term``; ``table._interval`` for line error and
+by the table's own expressions (``table.interp_term``; ``table.interval_error`` for line error and
 sphere parts) in the table's units, and every decision keeps the tie rule (smallest i wins
 among bitwise-equal values), whatever the order in which candidates are visited.
 
@@ -73,12 +73,12 @@ from keyposes._kernels.entries import (
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
-    _interp_sq_direct,
-    _interp_term,
-    _line_gram,
-    _line_sq_frame,
-    _sphere_arcs,
-    _sphere_exact,
+    interp_sq_direct,
+    interp_term,
+    line_gram,
+    line_sq_frame,
+    sphere_arcs,
+    sphere_exact,
 )
 
 # The DP values of the last columns stay in a ring, vbuf[j % RING, m] (written column by
@@ -164,7 +164,7 @@ def _make_lazy_dp(mode, par):
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
                  revived, merged, invt, sph_abs):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
-        and the back-pointers ``offT``, exactly as ``dp._minimax_dp`` over the error table of
+        and the back-pointers ``offT``, exactly as ``dp.minimax_dp`` over the error table of
         those frames (in the table's units: ``scale`` multiplies the kernels' values, as
         ``errors._unscale`` does), for the columns j = 1 + tid, 1 + tid + nth, ... (see the
         module docstring: ``nth`` calls together do every column). C_k of the segment is then
@@ -367,7 +367,7 @@ def _make_lazy_dp(mode, par):
                                             gis = gd[fa]
                                             gjs = mf[i, GIJ]
                                             gs = G[s, fa] if sym else G[fa, s]
-                                            vs0 = _interp_term(gd[s] - 2.0 * gs + gis, gs,
+                                            vs0 = interp_term(gd[s] - 2.0 * gs + gis, gs,
                                                                G[fb, s], 2.0 * gjs - 2.0 * gis,
                                                                mf[i, C2], (s - fa) * invt[fb - fa])
                                             stats[0] += 1
@@ -384,7 +384,7 @@ def _make_lazy_dp(mode, par):
                                         if mode == INTERP:
                                             if lb <= tiny:  # as the table: directly
                                                 out = scr[OUT]
-                                                _interp_sq_direct(X, fa, fb, out)
+                                                interp_sq_direct(X, fa, fb, out)
                                                 # max(0, out[fa + 1:fb]), as _max_range (a
                                                 # maximum of values >= 0: in any order)
                                                 lb = 0.0
@@ -440,11 +440,11 @@ def _make_lazy_dp(mode, par):
                                             fs = f0
                                             while fs < f1:
                                                 g0 = G[fa, fs]
-                                                v0 = _interp_term(gd[fs] - 2.0 * g0 + gii, g0,
+                                                v0 = interp_term(gd[fs] - 2.0 * g0 + gii, g0,
                                                                   G[fb, fs], c1, c2,
                                                                   (fs - fa) * inv)
                                                 g1 = G[fa, fs + 1]
-                                                v1 = _interp_term(gd[fs + 1] - 2.0 * g1 + gii,
+                                                v1 = interp_term(gd[fs + 1] - 2.0 * g1 + gii,
                                                                   g1, G[fb, fs + 1], c1, c2,
                                                                   (fs + 1 - fa) * inv)
                                                 if v0 > pm:
@@ -456,7 +456,7 @@ def _make_lazy_dp(mode, par):
                                                 fs += 2
                                             if fs == f1:
                                                 gt = G[fa, fs]
-                                                vt = _interp_term(gd[fs] - 2.0 * gt + gii, gt,
+                                                vt = interp_term(gd[fs] - 2.0 * gt + gii, gt,
                                                                   G[fb, fs], c1, c2,
                                                                   (fs - fa) * inv)
                                                 if vt > pm:
@@ -471,7 +471,7 @@ def _make_lazy_dp(mode, par):
                                                 inv_c2 = 1.0 / c2
                                                 for fl in range(f0, f1 + 1):
                                                     gaf = G[fa, fl]
-                                                    q, delta = _line_gram(
+                                                    q, delta = line_gram(
                                                         G[fb, fl], gaf, gd[fl] - 2.0 * gaf + gii,
                                                         gd[fl], gii, gij, gdj, inv_c2, rnd)
                                                     vq = q - delta
@@ -480,23 +480,23 @@ def _make_lazy_dp(mode, par):
                                                     pm = max(pm, vq)
                                             else:  # short chords directly, as the table
                                                 for fl in range(f0, f1 + 1):
-                                                    vq = _line_sq_frame(X, fa, fb, fl)
+                                                    vq = line_sq_frame(X, fa, fb, fl)
                                                     if vq > pm:
                                                         fm = fl
                                                     pm = max(pm, vq)
                                         elif mode == SPHERES:
-                                            _sphere_arcs(P, fa, fb, arc)
+                                            sphere_arcs(P, fa, fb, arc)
                                             for fp in range(f0, f1 + 1):
                                                 base = 0.0
                                                 if has_pos:
                                                     gaf = G[fa, fp]
-                                                    q = _interp_term(gd[fp] - 2.0 * gaf + gii, gaf,
+                                                    q = interp_term(gd[fp] - 2.0 * gaf + gii, gaf,
                                                                      G[fb, fp], c1, c2,
                                                                      (fp - fa) * inv)
                                                     # above TINY the table keeps the Gram
                                                     # value; below it, 0 is a lower bound
                                                     base = w2 * q if q > tiny else 0.0
-                                                vp = base + _sphere_exact(P, wr, fa, fb, fp, arc)
+                                                vp = base + sphere_exact(P, wr, fa, fb, fp, arc)
                                                 if vp > pm:
                                                     fm = fp
                                                 pm = max(pm, vp)

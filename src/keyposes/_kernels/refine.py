@@ -14,8 +14,8 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
-from keyposes._kernels.intervals import _frame_sq
-from keyposes._kernels.table import _sphere_arcs
+from keyposes._kernels.intervals import frame_sq
+from keyposes._kernels.table import sphere_arcs
 
 # Frames sampled before the full scan of an interval (a lower bound that drops most pairs).
 SAMPLES = 24
@@ -28,7 +28,7 @@ def _capped_sq(X, wp, P, wr, line, i, j, cap, arc):
     if j - i < 2:
         return 0.0
     if P.shape[0] > 0:
-        _sphere_arcs(P, i, j, arc)
+        sphere_arcs(P, i, j, arc)
     vv = 0.0
     if line:
         for d in range(X.shape[1]):
@@ -40,7 +40,7 @@ def _capped_sq(X, wp, P, wr, line, i, j, cap, arc):
         top = i + 1
         for q in range(1, SAMPLES + 1):
             f = i + (q * (j - i)) // (SAMPLES + 1)
-            e = _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc)
+            e = frame_sq(X, wp, P, wr, line, i, j, f, vv, arc)
             if e > emax:
                 emax = e
                 top = f
@@ -49,22 +49,22 @@ def _capped_sq(X, wp, P, wr, line, i, j, cap, arc):
         gap = (j - i) // (SAMPLES + 1) + 1
         lo, hi = max(i + 1, top - gap), min(j, top + gap + 1)
     for f in range(lo, hi):
-        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        emax = max(emax, frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
         if emax >= cap:
             return emax
     for f in range(i + 1, lo):
-        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        emax = max(emax, frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
         if emax >= cap:
             return emax
     for f in range(hi, j):
-        emax = max(emax, _frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
+        emax = max(emax, frame_sq(X, wp, P, wr, line, i, j, f, vv, arc))
         if emax >= cap:
             return emax
     return emax
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _window_chain(X, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frames):
+def window_chain(X, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frames):
     """The best chain with keyframe i at a frame ``ctr[i] + stride * (q - J)``, q = 0..2J,
     inside ``lo[i]..hi[i]`` (i = 0..K-1; the windows are disjoint and ascending).
 
@@ -111,7 +111,7 @@ def _window_chain(X, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frames):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _chain_sq(X, wp, P, wr, line, frames):
+def chain_sq(X, wp, P, wr, line, frames):
     """The largest squared interval error of the chain ``frames`` (kernel units), serial."""
     arc = np.empty((P.shape[0], 3))
     worst = 0.0

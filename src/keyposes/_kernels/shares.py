@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
-from keyposes._kernels.table import _sphere_arcs
+from keyposes._kernels.table import sphere_arcs
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
@@ -34,7 +34,7 @@ def group_residuals(X, wp, P, wr, cols, i, j, out):
     if P.shape[0] == 0:
         return
     arc = np.empty((P.shape[0], 3))
-    _sphere_arcs(P, i, j, arc)
+    sphere_arcs(P, i, j, arc)
     for s in range(P.shape[0]):
         w2s = wr[s] * wr[s]
         for m in range(i + 1, j):

@@ -31,12 +31,12 @@ BLOCK = 32
 # bound are evaluated exactly (the margin covers rounding in the bounds).
 BOUND_MARGIN = 1e-9
 # Line error: a Gram value's rounding bound is LINE_ROUNDING * (D + 4) times the squared norms
-# involved (see _line_gram); 4 eps covers the sums of Gram entries and the quotient.
+# involved (see line_gram); 4 eps covers the sums of Gram entries and the quotient.
 LINE_ROUNDING = 4.0 * 2.220446049250313e-16
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _interp_sq_direct(X, i, j, out):
+def interp_sq_direct(X, i, j, out):
     """out[f] = |X_f - lerp(X_i, X_j, t)|^2 for i < f < j, O((j - i) D)."""
     inv = 1.0 / (j - i)
     for f in range(i + 1, j):
@@ -50,7 +50,7 @@ def _interp_sq_direct(X, i, j, out):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _line_sq_frame(X, i, j, f):
+def line_sq_frame(X, i, j, f):
     """Squared distance of X_f to the line through X_i, X_j (to X_i if they coincide),
     from the residual itself: (X_f - X_i) - c (X_j - X_i), c = <X_f - X_i, v> / |v|^2."""
     D = X.shape[1]
@@ -72,11 +72,11 @@ def _line_sq_frame(X, i, j, f):
 def _line_sq_direct(X, i, j, out):
     """out[f] = squared distance of X_f to the line through X_i, X_j for i < f < j."""
     for f in range(i + 1, j):
-        out[f] = _line_sq_frame(X, i, j, f)
+        out[f] = line_sq_frame(X, i, j, f)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _line_gram(gjf, gif, pff, gdf, gii, gij, gdj, inv_c2, rnd):
+def line_gram(gjf, gif, pff, gdf, gii, gij, gdj, inv_c2, rnd):
     """(q, delta): a frame's squared line distance from Gram entries, q = |u|^2 - <u, v>^2 /
     |v|^2 with u = X_f - X_i, v = X_j - X_i, and a bound on its rounding error.
 
@@ -95,9 +95,9 @@ def _line_gram(gjf, gif, pff, gdf, gii, gij, gdj, inv_c2, rnd):
 def _line_max(gj, goff, X, gd, i, j, scale2, gi, pf, out):
     """Largest squared line distance over i < f < j, with an error relative to the entry.
 
-    The Gram form gives each frame's value q and its rounding bound delta (:func:`_line_gram`)
+    The Gram form gives each frame's value q and its rounding bound delta (:func:`line_gram`)
     in O(1); every frame that may be the largest (q + delta >= the largest q - delta) is then
-    recomputed from its residual (:func:`_line_sq_frame`, O(D)), and the entry is the largest
+    recomputed from its residual (:func:`line_sq_frame`, O(D)), and the entry is the largest
     of those. A chord that is tiny next to the data (|v|^2 <= TINY * scale2) is measured
     directly throughout. ``out`` is scratch.
     """
@@ -111,16 +111,16 @@ def _line_max(gj, goff, X, gd, i, j, scale2, gi, pf, out):
         rnd = LINE_ROUNDING * (X.shape[1] + 4)
         low = -1.0e300
         for f in range(i + 1, j):
-            q, delta = _line_gram(gj[f + goff], gi[f], pf[f], gd[f], gii, gij, gdj, inv_c2, rnd)
+            q, delta = line_gram(gj[f + goff], gi[f], pf[f], gd[f], gii, gij, gdj, inv_c2, rnd)
             out[f] = q
             low = max(low, q - delta)
         for f in range(i + 1, j):
-            q, delta = _line_gram(gj[f + goff], gi[f], pf[f], gd[f], gii, gij, gdj, inv_c2, rnd)
+            q, delta = line_gram(gj[f + goff], gi[f], pf[f], gd[f], gii, gij, gdj, inv_c2, rnd)
             if q + delta >= low:
-                emax = max(emax, _line_sq_frame(X, i, j, f))
+                emax = max(emax, line_sq_frame(X, i, j, f))
     else:
         for f in range(i + 1, j):
-            emax = max(emax, _line_sq_frame(X, i, j, f))
+            emax = max(emax, line_sq_frame(X, i, j, f))
     return emax
 
 
@@ -134,7 +134,7 @@ def _gram_row_prepare(GE, gd, i, gi, pf):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _interp_term(pff, gif, gjf, c1, c2, t):
+def interp_term(pff, gif, gjf, c1, c2, t):
     """|X_f - lerp(X_i, X_j, t)|^2 from Gram entries: pff = |X_f - X_i|^2, gif = G[i, f],
     gjf = G[f, j], c1 = 2 G[i, j] - 2 G[i, i], c2 = |X_j - X_i|^2. Every kernel that computes
     an interpolation entry evaluates this very expression (see _config: no reassociation), so
@@ -173,17 +173,17 @@ def _interp_max(gi, gj, goff, pf, i, j, c1, c2):
     f = i + 1
     while f + 3 < j:
         t = (f - i) * inv
-        e0 = max(e0, _interp_term(pf[f], gi[f], gj[f + goff], c1, c2, t))
+        e0 = max(e0, interp_term(pf[f], gi[f], gj[f + goff], c1, c2, t))
         t = (f + 1 - i) * inv
-        e1 = max(e1, _interp_term(pf[f + 1], gi[f + 1], gj[f + 1 + goff], c1, c2, t))
+        e1 = max(e1, interp_term(pf[f + 1], gi[f + 1], gj[f + 1 + goff], c1, c2, t))
         t = (f + 2 - i) * inv
-        e2 = max(e2, _interp_term(pf[f + 2], gi[f + 2], gj[f + 2 + goff], c1, c2, t))
+        e2 = max(e2, interp_term(pf[f + 2], gi[f + 2], gj[f + 2 + goff], c1, c2, t))
         t = (f + 3 - i) * inv
-        e3 = max(e3, _interp_term(pf[f + 3], gi[f + 3], gj[f + 3 + goff], c1, c2, t))
+        e3 = max(e3, interp_term(pf[f + 3], gi[f + 3], gj[f + 3 + goff], c1, c2, t))
         f += 4
     while f < j:
         t = (f - i) * inv
-        e0 = max(e0, _interp_term(pf[f], gi[f], gj[f + goff], c1, c2, t))
+        e0 = max(e0, interp_term(pf[f], gi[f], gj[f + goff], c1, c2, t))
         f += 1
     return max(max(e0, e1), max(e2, e3))
 
@@ -208,18 +208,18 @@ def _gram_interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, store):
     if store:
         inv = 1.0 / (j - i)
         for f in range(i + 1, j):
-            out[f] = _interp_term(pf[f], gi[f], gj[f + goff], c1, c2, (f - i) * inv)
+            out[f] = interp_term(pf[f], gi[f], gj[f + goff], c1, c2, (f - i) * inv)
         emax = _max_range(out, i + 1, j)
     else:
         emax = _interp_max(gi, gj, goff, pf, i, j, c1, c2)
     if emax <= TINY * scale2:
-        _interp_sq_direct(X, i, j, out)
+        interp_sq_direct(X, i, j, out)
         emax = _max_range(out, i + 1, j)
     return emax
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _sphere_arcs(P, i, j, arc):
+def sphere_arcs(P, i, j, arc):
     """Per sphere part s, the arc from P[s, i] to P[s, j]: arc[s] = (omega, sin omega, kind)
     with kind 0 = slerp, 1 = normalised lerp (tiny arc), 2 = antipodal (no unique slerp)."""
     for s in range(P.shape[0]):
@@ -297,7 +297,7 @@ def _sphere_bounds(P, wr, i, j, arc, lo, hi):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _sphere_exact(P, wr, i, j, f, arc):
+def sphere_exact(P, wr, i, j, f, arc):
     """sum_s (wr_s * geodesic angle from P[s, f] to the slerp of P[s, i], P[s, j])^2."""
     t = (f - i) / (j - i)
     total = 0.0
@@ -335,7 +335,7 @@ def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
     Bounds first (cheap), then the exact arcsine form only at frames whose upper bound
     reaches the largest lower bound: the maximiser is always among them.
     """
-    _sphere_arcs(P, i, j, arc)
+    sphere_arcs(P, i, j, arc)
     for f in range(i + 1, j):
         lo[f] = base[f]
         hi[f] = base[f]
@@ -344,12 +344,12 @@ def _sphere_interval(P, wr, i, j, base, arc, lo, hi):
     emax = 0.0
     for f in range(i + 1, j):
         if hi[f] >= cut:
-            emax = max(emax, base[f] + _sphere_exact(P, wr, i, j, f, arc))
+            emax = max(emax, base[f] + sphere_exact(P, wr, i, j, f, arc))
     return emax
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
+def interval_error(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
               lo, hi):
     """E[i, j]: the position part from Gram rows (see :func:`_gram_interval`) and the sphere
     parts ``P`` (weights ``wr``), combined; ``w2`` is the squared position weight."""
@@ -365,9 +365,9 @@ def _interval(gj, goff, X, gd, i, j, line, scale2, gi, pf, out, has_pos, P, wr, 
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _row_scratch(M, S):
+def row_scratch(M, S):
     """Per-task scratch of the table kernels for M frames and S sphere parts: (gi, pf, out,
-    lo, hi, arc, gT, pT, lanes, inv, c1, c2, e); see _error_table and _interp_lanes."""
+    lo, hi, arc, gT, pT, lanes, inv, c1, c2, e); see _error_table and interp_lanes."""
     return (np.zeros((BLOCK, M)), np.zeros((BLOCK, M)), np.zeros(M), np.empty(M),
             np.empty(M), np.empty((S, 3)), np.zeros((M, BLOCK + 1)), np.zeros((M, BLOCK + 1)),
             np.arange(BLOCK).astype(np.float64), np.empty(BLOCK), np.empty(BLOCK),
@@ -375,7 +375,7 @@ def _row_scratch(M, S):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2, out):
+def interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2, out):
     """e[b] = E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
 
     The lanes b are independent maxima, so the inner loop over b vectorises where a single
@@ -397,24 +397,24 @@ def _interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e,
         gjf = gj[f + goff]
         for b in range(f - i0):
             t = (f - i0 - b) * inv[b]
-            e[b] = max(e[b], _interp_term(pT[f, b], gT[f, b], gjf, c1[b], c2[b], t))
+            e[b] = max(e[b], interp_term(pT[f, b], gT[f, b], gjf, c1[b], c2[b], t))
     for f in range(i0 + BLOCK, j):
         m = float(f - i0)
         gjf = gj[f + goff]
         for b in range(BLOCK):
             t = (m - lanes[b]) * inv[b]
-            e[b] = max(e[b], _interp_term(pT[f, b], gT[f, b], gjf, c1[b], c2[b], t))
+            e[b] = max(e[b], interp_term(pT[f, b], gT[f, b], gjf, c1[b], c2[b], t))
     for b in range(BLOCK):
         i = i0 + b
         emax = e[b]
         if emax <= TINY * scale2:  # cancelled: recompute directly (``out`` is scratch)
-            _interp_sq_direct(X, i, j, out)
+            interp_sq_direct(X, i, j, out)
             emax = _max_range(out, i + 1, j)
         e[b] = math.sqrt(w2 * max(emax, 0.0))
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
+def error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
     """Task ``task`` of ``n_tasks`` of the table: blocks ``task, task + n_tasks, ...`` of
     ``BLOCK`` rows, written into ``GE`` (the Gram matrix of ``X`` on entry, or zeros when
     D == 0); ``gd`` is the Gram diagonal and ``scale2`` its largest entry (both 0 without a
@@ -426,7 +426,7 @@ def _error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
 
     Each later row ``GE[j]`` is read once per block rather than once per row, and
     (interpolation error on positions only) the block's rows are computed as vector lanes
-    by :func:`_interp_lanes`.
+    by :func:`interp_lanes`.
     """
     N = GE.shape[0]
     has_pos = X.shape[1] > 0 and wp > 0.0
@@ -434,7 +434,7 @@ def _error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
     w2 = wp * wp
     n_blocks = (N + BLOCK - 1) // BLOCK
     count[1] = len(range(task, n_blocks, n_tasks)) * BLOCK
-    gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = _row_scratch(N, P.shape[0])
+    gi, pf, out, lo, hi, arc, gT, pT, lanes, inv, c1, c2, e = row_scratch(N, P.shape[0])
     for blk in range(task, n_blocks, n_tasks):
         i0 = blk * BLOCK
         i1 = min(i0 + BLOCK, N)
@@ -449,13 +449,13 @@ def _error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
                     pT[f, b] = pf[b, f]
         for j in range(i0 + 2, N):
             if lanes_ok and j >= i1:
-                _interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
+                interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
                               e, w2, out)
                 for b in range(BLOCK):
                     GE[i0 + b, j] = e[b]
                 continue
             for i in range(i0, min(i1, j - 1)):
-                GE[i, j] = _interval(GE[j], 0, X, gd, i, j, line, scale2, gi[i - i0],
+                GE[i, j] = interval_error(GE[j], 0, X, gd, i, j, line, scale2, gi[i - i0],
                                      pf[i - i0], out, has_pos, P, wr, w2, arc, lo, hi)
         count[0] += BLOCK
 
@@ -471,6 +471,6 @@ def _error_table_direct(X, line):
             if line:
                 _line_sq_direct(X, i, j, out)
             else:
-                _interp_sq_direct(X, i, j, out)
+                interp_sq_direct(X, i, j, out)
             E[i, j] = math.sqrt(_max_range(out, i + 1, j))
     return E

@@ -14,10 +14,10 @@ import numpy as np
 
 from keyposes._defaults import BAND, BANDED_K_MAX
 from keyposes._kernels.band import (
-    _band_block_bounds,
-    _band_dp,
-    _band_lower_bound,
-    _band_reach,
+    band_block_bounds,
+    band_dp,
+    band_lower_bound,
+    band_reach,
 )
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import check_band, check_bool, check_frames, check_k, check_progress
@@ -181,7 +181,7 @@ def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress, quie
                                                          strict=True)]
     n_steps = n_chunks + sum(-(-(m - 1) // LEVELS_PER_STEP) for m in m_caps)
     Ec = parts.band_table(band, progress, (0, n_steps))
-    bound = float(_band_lower_bound(Ec, band)) if parts.bound_holds else math.nan
+    bound = float(band_lower_bound(Ec, band)) if parts.bound_holds else math.nan
     # Results below `proof` are certified; without `uncertified` the DP keeps only those.
     proof = bound * (1.0 - CERT_RTOL) - CERT_ATOL * parts.extent
     if np.isfinite(bound) and proof <= 0.0 and not uncertified:
@@ -221,11 +221,11 @@ def _piece(Ec, a, b, band, m_max, cap, progress, step, n_steps):
     prev = np.full(m, np.inf)
     prev[0] = 0.0
     iters = 0
-    reach = _band_reach(Ec, a, m, band, cap)
-    Emin, Emax, Tail = _band_block_bounds(Ec, a, m, band)
+    reach = band_reach(Ec, a, m, band, cap)
+    Emin, Emax, Tail = band_block_bounds(Ec, a, m, band)
     for m0 in range(2, m_max + 1, LEVELS_PER_STEP):
         m1 = min(m0 + LEVELS_PER_STEP, m_max + 1)
-        iters += _band_dp(Ec, a, m, band, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev,
+        iters += band_dp(Ec, a, m, band, m0, m1, m_max, cap, reach, Emin, Emax, Tail, prev,
                           C, off)
         step += 1
         if progress is not None:

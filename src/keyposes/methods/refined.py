@@ -22,7 +22,7 @@ import numpy as np
 from keyposes import _defaults
 from keyposes._defaults import BAND, SIGMA, THRESHOLD, WINDOW
 from keyposes._kernels.intervals import interval_errors
-from keyposes._kernels.refine import _chain_sq, _window_chain
+from keyposes._kernels.refine import chain_sq, window_chain
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
     check_band,
@@ -253,10 +253,10 @@ def _level(parts, frames, fixed, stride, J, passes):
     """Window DPs on the grid of ``stride`` frames, +-J steps around the keyframes."""
     for _ in range(passes):
         lo, hi = _windows(frames, fixed, stride * J)
-        now = math.sqrt(_chain_sq(parts.X, parts.wp, parts.P, parts.wr, parts.line, frames))
+        now = math.sqrt(chain_sq(parts.X, parts.wp, parts.P, parts.wr, parts.line, frames))
         cap = now * now * (1.0 + 1e-9) if math.isfinite(now) else math.inf
         out = np.empty_like(frames)
-        v = _window_chain(parts.X, parts.wp, parts.P, parts.wr, parts.line, lo, hi, frames,
+        v = window_chain(parts.X, parts.wp, parts.P, parts.wr, parts.line, lo, hi, frames,
                           stride, J, cap, out)
         if not math.isfinite(v) or np.array_equal(out, frames):
             break

@@ -7,8 +7,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from keyposes._kernels.band import _minmax_convolve_scan
-from keyposes._kernels.dp import _allocation_weights
+from keyposes._kernels.band import minmax_convolve_scan
+from keyposes._kernels.dp import allocation_weights
 from keyposes.selection import Selections
 
 __all__ = ["LongTakeSelections", "Outcome", "RefinedSelections"]
@@ -51,7 +51,7 @@ class LongTakeSelections(Selections):
                  certify_below=None, band=None, window=None, cut_inclusion=None,
                  capped=False):
         super().__init__(segments, n_frames, k_max, fixed)
-        self._cut_inclusion = cut_inclusion or {}
+        self.cut_inclusion = cut_inclusion or {}
         self.method = method
         self.cuts = np.array([segments[0].start] + [s.stop for s in segments], dtype=np.int64)
         cert = np.zeros(self.k_max + 1, dtype=bool)
@@ -82,7 +82,7 @@ class LongTakeSelections(Selections):
                 F = np.full(n_max + 1, np.inf)
                 F[: min(C.shape[0], n_max + 1)] = C[: n_max + 1]
                 continue
-            F, ch = _minmax_convolve_scan(F, C, n_max)
+            F, ch = minmax_convolve_scan(F, C, n_max)
             choices[s] = ch
         errors = np.full(self.k_max + 1, np.nan)
         errors[1:] = F
@@ -94,15 +94,15 @@ class LongTakeSelections(Selections):
         Every set contains the cuts, which would give each cut the weight of an end frame
         (sum of 1/K over all K) and a spike the exact diagram does not have. A cut instead
         gets 1/K times how often its window's own optimal sets, with as many keyframes
-        before the cut, contain it (:func:`_cut_inclusion`). Pins keep their full weight.
+        before the cut, contain it (:func:`cut_inclusion`). Pins keep their full weight.
         """
         h = super().frame_weights(ks)
-        if not self._cut_inclusion:
+        if not self.cut_inclusion:
             return h
         ks = np.asarray(ks, dtype=np.int64)
         lens = np.array([seg.n for seg in self._segments], dtype=np.int64)
-        W = _allocation_weights(self._choices, ks, lens)
-        for s, q in self._cut_inclusion.items():
+        W = allocation_weights(self._choices, ks, lens)
+        for s, q in self.cut_inclusion.items():
             m = np.arange(min(W.shape[1], q.shape[0]))
             h[self._segments[s].stop] -= float((W[s, m] * (1.0 - q[m])).sum())
         return np.maximum(h, 0.0)

@@ -14,8 +14,8 @@ from dataclasses import replace
 import numpy as np
 
 from keyposes._defaults import SIGMA, THRESHOLD, WINDOW
-from keyposes._kernels.band import _path_costs
-from keyposes._kernels.dp import _cut_inclusion
+from keyposes._kernels.band import path_costs
+from keyposes._kernels.dp import cut_inclusion
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
     check_pins,
@@ -152,7 +152,7 @@ def _segmented(parts: PreparedCurve, pins, window, threshold, sigma, k_max, prog
     anchors = pieces(n, pins)
     n_seg_min = anchors.size - 1
     segments = []
-    inclusion = {}  # segment index -> q of the cut that ends it (see _cut_inclusion)
+    inclusion = {}  # segment index -> q of the cut that ends it (see cut_inclusion)
     for a, b in zip(anchors[:-1], anchors[1:], strict=True):
         a, b = int(a), int(b)
         start = a
@@ -162,7 +162,7 @@ def _segmented(parts: PreparedCurve, pins, window, threshold, sigma, k_max, prog
             cut = _choose_cut(saliency_diagram(sel, sigma=sigma).values, threshold)
             win = sel.segments[0]
             segments.append(_prefix_segment(win, E, cut, k_max, start))
-            inclusion[len(segments) - 1] = _cut_inclusion(win.offsets, win.n - 1, cut, win.m_max)
+            inclusion[len(segments) - 1] = cut_inclusion(win.offsets, win.n - 1, cut, win.m_max)
             start += cut
             if progress is not None:
                 progress(start, n - 1)
@@ -188,7 +188,7 @@ def _prefix_segment(win: Segment, E: np.ndarray, cut: int, k_max: int, start: in
     forward from frame 0, so its columns up to ``cut`` are the prefix's DP; identical to
     ``segment_dp(E, 0, cut, ...)``)."""
     m_max = min(cut + 1, k_max)
-    C = _path_costs(win.offsets, E, cut, m_max)
+    C = path_costs(win.offsets, E, cut, m_max)
     off = win.offsets[: m_max + 1, : cut + 1].copy()
     return Segment(start, start + cut, C, off, 0)
 
