@@ -8,6 +8,7 @@ import sys
 import warnings
 
 from keyposes.cli import batch, compare, demo, diagram, reduce, select, warmup
+from keyposes.cli.ahead import ahead
 from keyposes.cli.console import PROG, Console, fail
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.options import Parser, wrap
@@ -72,8 +73,10 @@ def main(argv=None):
             )
         console = Console(args.quiet)
         # Warnings (a BVH header's frame count, a window longer than the take, ...) become
-        # one-line notes, silenced by --quiet like the others.
-        with warnings.catch_warnings(record=True) as caught:
+        # one-line notes, silenced by --quiet like the others. On a first run, a command that
+        # draws has its picture's imports done while the kernels compile (cli/ahead.py).
+        with warnings.catch_warnings(record=True) as caught, \
+                ahead(console, bool(getattr(args, "plot", None))):
             warnings.simplefilter("always")
             code = args.run(args, console)
         console.flush_deferred()

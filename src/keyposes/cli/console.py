@@ -24,6 +24,7 @@ class Console:
         self.deferred = []
         self.compiled = 0  # kernels compiled (cache misses) in this command, and how long
         self.compile_seconds = 0.0
+        self.on_compile = None  # called as a compilation starts (cli/ahead.py)
 
     def note(self, message):
         if not self.quiet:
@@ -73,6 +74,8 @@ class Phase(ProgressLine):
 
         def started():
             self.relabel(f"{self.base_label}: {COMPILING}")
+            if self.console.on_compile is not None:
+                self.console.on_compile()
 
         def ended(seconds):
             self.compile_seconds += seconds

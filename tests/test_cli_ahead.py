@@ -1,0 +1,199 @@
+"""The first run's child process (keyposes.cli.ahead): when it starts, what it writes, and
+that it never outlives the command, Ctrl-C included."""
+
+import importlib.machinery
+import importlib.util
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from keyposes.cli import ahead
+
+SRC = str(Path(ahead.__file__).parents[2])
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="the child runs on POSIX only")
+
+
+@pytest.fixture
+def fake_matplotlib(tmp_path, monkeypatch):
+    """A 'matplotlib' package in tmp_path whose bytecode is not written; returns the path of
+    the bytecode file wanted() looks for. Python writes bytecode; a core is to spare."""
+    pkg = tmp_path / "site" / "matplotlib"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "figure.py").write_text("")
+    spec = importlib.machinery.ModuleSpec("matplotlib", None, origin=str(pkg / "__init__.py"))
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: spec if name == "matplotlib" else real(name, *a))
+    monkeypatch.setattr(sys, "dont_write_bytecode", False)
+    monkeypatch.setattr(sys, "pycache_prefix", None)
+    monkeypatch.setattr(ahead, "_cores", lambda: 2)
+    return Path(importlib.util.cache_from_source(str(pkg / "figure.py")))
+
+
+def test_wanted_on_a_first_run_only(fake_matplotlib, monkeypatch):
+    assert ahead.wanted()
+    fake_matplotlib.parent.mkdir()
+    fake_matplotlib.write_bytes(b"")  # matplotlib's bytecode exists: not a first run
+    assert not ahead.wanted()
+
+
+def test_not_wanted_without_bytecode_writes(fake_matplotlib, monkeypatch):
+    monkeypatch.setattr(sys, "dont_write_bytecode", True)  # PYTHONDONTWRITEBYTECODE
+    assert not ahead.wanted()
+
+
+def test_not_wanted_where_bytecode_cannot_be_written(fake_matplotlib, monkeypatch):
+    # a read-only install never gets its bytecode: a child on every run would only cost
+    real = os.access
+    pkg = str(fake_matplotlib.parents[1])
+    monkeypatch.setattr(ahead.os, "access", lambda p, mode: False if str(p) == pkg
+                        else real(p, mode))
+    assert not ahead.wanted()
+
+
+def test_not_wanted_without_matplotlib(fake_matplotlib, monkeypatch):
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None)
+    assert not ahead.wanted()
+
+
+def test_not_wanted_on_one_core(fake_matplotlib, monkeypatch):
+    monkeypatch.setattr(ahead, "_cores", lambda: 1)  # the child would share the compiler's
+    assert not ahead.wanted()
+
+
+def test_started_by_the_first_compilation_only(monkeypatch):
+    # a compilation inside a step (a first run, or a changed kernel) starts the child once;
+    # a run whose kernels come from the cache compiles nothing, so it starts none
+    import numba
+
+    from keyposes.cli.console import Console
+
+    started = []
+    monkeypatch.setattr(ahead, "wanted", lambda: True)
+    monkeypatch.setattr(ahead, "start", lambda: started.append(1) or None)
+    console = Console(quiet=True)
+    with ahead.ahead(console, drawing=True):
+        with console.phase("step") as phase, phase.watch_compiling():
+            numba.njit(lambda x: x + 1)(1)  # compiled only once: no cache
+        assert started == [1]
+        with console.phase("step") as phase, phase.watch_compiling():
+            numba.njit(lambda x: x + 2)(1)
+        assert started == [1]
+    assert console.on_compile is None
+    with ahead.ahead(console, drawing=False):  # a command that draws nothing
+        with console.phase("step") as phase, phase.watch_compiling():
+            numba.njit(lambda x: x + 3)(1)
+    assert started == [1]
+
+
+def _env(tmp_path, **extra):
+    env = dict(os.environ, PYTHONPATH=SRC, MPLCONFIGDIR=str(tmp_path / "mpl"), **extra)
+    env.pop("KEYPOSES_DEBUG", None)
+    return env
+
+
+def test_child_writes_the_bytecode_fonts_and_kernel(tmp_path, monkeypatch):
+    # the child, on its own (its stdin a pipe held open), with bytecode under a prefix of its
+    # own: it writes matplotlib's bytecode (what wanted() looks for), the font cache and the
+    # diagram kernel's cache entry, and prints nothing
+    prefix, nb = tmp_path / "pyc", tmp_path / "nb"
+    env = _env(tmp_path, PYTHONPYCACHEPREFIX=str(prefix), NUMBA_CACHE_DIR=str(nb))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    out, err = tmp_path / "out", tmp_path / "err"
+    with open(out, "wb") as o, open(err, "wb") as e:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", "from keyposes.cli.ahead import child; child()"],
+            stdin=subprocess.PIPE, stdout=o, stderr=e, env=env)
+        try:
+            assert proc.wait(timeout=300) == 0
+        finally:
+            proc.stdin.close()  # (held open until then: its end would stop the child)
+            proc.kill()
+    assert out.read_bytes() == b"" and err.read_bytes() == b""
+    assert list((tmp_path / "mpl").glob("fontlist-*.json"))
+    assert [p for p in nb.rglob("*.nbi") if "accumulate" in p.name]
+    import matplotlib
+
+    figure = os.path.join(os.path.dirname(matplotlib.__file__), "figure.py")
+    monkeypatch.setattr(sys, "pycache_prefix", str(prefix))
+    assert os.path.exists(importlib.util.cache_from_source(figure))
+    monkeypatch.setattr(sys, "dont_write_bytecode", False)
+    monkeypatch.setattr(ahead, "_cores", lambda: 2)
+    assert not ahead.wanted()  # what the child wrote makes the next run not start one
+
+
+def _sleeping_child(tmp_path):
+    """ahead.start() with a child that sleeps instead of working (its stop paths only)."""
+    code = textwrap.dedent("""
+        import signal, threading, time
+        from keyposes.cli import ahead
+        signal.signal(signal.SIGTERM, ahead._exit)
+        threading.Thread(target=ahead._exit_with_parent, daemon=True).start()
+        time.sleep(60)
+    """)
+    return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                            env=_env(tmp_path), start_new_session=True)
+
+
+def test_stop_ends_a_running_child(tmp_path):
+    child = _sleeping_child(tmp_path)
+    time.sleep(1.0)
+    t0 = time.perf_counter()
+    ahead.stop(child)
+    assert child.returncode == 0  # SIGTERM unwinds it (SystemExit), no kill needed
+    assert time.perf_counter() - t0 < ahead.STOP_WAIT
+
+
+def test_child_ends_when_the_command_is_gone(tmp_path):
+    child = _sleeping_child(tmp_path)
+    time.sleep(1.0)
+    child.stdin.close()  # what the command's death does to the pipe
+    assert child.wait(timeout=10) == 0
+
+
+DEMO = """
+import sys
+from keyposes.cli import ahead
+ahead.wanted = lambda: True
+start = ahead.start
+def noted():
+    child = start()
+    with open(sys.argv[1], "w") as f:
+        f.write(str(child.pid))
+    return child
+ahead.start = noted
+from keyposes.cli import main
+sys.exit(main(["demo", "--plot", sys.argv[2]]))
+"""
+
+
+def test_ctrl_c_while_the_child_works(tmp_path):
+    # Ctrl-C at a terminal signals the command's process group: the command says
+    # "interrupted" and exits 130, without a traceback, and its child is gone with it. (An
+    # empty Numba cache: the child starts with the first compilation.)
+    pid_file = tmp_path / "child.pid"
+    proc = subprocess.Popen([sys.executable, "-c", DEMO, str(pid_file), str(tmp_path / "d.png")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=_env(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "nb")),
+                            start_new_session=True, cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while not pid_file.exists() or not pid_file.read_text():
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    child = int(pid_file.read_text())
+    time.sleep(0.3)
+    os.kill(child, 0)  # the child runs
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.decode().strip().splitlines()[-1] == "keyposes: interrupted"
+    assert b"Traceback" not in err
+    with pytest.raises(ProcessLookupError):
+        os.kill(child, 0)
