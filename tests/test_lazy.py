@@ -117,15 +117,29 @@ def test_tie_rule_smallest_predecessor():
         np.testing.assert_array_equal(sel.keyframes(k), [*range(k - 1), 19])
 
 
-def test_rough_curves_exercise_the_redo(rng):
+def test_rough_curves_exercise_the_redo(rng, monkeypatch):
     # C_k is not monotone in k: on rough curves a later level's best reaches a candidate
-    # dropped at an earlier level, and that level is redone over the dropped ones
-    redos = 0
+    # dropped at an earlier level, and that level is redone over the dropped ones, by the full
+    # kernel from the column where the kernel without the rare steps stopped (a run without
+    # a redo calls only that one)
+    import keyposes._kernels.lazy as kernels
+    import keyposes._lazy as lazy
+
+    calls = []
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False: calls.append(full)
+                        or kernels.lazy_dp(mode, threads, full))
+    redos = redos_two = 0
     for n in range(8, 30):
         X = rng.normal(size=(n, 2)) * rng.choice([0.01, 1.0, 100.0], size=(n, 1))
         for error in ("interp", "line"):
-            redos += _assert_same({"positions": np.round(X)}, error=error).stats["redos"]
-    assert redos > 0
+            calls.clear()
+            r = _assert_same({"positions": np.round(X)}, error=error).stats["redos"]
+            assert calls == ([False, True] if r else [False])
+            redos += r
+        if n > 20:  # two threads: the other one waits while one hands over
+            with _on_two_threads():
+                redos_two += _assert_same({"positions": np.round(X)}).stats["redos"]
+    assert redos > 0 and redos_two > 0
 
 
 def test_needs_estimates_memory_and_time():
@@ -262,8 +276,8 @@ def test_busy_machine_runs_the_same_kernel_on_one_thread(monkeypatch):
     monkeypatch.setattr(lazy, "machine_load", lambda: 5.0)
     built = []
     real = kernels.lazy_dp
-    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads: built.append(threads)
-                        or real(mode, threads))
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, **kw: built.append(threads)
+                        or real(mode, threads, **kw))
     X = np.random.default_rng(7).standard_normal((120, 3)).cumsum(axis=0)
     sel = _assert_same({"positions": X}, fixed=(40,))
     assert built == [2, 2]  # both segments: the kernel built for two threads

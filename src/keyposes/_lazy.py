@@ -8,6 +8,7 @@ and a small share of the table's N^3 / 6 interval-frame evaluations.
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
 from collections.abc import Callable
@@ -22,7 +23,6 @@ from keyposes._kernels.lazy import (
     PROG_STRIDE,
     RING,
     lazy_dp,
-    level_offsets,
 )
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
@@ -103,7 +103,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         nth = threads if m >= parallel_min else 1
-        kernel = lazy_dp(mode, built_for if m >= parallel_min else 1)
+        kernel = functools.partial(sweep, mode, built_for if m >= parallel_min else 1)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)
@@ -117,7 +117,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         invt[1:] = 1.0 / np.arange(1, m)
         tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                   has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
-                  done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs)
+                  done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs, 1 + t)
                  for t in range(nth)]
         if progress is None and nth == 1:
             kernel(*tasks[0])
@@ -137,6 +137,23 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields")
     sel.stats = dict(zip(names, map(int, stats), strict=True))
     return sel
+
+
+def level_offsets(n, m_max):
+    """vo: level m of the DP values (local frames m - 1 .. n - 1) starts at V[vo[m]];
+    V has vo[m_max + 1] entries (see _kernels/lazy.py)."""
+    vo = np.zeros(m_max + 2, dtype=np.int64)
+    vo[2:] = np.cumsum(n - np.arange(1, m_max + 1, dtype=np.int64) + 1)
+    return vo
+
+
+def sweep(mode, threads, *args):
+    """One call of the lazy DP kernel (:func:`keyposes._kernels.lazy.lazy_dp`) for ``mode``
+    built for ``threads``, with the kernel's arguments ``args``: the kernel without the rare
+    steps, then, if it stopped at a column that needs one, the full kernel from there."""
+    j = lazy_dp(mode, threads)(*args)
+    if j:
+        lazy_dp(mode, threads, full=True)(*args[:-1], j)
 
 
 def workspace(n, N, S):

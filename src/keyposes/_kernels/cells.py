@@ -102,17 +102,27 @@ def peek(typingctx, cells, k):
 
 
 @intrinsic
-def prefetch(typingctx, arr, i, k):
-    """A hint to bring the cache line of ``arr[i, k]`` (a 2-d array) in for reading: no effect
-    on any value, and no fault for an index out of range (nothing is read)."""
-    if not (isinstance(arr, types.Array) and arr.ndim == 2):
+def prefetch(typingctx, arr, index):
+    """A hint to bring the cache line of ``arr[index]`` in for reading (``index`` an integer
+    for a 1-d array, a tuple of integers for a 2-d one): no effect on any value, and no fault
+    for an index out of range (nothing is read)."""
+    if isinstance(index, types.Integer):
+        ndim = 1
+    elif isinstance(index, types.UniTuple) and isinstance(index.dtype, types.Integer):
+        ndim = index.count
+    else:
+        return None
+    if not (isinstance(arr, types.Array) and arr.ndim == ndim):
         return None
 
     def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
+        aryty, indty = signature.args
         ary = context.make_array(aryty)(context, builder, args[0])
-        idx = [context.cast(builder, v, t, types.intp)
-               for v, t in zip(args[1:], signature.args[1:], strict=True)]
+        if ndim == 1:
+            idx = [context.cast(builder, args[1], indty, types.intp)]
+        else:
+            idx = [context.cast(builder, v, indty.dtype, types.intp)
+                   for v in cgutils.unpack_tuple(builder, args[1], ndim)]
         ptr = cgutils.get_item_pointer(context, builder, aryty, ary, idx, wraparound=False)
         i32 = ir.IntType(32)
         fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
@@ -120,4 +130,4 @@ def prefetch(typingctx, arr, i, k):
         builder.call(fn, [ptr, i32(0), i32(3), i32(1)])
         return context.get_dummy_value()
 
-    return types.void(arr, i, k), codegen
+    return types.void(arr, index), codegen

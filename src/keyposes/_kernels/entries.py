@@ -1,14 +1,27 @@
-"""The lazy DP's entries (``lazy.py``): their modes, the memo's layout, completing an entry
-in the LINE and SPHERES modes, and merging revived candidates into the live list.
+"""The lazy DP's entries (``lazy.py``): their modes, the memo's layout and bounds, the scans of
+the LINE and SPHERES modes and completing their entries, and merging revived candidates into
+the live list.
 
 Each is a constant or a small kernel of the sweep in ``lazy.py``; kept apart so that the sweep's
-module holds the sweep.
+module holds the sweep. The ``inline="always"`` ones are inlined into the sweep before typing,
+so an array argument is a plain variable there, not a call's reference count; a call in
+another mode's branch is pruned before inlining, so it costs that mode's kernel nothing.
 """
+
+import math
 
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH
-from keyposes._kernels.table import interval_error
+from keyposes._kernels.lazy_ops import max2
+from keyposes._kernels.table import (
+    interp_term,
+    interval_error,
+    line_gram,
+    line_sq_frame,
+    sphere_arcs,
+    sphere_exact,
+)
 
 # Entry modes: interpolation error of positions only (Gram partial maxima, exact when
 # complete), line error (Gram values minus their rounding bound), sphere parts (exact per
@@ -44,6 +57,74 @@ def entry_mode(n_spheres, has_pos, line):
     if not has_pos:
         return ZERO
     return LINE if line else INTERP
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def lower_bound(mode, lb, sph_abs, w2, scale, tiny):
+    """A lower bound, in the table's units, on an entry whose partial maximum is ``lb``
+    (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND).
+    Scalars only, so not inlined: compiled once for every mode, and LLVM inlines it."""
+    if mode == INTERP:
+        # below TINY the table recomputes the interval directly: no Gram bound
+        return math.sqrt(w2 * lb) * scale if lb > tiny else 0.0
+    elif mode == LINE:
+        return math.sqrt(w2 * max2(lb, 0.0)) * scale
+    else:
+        return math.sqrt(max2(lb * (1.0 - SPHERE_SLACK) - sph_abs, 0.0)) * scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def memo_bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny):
+    """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
+    if (mi[i, STAMP] != j) | (mi[i, STATE] == UNTOUCHED):
+        return 0.0
+    if mi[i, STATE] == DONE:
+        return mf[i, EV]
+    return lower_bound(mode, mf[i, LB], sph_abs * (j - i + 4), w2, scale, tiny)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def line_scan(G, gd, X, fa, fb, f0, f1, gii, gij, c2, tiny, rnd, pm, fm):
+    """LINE mode: the partial maximum ``pm`` of entry (fa, fb) (at frame ``fm``) grown over
+    frames f0..f1, as the table computes them; (pm, fm)."""
+    gdj = gd[fb]
+    if c2 > tiny:
+        inv_c2 = 1.0 / c2
+        for fl in range(f0, f1 + 1):
+            gaf = G[fa, fl]
+            q, delta = line_gram(G[fb, fl], gaf, gd[fl] - 2.0 * gaf + gii, gd[fl], gii, gij,
+                                 gdj, inv_c2, rnd)
+            vq = q - delta
+            if vq > pm:
+                fm = fl
+            pm = max2(pm, vq)
+    else:  # short chords directly, as the table
+        for fl in range(f0, f1 + 1):
+            vq = line_sq_frame(X, fa, fb, fl)
+            if vq > pm:
+                fm = fl
+            pm = max2(pm, vq)
+    return pm, fm
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def sphere_scan(G, gd, P, wr, arc, has_pos, fa, fb, f0, f1, gii, c1, c2, inv, w2, tiny, pm,
+                fm):
+    """SPHERES mode: as :func:`line_scan`, each frame's value exact (its position part a
+    lower bound below TINY)."""
+    sphere_arcs(P, fa, fb, arc)
+    for fp in range(f0, f1 + 1):
+        base = 0.0
+        if has_pos:
+            gaf = G[fa, fp]
+            q = interp_term(gd[fp] - 2.0 * gaf + gii, gaf, G[fb, fp], c1, c2, (fp - fa) * inv)
+            # above TINY the table keeps the Gram value; below it, 0 is a lower bound
+            base = w2 * q if q > tiny else 0.0
+        vp = base + sphere_exact(P, wr, fa, fb, fp, arc)
+        if vp > pm:
+            fm = fp
+        pm = max2(pm, vp)
+    return pm, fm
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, no_cpython_wrapper=True,

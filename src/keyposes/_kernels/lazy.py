@@ -61,24 +61,24 @@ from keyposes._kernels.entries import (
     OUT,
     PARTIAL,
     SEED,
-    SPHERE_SLACK,
     SPHERES,
     STAMP,
     STATE,
     UNTOUCHED,
     ZERO,
     complete_entry,
+    line_scan,
+    lower_bound,
+    memo_bound,
     merge_revived,
+    sphere_scan,
 )
+from keyposes._kernels.lazy_ops import max2, min2
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
     interp_sq_direct,
     interp_term,
-    line_gram,
-    line_sq_frame,
-    sphere_arcs,
-    sphere_exact,
 )
 
 # The DP values of the last columns stay in a ring, vbuf[j % RING, m] (written column by
@@ -103,20 +103,18 @@ PREFETCH = 16
 N_STATS = 7
 
 
-def level_offsets(n, m_max):
-    """vo: level m of the DP values (local frames m - 1 .. n - 1) starts at V[vo[m]];
-    V has vo[m_max + 1] entries. (NumPy: the kernel gets it as an argument.)"""
-    vo = np.zeros(m_max + 2, dtype=np.int64)
-    vo[2:] = np.cumsum(n - np.arange(1, m_max + 1, dtype=np.int64) + 1)
-    return vo
-
-
-def lazy_dp(mode, threads=1):
+def lazy_dp(mode, threads=1, full=False):
     """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`) run by up to
     ``threads`` calls together (1, or more: the pipeline's waits, which a single call with
     ``nth = 1`` passes at once), compiled (or loaded from the cache) on its first use: each
-    variant is its own kernel, which neither compiles nor runs the others' code."""
-    key = (mode, threads > 1)
+    variant is its own kernel, which neither compiles nor runs the others' code.
+
+    ``full``: the kernel with the sweep's rare step, the redo of a level over its dropped
+    candidates (measured: none on smooth or random-walk curves, the bundled clip or noise;
+    they come with ties and rounded data). Without it (the default) the kernel stops at the
+    first column that needs one and returns that column, from which the full kernel goes on:
+    what most runs compile is the smaller kernel only."""
+    key = (mode, threads > 1, full)
     kernel = _KERNELS.get(key)
     if kernel is None:
         kernel = _KERNELS[key] = _make_lazy_dp(*key)
@@ -126,48 +124,23 @@ def lazy_dp(mode, threads=1):
 _KERNELS = {}
 
 
-# The kernel's steps: inlined into it before typing (``inline="always"``), so an array
-# argument is a plain variable there, not a call's reference count. ``mode`` is the kernel's
-# constant: the other modes' branches are pruned after inlining, before typing.
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _lower(mode, lb, sph_abs, w2, scale, tiny):
-    """A lower bound, in the table's units, on an entry whose partial maximum is ``lb``
-    (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND)."""
-    if mode == INTERP:
-        # below TINY the table recomputes the interval directly: no Gram bound
-        return math.sqrt(w2 * lb) * scale if lb > tiny else 0.0
-    elif mode == LINE:
-        return math.sqrt(w2 * max(lb, 0.0)) * scale
-    else:
-        return math.sqrt(max(lb * (1.0 - SPHERE_SLACK) - sph_abs, 0.0)) * scale
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny):
-    """The memo's lower bound on entry (i, j) (its value once complete; 0 if untouched)."""
-    if (mi[i, STAMP] != j) | (mi[i, STATE] == UNTOUCHED):
-        return 0.0
-    if mi[i, STATE] == DONE:
-        return mf[i, EV]
-    return _lower(mode, mf[i, LB], sph_abs * (j - i + 4), w2, scale, tiny)
-
-
-def _make_lazy_dp(mode, par):
-    """``_lazy_dp`` for one entry mode, on one thread or several (``par``, then ``nth`` > 1):
-    both are constants of the closure, so Numba prunes the other branches before typing them
-    (each variant caches on its own)."""
+def _make_lazy_dp(mode, par, full):
+    """``_lazy_dp`` for one entry mode, on one thread or several (``par``, then ``nth`` > 1),
+    with the rare steps or without (``full``; ``fast`` = not full): constants of the closure,
+    so Numba prunes the other branches before typing them (each variant caches on its own)."""
+    fast = not full
 
     @njit(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy", no_cfunc_wrapper=True)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
-                 revived, merged, invt, sph_abs):
+                 revived, merged, invt, sph_abs, j0):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
         and the back-pointers ``offT``, exactly as ``dp.minimax_dp`` over the error table of
         those frames (in the table's units: ``scale`` multiplies the kernels' values, as
         ``errors._unscale`` does), for the columns j = 1 + tid, 1 + tid + nth, ... (see the
-        module docstring: ``nth`` calls together do every column). C_k of the segment is then
+        module docstring: ``nth`` calls together do every column) from column ``j0`` = 1 + tid
+        on, or from the column the kernel without the rare steps stopped at (its return value,
+        see :func:`lazy_dp`; 0 once the columns are done). C_k of the segment is then
         ``V[vo[k] + n - k]``. The caller sets V[0] = vbuf[0, 1] = 0 (level 1), the rest of
         ``V``, ``vbuf`` to inf, ``prog`` to 0 but ``prog[PROG_FLUSHED] = -1``, and ``done0`` to
         ``cells[CELL_DONE]`` before the call; and gives the call its own workspace
@@ -179,7 +152,7 @@ def _make_lazy_dp(mode, par):
         at the offset (j - i) column j - 1 chose at level m, then the column's live candidates
         in ascending order:
         a candidate whose C_{m-1}[i] cannot beat the best is passed over; the others have their
-        entry settled against the best (``_settle``); one that loses on its entry is dropped
+        entry settled against the best (settle, below); one that loses on its entry is dropped
         from the column's candidates, with its lower bound. C_m is not monotone in m: when a
         later level's best reaches the smallest dropped bound, that level is redone over the
         dropped candidates too (those that could win return to the live list). Every
@@ -192,12 +165,11 @@ def _make_lazy_dp(mode, par):
         big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
         myslot = PROG_STRIDE * (tid + 1)
         seen = np.int64(-1)  # the last progress read of the other thread
-        V2 = V.reshape((1, V.size))  # (for prefetch)
         rnd = LINE_ROUNDING * (X.shape[1] + 4)
         tiny = TINY * scale2
         inf = np.inf
         stop = False
-        for j in range(1 + tid, n, nth):
+        for j in range(j0, n, nth):
             if stop | (peek(cells, CELL_STOP) != 0):
                 break
             na = np.int64(0)  # level 2 has the single candidate 0
@@ -212,10 +184,10 @@ def _make_lazy_dp(mode, par):
             # j - 1 is (the extra step m = last + 1)
             pslot = PROG_STRIDE * ((j - 2) % nth + 1)
             wait = j >= 2  # (with par)
-            last = min(j + 1, m_max)
+            last = min2(j + 1, m_max)
             for m in range(2, last + 2):
                 if par and wait and m > 2:
-                    need = (j - 1) * big + (m - 1 if m <= last else min(j, m_max))
+                    need = (j - 1) * big + (m - 1 if m <= last else min2(j, m_max))
                     spins = 0
                     if seen < need:
                         seen = acquire(prog, pslot)
@@ -246,9 +218,9 @@ def _make_lazy_dp(mode, par):
                     # the next level's C_m of the first live candidates: from memory while
                     # this level runs (the lines were last read a column ago)
                     vn = vo[m] - (m - 1)  # (a stale flushed only skips some)
-                    for rp in range(min(na, PREFETCH)):
+                    for rp in range(min2(na, PREFETCH)):
                         if alive[rp] <= flushed:
-                            prefetch(V2, 0, vn + alive[rp])
+                            prefetch(V, vn + alive[rp])
                 # first (r = -1) the predecessor at the offset column j - 1 chose at this level:
                 # its frame + 1 (measured: the winner 95% of the time on smooth motion, 60% on
                 # the bundled clip, against 3% and 23% for its frame)
@@ -272,15 +244,16 @@ def _make_lazy_dp(mode, par):
                 arg = g
                 stats[1] += na + 1
                 # pass 0: the live candidates; pass 1, only when the best reached the smallest
-                # dropped bound: the dropped ones (one loop, so its steps are compiled once)
-                for phase in range(2):
-                    if phase == 1:
+                # dropped bound: the dropped ones (one loop, so its steps are compiled once; the
+                # kernel without the rare steps stops at this column instead)
+                for phase in range(1 + full):
+                    if full and phase == 1:
                         if dropmin > best:
                             break
                         stats[2] += 1
                         stats[1] += nd
                         dropmin = inf
-                    src = alive if phase == 0 else dropped
+                    src = dropped if full and phase == 1 else alive
                     count = na + phase * (nd - na)
                     w = np.int64(0)
                     nr = np.int64(0)
@@ -291,7 +264,7 @@ def _make_lazy_dp(mode, par):
                     while r < count:
                         if (phase == 0) & (r >= 0):
                             # the fast path: pass over the live candidates that C_{m-1} rules out
-                            r = max(r, k0)
+                            r = max2(r, k0)
                             while r < count:
                                 ia = alive[r]
                                 pa = V[vb + ia] if ia <= flushed else vbuf[ia & (RING - 1), m - 1]
@@ -305,20 +278,20 @@ def _make_lazy_dp(mode, par):
                             if mode == INTERP and sym:
                                 # the seeds of the next live candidates, often the next to
                                 # pass: their Gram lines from memory meanwhile
-                                for r2 in range(r + 1, min(r + 1 + SEED_AHEAD, count)):
+                                for r2 in range(r + 1, min2(r + 1 + SEED_AHEAD, count)):
                                     i2 = alive[r2]
                                     if (mi[i2, STAMP] != j) & (j - i2 >= 2):
-                                        s2 = min(max(np.int64(mi[i2, SEED]), i2 + 1), j - 1)
-                                        prefetch(G, a + s2, a + i2)
+                                        s2 = min2(max2(np.int64(mi[i2, SEED]), i2 + 1), j - 1)
+                                        prefetch(G, (a + s2, a + i2))
                         i = g if r < 0 else src[r]
                         r += 1
                         if i < lo_i:
                             continue  # below every later level's range too
                         p = V[vb + i] if i <= flushed else vbuf[i & (RING - 1), m - 1]
                         # the memo's bound on the entry, kept up to date by settle below: the
-                        # bound of a dropped candidate (the only copy of _bound: each inlined
-                        # copy costs compile time)
-                        lbc = _bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
+                        # bound of a dropped candidate (the only copy of memo_bound: each
+                        # inlined copy costs compile time)
+                        lbc = memo_bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny)
                         lost = False
                         if ((r == 0) | (i != g)) & ((p < best) | ((p == best) & (i < arg))):
                             # the candidate against (best, arg): passed over on its bound, else
@@ -345,7 +318,7 @@ def _make_lazy_dp(mode, par):
                                         complete = True
                                     else:
                                         s0 = np.int64(mi[i, SEED])
-                                        s = (fa + fb) // 2 if s0 < 0 else min(max(s0, fa + 1),
+                                        s = (fa + fb) // 2 if s0 < 0 else min2(max2(s0, fa + 1),
                                                                               fb - 1)
                                         mi[i, STATE] = PARTIAL
                                         stats[4] += 1
@@ -372,7 +345,7 @@ def _make_lazy_dp(mode, par):
                                                                mf[i, C2], (s - fa) * invt[fb - fa])
                                             stats[0] += 1
                                             mi[i, HI] = s
-                                            mf[i, LB] = max(vs0, 0.0)
+                                            mf[i, LB] = max2(vs0, 0.0)
                                 while not complete:
                                     l0 = np.int64(mi[i, LO])
                                     h0 = np.int64(mi[i, HI])
@@ -389,7 +362,7 @@ def _make_lazy_dp(mode, par):
                                                 # maximum of values >= 0: in any order)
                                                 lb = 0.0
                                                 for fd in range(fa + 1, fb):
-                                                    lb = max(lb, out[fd])
+                                                    lb = max2(lb, out[fd])
                                             mf[i, EV] = math.sqrt(w2 * lb) * scale
                                         elif mode == ZERO:
                                             mf[i, EV] = 0.0
@@ -403,15 +376,15 @@ def _make_lazy_dp(mode, par):
                                         complete = True
                                         break
                                     else:
-                                        vl = _lower(mode, mf[i, LB], sph_abs * (fb - fa + 4),
+                                        vl = lower_bound(mode, mf[i, LB], sph_abs * (fb - fa + 4),
                                                     w2, scale, tiny)
                                         if (vl > thr) | (tie_loses & (vl >= thr)):
                                             mi[i, SEED] = mi[i, ARGF]
-                                            lbc = vl  # (= _bound now)
+                                            lbc = vl  # (= memo_bound now)
                                             break
-                                        ext = max(1, (h0 - l0 + 1) // 2)
-                                        l1 = max(fa + 1, l0 - ext)
-                                        h1 = min(fb - 1, h0 + ext)
+                                        ext = max2(1, (h0 - l0 + 1) // 2)
+                                        l1 = max2(fa + 1, l0 - ext)
+                                        h1 = min2(fb - 1, h0 + ext)
                                     if thr == inf:
                                         l1 = fa + 1
                                         h1 = fb - 1
@@ -466,40 +439,12 @@ def _make_lazy_dp(mode, par):
                                                 pm = pm1
                                                 fm = fm1
                                         elif mode == LINE:
-                                            gdj = gd[fb]
-                                            if c2 > tiny:
-                                                inv_c2 = 1.0 / c2
-                                                for fl in range(f0, f1 + 1):
-                                                    gaf = G[fa, fl]
-                                                    q, delta = line_gram(
-                                                        G[fb, fl], gaf, gd[fl] - 2.0 * gaf + gii,
-                                                        gd[fl], gii, gij, gdj, inv_c2, rnd)
-                                                    vq = q - delta
-                                                    if vq > pm:
-                                                        fm = fl
-                                                    pm = max(pm, vq)
-                                            else:  # short chords directly, as the table
-                                                for fl in range(f0, f1 + 1):
-                                                    vq = line_sq_frame(X, fa, fb, fl)
-                                                    if vq > pm:
-                                                        fm = fl
-                                                    pm = max(pm, vq)
+                                            pm, fm = line_scan(G, gd, X, fa, fb, f0, f1, gii,
+                                                               gij, c2, tiny, rnd, pm, fm)
                                         elif mode == SPHERES:
-                                            sphere_arcs(P, fa, fb, arc)
-                                            for fp in range(f0, f1 + 1):
-                                                base = 0.0
-                                                if has_pos:
-                                                    gaf = G[fa, fp]
-                                                    q = interp_term(gd[fp] - 2.0 * gaf + gii, gaf,
-                                                                     G[fb, fp], c1, c2,
-                                                                     (fp - fa) * inv)
-                                                    # above TINY the table keeps the Gram
-                                                    # value; below it, 0 is a lower bound
-                                                    base = w2 * q if q > tiny else 0.0
-                                                vp = base + sphere_exact(P, wr, fa, fb, fp, arc)
-                                                if vp > pm:
-                                                    fm = fp
-                                                pm = max(pm, vp)
+                                            pm, fm = sphere_scan(G, gd, P, wr, arc, has_pos, fa,
+                                                                 fb, f0, f1, gii, c1, c2, inv,
+                                                                 w2, tiny, pm, fm)
                                     mi[i, LO] = l1
                                     mi[i, HI] = h1
                                     mf[i, LB] = pm
@@ -508,7 +453,7 @@ def _make_lazy_dp(mode, par):
                                     lost = True
                                 else:
                                     e = mf[i, EV]
-                                    lbc = e  # (= _bound now)
+                                    lbc = e  # (= memo_bound now)
                                     vc = p if p > e else e
                                     if (vc < best) | ((vc == best) & (i < arg)):
                                         best = vc
@@ -521,23 +466,25 @@ def _make_lazy_dp(mode, par):
                                 w += 1
                             continue
                         # dropped at this level (phase 0), or back from the dropped (phase 1)
-                        if phase == 0:
+                        if fast or phase == 0:
                             dropped[nd] = i
                             nd += 1
-                            dropmin = min(dropmin, lbc)
+                            dropmin = min2(dropmin, lbc)
                         elif not ((lbc > best) | ((lbc == best) & (i > arg))):  # may win later
                             revived[nr] = i
                             nr += 1
                         else:
                             dropped[w] = i
                             w += 1
-                            dropmin = min(dropmin, lbc)
-                    if phase == 0:
+                            dropmin = min2(dropmin, lbc)
+                    if fast or phase == 0:
                         na = w
                     else:
                         nd = w
                         if nr:
                             na = merge_revived(alive, na, revived, nr, merged)
+                if fast and dropmin <= best:
+                    return j  # a redo (a rare step)
                 vbuf[slot, m] = best
                 offT[j, m] = j - arg
                 if par:
@@ -550,7 +497,7 @@ def _make_lazy_dp(mode, par):
                 # columns j - j % VCOLS .. j are complete (column j waited for column j - 1,
                 # which waited for j - 2, ...): to V, then say so
                 for m in range(1, last + 1):
-                    for c in range(max(j - j % VCOLS, m - 1), j + 1):
+                    for c in range(max2(j - j % VCOLS, m - 1), j + 1):
                         V[vo[m] + c - (m - 1)] = vbuf[c & (RING - 1), m]
                 release(prog, PROG_FLUSHED, j)
         return 0

@@ -133,7 +133,7 @@ def _gram_row_prepare(GE, gd, i, gi, pf):
         pf[f] = gd[f] - 2.0 * gi[f] + gii
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def interp_term(pff, gif, gjf, c1, c2, t):
     """|X_f - lerp(X_i, X_j, t)|^2 from Gram entries: pff = |X_f - X_i|^2, gif = G[i, f],
     gjf = G[f, j], c1 = 2 G[i, j] - 2 G[i, i], c2 = |X_j - X_i|^2. Every kernel that computes
