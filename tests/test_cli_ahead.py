@@ -33,7 +33,7 @@ def fake_matplotlib(tmp_path, monkeypatch):
                         lambda name, *a: spec if name == "matplotlib" else real(name, *a))
     monkeypatch.setattr(sys, "dont_write_bytecode", False)
     monkeypatch.setattr(sys, "pycache_prefix", None)
-    monkeypatch.setattr(ahead, "_cores", lambda: 2)
+    monkeypatch.setattr(ahead, "core_to_spare", lambda: True)
     return Path(importlib.util.cache_from_source(str(pkg / "figure.py")))
 
 
@@ -63,9 +63,20 @@ def test_not_wanted_without_matplotlib(fake_matplotlib, monkeypatch):
     assert not ahead.wanted()
 
 
-def test_not_wanted_on_one_core(fake_matplotlib, monkeypatch):
-    monkeypatch.setattr(ahead, "_cores", lambda: 1)  # the child would share the compiler's
+def test_not_wanted_without_a_core_to_spare(fake_matplotlib, monkeypatch):
+    monkeypatch.setattr(ahead, "core_to_spare", lambda: False)
     assert not ahead.wanted()
+
+
+def test_a_core_to_spare(monkeypatch):
+    monkeypatch.setattr(ahead.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    monkeypatch.setattr(ahead.os, "getloadavg", lambda: (0.3, 0.3, 0.3))
+    assert ahead.core_to_spare()
+    monkeypatch.setattr(ahead.os, "getloadavg", lambda: (1.2, 0.3, 0.3))  # the other core busy
+    assert not ahead.core_to_spare()
+    monkeypatch.setattr(ahead.os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    monkeypatch.setattr(ahead.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    assert not ahead.core_to_spare()  # one core: the child would share the compiler's
 
 
 def test_started_by_the_first_compilation_only(monkeypatch):
@@ -125,7 +136,7 @@ def test_child_writes_the_bytecode_fonts_and_kernel(tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "pycache_prefix", str(prefix))
     assert os.path.exists(importlib.util.cache_from_source(figure))
     monkeypatch.setattr(sys, "dont_write_bytecode", False)
-    monkeypatch.setattr(ahead, "_cores", lambda: 2)
+    monkeypatch.setattr(ahead, "core_to_spare", lambda: True)
     assert not ahead.wanted()  # what the child wrote makes the next run not start one
 
 

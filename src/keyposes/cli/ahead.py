@@ -14,12 +14,12 @@ renamed, or under a lock file), so a result never depends on the child: the comm
 finds them ready, or writes them itself if the child is not done.
 
 It starts only where it helps: a command that draws, whose kernels are compiled (not loaded
-from the cache), on a POSIX machine with two cores or more, when Python writes bytecode (not
-under ``PYTHONDONTWRITEBYTECODE``) and matplotlib's is not written yet (:func:`wanted`). It
-runs at a lower priority (``NICE``), prints nothing (its output goes to ``/dev/null``), sits
-in a session of its own (a Ctrl-C at the terminal goes to the command, not to it), and never
-outlives the command: :func:`ahead` stops it on the way out, and it stops by itself once the
-command's end of its stdin pipe closes (the command killed).
+from the cache), on a POSIX machine with a core to spare (:func:`core_to_spare`), when Python
+writes bytecode (not under ``PYTHONDONTWRITEBYTECODE``) and matplotlib's is not written yet
+(:func:`wanted`). It runs at a lower priority (``NICE``), prints nothing (its output goes to
+``/dev/null``), sits in a session of its own (a Ctrl-C at the terminal goes to the command,
+not to it), and never outlives the command: :func:`ahead` stops it on the way out, and it
+stops by itself once the command's end of its stdin pipe closes (the command killed).
 """
 
 from __future__ import annotations
@@ -71,7 +71,9 @@ class FirstRun:
 
 def wanted():
     """True on a first run where a child can help: see the module's docstring."""
-    if os.name != "posix" or sys.dont_write_bytecode or not sys.executable or _cores() < 2:
+    if os.name != "posix" or sys.dont_write_bytecode or not sys.executable:
+        return False
+    if not core_to_spare():
         return False
     import importlib.util
 
@@ -86,10 +88,17 @@ def wanted():
     return not os.path.exists(pyc) and _writable(os.path.dirname(pyc))
 
 
-def _cores():
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
+def core_to_spare():
+    """Two cores or more, and the load average (1 minute) below cores - 1: a core that has
+    been idle. On a busy machine the child would take a share of the compiler's core: on this
+    project's 2-core machine at load 2.2-2.7 the first demo took 27.7-31.6 s with it against
+    23.6-30.8 s without."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    try:
+        load = os.getloadavg()[0]
+    except OSError:  # not known here
+        load = 0.0
+    return (cores or 1) >= 2 and load < (cores or 1) - 1
 
 
 def _writable(folder):
