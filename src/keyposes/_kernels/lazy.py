@@ -58,7 +58,6 @@ from keyposes._kernels.entries import (
     LB,
     LINE,
     LO,
-    OUT,
     PARTIAL,
     SEED,
     SPHERES,
@@ -77,7 +76,7 @@ from keyposes._kernels.lazy_ops import max2, min2
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
-    interp_sq_direct,
+    interp_sq_frame,
     interp_term,
 )
 
@@ -356,13 +355,12 @@ def _make_lazy_dp(mode, par, full):
                                         lb = mf[i, LB]  # (complete: the entry's maximum)
                                         if mode == INTERP:
                                             if lb <= tiny:  # as the table: directly
-                                                out = scr[OUT]
-                                                interp_sq_direct(X, fa, fb, out)
-                                                # max(0, out[fa + 1:fb]), as _max_range (a
-                                                # maximum of values >= 0: in any order)
+                                                # the maximum of table.interp_sq_direct's
+                                                # values (>= 0: in any order)
                                                 lb = 0.0
                                                 for fd in range(fa + 1, fb):
-                                                    lb = max2(lb, out[fd])
+                                                    lb = max2(lb, interp_sq_frame(
+                                                        X, fa, fb, fd, (fd - fa) * invt[fb - fa]))
                                             mf[i, EV] = math.sqrt(w2 * lb) * scale
                                         elif mode == ZERO:
                                             mf[i, EV] = 0.0

@@ -35,18 +35,23 @@ BOUND_MARGIN = 1e-9
 LINE_ROUNDING = 4.0 * 2.220446049250313e-16
 
 
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def interp_sq_frame(X, i, j, f, t):
+    """|X_f - lerp(X_i, X_j, t)|^2, O(D) (t = (f - i) / (j - i))."""
+    a = 1.0 - t
+    s = 0.0
+    for d in range(X.shape[1]):
+        r = X[f, d] - a * X[i, d] - t * X[j, d]
+        s += r * r
+    return s
+
+
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def interp_sq_direct(X, i, j, out):
     """out[f] = |X_f - lerp(X_i, X_j, t)|^2 for i < f < j, O((j - i) D)."""
     inv = 1.0 / (j - i)
     for f in range(i + 1, j):
-        t = (f - i) * inv
-        a = 1.0 - t
-        s = 0.0
-        for d in range(X.shape[1]):
-            r = X[f, d] - a * X[i, d] - t * X[j, d]
-            s += r * r
-        out[f] = s
+        out[f] = interp_sq_frame(X, i, j, f, (f - i) * inv)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
