@@ -159,7 +159,7 @@ def test_the_demo_says_when_its_first_run_compiled(tmp_path, monkeypatch, capsys
     monkeypatch.setattr(keyposes, "analyze", compiles)
     assert main(["demo", "--step", "16"]) == 0
     err = capsys.readouterr().err
-    assert "this first run compiled 1 kernels in " in err and "keyposes warmup" in err
+    assert "this first run compiled 1 kernel in " in err and "keyposes warmup" in err
     monkeypatch.setattr(keyposes, "analyze", real)
     assert main(["demo", "--step", "16"]) == 0  # a run that compiles nothing says nothing
     assert "first run" not in capsys.readouterr().err

@@ -43,8 +43,10 @@ def run(args, console):
     anim = sample("jumps")
     code = report_diagram(args, anim, "keyposes sample 'jumps' (CMU)", console)
     if console.compiled:  # a first run: say why it was slow, and what makes the next quick
+        n = console.compiled
+        kernels, they = ("1 kernel", "it is") if n == 1 else (f"{n} kernels", "they are")
         console.note_at_end(
-            f"this first run compiled {console.compiled} kernels in "
-            f"{console.compile_seconds:.0f} s; they are cached now, so the next run starts at "
-            "once ('keyposes warmup --all' compiles the long-take methods' kernels too)")
+            f"this first run compiled {kernels} in {console.compile_seconds:.0f} s; {they} "
+            "cached now, so the next run starts at once ('keyposes warmup --all' compiles the "
+            "long-take methods' kernels too)")
     return code
