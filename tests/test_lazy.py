@@ -191,6 +191,21 @@ def test_progress_hook_that_raises_stops_the_kernel(rng):
     _assert_same({"positions": X})  # nothing left behind
 
 
+def test_progress_is_reported_at_the_end_when_the_kernel_beats_the_first_tick():
+    from keyposes._lazy import run_polled
+
+    cells = np.array([0, 7, 0], dtype=np.int64)
+
+    def kernel(x):
+        cells[0] = 7
+        return x + 1
+
+    seen = []
+    assert run_polled(kernel, [(1,), (2,)], cells, lambda d, t: seen.append((d, t)),
+                      tick=60.0) == [2, 3]
+    assert seen == [(7, 7)]  # once, at the end (a hook that raises then stops the call)
+
+
 @contextlib.contextmanager
 def _on_two_threads():
     """Every segment on two threads (columns by parity), whatever the machine."""

@@ -132,8 +132,24 @@ def test_warmup_builds_the_long_take_kernel():
     from keyposes._tasks import n_threads
 
     assert main(["warmup", "-q"]) == 0
-    assert lazy_dp(INTERP, 1).signatures
-    assert lazy_dp(INTERP, min(n_threads(), MAX_THREADS)).signatures
+    for threads in (1, min(n_threads(), MAX_THREADS)):
+        # and the kernel with the rare steps (a redo), which ties and rounded data can need
+        for full in (False, True):
+            assert lazy_dp(INTERP, threads, full).signatures, (threads, full)
+
+
+def test_warmup_runs_the_full_kernel_of_each_mode(monkeypatch):
+    # the kernels warmup runs (recorded: other tests may have compiled them already)
+    import keyposes._kernels.lazy as kernels
+    import keyposes._lazy as lazy
+    from keyposes._kernels.entries import INTERP, LINE, SPHERES
+
+    ran = set()
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False: ran.add(
+        (mode, threads, full)) or kernels.lazy_dp(mode, threads, full))
+    assert main(["warmup", "-q", "--all"]) == 0
+    for mode in (INTERP, LINE, SPHERES):  # positions, line error, rotation locators
+        assert (mode, 1, True) in ran and (mode, 1, False) in ran, mode
 
 
 def _bvh(X):

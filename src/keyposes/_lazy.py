@@ -68,14 +68,16 @@ def gram(parts: PreparedCurve):
 
 def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
                        progress: Callable[[int, int], object] | None = None,
-                       parallel_min: int | None = None):
+                       parallel_min: int | None = None, full: bool = False):
     """``salient_poses(error_table(parts), k_max=k_max, fixed=fixed)`` without the table:
     the same Selections, bitwise, and (``.stats``) the work the lazy DP did.
 
     ``progress(done, total)``, if given, is called from this thread every ``_tasks.POLL``
     seconds while the kernel runs in a worker thread (see :func:`run_polled`). Segments of
     ``parallel_min`` frames or more (default PARALLEL_MIN) run the kernel built for the
-    machine's threads (``keyposes warmup`` passes 0 to compile it on a short take)."""
+    machine's threads (``keyposes warmup`` passes 0 to compile it on a short take).
+    ``full``: run the kernel with the rare steps from the first column (the same result;
+    ``keyposes warmup`` passes True to compile it, see :func:`sweep`)."""
     if parallel_min is None:
         parallel_min = PARALLEL_MIN
     n = parts.n_frames
@@ -103,7 +105,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         # back-pointers by column while the kernel writes them (each column's in one place)
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         nth = threads if m >= parallel_min else 1
-        kernel = functools.partial(sweep, mode, built_for if m >= parallel_min else 1)
+        kernel = functools.partial(sweep, mode, built_for if m >= parallel_min else 1,
+                                   full=full)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)
@@ -147,10 +150,14 @@ def level_offsets(n, m_max):
     return vo
 
 
-def sweep(mode, threads, *args):
+def sweep(mode, threads, *args, full=False):
     """One call of the lazy DP kernel (:func:`keyposes._kernels.lazy.lazy_dp`) for ``mode``
     built for ``threads``, with the kernel's arguments ``args``: the kernel without the rare
-    steps, then, if it stopped at a column that needs one, the full kernel from there."""
+    steps, then, if it stopped at a column that needs one, the full kernel from there
+    (``full``: the full kernel from the start)."""
+    if full:
+        lazy_dp(mode, threads, full=True)(*args)
+        return
     j = lazy_dp(mode, threads)(*args)
     if j:
         lazy_dp(mode, threads, full=True)(*args[:-1], j)
@@ -215,7 +222,7 @@ def run_polled(kernel, tasks, cells, progress=None, tick: float = POLL):
         for worker in workers:
             while worker.is_alive():
                 worker.join(tick)
-                if progress is not None:
+                if progress is not None and worker.is_alive():
                     progress(int(cells[CELL_DONE]), int(cells[CELL_TOTAL]))
     except BaseException:
         cells[CELL_STOP] = 1
@@ -225,4 +232,6 @@ def run_polled(kernel, tasks, cells, progress=None, tick: float = POLL):
     for ok, value in out:
         if not ok:
             raise value
+    if progress is not None:  # at the end, also when the kernels finished before a tick
+        progress(int(cells[CELL_DONE]), int(cells[CELL_TOTAL]))
     return [value for _, value in out]

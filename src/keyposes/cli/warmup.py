@@ -5,8 +5,9 @@ compiled code is cached on disk, so later processes load it in a fraction of a s
 command runs the default pipeline once on a short piece of the bundled clip: the exact method
 (what ``keyposes diagram`` runs up to the automatic limit: its one-thread kernel, and on a
 machine with more threads the kernel that takes of ``_lazy.PARALLEL_MIN`` frames or more run)
-and the segmented method (beyond it); ``--all`` adds the banded method, the line error and
-rotation locators.
+and the segmented method (beyond it); for the exact method also the lazy DP's kernel with its
+rare steps (see ``_lazy.sweep``: the redo that ties and rounded data can need); ``--all`` adds
+the banded method, the line error and rotation locators.
 """
 
 from __future__ import annotations
@@ -75,13 +76,17 @@ def run(args, console):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # a window or band covering the short piece
                 analyze(curve, **settings)
+            if settings["method"] == "exact":  # and the lazy DP's kernel with the rare steps
+                lazy_salient_poses(prepare(curve, error=settings.get("error", "interp")),
+                                   full=True)
         compiled += phase.compiled
         seconds += phase.compile_seconds
     if n_threads() > 1:  # the long takes' kernel (the pipelines above run short ones)
         with console.phase("warming up: exact method, long takes") as phase, \
                 phase.watch_compiling():
             curve = curve_from_animation(anim, stop=FRAMES, mode="translation")
-            lazy_salient_poses(prepare(curve), parallel_min=0)
+            for full in (False, True):
+                lazy_salient_poses(prepare(curve), parallel_min=0, full=full)
         compiled += phase.compiled
         seconds += phase.compile_seconds
     total = time.perf_counter() - start
