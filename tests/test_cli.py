@@ -900,7 +900,7 @@ def test_json_says_which_method_ran_and_why(tiny, tmp_path, capsys):
     assert code == 0 and "method:" not in err  # the exact method on a short take: no note
     used = json.loads(out.read_text())["method"]
     assert used == {"name": "exact", "requested": "auto",
-                    "reason": f"auto: {N_TINY} analysed frames <= 12000",
+                    "reason": f"auto: {N_TINY} analysed frames <= 20000",
                     "parameters": {"k_max": N_TINY}}
 
 

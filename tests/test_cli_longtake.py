@@ -99,6 +99,25 @@ def test_the_title_names_the_method(long_take, sample_file, tmp_path, capsys, mo
                                   "approximate))")
 
 
+def test_auto_without_the_exact_methods_memory_runs_refined(sample_file, tmp_path, capsys,
+                                                            monkeypatch):
+    from keyposes import methods
+
+    monkeypatch.setattr(methods, "available_memory", lambda: 2.0**20)
+    monkeypatch.setattr(_defaults, "REFINE_FRAMES", 60)
+    monkeypatch.setattr(_defaults, "REFINE_K", 8)
+    out_json = tmp_path / "s.json"
+    code, _, err = run_main(["select", sample_file, "--step", "8", "-k", "3", "--json",
+                             out_json], capsys)
+    assert code == 0, err
+    nbytes, _ = methods.exact_needs(344)
+    assert (f"keyposes: method: refined (auto: 344 analysed frames <= "
+            f"{_defaults.AUTO_EXACT_MAX}, but the exact method would need about "
+            f"{nbytes / 2**30:.1f} GiB of memory and 0.0 GiB is available): k 2..3") in err
+    used = json.loads(out_json.read_text())["method"]
+    assert used["name"] == "refined" and used["reason"].startswith("auto: 344 analysed")
+
+
 def test_exact_too_large_for_this_machine_is_refused_up_front(sample_file, capsys,
                                                                monkeypatch):
     from keyposes import methods

@@ -210,8 +210,16 @@ def test_analysis_keyposes_takes_the_options_by_name():
 
 
 def test_registry_resolves_and_costs(monkeypatch):
-    assert methods.resolve("auto", 12000) == "exact"
-    assert methods.resolve("auto", 12001) == "refined"
+    limit = keyposes._defaults.AUTO_EXACT_MAX
+    assert limit >= 20_000  # issue 10: the exact method up to 20,000 frames
+    monkeypatch.setattr(methods, "available_memory", lambda: 64 * 2.0**30)
+    assert methods.resolve("auto", limit) == "exact"
+    assert methods.resolve("auto", limit + 1) == "refined"
+    # a machine without the exact method's memory: auto runs the refined method, and says why
+    monkeypatch.setattr(methods, "available_memory", lambda: 2.0**30)
+    assert methods.resolve("auto", 1000) == "exact"
+    method, why = methods.auto_choice(limit)
+    assert method == "refined" and "GiB of memory and 1.0 GiB is available" in why
     assert methods.resolve("banded", 10) == "banded"
     with pytest.raises(ValueError, match="method must be one of"):
         methods.resolve("fast", 10)

@@ -24,8 +24,8 @@ ERRORS = (
     ("LINE", "Line", "Distance to the straight line between two keyframes (translation only)"),
 )
 METHODS = (
-    ("AUTO", "Auto", "Exact up to 5000 analysed frames, segmented beyond"),
-    ("EXACT", "Exact", "The whole error table: time grows with the cube of the frames"),
+    ("AUTO", "Auto", "Exact up to 20,000 analysed frames, refined beyond"),
+    ("EXACT", "Exact", "The optimum for every k; memory grows with the square of the frames"),
     ("SEGMENTED", "Segmented", "Long takes: a sliding window, linear in the frames"),
     ("BANDED", "Banded", "Long takes: intervals up to 300 frames, certified where exact"),
 )

@@ -10,11 +10,12 @@ from __future__ import annotations
 SIGMA = 2.0
 
 #: The long-take methods. ``method="auto"`` runs the exact method up to AUTO_EXACT_MAX frames
-#: (the table-free lazy DP: 1.6 GB and ~35 s of one core at 10,000 frames on this project's
-#: shared 2-core machine, growing like N^2.3; about a minute and 2.3 GB at 12,000, see
-#: methods.exact.needs), the refined method beyond.
+#: while the machine has the memory (the table-free lazy DP, benchmarks/bench_lazy.py on this
+#: project's 2-core machine, quiet, 2026-12-22: 1.5 GB and 8.3 s on one thread, 6.8 s on two
+#: at 10,000 frames; 5.5 GB and 36 s / 32 s at 20,000; about twice the time when the machine
+#: is busy, see methods.exact.needs), the refined method beyond (methods.auto_choice).
 METHODS = ("auto", "exact", "banded", "segmented", "refined")
-AUTO_EXACT_MAX = 12000
+AUTO_EXACT_MAX = 20000
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
 #: step leaving at most REFINE_FRAMES frames, each keyframe then refined within +-s frames at
 #: full resolution, for k up to REFINE_K (and up to the segmented variant's smallest k).

@@ -120,9 +120,10 @@ def analyze(
         from the exact DP on a subsample, refined at full resolution; larger k from the
         segmented variant and the banded DP's certified results. ``"segmented"``,
         ``"banded"``: the long-take methods of :func:`segmented` and :func:`banded` (linear
-        in N). ``"auto"`` (default): exact up to 12,000 frames (``keyposes.methods.
-        resolve``), refined beyond. A window or band that covers the whole take, or a take
-        that fits the refined method's subsample, runs the exact method, with a warning.
+        in N). ``"auto"`` (default): exact up to 20,000 frames while the machine has the
+        memory (``keyposes.methods.auto_choice``), refined beyond. A window or band that
+        covers the whole take, or a take that fits the refined method's subsample, runs the
+        exact method, with a warning.
     window, threshold
         The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1])
         (also the refined method's, for its larger k).

@@ -38,13 +38,13 @@ def method_used(result, settings, n):
     """
     ran = str(result.method)
     requested = settings.method
-    chosen = resolved_method(n, settings)
     if requested == "auto":
-        sign = "<=" if chosen == "exact" else ">"
-        reason = f"auto: {n} analysed frames {sign} {_defaults.AUTO_EXACT_MAX}"
-        if chosen != "exact":
-            reason += ", the exact method's limit"
+        from keyposes import methods
+
+        chosen, why = methods.auto_choice(n)
+        reason = f"auto: {why}"
     else:
+        chosen = resolved_method(n, settings)
         reason = f"--method {requested}"
     if ran != chosen:
         if chosen == "refined":
@@ -111,14 +111,6 @@ def method_title(run):
     return f"{ran} method" + (", approximate" if ran == "segmented" else "")
 
 
-def _gib(nbytes):
-    return f"{nbytes / 2**30:.1f} GiB"
-
-
-def _duration(seconds):
-    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min"
-
-
 def check_exact_fits(n, settings, k_max=None, d=None):
     """Before any work: an InputError saying what the exact method would need when it would
     run on n frames and this machine lacks the memory."""
@@ -128,13 +120,13 @@ def check_exact_fits(n, settings, k_max=None, d=None):
         return
     nbytes, seconds = methods.exact_needs(n, k_max, d)
     avail = methods.available_memory()
-    if avail is not None and nbytes > 0.9 * avail:
+    if avail is not None and nbytes > methods.MEMORY_SHARE * avail:
         asked = "--method exact" if settings.method == "exact" else "the exact method"
         raise InputError(
-            f"{asked} on {n} analysed frames needs about {_gib(nbytes)} of memory and about "
-            f"{_duration(seconds)}; this machine has {_gib(avail)} available. Use --method "
-            "refined (every k; small k close to the optimum) or auto, or fewer frames "
-            "(--step, --frames), or a smaller largest -k")
+            f"{asked} on {n} analysed frames needs about {methods.gib(nbytes)} of memory and "
+            f"about {methods.duration(seconds)}; this machine has {methods.gib(avail)} "
+            "available. Use --method refined (every k; small k close to the optimum) or "
+            "auto, or fewer frames (--step, --frames), or a smaller largest -k")
 
 
 def out_of_memory(n, settings):
@@ -143,7 +135,7 @@ def out_of_memory(n, settings):
         from keyposes import methods
 
         nbytes, _ = methods.exact_needs(n)
-        what += f" (the exact method needs about {_gib(nbytes)})"
+        what += f" (the exact method needs about {methods.gib(nbytes)})"
     return what + "; analyse fewer frames (--step, --frames) or use --method refined"
 
 

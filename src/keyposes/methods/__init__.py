@@ -27,12 +27,16 @@ import keyposes._defaults
 from keyposes._defaults import BAND, METHODS, REFINE_FRAMES, WINDOW
 from keyposes._validation import check_choice
 
-__all__ = ["REGISTRY", "Method", "available_memory", "cost", "exact_needs", "resolve"]
+__all__ = ["REGISTRY", "Method", "auto_choice", "available_memory", "cost", "exact_needs",
+           "resolve"]
 
 # The table kernel's rate, seconds per (interval, in-between frame) evaluation, measured on
 # this project's 2-core machine (the command line's SECONDS_PER_UNIT): cost() gives the exact
 # method's estimated seconds in these units.
 SECONDS_PER_EVALUATION = 0.7e-9
+#: The exact method plans to use at most this share of the available memory (else
+#: method="exact" is refused and "auto" runs the refined method).
+MEMORY_SHARE = 0.9
 
 
 @dataclass(frozen=True)
@@ -65,6 +69,16 @@ def available_memory() -> float | None:
     """Bytes of memory available to a new allocation (Linux MemAvailable, else the free
     physical pages), or None where the system does not say."""
     return importlib.import_module("keyposes.methods.exact").available_memory()
+
+
+def gib(nbytes: float) -> str:
+    """Bytes as GiB for messages: ``"1.5 GiB"``."""
+    return f"{nbytes / 2**30:.1f} GiB"
+
+
+def duration(seconds: float) -> str:
+    """Seconds for messages: ``"45 s"``, ``"3 min"``."""
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min"
 
 
 def _exact_cost(n, k_max=None, **_):
@@ -104,14 +118,37 @@ REGISTRY: dict[str, Method] = {
 def resolve(method: str, n: int) -> str:
     """The method that runs for ``method`` on a take of ``n`` frames.
 
-    ``"auto"``: the exact method up to ``AUTO_EXACT_MAX`` frames (12,000), the refined
-    method beyond (every k, small k close to the optimum); any other registered name is
-    itself. A ValueError for an unknown name.
+    ``"auto"``: see :func:`auto_choice`; any other registered name is itself. A ValueError
+    for an unknown name.
     """
     check_choice(method, "method", METHODS)
     if method == "auto":
-        return "exact" if n <= keyposes._defaults.AUTO_EXACT_MAX else "refined"
+        return auto_choice(n)[0]
     return method
+
+
+def auto_choice(n: int) -> tuple[str, str]:
+    """(method, reason): what ``method="auto"`` runs on n frames, and why.
+
+    The exact method up to ``AUTO_EXACT_MAX`` frames (20,000) while this machine has the
+    memory it needs (:func:`exact_needs` within ``MEMORY_SHARE`` of
+    :func:`available_memory`); the refined method otherwise (every k, small k close to the
+    optimum).
+
+    >>> auto_choice(100_000)
+    ('refined', "100000 analysed frames > 20000, the exact method's limit")
+    """
+    limit = keyposes._defaults.AUTO_EXACT_MAX
+    if n > limit:
+        return "refined", f"{n} analysed frames > {limit}, the exact method's limit"
+    if n >= 1:
+        nbytes, _ = exact_needs(math.ceil(n))  # (cost() asks for n / step frames)
+        avail = available_memory()
+        if avail is not None and nbytes > MEMORY_SHARE * avail:
+            return "refined", (f"{n} analysed frames <= {limit}, but the exact method would "
+                               f"need about {gib(nbytes)} of memory and {gib(avail)} is "
+                               "available")
+    return "exact", f"{n} analysed frames <= {limit}"
 
 
 def cost(method: str, n: int, **params) -> float:

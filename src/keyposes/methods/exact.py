@@ -26,6 +26,7 @@ import numpy as np
 from keyposes._lazy import lazy_salient_poses
 from keyposes._prepared import PreparedCurve
 from keyposes._validation import check_int, check_k, check_progress
+from keyposes.methods import MEMORY_SHARE, duration, gib
 from keyposes.methods.result import LongTakeSelections, Outcome
 
 __all__ = ["check_fits", "fallback", "needs", "pieces", "run"]
@@ -87,8 +88,10 @@ def pieces(n: int, pins: np.ndarray) -> np.ndarray:
 # The time model of needs(), fit to benchmarks/bench_lazy.py on this project's shared 2-core
 # machine (synthetic D = 93 curves, all k, one thread for the DP): the DP's seconds grow like
 # N^DP_EXPONENT from DP_SECONDS_AT_10000 (measured CPU seconds of the one-thread DP, session 5:
-# 5.5 s at N = 5,000, 20.8 s at 10,000, 109.5 s at 20,000; two threads, when the machine has
-# a core to spare, take about 0.7x the wall time); the Gram product X @ X.T (BLAS) takes
+# 5.5 s at N = 5,000, 20.8 s at 10,000, 109.5 s at 20,000, on a busy machine; quiet on
+# 2026-12-22, the Gram product included: 9.1 s at 10,000, 38.6 s at 20,000, so the estimate
+# is that of a busy machine; two threads, when the machine has a core to spare, take
+# 0.7-0.9x the wall time); the Gram product X @ X.T (BLAS) takes
 # GRAM_SECONDS_PER_FLOP per multiply-add (N^2 D of them; 1.3-3.6 s at N = 10,000, D = 93); a
 # smaller k_max saves up to half the DP (level 2 and the first levels are most of its work).
 DP_SECONDS_AT_10000 = 21.0
@@ -139,27 +142,19 @@ def available_memory() -> float | None:
         return None
 
 
-def _gib(nbytes: float) -> str:
-    return f"{nbytes / 2**30:.1f} GiB"
-
-
-def _duration(seconds: float) -> str:
-    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min"
-
-
 def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
                stacklevel: int = 3) -> None:
     """Before the exact method starts: a ValueError saying what it needs (:func:`needs`) if
     this machine lacks the memory, a warning if it will take long."""
     nbytes, seconds = needs(n, k_max, d)
     avail = available_memory()
-    if avail is not None and nbytes > 0.9 * avail:
+    if avail is not None and nbytes > MEMORY_SHARE * avail:
         raise ValueError(
-            f"method='exact' on {n} frames needs about {_gib(nbytes)} of memory (the Gram "
+            f"method='exact' on {n} frames needs about {gib(nbytes)} of memory (the Gram "
             f"matrix, 8 N^2 bytes, and the DP values of every level) and about "
-            f"{_duration(seconds)}; {_gib(avail)} is available. Use method='auto', "
+            f"{duration(seconds)}; {gib(avail)} is available. Use method='auto', "
             "'banded' or 'segmented' (linear in N), or fewer frames (a step), or a smaller "
             "k_max")
     if seconds > WARN_SECONDS:
-        warnings.warn(f"method='exact' on {n} frames: expect about {_duration(seconds)} and "
-                      f"{_gib(nbytes)} of memory", stacklevel=stacklevel)
+        warnings.warn(f"method='exact' on {n} frames: expect about {duration(seconds)} and "
+                      f"{gib(nbytes)} of memory", stacklevel=stacklevel)
