@@ -508,6 +508,20 @@ def test_importing_keyposes_loads_neither_cli_nor_matplotlib():
     assert proc.stdout.strip() == "[]"
 
 
+def test_kernels_cache_in_the_temporary_folder_where_numba_has_no_place(tmp_path):
+    # a read-only install used by an account without a writable home: Numba finds no cache
+    # locator and refused every cache=True kernel at import ("cannot cache function ..."),
+    # a RuntimeError the CLI called an internal bug; here no locator but a given folder's
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(NUMBA_CACHE_LOCATOR_CLASSES="UserProvidedCacheLocator", TMPDIR=str(tmp_path))
+    code = ("import numba, keyposes._kernels.table, keyposes._kernels.lazy; "
+            "print(numba.config.CACHE_DIR)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().startswith(str(tmp_path / "keyposes-numba-"))
+
+
 # ---------------------------------------------------------------------------------------------
 # outputs: never the input, never each other, never half-written
 
