@@ -85,18 +85,21 @@ def pieces(n: int, pins: np.ndarray) -> np.ndarray:
     return np.union1d(pins, [0, n - 1]).astype(np.int64)
 
 
-# The time model of needs(), fit to benchmarks/bench_lazy.py on this project's shared 2-core
-# machine (synthetic D = 93 curves, all k, one thread for the DP): the DP's seconds grow like
-# N^DP_EXPONENT from DP_SECONDS_AT_10000 (measured CPU seconds of the one-thread DP, session 5:
-# 5.5 s at N = 5,000, 20.8 s at 10,000, 109.5 s at 20,000, on a busy machine; quiet on
-# 2026-12-22, the Gram product included: 9.1 s at 10,000, 38.6 s at 20,000, so the estimate
-# is that of a busy machine; two threads, when the machine has a core to spare, take
-# 0.7-0.9x the wall time); the Gram product X @ X.T (BLAS) takes
-# GRAM_SECONDS_PER_FLOP per multiply-add (N^2 D of them; 1.3-3.6 s at N = 10,000, D = 93); a
-# smaller k_max saves up to half the DP (level 2 and the first levels are most of its work).
-DP_SECONDS_AT_10000 = 21.0
-DP_EXPONENT = 2.4
-GRAM_SECONDS_PER_FLOP = 2.5e-10
+# The time model of needs(), fit to benchmarks/bench_lazy.py on this project's 2-core machine
+# (synthetic D = 93 curves, one thread for the DP): the DP's seconds grow like N^DP_EXPONENT
+# from DP_SECONDS_AT_10000, and a largest k below N saves a share of them (level 2 and the
+# first levels are most of the work): the factor K_FLOOR + (1 - K_FLOOR) (k / N)^(1/4).
+# Measured quiet on 2026-12-22, wall seconds of one thread, the Gram product apart: all k
+# 1.5 s at N = 5,000, 6.9 s at 10,000, 33.8 s at 20,000; at 10,000, k_max = 4 / 50 / 500 /
+# 2,500 take 0.38 / 0.60 / 0.67 / 0.82 of all k (the model: 0.45 / 0.56 / 0.68 / 0.82). The
+# constant is 1.5x the quiet reading, for a busy machine (session 5, busy: 20.8 s at 10,000);
+# two threads, with a core to spare, take 0.8-0.9x the wall time. The Gram product X @ X.T
+# (BLAS, two threads) takes GRAM_SECONDS_PER_FLOP per multiply-add (N^2 D of them; measured
+# 0.8 s at N = 10,000, D = 93, 2.6 s at 20,000).
+DP_SECONDS_AT_10000 = 10.0
+DP_EXPONENT = 2.3
+K_FLOOR = 0.4
+GRAM_SECONDS_PER_FLOP = 1.0e-10
 #: D assumed by needs() when not given: a 31-joint take's joint positions.
 DEFAULT_D = 93
 #: method="exact" warns (saying what it needs) when its estimate exceeds this many seconds.
@@ -123,7 +126,8 @@ def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float
     values = 8.0 * (k * n - k * (k - 1) / 2.0)
     back = 2.0 * (2.0 if n < 65536 else 4.0) * (k + 1) * n
     nbytes = 8.0 * n * n + values + back + 3 * 8.0 * n * d + 128.0 * n
-    dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (0.5 + 0.5 * k / n)
+    dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (
+        K_FLOOR + (1.0 - K_FLOOR) * (k / n) ** 0.25)
     return nbytes, dp + GRAM_SECONDS_PER_FLOP * n * n * d
 
 
