@@ -11,8 +11,10 @@ of the same scenario with the cache now filled shows whether everything loads fr
     python benchmarks/bench_coldstart.py --list
 
 Scenarios: ``demo`` (the bundled clip as ``keyposes demo`` analyses it: the exact method on
-translation, no picture), ``table`` (``error_table`` on positions), ``table-line``,
-``table-spheres``, ``dp`` (``salient_poses`` of a table), ``banded``, ``segmented``.
+translation, no picture), ``demo-threads`` (the same with the kernel built for Numba's threads,
+which takes of ``_lazy.PARALLEL_MIN`` frames or more run), ``table`` (``error_table`` on
+positions), ``table-line``, ``table-spheres``, ``dp`` (``salient_poses`` of a table),
+``banded``, ``segmented``.
 """
 
 from __future__ import annotations
@@ -30,6 +32,13 @@ SCENARIOS = {
     "demo": """
         from keyposes import analyze, curve_from_animation, sample
         analyze(curve_from_animation(sample("jumps")))
+    """,
+    "demo-threads": """
+        from keyposes import curve_from_animation, sample
+        from keyposes._lazy import lazy_salient_poses
+        from keyposes._prepared import prepare
+        # the lazy DP kernel built for two threads (long takes, PARALLEL_MIN frames or more)
+        lazy_salient_poses(prepare(curve_from_animation(sample("jumps"))), parallel_min=0)
     """,
     "table": """
         import numpy as np, keyposes

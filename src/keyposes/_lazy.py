@@ -35,15 +35,17 @@ SYMMETRY_ROWS = 16
 # Threads the kernel may use (columns by parity, see _kernels/lazy.py), for segments of at
 # least PARALLEL_MIN frames and as many as Numba has (NUMBA_NUM_THREADS); the results are the
 # same on any number. Measured on this project's 2-core machine (same process, alternating):
-# quiet, two threads take 0.69x the time of one at N = 5,000 and 10,000, 0.84x at 2,000, 0.71x
-# on the bundled clip; with the other core busy, 0.9-1.7x (a thread that waits for a
+# quiet, two threads took 0.69x the time of one at N = 5,000 and 10,000 in session 5, 0.82x
+# at 10,000 and 0.87x at 20,000 on 2026-12-22 (bench_lazy.py, fresh processes); with the
+# other core busy, 0.9-1.7x (a thread that waits for a
 # descheduled one loses its turn). So two threads only while the machine has a core to spare:
 # a load average (1 minute, this process included) below cores - threads + LOAD_SLACK.
-# Below PARALLEL_MIN frames a segment runs the one-thread kernel, which compiles ~2 s
-# faster (_lazy_dp 13.0 vs 15.0 s CPU with its nested compiles, same machine, alternating,
-# 2026-12-22; 28.3 vs 29.8 s before issue 14's changes) and loses ~0.3 s a run
-# on the bundled clip (0.91 vs 0.64 s, 2,752 frames, quiet), under ~1 s up to 4,000 frames:
-# short takes, the demo's first run among them, compile only the smaller kernel.
+# Below PARALLEL_MIN frames a segment runs the one-thread kernel: two threads lose there
+# (quiet, same process, alternating, 2026-12-22: two / one = 1.9 at 50 frames, 1.4 at 300,
+# 2.3 at 1,000, 0.95 at 2,000, 1.1 at 3,000; the threads wait for each other's columns), and
+# a short take, the demo's first run among them, compiles only that kernel (both variants
+# compile in the same time now: 3.1-3.5 s CPU for _lazy_dp, bench_coldstart.py demo and
+# demo-threads).
 PARALLEL_MIN = 4000
 MAX_THREADS = 2
 LOAD_SLACK = 1.5
