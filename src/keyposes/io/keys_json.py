@@ -34,7 +34,7 @@ def keys_dict(reduction) -> dict:
     --------
     >>> import keyposes
     >>> anim = keyposes.sample("jumps")
-    >>> d = keys_dict(keyposes.reduce(anim, [0, 1000, 2751]))
+    >>> d = keys_dict(keyposes.reduce(anim, [0, 500, 1000]))
     >>> d["channels"][0]["joint"], d["channels"][0]["channel"], len(d["channels"][0]["keys"])
     ('Hips', 'Xposition', 3)
     >>> sorted(d["channels"][0]["keys"][1])
