@@ -438,6 +438,16 @@ def test_missing_matplotlib_is_bad_input_with_the_install_command(tiny, tmp_path
     assert 'pip install "keyposes[plot]"' in err and err.count("\n") == 1
 
 
+def test_demo_without_matplotlib_says_its_picture_needs_it(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_main(["demo"], capsys)
+    assert code == 1 and err.count("\n") == 1
+    assert "keyposes demo draws a picture" in err and 'pip install "keyposes[plot]"' in err
+    assert "--plot" not in err  # (the demo was not given one)
+    assert not list(tmp_path.iterdir())
+
+
 # ---------------------------------------------------------------------------------------------
 # stderr: quiet, notes, progress
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from keyposes.cli.diagram import report_diagram
+from keyposes.cli.errors import InputError
 from keyposes.cli.options import (
     Formatter,
     add_curve_options,
@@ -10,7 +11,7 @@ from keyposes.cli.options import (
     add_output_options,
     wrap,
 )
-from keyposes.cli.output import check_outputs
+from keyposes.cli.output import check_outputs, has_matplotlib
 
 PLOT = "keyposes-demo.png"
 EPILOG = f"""\
@@ -39,6 +40,9 @@ def add_parser(sub):
 def run(args, console):
     from keyposes import sample
 
+    if args.plot == PLOT and not has_matplotlib():  # its picture, not one asked for
+        raise InputError('keyposes demo draws a picture, and pictures need matplotlib: pip '
+                         'install "keyposes[plot]" (the README\'s demo command installs it)')
     check_outputs(args, [])
     anim = sample("jumps")
     code = report_diagram(args, anim, "keyposes sample 'jumps' (CMU)", console)

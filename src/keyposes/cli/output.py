@@ -78,15 +78,19 @@ def check_outputs(args, inputs):
         _require_matplotlib()
 
 
-def _require_matplotlib():
-    # Looked up, not imported (a fifth of a second): the drawing imports it.
+def has_matplotlib() -> bool:
+    """Whether matplotlib is installed: looked up, not imported (a fifth of a second; the
+    drawing imports it)."""
     import importlib.util
 
     try:
-        found = importlib.util.find_spec("matplotlib") is not None
+        return importlib.util.find_spec("matplotlib") is not None
     except (ImportError, ValueError):
-        found = False
-    if not found:
+        return False
+
+
+def _require_matplotlib():
+    if not has_matplotlib():
         raise InputError(
             'pictures need matplotlib: pip install "keyposes[plot]" (or drop --plot)'
         )
