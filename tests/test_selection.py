@@ -522,3 +522,42 @@ def test_k_for_out_of_reach_of_k_max_says_what_to_do(rng):
         sel.k_for(0.0)
     full = keyposes.salient_poses(keyposes.error_table(X))
     assert full.k_for(0.0) <= 30
+
+
+def _fw_selections():
+    t = np.linspace(0, 4 * np.pi, 60)
+    X = np.column_stack([t, np.sin(t), 0.3 * np.cos(3 * t)])
+    plain = keyposes.salient_poses(keyposes.error_table(X))
+    pinned = keyposes.salient_poses(keyposes.error_table(X), fixed=[10], k_max=8)
+    banded = keyposes.banded(X, band=10)
+    return plain, pinned, banded
+
+
+# The k without a result: 1 (below every set), 61 (above N = 60), one far past the DP's
+# arrays (100_000 read outside them: a segmentation fault before the check), 0 and -5
+# (inf and negative weights), and 9 past k_max of the pinned run.
+@pytest.mark.parametrize("bad", [[1], [61], [0], [-5], [3, 100_000], range(2, 10**12)])
+def test_frame_weights_refuses_k_without_a_result(bad):
+    for sel in _fw_selections():
+        with pytest.raises(ValueError, match=r"ks holds k=-?\d+, which has no result"):
+            sel.frame_weights(bad)
+    with pytest.raises(ValueError, match="ks holds k=9, which has no result"):
+        _fw_selections()[1].frame_weights([3, 9])
+
+
+@pytest.mark.parametrize("bad", [[2.7], ["3"], [True], 4, "34"])
+def test_frame_weights_refuses_non_integer_ks(bad):
+    with pytest.raises(TypeError, match="ks must be"):
+        _fw_selections()[0].frame_weights(bad)
+
+
+def test_frame_weights_accepts_any_integer_sequence_of_computed_k():
+    plain, pinned, banded = _fw_selections()
+    ref = plain.frame_weights(np.array([2, 3, 5]))
+    for ks in ([2, 3, 5], (5, 3, 2), np.array([2, 3, 5], np.int32), [np.int64(2), 3, 5]):
+        np.testing.assert_array_equal(plain.frame_weights(ks), ref)
+    assert plain.frame_weights(range(5, 1, -1)).sum() == pytest.approx(4.0)
+    assert plain.frame_weights([3, 3]).sum() == pytest.approx(2.0)  # repeats count twice
+    assert plain.frame_weights([]).sum() == 0.0
+    assert pinned.frame_weights(pinned.ks).sum() == pytest.approx(pinned.ks.size)
+    assert banded.frame_weights(banded.ks[:3]).sum() == pytest.approx(3.0, abs=1e-9)

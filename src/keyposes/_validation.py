@@ -350,6 +350,35 @@ def check_k_range(k_range, computed: np.ndarray) -> np.ndarray:
     return ks
 
 
+def check_computed_ks(ks, computed: np.ndarray, name: str = "ks") -> np.ndarray:
+    """The k values ``ks`` as a 1-D int64 array (order and repeats kept; a range may come
+    back ascending), each one of the sorted ``computed``.
+
+    TypeError for a non-iterable or a non-integer k, ValueError for a k without a result
+    (a kernel indexing by it would read outside its arrays).
+    """
+    if isinstance(ks, str | bytes) or not isinstance(ks, Iterable | np.ndarray):
+        raise TypeError(f"{name} must be an iterable of ints (e.g. range(2, 20) or [5]), got "
+                        f"{type(ks).__name__} {ks!r}")
+    if isinstance(ks, range):  # checked by its ends: range(2, 10**12) lists nothing
+        ks = _range_inside(ks if ks.step > 0 else ks[::-1], computed)
+    arr = np.asarray(ks) if isinstance(ks, np.ndarray) else None
+    if arr is None or arr.dtype.kind not in "iu":
+        if arr is not None and arr.ndim != 1:
+            raise ValueError(f"{name} must be a flat sequence of k values, got shape "
+                             f"{arr.shape}")
+        arr = np.asarray([as_int(k, name) for k in ks], dtype=np.int64)
+    elif arr.ndim != 1:
+        raise ValueError(f"{name} must be a flat sequence of k values, got shape {arr.shape}")
+    arr = arr.astype(np.int64, copy=False)
+    pos = np.minimum(np.searchsorted(computed, arr), max(computed.size - 1, 0))
+    bad = np.flatnonzero(computed[pos] != arr) if computed.size else np.arange(arr.size)
+    if bad.size:
+        span = f"computed: {computed[0]}..{computed[-1]}" if computed.size else "none computed"
+        raise ValueError(f"{name} holds k={arr[bad[0]]}, which has no result ({span})")
+    return arr
+
+
 def _range_inside(r: range, computed: np.ndarray) -> np.ndarray:
     """The values of an ascending range, as an array, if all lie within computed's span;
     otherwise its first value outside (alone, so that the caller names it)."""

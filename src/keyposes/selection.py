@@ -15,7 +15,7 @@ from keyposes._kernels.dp import (
     minmax_convolve,
     pack_columns,
 )
-from keyposes._validation import as_int, check_pins, check_tolerance
+from keyposes._validation import as_int, check_computed_ks, check_pins, check_tolerance
 
 __all__ = ["Selections", "salient_poses"]
 
@@ -249,10 +249,11 @@ class Selections:
         """``sum over k in ks of [f in S*(k)] / k`` for every frame f, shape (N,).
 
         The saliency diagram's raw values before they are normalised; ``ks`` must be k
-        values with a result (see :attr:`ks`).
+        values with a result (see :attr:`ks`): another k is a ValueError, a non-integer a
+        TypeError.
         """
+        ks = check_computed_ks(ks, self.ks)
         h = np.zeros(self.n_frames)
-        ks = np.asarray(ks, dtype=np.int64)
         if len(self._segments) == 1:
             seg = self._segments[0]
             accumulate(seg.offsets, seg.n - 1, ks, 1.0 / ks, h, seg.start, False)

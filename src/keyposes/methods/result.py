@@ -9,6 +9,7 @@ import numpy as np
 
 from keyposes._kernels.band import minmax_convolve_scan
 from keyposes._kernels.dp import allocation_weights
+from keyposes._validation import check_computed_ks
 from keyposes.selection import Selections
 
 __all__ = ["LongTakeSelections", "Outcome", "RefinedSelections"]
@@ -96,10 +97,10 @@ class LongTakeSelections(Selections):
         gets 1/K times how often its window's own optimal sets, with as many keyframes
         before the cut, contain it (:func:`cut_inclusion`). Pins keep their full weight.
         """
+        ks = check_computed_ks(ks, self.ks)
         h = super().frame_weights(ks)
         if not self.cut_inclusion:
             return h
-        ks = np.asarray(ks, dtype=np.int64)
         lens = np.array([seg.n for seg in self._segments], dtype=np.int64)
         W = allocation_weights(self._choices, ks, lens)
         for s, q in self.cut_inclusion.items():
@@ -241,7 +242,7 @@ class RefinedSelections(Selections):
 
     def frame_weights(self, ks) -> np.ndarray:
         """``sum over k in ks of [f in S(k)] / k`` (the parts' own estimates for theirs)."""
-        ks = np.asarray(ks, dtype=np.int64)
+        ks = check_computed_ks(ks, self.ks)
         h = np.zeros(self.n_frames)
         src = self.source[ks]
         for k in ks[src == "refined"]:
