@@ -36,3 +36,36 @@ def test_frame_numbers_that_are_not_whole_are_refused(frames, kind):
 def test_frames_of_the_wrong_length_are_refused():
     with pytest.raises(ValueError, match=r"expected 30 frame numbers, got shape \(29,\)"):
         keyposes.analyze(_curve(np.arange(29)))
+
+
+@pytest.mark.parametrize("kw", [
+    {"positions": np.zeros((30, 3))},                                     # a still take
+    {"positions": np.full((30, 3), 20.984773474856407)},  # detrending leaves ~1e-31 noise
+    {"positions": 1e4 + np.arange(30.0)[:, None] * [0.1, -0.3, 0.7]},     # a steady drift
+    {"positions": np.arange(30.0)[:, None] * [1.0, -2.0, 0.5]},
+    {"positions": None, "spheres": [np.tile([0.0, 3.0, 0.0], (30, 1))]},  # a still locator
+    {"positions": _curve(None).positions, "weights": [0.0]},              # nothing weighed
+    {"positions": np.zeros((30, 3)), "fixed": [12]},
+    {"positions": np.zeros((30, 3)), "method": "banded", "band": 8, "uncertified": True},
+])
+def test_a_take_whose_every_error_is_zero_is_said_to_have_no_salient_frame(kw):
+    with pytest.warns(UserWarning, match=r"every C_k is 0 \(up to rounding\): the curve never "
+                                         "leaves the line between its end poses") as caught:
+        res = keyposes.analyze(**kw)
+    assert len(caught) == 1
+    assert np.max(res.selections.errors[res.selections.ks]) < 1e-8  # ulps of 1e4 at most
+
+
+def test_a_moving_take_gets_no_still_warning():
+    import warnings
+
+    X = _curve(None).positions
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        keyposes.analyze(X)
+        keyposes.analyze(X, weights=[1e-300])  # tiny but not 0: still measured
+        keyposes.analyze(np.vstack([np.zeros((29, 3)), np.ones((1, 3))]))
+        keyposes.analyze(1e4 + 1e-6 * X)  # a motion of 1e-10 of its offset is a motion
+        t = np.linspace(0, 2, 30)[:, None] ** 2  # a turn that speeds up (slerp misses it)
+        keyposes.analyze(None, spheres=[np.hstack([np.cos(t), np.sin(t), 0 * t])],
+                         weights=[2.0])

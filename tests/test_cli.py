@@ -996,3 +996,17 @@ def test_near_ties_are_said(tiny, capsys, monkeypatch):
     monkeypatch.setattr("keyposes.diagram.NEAR_TIE", 2.0)  # every rank a near tie
     code, _, err = run_main(["diagram", tiny, "-n", "3"], capsys)
     assert code == 0 and "near ties: ranks 1 and 2" in err
+
+
+def test_diagram_of_a_still_take_says_so_instead_of_suggesting_a_smaller_sigma(tmp_path, capsys):
+    text = tiny_bvh_text().split("MOTION")[0]
+    still = " ".join(["1.0"] * 15)
+    path = tmp_path / "still.bvh"
+    path.write_text(text + "MOTION\nFrames: 30\nFrame Time: 0.0333333\n"
+                    + f"{still}\n" * 30)
+    code, out, err = run_main(["diagram", path], capsys)
+    assert code == 0, err
+    assert "warning: every C_k is 0 (up to rounding): the curve never leaves the line" in err
+    assert "smaller --sigma" not in err
+    code, out, err = run_main(["diagram", path, "--frames", "10:20", "-q"], capsys)
+    assert code == 0 and err == ""

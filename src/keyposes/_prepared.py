@@ -32,6 +32,9 @@ MAX_EXPONENT = 1023
 MIN_EXPONENT = -1074
 HEADROOM = 400
 SMALLEST = 5e-324  # the smallest positive float (a subnormal)
+# A table value below 2**-ROUNDING_BITS of the data's size is rounding (PreparedCurve.
+# negligible): about 1e-12, some 8,000 roundings of float64 (2**-53).
+ROUNDING_BITS = 40
 # Tables multiplied back by a scale at least this large are checked for overflow.
 OVERFLOW_CHECK = 2.0**900
 # Rows of the band table per chunk (each chunk is detrended on its own frames).
@@ -60,6 +63,9 @@ class PreparedCurve:
     wr: np.ndarray  # (S,) weight * radius / scale of each sphere part
     line: bool  # line error (positions only) rather than interpolation error
     scale: float  # a power of two multiplied into every finished table
+    # e with every weighted part's largest |value| (position, before detrending, or
+    # radius) below 2**e, in the table's units; None when every part weighs 0.
+    size_exponent: int | None = None
 
     @property
     def n_frames(self) -> int:
@@ -75,6 +81,16 @@ class PreparedCurve:
         if not self.X.shape[1]:
             return 0.0
         return self.scale * self.wp * math.sqrt(float(np.einsum("ij,ij->i", self.X, self.X).max()))
+
+    def negligible(self, value: float) -> bool:
+        """Whether a table value is 0 up to rounding: below 2**-ROUNDING_BITS of the
+        weighted parts' size (their largest |position| or radius), as every entry of a
+        still take, a steady drift or weights of 0 is (detrending leaves rounding noise)."""
+        if value == 0:
+            return True
+        if self.size_exponent is None:
+            return False
+        return int(np.frexp(value)[1]) <= self.size_exponent - ROUNDING_BITS
 
     @property
     def bound_holds(self) -> bool:
@@ -309,12 +325,14 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
     # the data's scale, the radii or the weights.
     has_positions = X is not None
     mags = []  # (mantissa, exponent) of each weighted part, before the common factor
+    sizes = []  # e of each weighted part's size (< 2**e) before detrending, if above 0
     if X is None:
         X = np.zeros((n, 0))
         ws = w
     else:
         ws = w[1:]
-        ex = _exponent(max(float(np.abs(X).max()), time_weight))
+        biggest = max(float(np.abs(X).max()), time_weight)
+        ex = _exponent(biggest)
         X = np.ldexp(X, -ex)
         if line:
             if time_weight:
@@ -327,11 +345,15 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
         X = np.ascontiguousarray(np.ldexp(X, -e1))
         mp, ep = np.frexp(w[0])
         mags.append((float(mp), int(ep) + ex + e1))
+        if w[0] > 0 and biggest > 0:
+            sizes.append(int(ep) + ex)
     P = np.empty((len(parts), n, 3))
     for s, u in enumerate(parts):
         P[s], r, e = sphere_part(u, f"spheres[{s}]")
         mw, ew = np.frexp(ws[s])
         mags.append((float(mw) * r, int(ew) + e))
+        if mw > 0:
+            sizes.append(int(np.frexp(float(mw) * r)[1]) + int(ew) + e)
     top = max((e for m, e in mags if m > 0), default=0)
     if top > MAX_EXPONENT + HEADROOM:
         raise ValueError(overflow_message(top))
@@ -341,7 +363,8 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
     # A sphere part far below the others still counts (its weight must not become 0: the
     # long-take methods treat a zero-weight sphere part as absent).
     wr[(wr == 0) & (ws > 0)] = SMALLEST
-    return PreparedCurve(X, wp, P, wr, line, float(np.ldexp(1.0, top)))
+    return PreparedCurve(X, wp, P, wr, line, float(np.ldexp(1.0, top)),
+                         max(sizes) if sizes else None)
 
 
 def _exponent(x: float) -> int:

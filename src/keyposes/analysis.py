@@ -23,6 +23,12 @@ from keyposes.selection import Selections
 
 __all__ = ["Analysis", "analyze"]
 
+#: The warning of a take whose every C_k is 0 up to rounding (nothing to choose between).
+STILL = ("every C_k is 0 (up to rounding): the curve never leaves the line between its end "
+         "poses (a still take, a steady drift, or weights of 0), so every set of frames is "
+         "optimal and no frame matters more than another; the sets follow the tie rule, and "
+         "any spike of the diagram comes from it or a pin, not from the motion")
+
 
 @dataclass(frozen=True)
 class Analysis:
@@ -142,6 +148,12 @@ def analyze(
         ``.table``, ``.selections``, ``.diagram``, ``.frames``, ``.keyposes(n)``,
         ``.method``, ``.parameters`` and ``.status(k)``.
 
+    Warns
+    -----
+    UserWarning
+        A take of fewer than 3 frames, or one whose every C_k is 0 (a still take, a steady
+        drift, weights of 0): no frame is more salient than another.
+
     Examples
     --------
     >>> import numpy as np, keyposes
@@ -168,6 +180,8 @@ def analyze(
                       "error is 0 and there are no key poses", UserWarning, stacklevel=2)
     entry = REGISTRY[chosen]
     sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
+    if n >= 3 and prepared.negligible(float(np.max(sel.errors[sel.ks]))):
+        warnings.warn(STILL, UserWarning, stacklevel=2)
     source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)
     return Analysis(E, sel, diag, frames, sel.method)

@@ -70,7 +70,7 @@ def report_diagram(args, anim, source, console):
         check_joint(anim, args.trail_joint, "--trail-joint joint")
     result = analyse(source, anim, settings_from(args), console)
     rows = result.keypose_rows(args.keyposes)
-    if not rows:
+    if not rows and result.moves():  # a still take: the library's warning says why
         console.note("the diagram has no spikes besides its ends; try a smaller --sigma")
     report = table(
         ["rank", "frame", "time (s)", "saliency", "prominence"],

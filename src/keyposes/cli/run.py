@@ -278,6 +278,15 @@ class Run:
         frames = value / self.frame_time if unit == "seconds" else value
         return frames / self.settings.step
 
+    def moves(self):
+        """Whether some C_k is above rounding (otherwise no frame matters more than another,
+        and analyze warned so)."""
+        from keyposes._prepared import prepare
+
+        sel = self.result.selections
+        return not prepare(self.curve, error=self.settings.error).negligible(
+            float(np.max(sel.errors[sel.ks])))
+
     def keypose_rows(self, n):
         """The n most salient key poses: rank, frame, time, saliency, prominence and gap
         (the rank's margin over the next, a near tie below ``NEAR_TIE``)."""

@@ -196,7 +196,7 @@ def _subsample(parts: PreparedCurve, pins: np.ndarray, step: int):
     idx = np.union1d(np.union1d(np.arange(0, n, step), [n - 1]), pins).astype(np.int64)
     sub = PreparedCurve(np.ascontiguousarray(parts.X[idx]), parts.wp,
                         np.ascontiguousarray(parts.P[:, idx]), parts.wr, parts.line,
-                        parts.scale)
+                        parts.scale, parts.size_exponent)
     return idx, sub, np.searchsorted(idx, pins)
 
 
