@@ -99,6 +99,28 @@ def test_writers_never_overwrite_the_source(tmp_path, reduction):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
+@pytest.mark.parametrize("bad", [None, np.zeros((3, 3)), "take.bvh"])
+def test_bvh_writers_refuse_what_is_not_an_animation(reduction, tmp_path, bad):
+    for obj, hint in ((reduction, r"got Reduction; its \.reconstructed is the rebuilt motion"),
+                      (bad, f"got {type(bad).__name__}$")):
+        with pytest.raises(TypeError, match=r"animation must be an Animation \(from "
+                                            r"keyposes.load_bvh\), " + hint):
+            write_bvh(obj, tmp_path / "out.bvh")
+        with pytest.raises(TypeError, match="animation must be an Animation"):
+            format_bvh(obj)
+    assert not list(tmp_path.iterdir())
+
+
+def test_keys_writers_refuse_what_is_not_a_reduction(reduction, tmp_path):
+    for obj in (reduction.animation, reduction.curves, None):
+        with pytest.raises(TypeError, match=r"reduction must be a Reduction \(from keyposes"
+                                            r"\.reduce\), got [A-Za-z]+; keyposes.reduce"):
+            write_keys_json(obj, tmp_path / "keys.json")
+        with pytest.raises(TypeError, match="reduction must be a Reduction"):
+            keys_dict(obj)
+    assert not list(tmp_path.iterdir())
+
+
 # --- keys JSON -------------------------------------------------------------------------------
 
 
@@ -223,6 +245,17 @@ def test_gltf_refuses_bad_options(reduction, tmp_path):
     with pytest.raises(ValueError, match="scale must be a finite number > 0"):
         write_gltf(reduction, tmp_path / "x.glb", scale=0)
     assert not (tmp_path / "x.glb").exists()
+
+
+def test_gltf_refuses_an_animation_and_a_gltf_name(reduction, tmp_path):
+    with pytest.raises(TypeError, match=r"reduction must be a Reduction \(from keyposes"
+                                        r"\.reduce\), got Animation"):
+        write_gltf(reduction.animation, tmp_path / "x.glb")
+    for name in ("x.gltf", "x.GLTF"):  # the JSON form's name on binary contents
+        with pytest.raises(ValueError, match=r"writes binary glTF, whose file name ends in "
+                                             r"\.glb"):
+            write_gltf(reduction, tmp_path / name)
+    assert not list(tmp_path.iterdir())
 
 
 def test_importing_keyposes_does_not_import_pygltflib():

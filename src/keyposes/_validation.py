@@ -79,6 +79,14 @@ def as_real(x, name: str) -> float:
     return float(x)
 
 
+def check_type(value, kind: type, name: str, what: str, hint: str = "") -> None:
+    """TypeError naming ``name`` unless ``value`` is a ``kind`` (``what`` says what it is and
+    where one comes from; ``hint``, if given, what to pass instead)."""
+    if not isinstance(value, kind):
+        extra = f"; {hint}" if hint else ""
+        raise TypeError(f"{name} must be {what}, got {type(value).__name__}{extra}")
+
+
 def check_tolerance(x, name: str = "max_error") -> float:
     """A finite, non-negative tolerance (an error bound) as a float."""
     value = as_real(x, name)

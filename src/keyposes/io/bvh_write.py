@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from keyposes._files import refuse_source, replace_atomically
+from keyposes._validation import check_type
+from keyposes.animation import Animation
 
 __all__ = ["format_bvh", "write_bvh"]
 
@@ -52,6 +54,7 @@ def format_bvh(animation) -> str:
       OFFSET 0 0 0
       CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
     """
+    _check_animation(animation)
     out = io.StringIO()
     _write(animation, out)
     return out.getvalue()
@@ -75,14 +78,24 @@ def write_bvh(animation, path) -> Path:
 
     Raises
     ------
+    TypeError
+        If `animation` is not an Animation (a Reduction's is its ``.reconstructed``).
     ValueError
         If `path` is the file the animation was read from.
     OSError
         If the file cannot be written (its folder must exist).
     """
+    _check_animation(animation)
     path = Path(os.fspath(path))
     refuse_source(animation, path)
     return replace_atomically(path, lambda f: _write(animation, f))
+
+
+def _check_animation(animation) -> None:
+    hint = ""
+    if hasattr(animation, "reconstructed"):  # a Reduction
+        hint = "its .reconstructed is the rebuilt motion (write_bvh(red.reconstructed, path))"
+    check_type(animation, Animation, "animation", "an Animation (from keyposes.load_bvh)", hint)
 
 
 def _write(anim, f) -> None:

@@ -36,6 +36,7 @@ import numpy as np
 from keyposes._defaults import GLTF_ROTATION_KEYS
 from keyposes._files import refuse_source, replace_atomically
 from keyposes._rotations import qmul_c
+from keyposes.io.keys_json import check_reduction
 
 __all__ = ["gltf_rotation_keys", "write_gltf"]
 
@@ -171,16 +172,23 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
     ------
     ModuleNotFoundError
         If pygltflib is missing: ``pip install "keyposes[gltf]"``.
+    TypeError
+        If `reduction` is not a Reduction (an Animation needs :func:`keyposes.reduce` first).
     ValueError
-        For an unknown `rotation_keys`, a scale that is not finite and positive, or the
-        source file as `path`.
+        For an unknown `rotation_keys`, a scale that is not finite and positive, a `path`
+        ending in ``.gltf`` (the JSON form; this writes ``.glb``) or the source file as
+        `path`.
     """
+    check_reduction(reduction)
     if rotation_keys not in GLTF_ROTATION_KEYS:
         raise ValueError(f"rotation_keys must be 'keys' or 'frames', got {rotation_keys!r}")
     scale = float(scale)
     if not (np.isfinite(scale) and scale > 0):
         raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
     path = Path(os.fspath(path))
+    if path.suffix.lower() == ".gltf":
+        raise ValueError(f"path {str(path)!r}: write_gltf writes binary glTF, whose file "
+                         "name ends in .glb (a .gltf file is read as JSON text)")
     refuse_source(reduction.animation, path)
     data = gltf_bytes(reduction, rotation_keys=rotation_keys, scale=scale)
     return replace_atomically(path, lambda f: f.write(data), binary=True)
@@ -210,6 +218,7 @@ class _Blob:
 
 def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0) -> bytes:
     """The ``.glb`` contents :func:`write_gltf` writes."""
+    check_reduction(reduction)
     try:
         import pygltflib as gl
     except ModuleNotFoundError as exc:

@@ -23,6 +23,7 @@ import os
 from pathlib import Path
 
 from keyposes._files import refuse_source, replace_atomically
+from keyposes._validation import check_type
 
 __all__ = ["keys_dict", "write_keys_json"]
 
@@ -40,6 +41,7 @@ def keys_dict(reduction) -> dict:
     >>> sorted(d["channels"][0]["keys"][1])
     ['frame', 'in', 'out', 'value']
     """
+    check_reduction(reduction)
     anim, curves = reduction.animation, reduction.curves
     frames = [int(f) for f in curves.frames]
     channels, col = [], 0
@@ -79,7 +81,17 @@ def write_keys_json(reduction, path) -> Path:
     -------
     pathlib.Path
     """
+    check_reduction(reduction)
     path = Path(os.fspath(path))
     refuse_source(reduction.animation, path)
     obj = keys_dict(reduction)
     return replace_atomically(path, lambda f: f.write(json.dumps(obj, indent=1) + "\n"))
+
+
+def check_reduction(reduction, name: str = "reduction") -> None:
+    """TypeError unless ``reduction`` is a :class:`~keyposes.Reduction` (shared by the
+    writers of keys: JSON and glTF)."""
+    from keyposes.reduction.reducer import Reduction  # reduction does not import io
+
+    check_type(reduction, Reduction, name, "a Reduction (from keyposes.reduce)",
+               "keyposes.reduce(anim, keyframes) makes one from an Animation and its keys")
