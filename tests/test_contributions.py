@@ -63,3 +63,23 @@ def test_joint_offsets_on_the_sample():
     np.testing.assert_allclose(off.diagrams.sum(axis=1), 1.0)
     with pytest.raises(ValueError, match="joints: no joint named 'Hed'"):
         keyposes.joint_offsets(anim, body, joints=["Hed"])
+
+
+def test_the_wrong_objects_get_a_type_error_that_names_the_parameter():
+    t = np.linspace(0, 2 * np.pi, 30)
+    X = np.column_stack([t, np.sin(t), 0 * t])
+    res = keyposes.analyze(X)
+    for bad, tail in ((res, "got Analysis; pass its .selections"),
+                      (res.diagram, "got SaliencyDiagram"), (None, "got NoneType")):
+        with pytest.raises(TypeError, match=r"selections must be Selections \(from "
+                                            r"salient_poses.*\), " + tail):
+            keyposes.joint_shares(bad, X, [7])
+        with pytest.raises(TypeError, match=r"selections must be Selections .*" + tail):
+            keyposes.keyframe_gains(bad, 3, curve=X)
+    anim = keyposes.sample("jumps")
+    body = keyposes.analyze(keyposes.curve_from_animation(anim, step=50, mode="translation"))
+    with pytest.raises(TypeError, match=r"anim must be an Animation \(from keyposes.load_bvh"
+                                        r"\), got Analysis"):
+        keyposes.joint_offsets(body, body)
+    with pytest.raises(TypeError, match=r"body must be an Analysis .*, got Selections"):
+        keyposes.joint_offsets(anim, body.selections)

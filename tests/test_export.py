@@ -101,7 +101,7 @@ def test_writers_never_overwrite_the_source(tmp_path, reduction):
 
 @pytest.mark.parametrize("bad", [None, np.zeros((3, 3)), "take.bvh"])
 def test_bvh_writers_refuse_what_is_not_an_animation(reduction, tmp_path, bad):
-    for obj, hint in ((reduction, r"got Reduction; its \.reconstructed is the rebuilt motion"),
+    for obj, hint in ((reduction, r"got Reduction; pass its \.reconstructed$"),
                       (bad, f"got {type(bad).__name__}$")):
         with pytest.raises(TypeError, match=r"animation must be an Animation \(from "
                                             r"keyposes.load_bvh\), " + hint):

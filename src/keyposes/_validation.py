@@ -79,12 +79,18 @@ def as_real(x, name: str) -> float:
     return float(x)
 
 
-def check_type(value, kind: type, name: str, what: str, hint: str = "") -> None:
+def check_type(value, kind: type, name: str, what: str, *, part: str | None = None,
+               hint: str = "") -> None:
     """TypeError naming ``name`` unless ``value`` is a ``kind`` (``what`` says what it is and
-    where one comes from; ``hint``, if given, what to pass instead)."""
-    if not isinstance(value, kind):
-        extra = f"; {hint}" if hint else ""
-        raise TypeError(f"{name} must be {what}, got {type(value).__name__}{extra}")
+    where one comes from). A value whose attribute ``part`` is one (an Analysis holding
+    Selections, a Reduction holding the rebuilt Animation) is told to pass that; ``hint``
+    otherwise says what to do."""
+    if isinstance(value, kind):
+        return
+    if part is not None and isinstance(getattr(value, part, None), kind):
+        hint = f"pass its .{part}"
+    extra = f"; {hint}" if hint else ""
+    raise TypeError(f"{name} must be {what}, got {type(value).__name__}{extra}")
 
 
 def check_tolerance(x, name: str = "max_error") -> float:

@@ -16,7 +16,10 @@ import numpy as np
 
 from keyposes._kernels.shares import group_residuals
 from keyposes._prepared import prepare
-from keyposes._validation import check_frames
+from keyposes._validation import check_frames, check_type
+from keyposes.animation import Animation
+from keyposes.gain import SELECTIONS
+from keyposes.selection import Selections
 
 __all__ = ["JointOffsets", "JointShares", "joint_offsets", "joint_shares"]
 
@@ -109,6 +112,7 @@ def joint_shares(selections, curve, frames, *, names: Sequence[str] | None = Non
     >>> s.top(0, 1)[0][0]        # the big sine drives the pose
     'hand'
     """
+    check_type(selections, Selections, "selections", SELECTIONS, part="selections")
     parts = prepare(curve)
     if parts.line:
         raise ValueError("joint shares split interpolation error; the curve must use "
@@ -203,10 +207,13 @@ def joint_offsets(anim, body, *, joints=None, mode: str = "translation", n: int 
     >>> off.offsets.shape
     (2, 3)
     """
-    from keyposes.analysis import analyze
+    from keyposes.analysis import Analysis, analyze
     from keyposes.curve import curve_from_animation
     from keyposes.distance import match_keyposes
 
+    check_type(anim, Animation, "anim", "an Animation (from keyposes.load_bvh)")
+    check_type(body, Analysis, "body", "an Analysis (from keyposes.analyze on a curve of "
+               "anim)")
     frames = np.asarray(body.frames, dtype=np.int64)
     steps = np.unique(np.diff(frames))
     if steps.size != 1:

@@ -22,9 +22,13 @@ import numpy as np
 from keyposes._defaults import GAIN_RTOL
 from keyposes._kernels.intervals import interval_errors as _interval_errors_kernel
 from keyposes._prepared import prepare
-from keyposes._validation import as_int
+from keyposes._validation import as_int, check_type
+from keyposes.selection import Selections
 
 __all__ = ["keyframe_gains"]
+
+#: What a ``selections`` argument is (for the TypeError of another object).
+SELECTIONS = "Selections (from salient_poses, a long-take method or analyze(...).selections)"
 
 # Frames of optimal sets gathered per batch (bounds the memory of the gain pass).
 BATCH_FRAMES = 1 << 20
@@ -149,6 +153,8 @@ def keyframe_gains(selections, k: int, *, table=None, curve=None) -> np.ndarray:
 
     Raises
     ------
+    TypeError
+        `selections` that are not Selections (an Analysis: pass its ``.selections``).
     ValueError
         Neither or both of table and curve, or one whose frames differ from the selections'.
 
@@ -162,6 +168,7 @@ def keyframe_gains(selections, k: int, *, table=None, curve=None) -> np.ndarray:
     >>> np.round(keyposes.keyframe_gains(sel, 3, curve=X), 12).tolist()  # largest error 1.5 -> 3
     [0.0, 1.5, 0.0]
     """
+    check_type(selections, Selections, "selections", SELECTIONS, part="selections")
     frames = selections.keyframes(as_int(k, "k"))
     source = IntervalSource(selections.n_frames, table, curve)
     n = selections.n_frames

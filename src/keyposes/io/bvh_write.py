@@ -92,10 +92,8 @@ def write_bvh(animation, path) -> Path:
 
 
 def _check_animation(animation) -> None:
-    hint = ""
-    if hasattr(animation, "reconstructed"):  # a Reduction
-        hint = "its .reconstructed is the rebuilt motion (write_bvh(red.reconstructed, path))"
-    check_type(animation, Animation, "animation", "an Animation (from keyposes.load_bvh)", hint)
+    check_type(animation, Animation, "animation", "an Animation (from keyposes.load_bvh)",
+               part="reconstructed")
 
 
 def _write(anim, f) -> None:

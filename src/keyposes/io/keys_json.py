@@ -94,4 +94,5 @@ def check_reduction(reduction, name: str = "reduction") -> None:
     from keyposes.reduction.reducer import Reduction  # reduction does not import io
 
     check_type(reduction, Reduction, name, "a Reduction (from keyposes.reduce)",
-               "keyposes.reduce(anim, keyframes) makes one from an Animation and its keys")
+               hint="keyposes.reduce(anim, keyframes) makes one from an Animation and its "
+               "keys")
