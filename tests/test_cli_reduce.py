@@ -152,3 +152,20 @@ def test_reduce_never_overwrites_the_input(walk, capsys):
     assert main(["reduce", str(walk), "-k", "5", "--out", str(walk)]) == 2
     assert "is the input file" in capsys.readouterr().err
     assert walk.read_bytes() == before
+
+
+def test_a_skeleton_without_height_gets_no_nan_percentages(walk, tmp_path, capsys):
+    flat = tmp_path / "flat.bvh"  # every offset zero: only the root's path moves
+    flat.write_text(re.sub(r"OFFSET [-\d. ]+", "OFFSET 0 0 0", walk_text()))
+    anim = load_bvh(flat)
+    assert anim.size() == 0
+    out = tmp_path / "o.bvh"
+    assert main(["reduce", str(flat), "-k", "5", "--out", str(out), "-q"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "nan" not in line and "% of height" not in line
+    assert re.search(r"max error [\d.e+-]+ \(Hips at frame \d+\), mean [\d.e+-]+; wrote ", line)
+    red = keyposes.reduce(anim, [0, 30, 59])
+    assert "nan" not in red.summary() and red.percent_text(red.max_error) == ""
+    walked = keyposes.reduce(load_bvh(walk), [0, 30, 59])
+    assert re.search(r"max error [\d.]+ \([\d.]+% of height, \w+ at frame \d+\), mean "
+                     r"[\d.]+ \([\d.]+%\); linear", walked.summary())

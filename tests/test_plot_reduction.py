@@ -33,6 +33,19 @@ def test_plot_reduction_draws_the_errors_keys_and_worst_joint(tmp_path):
     assert path.stat().st_size > 1000
 
 
+def test_plot_reduction_title_of_a_skeleton_without_height_has_no_nan(tmp_path):
+    anim = keyposes.sample("jumps")
+    red = keyposes.reduce(anim, [0, 500, 1000])
+    assert "% of height)" in plot_reduction(red).axes[0].get_title()
+    text = ("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition"
+            "\n End Site\n {\n  OFFSET 0 0 0\n }\n}\nMOTION\nFrames: 40\nFrame Time: 0.04\n"
+            + "".join(f"{f} {np.sin(f / 5):.5f} 0\n" for f in range(40)))
+    flat = keyposes.reduce(keyposes.io.parse_bvh(text.encode()), [0, 20, 39])
+    assert flat.size == 0
+    title = plot_reduction(flat).axes[0].get_title()
+    assert "nan" not in title and "height" not in title and title.startswith("3 keys, max ")
+
+
 def test_plot_reduction_refuses_other_things():
     with pytest.raises(TypeError, match="expected a Reduction"):
         plot_reduction(np.zeros(3))

@@ -138,7 +138,5 @@ def _summary(red, k, result, args):
     span = "" if red.frames.size == n else f" (frames {red.frames[0]}..{red.frames[-1]})"
     extra = f" + {red.breakdowns.size} breakdowns" if red.breakdowns.size else ""
     c_k = result.result.selections.error(k)
-    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}: max error "
-            f"{red.max_error:.4g} ({red.percent(red.max_error):.3g}% of height, "
-            f"{red.worst_joint} at frame {red.worst_frame}), mean {red.mean_error:.4g} "
-            f"({red.percent(red.mean_error):.3g}%); wrote {args.out}")
+    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}: {red.error_text()}; "
+            f"wrote {args.out}")

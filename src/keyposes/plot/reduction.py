@@ -80,8 +80,8 @@ def plot_reduction(reduction, *, frame_time=None, title=None, figsize=(9, 3.2)):
     ax.set_xlim(x[0], x[-1])
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8, loc="upper right", frameon=False)
-    pct = reduction.percent(reduction.max_error)
-    stats = (f"{reduction.keyframes.size} keys, max {reduction.max_error:.3g} ({pct:.2g}% of "
-             f"height), mean {reduction.mean_error:.3g}")
+    pct = reduction.percent_text(reduction.max_error, 2)
+    stats = (f"{reduction.keyframes.size} keys, max {reduction.max_error:.3g}"
+             f"{f' ({pct} of height)' if pct else ''}, mean {reduction.mean_error:.3g}")
     ax.set_title(f"{title}: {stats}" if title else stats, fontsize=10)
     return fig

@@ -92,6 +92,11 @@ class Reduction:
         """`value` (file units) as a percentage of the skeleton's height (NaN if it has none)."""
         return 100.0 * value / self.size if self.size > 0 else float("nan")
 
+    def percent_text(self, value: float, digits: int = 3) -> str:
+        """``percent(value)`` as text, e.g. ``"1.03%"``; ``""`` for a skeleton without a
+        height (all offsets zero), so that no "nan%" is printed."""
+        return f"{self.percent(value):.{digits}g}%" if self.size > 0 else ""
+
     @property
     def frame_errors(self) -> np.ndarray:
         """(M,) the worst joint's error at each frame."""
@@ -116,12 +121,17 @@ class Reduction:
         """One line: keys kept, max and mean error (file units and % of height)."""
         n = self.frames.size
         extra = f" ({self.breakdowns.size} breakdowns)" if self.breakdowns.size else ""
-        return (f"{self.keyframes.size} keys of {n} frames{extra}: max error "
-                f"{self.max_error:.4g} ({self.percent(self.max_error):.3g}% of height, "
-                f"{self.worst_joint} at frame {self.worst_frame}), mean "
-                f"{self.mean_error:.4g} ({self.percent(self.mean_error):.3g}%); linear "
-                f"in-betweens: max {self.linear_max_error:.4g}, mean "
+        return (f"{self.keyframes.size} keys of {n} frames{extra}: {self.error_text()}; "
+                f"linear in-betweens: max {self.linear_max_error:.4g}, mean "
                 f"{self.linear_mean_error:.4g}")
+
+    def error_text(self) -> str:
+        """``"max error 0.19 (1.03% of height, Chest at frame 32), mean 0.058 (0.323%)"``
+        (the percentages left out for a skeleton without a height)."""
+        top, mean = self.percent_text(self.max_error), self.percent_text(self.mean_error)
+        return (f"max error {self.max_error:.4g} ({top + ' of height, ' if top else ''}"
+                f"{self.worst_joint} at frame {self.worst_frame}), mean "
+                f"{self.mean_error:.4g}{f' ({mean})' if mean else ''}")
 
     def __repr__(self) -> str:
         return (f"Reduction({self.keyframes.size} keys, frames {self.frames[0]}.."
