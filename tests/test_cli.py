@@ -5,6 +5,7 @@ import dataclasses
 import io
 import json
 import os
+import re
 import struct
 import subprocess
 import sys
@@ -1010,3 +1011,21 @@ def test_diagram_of_a_still_take_says_so_instead_of_suggesting_a_smaller_sigma(t
     assert "smaller --sigma" not in err
     code, out, err = run_main(["diagram", path, "--frames", "10:20", "-q"], capsys)
     assert code == 0 and err == ""
+
+
+def test_a_joint_name_two_joints_share_is_refused_not_guessed(tmp_path, capsys):
+    path = tmp_path / "dup.bvh"  # joints Hips, Spine, Spine (the old Head), LeftLeg
+    path.write_text(tiny_bvh_text().replace("JOINT Head", "JOINT Spine"))
+    assert load_bvh(path).names.count("Spine") == 2
+    for argv in (["select", path, "-k", "3", "-j", "Spine"],
+                 ["select", path, "-k", "3", "-j", "spine", "Hips"],
+                 ["select", path, "-k", "3", "-m", "rotation", "-r", "Spine"],
+                 ["diagram", path, "--plot", tmp_path / "d.png", "--trail-joint", "Spine"],
+                 ["compare", path, "--joint-sets", "Hips", "Spine,LeftLeg"]):
+        code, out, err = run_main(argv, capsys)
+        assert code == 1, err
+        assert re.search(r"'[Ss]pine' is ambiguous: 2 joints of the file have that name "
+                         r"\('Spine', 'Spine': joints 1, 2 in file order\); rename one", err)
+    assert not (tmp_path / "d.png").exists()
+    code, out, err = run_main(["select", path, "-k", "3", "-j", "Hips", "LeftLeg"], capsys)
+    assert code == 0, err

@@ -78,11 +78,18 @@ def _size(n):
 
 def check_joint(anim, name, what="joint"):
     names = list(anim.names)
-    if name in names:
-        return names.index(name)
-    lower = {n.lower(): n for n in names}
-    if name.lower() in lower:
-        return names.index(lower[name.lower()])
+    hits = [i for i, n in enumerate(names) if n == name]
+    if not hits:  # -j head finds Head
+        hits = [i for i, n in enumerate(names) if n.lower() == name.lower()]
+    if len(hits) > 1:  # the options pick joints by name: which one is meant is unknown
+        raise InputError(
+            f"{what} {name!r} is ambiguous: {len(hits)} joints of the file have that name "
+            f"({', '.join(repr(names[i]) for i in hits)}: joints "
+            f"{', '.join(map(str, hits))} in file order); rename one in the file, or pick it "
+            "by index in Python (curve_from_animation(anim, joints=[...]))"
+        )
+    if hits:
+        return hits[0]
     close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
     if not close:
         close = [n for n in names if name.lower() in n.lower()][:3]
