@@ -273,6 +273,9 @@ def test_missing_matplotlib_names_the_extra(monkeypatch, result):
         (lambda a, r: plot.plot_diagram(np.zeros(5)), TypeError, "result"),
         (lambda a, r: plot.plot_diagram(r, keyposes=[N]), ValueError, "keyposes"),
         (lambda a, r: plot.plot_summary(np.zeros(5)), TypeError, "result"),
+        (lambda a, r: plot.plot_summary(r, np.zeros((3, 3))), TypeError,
+         "animation: expected an Animation"),
+        (lambda a, r: plot.plot_summary(r, r), TypeError, "animation: expected an Animation"),
     ],
 )
 def test_bad_arguments_name_themselves(call, error, words, anim, result):

@@ -7,7 +7,15 @@ from pathlib import Path
 import numpy as np
 
 from keyposes._files import replace_atomically
-from keyposes.plot._axes import LINE, PANELS, add_frame_axis, mpl_figure, result_parts, xaxis
+from keyposes.plot._axes import (
+    LINE,
+    PANELS,
+    add_frame_axis,
+    animation_frames,
+    mpl_figure,
+    result_parts,
+    xaxis,
+)
 from keyposes.plot._view import figure_height, up_axis
 from keyposes.plot.diagram import plot_diagram, plot_errors
 from keyposes.plot.skeleton import plot_poses
@@ -78,8 +86,10 @@ def plot_summary(
     panels = list(panels)
     if animation is None:
         panels = [p for p in panels if p not in ("poses", "trail")]
-    elif frame_time is None:
-        frame_time = float(animation.frame_time)
+    else:
+        animation_frames(animation)  # the Animation check, before its frame_time is read
+        if frame_time is None:
+            frame_time = float(animation.frame_time)
     if not panels:
         raise ValueError("panels: nothing to draw (poses and trail need the animation)")
     rows = _layout(panels)
