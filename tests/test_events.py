@@ -63,3 +63,22 @@ def test_speed_minima():
     assert sorted(keyposes.speed_minima(X, 4).tolist()) == [25, 75, 124, 174]
     with pytest.raises(ValueError, match="positions must be a 2-D array"):
         keyposes.speed_minima(t)
+
+
+@pytest.mark.parametrize("kw, error, words", [
+    ({"n": -1}, ValueError, "n must be an integer >= 0, got -1"),  # was: all but the last
+    ({"n": 2.0}, TypeError, "n must be an integer"),
+    ({"smooth": -3.0}, ValueError, "smooth must be a finite number >= 0"),
+    ({"smooth": float("nan")}, ValueError, "smooth must be a finite number >= 0"),
+    ({"smooth": float("inf")}, ValueError, "smooth must be a finite number >= 0"),
+    ({"smooth": "1"}, TypeError, "smooth must be a real number"),
+    ({"positions": np.full((20, 2), np.nan)}, ValueError, "positions must be finite"),  # was []
+    ({"positions": np.zeros((1, 2))}, ValueError, "positions must have at least 2 frames"),
+    ({"positions": np.zeros((0, 2))}, ValueError, "positions is empty"),
+])
+def test_speed_minima_refuses_bad_arguments_by_name(kw, error, words):
+    t = np.linspace(0, 4 * np.pi, 60)
+    kw = {"positions": np.column_stack([np.sin(t), t]), **kw}
+    with pytest.raises(error, match=words):
+        keyposes.speed_minima(**kw)
+    assert keyposes.speed_minima(np.column_stack([np.sin(t), t]), 0).size == 0

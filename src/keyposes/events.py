@@ -18,7 +18,14 @@ from keyposes._defaults import (
     MIN_PHASE,
     ROOT_PROMINENCE,
 )
-from keyposes._validation import as_int, as_real, check_frames
+from keyposes._validation import (
+    as_float_array,
+    as_int,
+    as_real,
+    check_frames,
+    check_int,
+    check_real,
+)
 
 __all__ = ["detect_events", "event_scores", "speed_minima"]
 
@@ -174,9 +181,9 @@ def speed_minima(positions, n: int | None = None, *, smooth: float = 1.0) -> np.
     positions : array_like of shape (N, D)
         The curve (e.g. joint positions concatenated per frame).
     n : int, optional
-        How many; default all.
+        How many (>= 0); default all.
     smooth : float
-        Gaussian smoothing of the speed, in frames.
+        Gaussian smoothing of the speed, in frames (finite, >= 0; below 0.5 none).
 
     Returns
     -------
@@ -191,14 +198,19 @@ def speed_minima(positions, n: int | None = None, *, smooth: float = 1.0) -> np.
     """
     from scipy.signal import find_peaks
 
-    X = np.asarray(positions, dtype=np.float64)
+    n = None if n is None else check_int(n, "n", low=0)
+    smooth = check_real(smooth, "smooth")
+    X = as_float_array(positions, "positions", shape_hint="(N, D)")
     if X.ndim != 2:
         raise ValueError(f"positions must be a 2-D array (N, D), got shape {X.shape}")
+    if X.shape[0] < 2:
+        raise ValueError(f"positions must have at least 2 frames (rows) for a speed, got "
+                         f"shape {X.shape}")
     speed = _smooth(np.linalg.norm(np.gradient(X, axis=0), axis=1), smooth)
     peaks, props = find_peaks(-speed, prominence=0.0)
     order = np.lexsort((peaks, -props["prominences"]))
     out = peaks[order].astype(np.int64)
-    return out if n is None else out[: as_int(n, "n")]
+    return out if n is None else out[:n]
 
 
 def event_scores(frames, events, tolerance: float) -> tuple[float, float]:
