@@ -1,8 +1,11 @@
 """Curves from animations: translation part, rotation locators, options and errors."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
+import keyposes
 from keyposes._sample import sample
 from keyposes.curve import (
     DEFAULT_RADIUS_FRACTION,
@@ -327,6 +330,16 @@ def test_curve_frames_are_integers_never_truncated():
             Curve(None, [s], frames=bad)
         with pytest.raises(kind, match="frames: "):
             check_frame_numbers(bad, 3)
+    for bad, words in (([2, 1, 0], "must increase from row to row .*got 2 then 1 at rows 0 "
+                                   "and 1"),
+                       ([0, 0, 0], "must increase .*got 0 then 0"),
+                       ([4, 6, 5], "must increase .*6 then 5"),
+                       ([-2, -1, 0], "are the file's frames, 0 or more, got -2")):
+        with pytest.raises(ValueError, match="frames: frame numbers " + words):
+            Curve(None, [s], frames=bad)
+        with pytest.raises(ValueError, match="the curve's frames: frame numbers " + words):
+            keyposes.analyze(SimpleNamespace(positions=None, spheres=[s], weights=None,
+                                             frames=np.array(bad)))
     assert Curve(None, [s], frames=np.array([4, 5, 6], dtype=np.uint8)).frames.dtype == np.int64
     np.testing.assert_array_equal(Curve(None, [s], frames=[4.0, 5.0, 6.0]).frames, [4, 5, 6])
 

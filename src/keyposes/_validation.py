@@ -244,7 +244,8 @@ def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
 
     Integer dtypes, and floats whose values are all whole numbers (0.0, 1.0, ...), are
     accepted; fractions and NaN are refused rather than truncated (ValueError), bool and other
-    dtypes too (TypeError), naming ``name``. Used by :class:`~keyposes.Curve` and for Curve-like
+    dtypes too (TypeError), naming ``name``; so are negative numbers and numbers that do not
+    increase from row to row (ValueError). Used by :class:`~keyposes.Curve` and for Curve-like
     objects in :func:`~keyposes.analyze`.
     """
     arr = np.asarray(frames)
@@ -261,7 +262,16 @@ def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
         raise TypeError(f"{name}: expected whole frame numbers, got dtype {arr.dtype}")
     elif arr.dtype.kind == "u" and n and arr.max() > np.iinfo(np.int64).max:
         raise ValueError(f"{name}: frame numbers must fit in int64, got {arr.max()}")
-    return arr.astype(np.int64)
+    out = arr.astype(np.int64)
+    if n and out.min() < 0:
+        raise ValueError(f"{name}: frame numbers are the file's frames, 0 or more, got "
+                         f"{out.min()}")
+    back = np.flatnonzero(np.diff(out) <= 0)
+    if back.size:  # results would name frames out of time order, or one frame twice
+        i = int(back[0])
+        raise ValueError(f"{name}: frame numbers must increase from row to row (the rows in "
+                         f"time order), got {out[i]} then {out[i + 1]} at rows {i} and {i + 1}")
+    return out
 
 
 def check_int(value, name: str, low: int | None = None) -> int:

@@ -53,7 +53,7 @@ class Curve:
     weights : array_like, shape (P,), optional
         One non-negative weight per part present, the position part first. Default all ones.
     frames : array_like of int, shape (N,), optional
-        The file frame number of each row (0-based). Default ``arange(N)``.
+        The file frame number of each row (0-based, increasing). Default ``arange(N)``.
     labels : sequence of str, shape (P,), optional
         A name for each part (for plots and reports).
 
