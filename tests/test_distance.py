@@ -131,3 +131,10 @@ def test_nearest_takes(rng):
         keyposes.nearest_takes(res, ".bvh")
     with pytest.raises(ValueError, match="axis must be 'normalized' or 'seconds'"):
         keyposes.nearest_takes(res, "take0.bvh", axis="frames")
+    # Analysis objects have no frame time: seconds were silently taken as frames.
+    with pytest.raises(ValueError, match=r"axis='seconds' needs each result's frame_time "
+                                         r"\(load_batch's results have it\), but 'take0.bvh' "
+                                         r"\(Analysis\) has none"):
+        keyposes.nearest_takes(res, "take0.bvh", axis="seconds")
+    with pytest.raises(TypeError, match="take must be a key of results .*got Analysis"):
+        keyposes.nearest_takes(res, res["take0.bvh"])

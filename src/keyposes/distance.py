@@ -288,7 +288,8 @@ def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
     ----------
     results : mapping of path to result
         :func:`load_batch`'s results (or any mapping of names to results with ``diagram``
-        and ``frames``, e.g. Analysis objects).
+        and ``frames``, e.g. Analysis objects; ``axis="seconds"`` also needs ``frame_time``,
+        which Analysis objects lack).
     take : str
         A key of ``results`` (for a store: the take's path; a unique file name or path
         ending also works).
@@ -318,6 +319,9 @@ def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
         raise ValueError(f"axis must be 'normalized' or 'seconds' (takes differ in length), "
                          f"got {axis!r}")
     keys = list(results)
+    if not isinstance(take, str | bytes) and not any(take is k for k in keys):
+        raise TypeError(f"take must be a key of results (a take's path or name), got "
+                        f"{type(take).__name__}")
     if take not in results:
         hits = [k for k in keys if str(k).endswith(str(take))]
         if len(hits) != 1:
@@ -326,6 +330,13 @@ def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
                              f"{', '.join(map(str, keys[:8]))}{', ...' if len(keys) > 8 else ''}")
         take = hits[0]
     ref = results[take]
+    if axis == "seconds":  # no frame time: the seconds would silently be frames
+        lacking = [k for k in keys if getattr(results[k], "frame_time", None) is None]
+        if lacking:
+            raise ValueError(f"axis='seconds' needs each result's frame_time (load_batch's "
+                             f"results have it), but {lacking[0]!r} "
+                             f"({type(results[lacking[0]]).__name__}) has none; use "
+                             "axis='normalized' or diagram_distance(..., frame_time=...)")
     out = []
     for k in keys:
         if k == take:
@@ -333,8 +344,7 @@ def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
         other = results[k]
         ft = None
         if axis == "seconds":
-            ft = (float(getattr(ref, "frame_time", 1.0)),
-                  float(getattr(other, "frame_time", 1.0)))
+            ft = (float(ref.frame_time), float(other.frame_time))
         out.append((k, diagram_distance(ref, other, axis=axis, frame_time=ft)))
     out.sort(key=lambda kv: (kv[1], str(kv[0])))
     return out[:n]
