@@ -1029,3 +1029,19 @@ def test_a_joint_name_two_joints_share_is_refused_not_guessed(tmp_path, capsys):
     assert not (tmp_path / "d.png").exists()
     code, out, err = run_main(["select", path, "-k", "3", "-j", "Hips", "LeftLeg"], capsys)
     assert code == 0, err
+
+
+def test_frames_past_the_end_of_the_file_are_said_not_silently_cut(tiny, tmp_path, capsys):
+    out_json = tmp_path / "f.json"
+    code, out, err = run_main(["select", tiny, "-k", "3", "--frames", "5:100", "--json",
+                               out_json], capsys)
+    assert code == 0, err
+    assert (f"keyposes: warning: --frames 5:100 goes past the file's last frame "
+            f"{N_TINY - 1}; analysing frames 5..{N_TINY - 1}") in err
+    assert json.loads(out_json.read_text())["settings"]["frames"] == [5, N_TINY - 1]
+    code, out, err = run_main(["compare", tiny, "--sigmas", "1", "2", "--frames", "0:99"],
+                              capsys)
+    assert code == 0 and err.count("goes past the file's last frame") == 1  # once, not per run
+    for frames in ("5:", f"5:{N_TINY - 1}", ":20"):
+        code, out, err = run_main(["select", tiny, "-k", "3", "--frames", frames], capsys)
+        assert code == 0 and "goes past" not in err

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -168,12 +169,16 @@ def _frame_indices(all_frames, settings, n_parts, console):
     lo = all_frames[0] if settings.frames[0] is None else settings.frames[0]
     hi = all_frames[-1] if settings.frames[1] is None else settings.frames[1]
     inside = np.flatnonzero((all_frames >= lo) & (all_frames <= hi))
+    given = ":".join("" if f is None else str(f) for f in settings.frames)
     if inside.size < MIN_FRAMES:
-        given = ":".join("" if f is None else str(f) for f in settings.frames)
         raise InputError(
             f"--frames {given} selects {inside.size} of the file's frames "
             f"{all_frames[0]}..{all_frames[-1]}; need at least {MIN_FRAMES} frames"
         )
+    if hi > all_frames[-1]:  # said (once per command), not silently cut
+        warnings.warn(f"--frames {given} goes past the file's last frame {all_frames[-1]}; "
+                      f"analysing frames {all_frames[inside[0]]}..{all_frames[inside[-1]]}",
+                      UserWarning, stacklevel=2)
     for f in settings.fixed:
         if not (all_frames[inside[0]] <= f <= all_frames[inside[-1]]):
             raise InputError(
