@@ -69,3 +69,11 @@ def test_a_moving_take_gets_no_still_warning():
         t = np.linspace(0, 2, 30)[:, None] ** 2  # a turn that speeds up (slerp misses it)
         keyposes.analyze(None, spheres=[np.hstack([np.cos(t), np.sin(t), 0 * t])],
                          weights=[2.0])
+
+
+def test_the_repr_of_an_analysis_is_one_short_line():
+    res = keyposes.analyze(_curve(np.arange(10, 40)))
+    text = repr(res)
+    assert "\n" not in text and len(text) < 200  # not the dataclass's 30 frame numbers
+    assert text.startswith("Analysis(method='exact', n_frames=30, frames=10..39, selections="
+                           "Selections(n_frames=30, k_max=30), diagram=SaliencyDiagram(")

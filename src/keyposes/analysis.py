@@ -83,6 +83,12 @@ class Analysis:
         """The take's frame numbers of the optimal k keyframes, in time order."""
         return self.frames[self.selections.keyframes(k)]
 
+    def __repr__(self) -> str:  # one line: the dataclass's would print every frame number
+        table = "" if self.table is None else ", table=(N, N)"
+        return (f"Analysis(method={self.method!r}, n_frames={self.frames.size}, frames="
+                f"{self.frames[0]}..{self.frames[-1]}, selections={self.selections!r}, "
+                f"diagram={self.diagram!r}{table})")
+
 
 def analyze(
     positions,
