@@ -1045,3 +1045,18 @@ def test_frames_past_the_end_of_the_file_are_said_not_silently_cut(tiny, tmp_pat
     for frames in ("5:", f"5:{N_TINY - 1}", ":20"):
         code, out, err = run_main(["select", tiny, "-k", "3", "--frames", frames], capsys)
         assert code == 0 and "goes past" not in err
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/stdout"), reason="no /dev/stdout")
+def test_csv_to_dev_stdout_on_a_pipe(tiny):
+    # /dev/stdout on a pipe resolves to /proc/PID/fd/pipe:[N], which cannot be opened: the
+    # write failed with 'cannot write /dev/stdout: No such file or directory'.
+    proc = subprocess.run(
+        [sys.executable, "-m", "keyposes", "select", str(tiny), "-k", "3", "--csv",
+         "/dev/stdout", "-q"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0] == "k,error,frame,time" and len(lines) == 1 + 3 + 1
+    assert lines[-1].startswith("k=3  C_k=")

@@ -21,13 +21,16 @@ def replace_atomically(path, write: Callable, *, binary: bool = False,
     directly. ``fsync`` flushes the data to disk before the rename. The folder must exist;
     ``OSError`` propagates. Returns the path written (links resolved).
     """
-    real = Path(os.path.realpath(Path(path).expanduser()))
+    given = Path(path).expanduser()
     mode = "wb" if binary else "w"
     kw = {} if binary else {"encoding": "utf-8", "newline": ""}
-    if real.exists() and not real.is_file():
-        with open(real, mode, **kw) as f:
+    if given.exists() and not given.is_file():
+        # Opened by the name given: /dev/stdout on a pipe resolves to /proc/PID/fd/pipe:[N],
+        # a name that cannot be opened, while the link itself opens the pipe.
+        with open(given, mode, **kw) as f:
             write(f)
-        return real
+        return given
+    real = Path(os.path.realpath(given))
     tmp = real.with_name(f".{real.name}.{os.getpid()}-{os.urandom(4).hex()}.tmp")
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
