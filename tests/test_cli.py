@@ -1060,3 +1060,12 @@ def test_csv_to_dev_stdout_on_a_pipe(tiny):
     lines = proc.stdout.splitlines()
     assert lines[0] == "k,error,frame,time" and len(lines) == 1 + 3 + 1
     assert lines[-1].startswith("k=3  C_k=")
+
+
+@pytest.mark.parametrize("opt", ["--json", "--csv"])
+def test_dash_is_not_taken_for_a_file_name(tiny, tmp_path, capsys, monkeypatch, opt):
+    monkeypatch.chdir(tmp_path)  # '-' was written here as a file of that name
+    code, out, err = run_main(["diagram", tiny, opt, "-"], capsys)
+    assert code == 2
+    assert f"{opt} -: outputs are files ('-' is not standard output here)" in err
+    assert not (tmp_path / "-").exists()

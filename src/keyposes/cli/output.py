@@ -59,6 +59,9 @@ def check_outputs(args, inputs):
         if path is not None:
             outs.append((f"--{opt} {path}", Path(path)))
     for i, (given, path) in enumerate(outs):
+        if str(path) == "-":  # the Unix 'stdout' would otherwise be a file named '-'
+            raise UsageError(f"{given}: outputs are files ('-' is not standard output here); "
+                             "give a file name, or /dev/stdout")
         if Path(path).expanduser().is_dir():
             raise UsageError(f"{given} is a folder; give a file name")
         for inp in inputs:
