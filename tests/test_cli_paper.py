@@ -66,6 +66,18 @@ def test_diagram_joints_table(tmp_path, capsys):
         assert r["Hips"] + r["Spine"] == pytest.approx(1.0)
 
 
+def test_diagram_joints_table_refuses_line_error(tmp_path, capsys):
+    # The shares split interpolation error (as joint_shares does, which refuses line error):
+    # with --error line they were computed for another error than the one that chose the sets.
+    f = _take(tmp_path / "a.bvh", 40, 0.0)
+    code, out, err = run_main(["diagram", f, "--joints-table", "--error", "line", "--json",
+                               tmp_path / "d.json"], capsys)
+    assert code == 2 and out == ""
+    assert "--joints-table splits the interpolation error" in err
+    assert "does not apply to --error line" in err
+    assert not (tmp_path / "d.json").exists()
+
+
 def test_diagram_joints_picture(tmp_path, capsys):
     f = _take(tmp_path / "a.bvh", 40, 0.0)
     code, out, _ = run_main(["diagram", f, "-n", "3", "--joints-table", "--plot",

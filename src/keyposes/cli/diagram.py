@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from keyposes.cli.errors import UsageError
 from keyposes.cli.explain import near_ties
 from keyposes.cli.options import (
     Formatter,
@@ -59,6 +60,9 @@ def add_parser(sub):
 
 
 def run(args, console):
+    if args.joints_table and args.error == "line":  # the library refuses it too
+        raise UsageError("--joints-table splits the interpolation error of each key pose "
+                         "among the joints; it does not apply to --error line")
     check_outputs(args, [args.file])
     anim = load(args.file, args.max_read)
     return report_diagram(args, anim, args.file, console)
