@@ -1,5 +1,6 @@
 """Curves from animations: translation part, rotation locators, options and errors."""
 
+import warnings
 from types import SimpleNamespace
 
 import numpy as np
@@ -175,8 +176,11 @@ def test_analyze_accepts_a_curve():
     if not hasattr(keyposes, "analyze"):
         pytest.skip("core engine not available yet")
     anim = make_anim(nod_rows())
-    c = curve_from_animation(anim, joints=["Head"], start=1, step=2)
-    res = keyposes.analyze(c)
+    # the head turns in place: its locators move (its position alone is a still take)
+    c = curve_from_animation(anim, mode="rotation", rotation_joints=["Head"], start=1, step=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = keyposes.analyze(c)
     np.testing.assert_array_equal(res.frames, np.arange(1, 41, 2))
     assert set(res.keyposes(3)) <= set(c.frames)
 
