@@ -838,6 +838,14 @@ def test_compare_refuses_joints_with_joint_sets(tiny, capsys):
     assert code == 2 and "--joint-sets" in err and "--joints" in err and out == ""
 
 
+def test_compare_refuses_line_error_beside_locators_in_its_own_words(tiny, capsys):
+    # it said "use it with --mode translation", an option compare does not have
+    code, out, err = run_main(["compare", tiny, "--errors", "interp", "line", "--modes",
+                               "translation", "rotation"], capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "--errors line works on joint positions only" in err and "--mode " not in err
+
+
 @pytest.mark.parametrize(("one", "many"), [(["-m", "rotation"], ["--modes", "translation",
                                                                  "both"]),
                                            (["--error", "line"], ["--errors", "interp", "line"]),
@@ -1069,3 +1077,15 @@ def test_dash_is_not_taken_for_a_file_name(tiny, tmp_path, capsys, monkeypatch, 
     assert code == 2
     assert f"{opt} -: outputs are files ('-' is not standard output here)" in err
     assert not (tmp_path / "-").exists()
+
+
+def test_no_spike_note_gives_advice_that_can_help(tmp_path, capsys):
+    # with 3 frames no --sigma makes the middle frame a spike: the note said to try one
+    three = _bvh_with_frames(tmp_path / "three.bvh", 3)
+    code, _, err = run_main(["diagram", three], capsys)
+    assert code == 0, err
+    assert "with 3 analysed frames the middle one" in err and "--sigma" not in err
+    longer = _bvh_with_frames(tmp_path / "longer.bvh", 40)
+    code, _, err = run_main(["diagram", longer, "--sigma", "1000"], capsys)
+    assert code == 0, err
+    assert "no spikes besides its ends; try a smaller --sigma" in err

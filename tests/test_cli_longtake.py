@@ -145,3 +145,16 @@ def test_exact_needs_grows_with_the_take():
     assert b1 >= 8 * 10_000**2 and 3.5 < b2 / b1 < 4.5 and s2 > 2 * s1
     assert methods.cost("exact", 20_000) == pytest.approx(s2 / methods.SECONDS_PER_EVALUATION)
     assert np.isfinite(methods.available_memory() or 0.0)
+
+
+@pytest.mark.parametrize("method, option", [("exact", ["--window", "30"]),
+                                            ("exact", ["--uncertified"]),
+                                            ("segmented", ["--band", "20"]),
+                                            ("banded", ["--threshold", "0.3"])])
+def test_an_option_the_method_does_not_use_is_a_usage_error(sample_file, capsys, method,
+                                                            option):
+    code, _, err = run_main(["select", sample_file, "--step", "8", "-k", "4", "--method",
+                             method, *option], capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{option[0]} is an option of the " in err
+    assert f"--method {method} does not use it" in err

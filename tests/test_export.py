@@ -2,6 +2,7 @@
 with pygltflib, its CUBICSPLINE samplers evaluated here by the glTF spec's formula and pushed
 through an independent node-tree forward kinematics)."""
 
+import gzip
 import json
 
 import numpy as np
@@ -42,6 +43,18 @@ def test_bvh_round_trip_is_exact(jumps, reduction, tmp_path):
         assert len(back.end_sites) == len(anim.end_sites)
         for (p, a), (q, b) in zip(back.end_sites, anim.end_sites, strict=True):
             assert p == q and np.array_equal(a, b)
+
+
+def test_bvh_gz_name_is_written_compressed(jumps, tmp_path):
+    # a .bvh.gz name got plain text, which load_bvh then refused as a broken gzip file
+    anim = jumps.with_motion(jumps.motion[:40])
+    path = write_bvh(anim, tmp_path / "short.bvh.gz")
+    data = path.read_bytes()
+    assert data[:2] == b"\x1f\x8b"
+    assert gzip.decompress(data).decode() == format_bvh(anim)
+    assert write_bvh(anim, tmp_path / "again.BVH.GZ").read_bytes() == data  # reproducible
+    back = keyposes.load_bvh(path)
+    np.testing.assert_array_equal(back.motion, anim.motion)
 
 
 def test_bvh_of_an_unusual_hierarchy_round_trips(tmp_path):

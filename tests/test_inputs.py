@@ -235,3 +235,17 @@ def test_with_motion_reruns_forward_kinematics():
     np.testing.assert_allclose(again.positions, anim.positions[::-1])
     with pytest.raises(ValueError, match="motion must have one column per channel"):
         anim.with_motion(np.zeros((3, 5)))
+
+
+def test_a_long_take_setting_the_named_method_does_not_use_is_said(recwarn):
+    # method="exact" with window= (or band=, threshold=, uncertified=) ignored them silently
+    X = np.cumsum(np.random.default_rng(0).normal(size=(80, 2)), axis=0)
+    with pytest.warns(UserWarning, match=r"method='exact' does not use window= \(a setting "
+                      r"of the segmented and refined methods\)"):
+        keyposes.analyze(X, method="exact", window=30)
+    with pytest.warns(UserWarning, match=r"method='segmented' does not use band="):
+        keyposes.analyze(X, method="segmented", window=30, band=20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        keyposes.analyze(X, window=30, band=20)  # auto: for when a take is long
+        keyposes.analyze(X, method="banded", band=20, uncertified=True)

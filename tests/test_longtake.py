@@ -516,8 +516,9 @@ def test_long_take_table_overflow_is_a_clear_error(method):
     """Weights times extent beyond float64: the same clear error as error_table, not inf
     values or an error that blames E."""
     X = smooth(600, seed=2) * 1e300
+    own = {"band": 10} if method == "banded" else {"window": 100}
     with pytest.raises(ValueError, match="overflows float64"):
-        keyposes.analyze(X, method=method, weights=[1e10], band=10, window=100)
+        keyposes.analyze(X, method=method, weights=[1e10], **own)
 
 
 def test_a_bound_at_rounding_level_certifies_nothing():

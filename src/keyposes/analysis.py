@@ -18,7 +18,7 @@ from keyposes._validation import (
     check_window,
 )
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
-from keyposes.methods import REGISTRY, resolve
+from keyposes.methods import REGISTRY, resolve, unused_settings
 from keyposes.selection import Selections
 
 __all__ = ["Analysis", "analyze"]
@@ -158,7 +158,9 @@ def analyze(
     -----
     UserWarning
         A take of fewer than 3 frames, or one whose every C_k is 0 (a still take, a steady
-        drift, weights of 0): no frame is more salient than another.
+        drift, weights of 0): no frame is more salient than another. A ``method`` named (not
+        ``"auto"``) with a ``window``, ``threshold``, ``band`` or ``uncertified`` other than
+        the default that it does not use: it is ignored.
 
     Examples
     --------
@@ -173,6 +175,14 @@ def analyze(
     prepared = prepare(positions, spheres, weights, error, time_weight)
     n = prepared.n_frames
     chosen = resolve(method, n)
+    if method != "auto":  # (with auto, the long-take settings are for when a take is long)
+        changed = {name: value for name, value, default in (
+            ("window", window, WINDOW), ("threshold", threshold, THRESHOLD),
+            ("band", band, BAND), ("uncertified", uncertified, False)) if value != default}
+        for name, users in unused_settings(chosen, **changed):
+            warnings.warn(f"method={method!r} does not use {name}= (a setting of the "
+                          f"{' and '.join(users)} methods); it is ignored", UserWarning,
+                          stacklevel=2)
     given = {"window": check_window(window), "threshold": check_threshold(threshold),
              "band": check_band(band), "progress": check_progress(progress),
              "sigma": sigma, "uncertified": uncertified, "k_max": k_max, "fixed": fixed}

@@ -179,6 +179,12 @@ def _combinations(args):
             "(one comma-separated list per run)"
         )
     check_locator_joints(args.rotation_joints, modes)
+    if "line" in errors and set(modes) != {"translation"}:  # every combination is run
+        what = "--errors" if args.errors else "--error"
+        raise UsageError(f"{what} line works on joint positions only, and compare runs every "
+                         "combination of its settings: use it with translation only (--modes "
+                         "translation, the default), or compare the line error in its own "
+                         "command")
     if args.joint_sets:
         joint_sets = [[j for j in s.split(",") if j] or None for s in args.joint_sets]
     else:

@@ -75,7 +75,11 @@ def report_diagram(args, anim, source, console):
     result = analyse(source, anim, settings_from(args), console)
     rows = result.keypose_rows(args.keyposes)
     if not rows and result.moves():  # a still take: the library's warning says why
-        console.note("the diagram has no spikes besides its ends; try a smaller --sigma")
+        n = len(result.curve.frames)
+        console.note("the diagram has no spikes besides its ends; " + (
+            "try a smaller --sigma" if n > 3 else
+            f"with {n} analysed frames the middle one is a keyframe only of the one set of 3, "
+            "so it cannot stand out from the ends (analyse more frames)"))
     report = table(
         ["rank", "frame", "time (s)", "saliency", "prominence"],
         [(r["rank"], r["frame"], r["time"], r["saliency"], r["prominence"]) for r in rows],

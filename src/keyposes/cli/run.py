@@ -404,6 +404,16 @@ def analyse(source, anim, settings, console, *, curve_cache=None, k_max=None):
 
 
 def settings_from(args):
+    """The run's Settings from the command line; a UsageError for a long-take option that the
+    --method asked for does not use (with --method auto they wait for a long take)."""
+    method = args.method
+    if method != "auto":
+        from keyposes import methods
+
+        given = {name: getattr(args, name, None) for name in methods.METHOD_SETTINGS}
+        for name, users in methods.unused_settings(method, **given):
+            raise UsageError(f"--{name} is an option of the {' and '.join(users)} methods; "
+                             f"--method {method} does not use it")
     return Settings(
         mode=getattr(args, "mode", "translation"),
         error=getattr(args, "error", "interp"),

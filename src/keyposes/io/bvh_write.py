@@ -8,6 +8,7 @@ same forward kinematics, the same joint positions.
 
 from __future__ import annotations
 
+import gzip
 import io
 import os
 from pathlib import Path
@@ -68,8 +69,10 @@ def write_bvh(animation, path) -> Path:
     animation : Animation
         E.g. :attr:`Reduction.reconstructed <keyposes.Reduction.reconstructed>`.
     path : str or os.PathLike
-        Where to write (``.bvh``). The file appears complete or not at all; an existing file
-        is replaced, except the animation's own source file, which is never overwritten.
+        Where to write (``.bvh``; a name ending in ``.gz``, e.g. ``.bvh.gz``, is written
+        gzip-compressed, as :func:`~keyposes.load_bvh` reads it). The file appears complete
+        or not at all; an existing file is replaced, except the animation's own source file,
+        which is never overwritten.
 
     Returns
     -------
@@ -88,7 +91,16 @@ def write_bvh(animation, path) -> Path:
     _check_animation(animation)
     path = Path(os.fspath(path))
     refuse_source(animation, path)
+    if path.suffix.lower() == ".gz":
+        return replace_atomically(path, lambda f: _write_gzip(animation, f), binary=True)
     return replace_atomically(path, lambda f: _write(animation, f))
+
+
+def _write_gzip(animation, f):
+    # mtime 0: the same animation gives the same bytes
+    with gzip.GzipFile(fileobj=f, mode="wb", mtime=0) as z, \
+            io.TextIOWrapper(z, encoding="utf-8", newline="") as text:
+        _write(animation, text)
 
 
 def _check_animation(animation) -> None:

@@ -27,8 +27,8 @@ import keyposes._defaults
 from keyposes._defaults import BAND, METHODS, REFINE_FRAMES, WINDOW
 from keyposes._validation import check_choice
 
-__all__ = ["REGISTRY", "Method", "auto_choice", "available_memory", "cost", "exact_needs",
-           "resolve"]
+__all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "available_memory", "cost",
+           "exact_needs", "resolve", "unused_settings"]
 
 # The table kernel's rate, seconds per (interval, in-between frame) evaluation, measured on
 # this project's 2-core machine (the command line's SECONDS_PER_UNIT): cost() gives the exact
@@ -113,6 +113,23 @@ REGISTRY: dict[str, Method] = {
     "refined": Method("refined", "keyposes.methods.refined",
                       _COMMON + ("window", "threshold", "sigma", "band"), _refined_cost),
 }
+
+
+#: Settings that only some methods take (the others would ignore them).
+METHOD_SETTINGS = ("window", "threshold", "band", "uncertified")
+
+
+def unused_settings(method: str, **given) -> list[tuple[str, list[str]]]:
+    """(name, the methods that take it) for each of ``given``'s METHOD_SETTINGS that has a
+    value (not None or False) and that ``method`` (a registered name) does not take.
+
+    >>> unused_settings("exact", window=300, band=None)
+    [('window', ['segmented', 'refined'])]
+    """
+    params = REGISTRY[method].params
+    return [(name, [m.name for m in REGISTRY.values() if name in m.params])
+            for name in METHOD_SETTINGS
+            if given.get(name) not in (None, False) and name not in params]
 
 
 def resolve(method: str, n: int) -> str:
