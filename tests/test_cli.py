@@ -1089,3 +1089,14 @@ def test_no_spike_note_gives_advice_that_can_help(tmp_path, capsys):
     code, _, err = run_main(["diagram", longer, "--sigma", "1000"], capsys)
     assert code == 0, err
     assert "no spikes besides its ends; try a smaller --sigma" in err
+
+
+def test_a_misspelt_option_gets_the_closest_names_and_the_commands_help(tiny, capsys):
+    code, out, err = run_main(["diagram", tiny, "--sigam", "3"], capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert ("unrecognized arguments: --sigam 3; --sigam: did you mean --sigma? "
+            "(see 'keyposes diagram --help')") in err
+    code, _, err = run_main(["select", tiny, "-k", "4", "--jason=x.json"], capsys)
+    assert code == 2 and "did you mean --json" in err and "'keyposes select --help'" in err
+    code, _, err = run_main(["diagram", tiny, "stray"], capsys)
+    assert code == 2 and "unrecognized arguments: stray (see 'keyposes diagram --help')" in err

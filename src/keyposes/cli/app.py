@@ -37,9 +37,31 @@ def build_parser():
 
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    parser.commands = {}  # name -> its parser (for the messages of unrecognized())
     for command in COMMANDS:
-        command.add_parser(sub)
+        p = command.add_parser(sub)
+        parser.commands[p.prog.split()[-1]] = p
     return parser
+
+
+def unrecognized(parser, command, extras):
+    """The message for arguments the command does not take: the closest options it has for a
+    misspelt one, and the command's own help."""
+    import difflib
+
+    own = parser.commands.get(command)
+    options = [o for a in own._actions for o in a.option_strings  # (argparse lists no other way)
+               if o.startswith("--")] if own is not None else []
+    hints = []
+    for arg in extras:
+        name = arg.split("=", 1)[0]
+        close = difflib.get_close_matches(name, options, n=2, cutoff=0.6) \
+            if name.startswith("--") else []
+        if close:
+            hints.append(f"{name}: did you mean {' or '.join(close)}?")
+    where = f"{PROG} {command}" if command else PROG
+    hint = f"; {'; '.join(hints)}" if hints else ""
+    return f"unrecognized arguments: {' '.join(extras)}{hint} (see '{where} --help')"
 
 
 def main(argv=None):
@@ -63,9 +85,11 @@ def main(argv=None):
     try:
         parser = build_parser()
         try:
-            args = parser.parse_args(argv)
+            args, extras = parser.parse_known_args(argv)
         except SystemExit as e:  # --help, --version
             return int(e.code or 0)
+        if extras:
+            raise UsageError(unrecognized(parser, args.command, extras))
         if args.command is None:
             raise UsageError(
                 "choose a command: diagram, select, reduce, compare, demo, batch or warmup "
