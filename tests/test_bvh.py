@@ -358,8 +358,10 @@ def test_gzip_paths_and_file_objects(tmp_path):
     for src in (packed, str(packed), io.BytesIO(gzip.compress(CLEAN)), io.BytesIO(CLEAN)):
         np.testing.assert_array_equal(load_bvh(src).positions, ref.positions)
     assert load_bvh(plain).source == str(plain)
-    with pytest.raises(BVHError, match="gzip"):
+    with pytest.raises(BVHError, match="gzip") as caught:
         parse_bvh(gzip.compress(CLEAN)[:30])
+    # the reason in full (it was cut to "Compressed file ended before the end-...")
+    assert "end-of-stream marker" in str(caught.value)
 
 
 def test_hundred_thousand_frames_are_fast():

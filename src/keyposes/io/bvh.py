@@ -276,7 +276,8 @@ def _gunzip(data: bytes, limit: int, source: str) -> bytes:
         with gzip.GzipFile(fileobj=io.BytesIO(data)) as fh:
             out = fh.read(limit + 1)
     except (OSError, EOFError, zlib.error) as exc:
-        raise BVHError(f"{source}: not a readable gzip file ({clip(str(exc))})") from None
+        # (the library's own words, short: SHOWN is for quoting the file, not them)
+        raise BVHError(f"{source}: not a readable gzip file ({clip(str(exc), 200)})") from None
     if len(out) > limit:
         raise BVHSizeError(f"{source}: inflates to more than max_bytes={limit:,} bytes; pass "
                            "a larger max_bytes to load_bvh / parse_bvh to read it", limit)
