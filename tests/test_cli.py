@@ -1100,3 +1100,21 @@ def test_a_misspelt_option_gets_the_closest_names_and_the_commands_help(tiny, ca
     assert code == 2 and "did you mean --json" in err and "'keyposes select --help'" in err
     code, _, err = run_main(["diagram", tiny, "stray"], capsys)
     assert code == 2 and "unrecognized arguments: stray (see 'keyposes diagram --help')" in err
+
+
+def test_a_misspelt_choice_gets_the_closest_one(tiny, capsys):
+    code, _, err = run_main(["selct", tiny], capsys)
+    assert code == 2 and "invalid choice: 'selct'" in err and "did you mean 'select'?" in err
+    code, _, err = run_main(["diagram", tiny, "-m", "rotaton"], capsys)
+    assert code == 2 and "did you mean 'rotation'?" in err
+    code, _, err = run_main(["diagram", tiny, "-m", "xyz"], capsys)
+    assert code == 2 and "did you mean" not in err
+
+
+def test_did_you_mean_reads_both_argparse_wordings():
+    from keyposes.cli.options import did_you_mean
+
+    for listed in ("'diagram', 'select'", "diagram, select"):
+        message = f"argument COMMAND: invalid choice: 'selct' (choose from {listed})"
+        assert did_you_mean(message) == "; did you mean 'select'?"
+    assert did_you_mean("unrecognized arguments: x") == ""

@@ -14,7 +14,22 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and raise instead of exiting."""
 
     def error(self, message):  # noqa: D401 - argparse API
-        raise UsageError(f"{message} (see '{self.prog} --help')")
+        raise UsageError(f"{message}{did_you_mean(message)} (see '{self.prog} --help')")
+
+
+def did_you_mean(message: str) -> str:
+    """"; did you mean 'select'?" for argparse's "invalid choice: 'selct' (choose from
+    'diagram', 'select', ...)" when a choice is close, else ""."""
+    import difflib
+    import re
+
+    found = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)$", message)
+    if found is None:
+        return ""
+    listed = found.group(2)  # 'a', 'b' (Python 3.11), a, b (later ones)
+    choices = re.findall(r"'([^']*)'", listed) or [c.strip() for c in listed.split(",")]
+    close = difflib.get_close_matches(found.group(1), choices, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else ""
 
 
 class Formatter(argparse.RawDescriptionHelpFormatter):
