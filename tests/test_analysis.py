@@ -52,7 +52,7 @@ def test_a_take_whose_every_error_is_zero_is_said_to_have_no_salient_frame(kw):
     with pytest.warns(UserWarning, match=r"every C_k is 0 \(up to rounding\): the curve never "
                                          "leaves the line between its end poses") as caught:
         res = keyposes.analyze(**kw)
-    assert len(caught) == 1
+    assert len(caught) == 1 and res.still
     assert np.max(res.selections.errors[res.selections.ks]) < 1e-8  # ulps of 1e4 at most
 
 
@@ -62,8 +62,8 @@ def test_a_moving_take_gets_no_still_warning():
     X = _curve(None).positions
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        keyposes.analyze(X)
-        keyposes.analyze(X, weights=[1e-300])  # tiny but not 0: still measured
+        assert not keyposes.analyze(X).still
+        assert not keyposes.analyze(X, weights=[1e-300]).still  # tiny but not 0: measured
         keyposes.analyze(np.vstack([np.zeros((29, 3)), np.ones((1, 3))]))
         keyposes.analyze(1e4 + 1e-6 * X)  # a motion of 1e-10 of its offset is a motion
         t = np.linspace(0, 2, 30)[:, None] ** 2  # a turn that speeds up (slerp misses it)

@@ -48,6 +48,18 @@ class Analysis:
         ``frames`` when it was cut or subsampled from a file).
     method : str
         The method that ran: ``"exact"``, ``"refined"``, ``"banded"`` or ``"segmented"``.
+    still : bool
+        True when every C_k is 0 up to rounding (a still take, a steady drift, weights of
+        0; :func:`analyze` warned): no frame matters more than another.
+
+    Examples
+    --------
+    >>> import numpy as np, keyposes, warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")  # (analyze warns that every C_k is 0)
+    ...     res = keyposes.analyze(np.ones((30, 3)))
+    >>> res.still
+    True
     """
 
     table: np.ndarray | None
@@ -55,6 +67,7 @@ class Analysis:
     diagram: SaliencyDiagram
     frames: np.ndarray
     method: str = "exact"
+    still: bool = False
 
     def status(self, k: int) -> str:
         """How good the result for k keyframes is: ``"exact"`` (the exact method ran),
@@ -196,8 +209,9 @@ def analyze(
                       "error is 0 and there are no key poses", UserWarning, stacklevel=2)
     entry = REGISTRY[chosen]
     sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
-    if n >= 3 and prepared.negligible(float(np.max(sel.errors[sel.ks]))):
+    still = n >= 3 and prepared.negligible(float(np.max(sel.errors[sel.ks])))
+    if still:
         warnings.warn(STILL, UserWarning, stacklevel=2)
     source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)
-    return Analysis(E, sel, diag, frames, sel.method)
+    return Analysis(E, sel, diag, frames, sel.method, still)

@@ -293,11 +293,7 @@ class Run:
     def moves(self):
         """Whether some C_k is above rounding (otherwise no frame matters more than another,
         and analyze warned so)."""
-        from keyposes._prepared import prepare
-
-        sel = self.result.selections
-        return not prepare(self.curve, error=self.settings.error).negligible(
-            float(np.max(sel.errors[sel.ks])))
+        return not self.result.still
 
     def keypose_rows(self, n):
         """The n most salient key poses: rank, frame, time, saliency, prominence and gap
