@@ -5,7 +5,7 @@ run 2000 15`` (N frames of smooth_curve, or ``jumps``; rounds), then ``python
 benchmarks/profile_lazy.py annotate /tmp/lazy.perf`` prints the hottest windows of the kernel's
 machine code and writes the whole disassembly with sample counts to /tmp/lazy_annot.txt.
 Numba's JIT code has no symbols for perf: ``run`` dumps the loaded code of the one-thread
-INTERP kernel (``_lazy.lazy_dp(0, 1)``) and its address to /tmp/lazy_code.bin and
+INTERP kernel (``_kernels.lazy.lazy_dp(0, 1)``) and its address to /tmp/lazy_code.bin and
 /tmp/lazy_code.txt, and ``annotate`` maps perf's sampled addresses onto it. cpu-clock works
 in VMs without hardware counters; a sample lands just after the instruction that stalled.
 """
