@@ -211,3 +211,50 @@ def test_bad_arguments(rng):
         keyposes.reduce(anim, [0, 19], breakdowns=-1.0)
     with pytest.raises(TypeError, match="breakdowns must be a real number"):
         keyposes.reduce(anim, [0, 19], breakdowns="1%")
+
+
+HANG = """
+import sys, warnings
+import numpy as np
+import keyposes
+sys.path.insert(0, {tests!r})
+from test_reduce import chain, wrapped_spin
+anim = chain(wrapped_spin(120))
+for tol in (0.0, 1e-300):
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")
+        red = keyposes.reduce(anim, [0, 50, 119], breakdowns=tol)
+    free = np.setdiff1d(red.frames, red.keyframes) - red.frames[0]
+    print(red.keyframes.size, red.max_error > tol, bool((red.frame_errors[free] <= tol).all()),
+          [w.category.__name__ for w in said if "below what the arithmetic" in str(w.message)])
+"""
+
+
+def wrapped_spin(n):
+    """Three joints spinning steadily, angles wrapped into -180..180 as exporters write them:
+    forward kinematics of the unwrapped angles differs from the file's by ~1e-14."""
+    motion = np.zeros((n, 12))
+    motion[:, [3, 6, 9]] = np.arange(n)[:, None] * [7.0, 5.3, -9.1] + [0.3, 0.1, 0.7]
+    motion[:, [3, 6, 9]] = (motion[:, [3, 6, 9]] + 180.0) % 360.0 - 180.0
+    return motion
+
+
+def test_a_tolerance_below_rounding_ends_with_every_frame_a_key():
+    # Issue 24: breakdowns=0 (and --max-error 0) never ended: keys' own ~1e-14 residue kept
+    # picking frames that were keys already. The pass now leaves keys out and says so. The
+    # subprocess's timeout only guards the suite against the old hang.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    anim = chain(wrapped_spin(120))
+    assert keyposes.reduce(anim, np.arange(120)).max_error > 0  # the residue exists here
+    code = HANG.format(tests=str(Path(__file__).parent))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    # Frames rebuilt exactly need no key; all others become keys, the frames left over the
+    # tolerance are keys, and the warning says so.
+    for line in out.stdout.strip().splitlines():
+        n_keys, rest = line.split(maxsplit=1)
+        assert 100 < int(n_keys) <= 120 and rest == "True True ['BreakdownWarning']"

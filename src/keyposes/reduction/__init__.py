@@ -7,6 +7,6 @@
 """
 
 from keyposes.reduction.fit import KeyCurves, fit_keys
-from keyposes.reduction.reducer import GimbalLockWarning, Reduction, reduce
+from keyposes.reduction.reducer import BreakdownWarning, GimbalLockWarning, Reduction, reduce
 
-__all__ = ["GimbalLockWarning", "KeyCurves", "Reduction", "fit_keys", "reduce"]
+__all__ = ["BreakdownWarning", "GimbalLockWarning", "KeyCurves", "Reduction", "fit_keys", "reduce"]

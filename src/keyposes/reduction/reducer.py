@@ -12,11 +12,16 @@ from keyposes._validation import check_keyframes, check_tolerance
 from keyposes.animation import Animation
 from keyposes.reduction.fit import KeyCurves, fit_keys
 
-__all__ = ["GimbalLockWarning", "Reduction", "reduce"]
+__all__ = ["BreakdownWarning", "GimbalLockWarning", "Reduction", "reduce"]
 
 
 class GimbalLockWarning(UserWarning):
     """A joint's Euler channels pass near gimbal lock and the fitted curves miss them there."""
+
+
+class BreakdownWarning(UserWarning):
+    """A breakdown tolerance below what the arithmetic reaches: keys at the frames above it
+    are all that can be done (their error is rounding in forward kinematics)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,7 +167,8 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         A tolerance on the joint-position error, in file units (for a percentage of the
         skeleton's height use ``p / 100 * animation.size()``). Then, as long as a stretch
         between keys has a frame further off than this, its worst frame becomes a key (a
-        *breakdown*), until every frame is within it. Default: no breakdowns.
+        *breakdown*), until every frame is within it or every frame above it is a key (the
+        pass ends: each round adds a frame). Default: no breakdowns.
 
     Returns
     -------
@@ -183,6 +189,10 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         Where a joint's Euler channels come within ``GIMBAL_MARGIN`` degrees of gimbal lock
         and the fitted curves miss them there by more than ``GIMBAL_BAD_FIT`` degrees (Euler
         angles swing fast near the lock, so cubics through a few keys follow them poorly).
+    BreakdownWarning
+        When `breakdowns` is below what the arithmetic reaches (0, 1e-300): every frame above
+        it is then a key and the pass stops there; the frames still above it are keys, whose
+        error is the rounding of forward kinematics (~1e-13 of the skeleton's size).
 
     Examples
     --------
@@ -221,9 +231,11 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         if tol is None:
             break
         extra = _breakdown_frames(errors.max(axis=1), keys_now, tol)
-        if not extra.size:
+        if not extra.size:  # every frame above tol is a key: nothing left to add
             break
-        keys_now = np.union1d(keys_now, extra)
+        keys_now = np.union1d(keys_now, extra)  # >= 1 new key: at most N rounds
+    if tol is not None and errors.max() > tol:
+        _say_out_of_reach(tol, float(errors.max()), keys_now.size, last - first + 1)
     return Reduction(
         animation=animation,
         reconstructed=rebuilt,
@@ -270,9 +282,11 @@ def _unwrapped(animation, motion: np.ndarray) -> np.ndarray:
 
 
 def _breakdown_frames(frame_errors: np.ndarray, keys: np.ndarray, tol: float) -> np.ndarray:
-    """The worst frame of every stretch between keys whose worst error exceeds tol."""
+    """The worst frame of every stretch between keys whose worst error exceeds tol, keys
+    themselves left out (a key's error is rounding: keying it again changes nothing)."""
     seg = np.searchsorted(keys, np.arange(frame_errors.size), side="right") - 1
     over = frame_errors > tol
+    over[keys] = False
     if not over.any():
         return np.zeros(0, dtype=np.int64)
     f = np.flatnonzero(over)
@@ -280,6 +294,16 @@ def _breakdown_frames(frame_errors: np.ndarray, keys: np.ndarray, tol: float) ->
     f, s = f[order], seg[f][order]
     first_of_stretch = np.concatenate([[True], s[1:] != s[:-1]])
     return f[first_of_stretch]
+
+
+def _say_out_of_reach(tol: float, reached: float, n_keys: int, n_frames: int) -> None:
+    """Warn that a breakdown tolerance is below what the arithmetic reaches."""
+    every = "every frame is a key" if n_keys == n_frames else (
+        f"every frame above it is a key ({n_keys} of {n_frames} frames)")
+    warnings.warn(
+        f"the breakdown tolerance {tol:.4g} is below what the arithmetic reaches: {every}, "
+        f"and rounding in forward kinematics still leaves up to {reached:.3g} at keys; the "
+        "reduction stops there", BreakdownWarning, stacklevel=3)
 
 
 def _linear_errors(positions: np.ndarray, keys: np.ndarray) -> np.ndarray:
