@@ -169,3 +169,15 @@ def test_a_skeleton_without_height_gets_no_nan_percentages(walk, tmp_path, capsy
     walked = keyposes.reduce(load_bvh(walk), [0, 30, 59])
     assert re.search(r"max error [\d.]+ \([\d.]+% of height, \w+ at frame \d+\), mean "
                      r"[\d.]+ \([\d.]+%\); linear", walked.summary())
+
+
+def test_reduce_to_gltf_refuses_values_beyond_float32(walk, tmp_path, capsys):
+    pytest.importorskip("pygltflib")
+    big = tmp_path / "big.bvh"
+    big.write_text(walk_text().replace("\n0.00000 20.00000", "\n1e300 20.00000", 1))
+    assert load_bvh(big).motion[0, 0] == 1e300
+    out = tmp_path / "o.glb"
+    assert main(["reduce", str(big), "-k", "5", "--out", str(out), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert f"--out {out}: joint 'Hips''s translation keys" in err and "float32" in err
+    assert not out.exists()

@@ -279,3 +279,16 @@ def test_importing_keyposes_does_not_import_pygltflib():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_gltf_refuses_values_beyond_float32(tmp_path):
+    # Issue 24: a take with 1e300 in a channel wrote a .glb full of Infinity, exit 0.
+    anim = keyposes.sample("jumps")
+    motion = anim.motion[:40].copy()
+    motion[20, 0] = 1e300  # the root's Xposition
+    red = keyposes.reduce(anim.with_motion(motion), [0, 20, 39])
+    with pytest.raises(ValueError, match=r"joint 'Hips''s translation keys and tangents "
+                                         r"\(per second\) must fit glTF's float32 \(magnitude "
+                                         r"at most 3\.403e\+38\), got .*e\+30"):
+        write_gltf(red, tmp_path / "big.glb")
+    assert not list(tmp_path.iterdir())

@@ -122,7 +122,10 @@ def _write(args, red, console):
     from keyposes.io.gltf import gltf_bytes
 
     if Path(args.out).suffix.lower() == ".glb":
-        data = gltf_bytes(red, rotation_keys=args.gltf_rotations)
+        try:
+            data = gltf_bytes(red, rotation_keys=args.gltf_rotations)
+        except ValueError as e:  # values beyond glTF's float32
+            raise InputError(f"--out {args.out}: {one_line(e)}") from e
         write_atomically(args.out, lambda f: f.write(data), binary=True)
     else:
         text = format_bvh(red.reconstructed)

@@ -176,8 +176,9 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
         If `reduction` is not a Reduction (an Animation needs :func:`keyposes.reduce` first).
     ValueError
         For an unknown `rotation_keys`, a scale that is not finite and positive, a `path`
-        ending in ``.gltf`` (the JSON form; this writes ``.glb``) or the source file as
-        `path`.
+        ending in ``.gltf`` (the JSON form; this writes ``.glb``), the source file as
+        `path`, or a key value or tangent beyond float32's range (glTF stores float32; it
+        would be infinity), naming the joint.
     """
     check_reduction(reduction)
     if rotation_keys not in GLTF_ROTATION_KEYS:
@@ -200,10 +201,20 @@ class _Blob:
     def __init__(self, gl, doc):
         self.gl, self.doc, self.parts, self.size = gl, doc, [], 0
 
-    def add(self, array: np.ndarray, kind: str, *, minmax: bool = False) -> int:
-        """Append `array` (count rows of the accessor type's width); its accessor index."""
+    def add(self, array: np.ndarray, kind: str, what: str, *, minmax: bool = False) -> int:
+        """Append `array` (count rows of the accessor type's width); its accessor index.
+
+        ValueError naming `what` if a value does not fit glTF's float32 (it would be
+        stored as infinity, which glTF forbids)."""
         gl, doc = self.gl, self.doc
-        data = np.ascontiguousarray(array, dtype=np.float32)
+        with np.errstate(over="ignore"):
+            data = np.ascontiguousarray(array, dtype=np.float32)
+        if not np.isfinite(data).all():
+            big = np.asarray(array, dtype=np.float64).reshape(-1)[
+                np.argmax(~np.isfinite(data.reshape(-1)))]
+            raise ValueError(f"{what} must fit glTF's float32 (magnitude at most "
+                             f"{float(np.finfo(np.float32).max):.4g}), got {big:.4g}; "
+                             "scale= shrinks lengths, or write BVH")
         raw = data.tobytes()
         doc.bufferViews.append(gl.BufferView(buffer=0, byteOffset=self.size,
                                              byteLength=len(raw)))
@@ -252,15 +263,18 @@ def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0) ->
     inverse_bind[:] = np.eye(4)
     inverse_bind[:, 3, :3] = -rest  # column-major: the translation is the last column
     doc.skins = [gl.Skin(joints=list(range(n_j)), skeleton=roots[0],
-                         inverseBindMatrices=blob.add(inverse_bind.reshape(n_j, 16), "MAT4"))]
+                         inverseBindMatrices=blob.add(inverse_bind.reshape(n_j, 16), "MAT4",
+                                                            "the rest pose's joint positions"))]
     samplers, channels = [], []
 
     def add_sampler(frames, values, d_in, d_out, kind, node, path_name):
         times = (np.asarray(frames, dtype=np.float64) - first) * ft
         out = np.stack([d_in / ft, values, d_out / ft], axis=1)  # per key: in, value, out
-        samplers.append(gl.AnimationSampler(input=blob.add(times, "SCALAR", minmax=True),
+        what = f"joint {anim.names[node]!r}'s {path_name} keys and tangents (per second)"
+        samplers.append(gl.AnimationSampler(input=blob.add(times, "SCALAR", "key times",
+                                                           minmax=True),
                                             output=blob.add(out.reshape(-1, values.shape[1]),
-                                                            kind),
+                                                            kind, what),
                                             interpolation="CUBICSPLINE"))
         channels.append(gl.AnimationChannel(sampler=len(samplers) - 1,
                                             target=gl.AnimationChannelTarget(node=node,

@@ -227,7 +227,7 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         curves = fit_keys(values, keys_now, tangents=tangents, first_frame=first)
         motion = curves.evaluate(np.arange(first, last + 1))
         rebuilt = animation.with_motion(motion)
-        errors = np.linalg.norm(rebuilt.positions - original, axis=-1)
+        errors = _distance(rebuilt.positions, original)
         if tol is None:
             break
         extra = _breakdown_frames(errors.max(axis=1), keys_now, tol)
@@ -296,6 +296,19 @@ def _breakdown_frames(frame_errors: np.ndarray, keys: np.ndarray, tol: float) ->
     return f[first_of_stretch]
 
 
+def _distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """|a - b| over the last axis, without overflow where the squares would pass the float
+    range (coordinates near 1e300 have finite distances)."""
+    d = a - b
+    with np.errstate(over="ignore"):
+        out = np.sqrt(np.einsum("...i,...i->...", d, d))
+    big = ~np.isfinite(out)
+    if big.any():
+        top = np.abs(d[big]).max(axis=-1)
+        out[big] = top * np.linalg.norm(d[big] / top[:, None], axis=-1)
+    return out
+
+
 def _say_out_of_reach(tol: float, reached: float, n_keys: int, n_frames: int) -> None:
     """Warn that a breakdown tolerance is below what the arithmetic reaches."""
     every = "every frame is a key" if n_keys == n_frames else (
@@ -314,7 +327,7 @@ def _linear_errors(positions: np.ndarray, keys: np.ndarray) -> np.ndarray:
     a, b = keys[seg], keys[seg + 1]
     t = ((f - a) / (b - a))[:, None, None]
     lerp = positions[a] + t * (positions[b] - positions[a])
-    return np.linalg.norm(positions - lerp, axis=-1)
+    return _distance(positions, lerp)
 
 
 def _gimbal(animation, values, motion, first):
