@@ -400,3 +400,87 @@ def joint_shares(positions, spheres, weights, sets, frames, width=3):
                 wsum += 1.0 / k
         out.append([x / wsum if wsum > 0 else math.nan for x in acc])
     return np.array(out)
+
+
+# ----------------------------------------------------------------------------------------------
+# skeleton playback error (DESIGN.md section 2, "Errors for what plays back")
+# ----------------------------------------------------------------------------------------------
+
+
+def _qmul(a, b):
+    """Hamilton product of scalar-last quaternions (x, y, z, w)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return [aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz]
+
+
+def _qrot(q, v):
+    """v rotated by the unit quaternion q: the vector part of q (0, v) q*."""
+    conj = [-q[0], -q[1], -q[2], q[3]]
+    return _qmul(_qmul(q, [v[0], v[1], v[2], 0.0]), conj)[:3]
+
+
+def quat_slerp(q0, q1, t):
+    """Slerp of unit quaternions, q1 taken in q0's hemisphere (lerp when they coincide)."""
+    if _dot(q0, q1) < 0.0:
+        q1 = [-x for x in q1]
+    c = min(1.0, _dot(q0, q1))
+    w = math.acos(c)
+    if math.sin(w) < 1e-12:
+        return _lerp(q0, q1, t)
+    a = math.sin((1.0 - t) * w) / math.sin(w)
+    b = math.sin(t * w) / math.sin(w)
+    return [a * x + b * y for x, y in zip(q0, q1, strict=True)]
+
+
+def skeleton_fk(local_quats, root, offsets, parents):
+    """Global joint positions (J lists of 3) of one frame: the root at ``root``, every other
+    joint at its parent's position plus the parent's global rotation applied to its offset."""
+    n_j = len(parents)
+    gq = [None] * n_j
+    gp = [None] * n_j
+    for b in range(n_j):
+        p = parents[b]
+        if p < 0:
+            gq[b] = list(local_quats[b])
+            gp[b] = list(root)
+        else:
+            gq[b] = _qmul(gq[p], local_quats[b])
+            gp[b] = [x + y for x, y in zip(gp[p], _qrot(gq[p], offsets[b]), strict=True)]
+    return gp
+
+
+def skeleton_error_table(rotations, root, offsets, parents, *, interval="max", joints="norm"):
+    """Reference skeleton playback table (T, T): E[i, j] over the in-between frames f of the
+    distances of the joints rebuilt from slerped local rotations and a lerped root from the
+    real ones, per frame the norm (root of the sum of squares), mean or sum over joints, per
+    interval the max or mean over frames."""
+    q = np.asarray(rotations, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    root = np.asarray(root, dtype=np.float64)
+    offsets = np.asarray(offsets, dtype=np.float64)
+    parents = [int(p) for p in parents]
+    n, n_j = q.shape[0], q.shape[1]
+    real = [skeleton_fk(q[f].tolist(), root[f].tolist(), offsets.tolist(), parents)
+            for f in range(n)]
+    E = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 2, n):
+            errs = []
+            for f in range(i + 1, j):
+                t = (f - i) / (j - i)
+                lq = [quat_slerp(q[i, b].tolist(), q[j, b].tolist(), t) for b in range(n_j)]
+                rp = _lerp(root[i].tolist(), root[j].tolist(), t)
+                rebuilt = skeleton_fk(lq, rp, offsets.tolist(), parents)
+                d = [_norm(_sub(rebuilt[b], real[f][b])) for b in range(n_j)]
+                if joints == "norm":
+                    errs.append(math.sqrt(math.fsum(x * x for x in d)))
+                elif joints == "mean":
+                    errs.append(math.fsum(d) / n_j)
+                else:
+                    errs.append(math.fsum(d))
+            E[i, j] = max(errs) if interval == "max" else math.fsum(errs) / len(errs)
+    return E

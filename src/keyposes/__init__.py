@@ -65,6 +65,8 @@ _EXPORTS = {
     "salient_poses": "keyposes.selection",
     "sample": "keyposes._sample",
     "segmented": "keyposes.methods.segmented",
+    "skeleton_error_table": "keyposes.skeleton",
+    "skeleton_playback_errors": "keyposes.skeleton",
     "speed_minima": "keyposes.events",
 }
 
@@ -92,6 +94,7 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (py.typed)
     from keyposes.methods.segmented import segmented
     from keyposes.reduction import GimbalLockWarning, KeyCurves, Reduction, fit_keys, reduce
     from keyposes.selection import Selections, salient_poses
+    from keyposes.skeleton import skeleton_error_table, skeleton_playback_errors
 
 
 def __getattr__(name: str):
@@ -155,5 +158,7 @@ __all__ = [
     "salient_poses",
     "sample",
     "segmented",
+    "skeleton_error_table",
+    "skeleton_playback_errors",
     "speed_minima",
 ]
