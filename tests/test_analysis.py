@@ -29,12 +29,12 @@ def test_whole_frame_numbers_of_any_dtype_are_kept(frames):
     (np.array(["a"] * 30), TypeError),  # not numbers: the wrong kind (DEVELOPING.md)
 ])
 def test_frame_numbers_that_are_not_whole_are_refused(frames, kind):
-    with pytest.raises(kind, match="the curve's frames: .*(whole|int64)"):
+    with pytest.raises(kind, match="the curve's frames must be .*(whole|int64)"):
         keyposes.analyze(_curve(frames))
 
 
 def test_frames_of_the_wrong_length_are_refused():
-    with pytest.raises(ValueError, match=r"expected 30 frame numbers, got shape \(29,\)"):
+    with pytest.raises(ValueError, match=r"must be 30 frame numbers, got shape \(29,\)"):
         keyposes.analyze(_curve(np.arange(29)))
 
 

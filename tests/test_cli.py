@@ -412,7 +412,7 @@ ERROR_CASES = [
     (["diagram", "{tiny}", "--separate"], 2, "--plot"),
     (["diagram", "{tiny}", "--bogus"], 2, "unrecognized"),
     (["select", "{tiny}"], 2, "-k"),
-    (["select", "{tiny}", "-k", "1"], 2, "at least 2"),
+    (["select", "{tiny}", "-k", "1"], 2, "-k must be a whole number >= 2"),
     (["compare", "{tiny}", "--modes", "rotation"], 2, "at least two"),
     (["frobnicate"], 2, "invalid choice"),
     ([], 2, "choose a command"),

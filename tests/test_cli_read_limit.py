@@ -42,7 +42,7 @@ def test_sizes(text, size):
 @pytest.mark.parametrize("text", ["", "G", "2X", "-1M", "0", "0.5", "1.0001K", "nan", "inf",
                                   "2 GG"])
 def test_bad_sizes_are_refused(text):
-    with pytest.raises(argparse.ArgumentTypeError, match="expected"):
+    with pytest.raises(argparse.ArgumentTypeError, match="must be"):
         byte_size(text)
 
 

@@ -61,7 +61,7 @@ def test_joint_offsets_on_the_sample():
     finite = off.offsets[np.isfinite(off.offsets)]
     assert finite.size and np.all(np.abs(finite) <= 24) and np.all(finite % 8 == 0)
     np.testing.assert_allclose(off.diagrams.sum(axis=1), 1.0)
-    with pytest.raises(ValueError, match="joints: no joint named 'Hed'"):
+    with pytest.raises(ValueError, match="joints must name a joint of the animation, got 'Hed'"):
         keyposes.joint_offsets(anim, body, joints=["Hed"])
 
 

@@ -186,11 +186,12 @@ def test_analyze_accepts_a_curve():
 
 
 def test_unknown_joint_suggests_close_names(jumps):
-    with pytest.raises(ValueError, match=r"joints: no joint named 'head'; did you mean 'Head'"):
+    with pytest.raises(ValueError, match=r"joints must name a joint of the animation, got "
+                       r"'head'; did you mean 'Head'"):
         curve_from_animation(jumps, joints=["head"])
-    with pytest.raises(ValueError, match=r"rotation_joints: .*'LeftHnd'.*'LeftHand'"):
+    with pytest.raises(ValueError, match=r"rotation_joints must .*'LeftHnd'.*'LeftHand'"):
         curve_from_animation(jumps, rotation_joints=["LeftHnd"])
-    with pytest.raises(ValueError, match="no joint named 'Xyzzy'$"):
+    with pytest.raises(ValueError, match="must name a joint of the animation, got 'Xyzzy'$"):
         curve_from_animation(jumps, joints=["Xyzzy"])
     with pytest.raises(ValueError, match="did you mean 'Head'"):
         jumps.joint_index("Haed")
@@ -242,11 +243,11 @@ def test_curve_validation():
     assert c.positions.dtype == np.float64 and c.n_frames == 4 and c.n_parts == 2
     assert c.labels == ("positions", "sphere 0") and "4 frames" in repr(c)
     assert Curve(None, [s]).positions is None
-    with pytest.raises(ValueError, match="spheres\\[0\\]: expected rows of one constant norm"):
+    with pytest.raises(ValueError, match="spheres\\[0\\] must have rows of one constant norm"):
         Curve(None, [s * np.arange(1, 5)[:, None]])
-    with pytest.raises(ValueError, match="spheres\\[0\\]: expected 3 rows"):
+    with pytest.raises(ValueError, match="spheres\\[0\\] must have 3 rows"):
         Curve(np.zeros((3, 2)), [s])
-    with pytest.raises(ValueError, match="weights: expected 2 weights"):
+    with pytest.raises(ValueError, match="weights must be 2 weights"):
         Curve(np.zeros((4, 2)), [s], weights=[1.0])
     with pytest.raises(ValueError, match="non-negative"):
         Curve(np.zeros((4, 2)), [s], weights=[1.0, -1.0])
@@ -283,7 +284,7 @@ def test_curve_and_error_table_share_the_radius_tolerance():
     Curve(None, [ok])
     error_table(None, [ok])
     for f in (lambda: Curve(None, [bad]), lambda: error_table(None, [bad])):
-        with pytest.raises(ValueError, match=r"spheres\[0\]: expected rows of one constant norm"
+        with pytest.raises(ValueError, match=r"spheres\[0\] must have rows of one constant norm"
                            r".*relative variation of 0\.0002"):
             f()
 
@@ -330,18 +331,18 @@ def test_curve_frames_are_integers_never_truncated():
     for bad in ([0.5, 1.5, 2.5], [0.0, np.nan, 2.0], [True, False, True], [0, 1],
                 np.array([0, 1, 2**63], dtype=np.uint64), ["a", "b", "c"]):
         kind = TypeError if np.asarray(bad).dtype.kind in "bU" else ValueError  # DEVELOPING.md
-        with pytest.raises(kind, match="frames: "):
+        with pytest.raises(kind, match="frames must be "):
             Curve(None, [s], frames=bad)
-        with pytest.raises(kind, match="frames: "):
+        with pytest.raises(kind, match="frames must be "):
             check_frame_numbers(bad, 3)
-    for bad, words in (([2, 1, 0], "must increase from row to row .*got 2 then 1 at rows 0 "
-                                   "and 1"),
-                       ([0, 0, 0], "must increase .*got 0 then 0"),
-                       ([4, 6, 5], "must increase .*6 then 5"),
-                       ([-2, -1, 0], "are the file's frames, 0 or more, got -2")):
-        with pytest.raises(ValueError, match="frames: frame numbers " + words):
+    for bad, words in (([2, 1, 0], "frame numbers that increase from row to row .*got 2 then "
+                                   "1 at rows 0 and 1"),
+                       ([0, 0, 0], "frame numbers that increase .*got 0 then 0"),
+                       ([4, 6, 5], "frame numbers that increase .*6 then 5"),
+                       ([-2, -1, 0], "the file's frame numbers, 0 or more, got -2")):
+        with pytest.raises(ValueError, match="frames must be " + words):
             Curve(None, [s], frames=bad)
-        with pytest.raises(ValueError, match="the curve's frames: frame numbers " + words):
+        with pytest.raises(ValueError, match="the curve's frames must be " + words):
             keyposes.analyze(SimpleNamespace(positions=None, spheres=[s], weights=None,
                                              frames=np.array(bad)))
     assert Curve(None, [s], frames=np.array([4, 5, 6], dtype=np.uint8)).frames.dtype == np.int64
@@ -356,7 +357,7 @@ def test_locator_positions_frames_are_checked(jumps):
     np.testing.assert_array_equal(some, full[[5, 2, 5, 2751]])
     np.testing.assert_array_equal(locator_positions(jumps, "Head", [1, 0, 0], frames=[3.0]),
                                   full[[3]])
-    for bad, msg in (([2752], "frames 0..2751, got 2752"), ([-1], "got -1"),
+    for bad, msg in (([2752], "frames of the animation, 0..2751, got 2752"), ([-1], "got -1"),
                      ([1.5], "whole file frame numbers"), ([[1, 2]], "flat sequence")):
         with pytest.raises(ValueError, match=msg):
             locator_positions(jumps, "Head", [1, 0, 0], frames=bad)

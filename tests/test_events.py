@@ -35,9 +35,9 @@ def test_contacts_and_liftoffs_of_a_stepping_foot():
 
 def test_detect_events_bad_joint_names():
     anim = keyposes.sample("jumps")
-    with pytest.raises(ValueError, match="feet: no joint named 'LeftFot'"):
+    with pytest.raises(ValueError, match="feet must name joints of the animation, got 'LeftFot'"):
         keyposes.detect_events(anim, feet=["LeftFot"])
-    with pytest.raises(ValueError, match="hands: joint index 99 out of range"):
+    with pytest.raises(ValueError, match="hands must be joint indices in 0..30, got 99"):
         keyposes.detect_events(anim, hands=[99])
     with pytest.raises(ValueError, match="up must be 0, 1 or 2"):
         keyposes.detect_events(anim, up=3)

@@ -89,7 +89,7 @@ def test_the_locators_find_where_a_turn_stops():
     (np.ones((3, 4)), {"radius": "big"}, TypeError, "radius"),
     (np.ones((3, 4)), {"locators": "spiral"}, ValueError, "locators"),
     (np.ones((3, 4)), {"locators": np.ones((2, 3)), "radius": 2.0}, ValueError, "radius"),
-    (np.ones((3, 4)), {"seed": 3}, ValueError, "seed: only used with locators='random'"),
+    (np.ones((3, 4)), {"seed": 3}, ValueError, "seed must be None unless locators='random'"),
 ])
 def test_bad_input_is_named(rotations, kwargs, error, match):
     with pytest.raises(error, match=match):

@@ -247,15 +247,15 @@ def test_missing_matplotlib_names_the_extra(monkeypatch, result):
 @pytest.mark.parametrize(
     ("call", "error", "words"),
     [
-        (lambda a, r: plot.plot_poses(a, [500]), ValueError, "frames: frame 500"),
-        (lambda a, r: plot.plot_poses(a, [-1]), ValueError, "frames: frame -1"),
-        (lambda a, r: plot.plot_poses(a, [N]), ValueError, f"frames: frame {N}"),
+        (lambda a, r: plot.plot_poses(a, [500]), ValueError, "frames must be .*got 500"),
+        (lambda a, r: plot.plot_poses(a, [-1]), ValueError, "frames must be among .*got -1"),
+        (lambda a, r: plot.plot_poses(a, [N]), ValueError, f"frames must be among .*got {N}"),
         (lambda a, r: plot.plot_poses(a, [1.5]), TypeError, "frames"),
         (lambda a, r: plot.plot_poses(a, ["10"]), TypeError, "frames"),
         (lambda a, r: plot.plot_poses(a, [[1, 2]]), ValueError, "frames"),
         (lambda a, r: plot.plot_poses(a, [1, 2], ranks=[1]), ValueError, "ranks"),
         (lambda a, r: plot.plot_poses(np.zeros(3), [1]), TypeError, "animation"),
-        (lambda a, r: plot.plot_trail(a, [500]), ValueError, "frames: frame 500"),
+        (lambda a, r: plot.plot_trail(a, [500]), ValueError, "frames must be .*got 500"),
         (lambda a, r: plot.plot_trail(a, [-1]), ValueError, "frames"),
         (lambda a, r: plot.plot_trail(a, [5], frame_range=(10, 20)), ValueError, "frames"),
         (lambda a, r: plot.plot_trail(a, [5], ranks=[1, 2]), ValueError, "ranks"),
@@ -274,8 +274,8 @@ def test_missing_matplotlib_names_the_extra(monkeypatch, result):
         (lambda a, r: plot.plot_diagram(r, keyposes=[N]), ValueError, "keyposes"),
         (lambda a, r: plot.plot_summary(np.zeros(5)), TypeError, "result"),
         (lambda a, r: plot.plot_summary(r, np.zeros((3, 3))), TypeError,
-         "animation: expected an Animation"),
-        (lambda a, r: plot.plot_summary(r, r), TypeError, "animation: expected an Animation"),
+         "animation must be an Animation"),
+        (lambda a, r: plot.plot_summary(r, r), TypeError, "animation must be an Animation"),
     ],
 )
 def test_bad_arguments_name_themselves(call, error, words, anim, result):

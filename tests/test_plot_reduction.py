@@ -47,5 +47,5 @@ def test_plot_reduction_title_of_a_skeleton_without_height_has_no_nan(tmp_path):
 
 
 def test_plot_reduction_refuses_other_things():
-    with pytest.raises(TypeError, match="expected a Reduction"):
+    with pytest.raises(TypeError, match="reduction must be a Reduction"):
         plot_reduction(np.zeros(3))

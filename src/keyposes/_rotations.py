@@ -61,7 +61,8 @@ def check_seed(seed, locators):
         return None
     seed = check_int(seed, "seed", 0)
     if not (isinstance(locators, str) and locators == "random"):
-        raise ValueError("seed: only used with locators='random'; leave it unset otherwise")
+        raise ValueError("seed must be None unless locators='random' (it is only used "
+                         "there), got a seed")
     return seed
 
 
@@ -79,7 +80,7 @@ def locator_offsets(locators, radius, seed, n_joints):
             d /= np.linalg.norm(d, axis=-1, keepdims=True)
             return radius * d, ("random",)
         raise ValueError(
-            f"locators: expected 'orthogonal', 'random' or an array of offsets, got {locators!r}"
+            f"locators must be 'orthogonal', 'random' or an array of offsets, got {locators!r}"
         )
     if radius is not None:
         raise ValueError(
@@ -91,10 +92,11 @@ def locator_offsets(locators, radius, seed, n_joints):
         offs = offs[None]
     if offs.ndim != 2 or offs.shape[1] != 3 or offs.shape[0] == 0:
         raise ValueError(
-            f"locators: expected an array of offsets of shape (K, 3), got shape {offs.shape}"
+            f"locators must be an array of offsets of shape (K, 3), got shape {offs.shape}"
         )
     if (np.linalg.norm(offs, axis=1) <= 0).any():
-        raise ValueError("locators: every offset needs a non-zero length (the radius)")
+        raise ValueError("locators must be offsets of non-zero length (the radius), got a "
+                         "zero offset")
     return np.broadcast_to(offs, (n_joints,) + offs.shape), tuple(
         str(i) for i in range(offs.shape[0])
     )

@@ -35,7 +35,7 @@ def sample_path(name: str = "jumps"):
         For an unknown name.
     """
     if not isinstance(name, str):
-        raise TypeError(f"name: expected a str such as 'jumps', got {type(name).__name__}")
+        raise TypeError(f"name must be a str such as 'jumps', got {type(name).__name__}")
     if name not in _SAMPLES:
         close = difflib.get_close_matches(name, list(_SAMPLES), n=3, cutoff=0.0)
         raise ValueError(

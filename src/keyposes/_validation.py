@@ -222,7 +222,7 @@ def sphere_part(u: np.ndarray, name: str) -> tuple[np.ndarray, float, int]:
     big = np.abs(u).max(axis=1)
     zero = np.flatnonzero(big == 0.0)
     if zero.size:
-        raise ValueError(f"{name}: expected rows of one constant norm r > 0 (a sphere part), "
+        raise ValueError(f"{name} must have rows of one constant norm r > 0 (a sphere part), "
                          f"got a zero row (radius 0) at frame {int(zero[0])}")
     e = int(np.frexp(big.max())[1])
     us = np.ldexp(u, -e)
@@ -232,7 +232,7 @@ def sphere_part(u: np.ndarray, name: str) -> tuple[np.ndarray, float, int]:
     if spread > SPHERE_RTOL:
         with np.errstate(over="ignore", under="ignore"):
             lo, hi = (float(np.ldexp(v, e)) for v in (norms.min(), norms.max()))
-        raise ValueError(f"{name}: expected rows of one constant norm r > 0 (a sphere part), "
+        raise ValueError(f"{name} must have rows of one constant norm r > 0 (a sphere part), "
                          f"got norms from {lo:.6g} to {hi:.6g}, a relative variation of "
                          f"{spread:.2g} > {SPHERE_RTOL:g}; pass such data as a position part "
                          "instead")
@@ -250,27 +250,27 @@ def check_frame_numbers(frames, n: int, name: str = "frames") -> np.ndarray:
     """
     arr = np.asarray(frames)
     if arr.shape != (n,):
-        raise ValueError(f"{name}: expected {n} frame numbers, got shape {arr.shape}")
+        raise ValueError(f"{name} must be {n} frame numbers, got shape {arr.shape}")
     limit = float(np.iinfo(np.int64).max)
     if arr.dtype.kind == "f":
         if n and not (np.isfinite(arr).all() and (arr == np.round(arr)).all()
                       and np.abs(arr).max() < limit):
             bad = arr[~(np.isfinite(arr) & (arr == np.round(arr)))]
             shown = bad[0] if bad.size else arr[np.argmax(np.abs(arr))]
-            raise ValueError(f"{name}: frame numbers must be whole numbers, got {shown}")
+            raise ValueError(f"{name} must be whole frame numbers, got {shown}")
     elif arr.dtype.kind not in "iu":
-        raise TypeError(f"{name}: expected whole frame numbers, got dtype {arr.dtype}")
+        raise TypeError(f"{name} must be whole frame numbers, got dtype {arr.dtype}")
     elif arr.dtype.kind == "u" and n and arr.max() > np.iinfo(np.int64).max:
-        raise ValueError(f"{name}: frame numbers must fit in int64, got {arr.max()}")
+        raise ValueError(f"{name} must be frame numbers that fit in int64, got {arr.max()}")
     out = arr.astype(np.int64)
     if n and out.min() < 0:
-        raise ValueError(f"{name}: frame numbers are the file's frames, 0 or more, got "
+        raise ValueError(f"{name} must be the file's frame numbers, 0 or more, got "
                          f"{out.min()}")
     back = np.flatnonzero(np.diff(out) <= 0)
     if back.size:  # results would name frames out of time order, or one frame twice
         i = int(back[0])
-        raise ValueError(f"{name}: frame numbers must increase from row to row (the rows in "
-                         f"time order), got {out[i]} then {out[i + 1]} at rows {i} and {i + 1}")
+        raise ValueError(f"{name} must be frame numbers that increase from row to row (the rows "
+                         f"in time order), got {out[i]} then {out[i + 1]} at rows {i} and {i + 1}")
     return out
 
 

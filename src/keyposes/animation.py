@@ -222,7 +222,7 @@ def _joint_by_name(names: Sequence[str], item: str, param: str) -> int:
         close = [lower[m] for m in difflib.get_close_matches(item.lower(), list(lower), n=3,
                                                              cutoff=0.5)]
     hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-    raise ValueError(f"{param}: no joint named {item!r}{hint}")
+    raise ValueError(f"{param} must name a joint of the animation, got {item!r}{hint}")
 
 
 def forward_kinematics(parents, offsets, channels, motion: np.ndarray):

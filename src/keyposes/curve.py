@@ -80,23 +80,23 @@ class Curve:
             spheres = ()
         if isinstance(spheres, np.ndarray) and spheres.ndim == 2:
             raise TypeError(
-                "spheres: expected a sequence of (N, 3) arrays, got one array; wrap it in a list"
+                "spheres must be a sequence of (N, 3) arrays, got one array; wrap it in a list"
             )
         spheres = [as_float_array(s, f"spheres[{i}]") for i, s in enumerate(spheres)]
         n = None if positions is None else positions.shape[0]
         for i, s in enumerate(spheres):
             if s.ndim != 2 or s.shape[1] != 3:
-                raise ValueError(f"spheres[{i}]: expected shape (N, 3), got {s.shape}")
+                raise ValueError(f"spheres[{i}] must have shape (N, 3), got {s.shape}")
             if n is None:
                 n = s.shape[0]
             elif s.shape[0] != n:
                 raise ValueError(
-                    f"spheres[{i}]: expected {n} rows (one per frame), got {s.shape[0]}"
+                    f"spheres[{i}] must have {n} rows (one per frame), got {s.shape[0]}"
                 )
             sphere_part(s, f"spheres[{i}]")  # one norm r > 0 (to SPHERE_RTOL), any scale
         if n is None:
             raise ValueError(
-                "positions, spheres: expected a position part or at least one "
+                "positions, spheres must give a position part or at least one "
                 "sphere part, got neither"
             )
         n_parts = (positions is not None) + len(spheres)
@@ -106,11 +106,11 @@ class Curve:
             weights = as_float_array(weights, "weights").ravel()
             if weights.shape != (n_parts,):
                 raise ValueError(
-                    f"weights: expected {n_parts} weights (one per part, positions first), "
+                    f"weights must be {n_parts} weights (one per part, positions first), "
                     f"got {weights.size}"
                 )
             if (weights < 0).any():
-                raise ValueError(f"weights: expected non-negative weights, got {weights}")
+                raise ValueError(f"weights must be non-negative, got {weights}")
         if frames is None:
             frames = np.arange(n, dtype=np.int64)
         else:
@@ -121,7 +121,7 @@ class Curve:
             ]
         labels = tuple(str(x) for x in labels)
         if len(labels) != n_parts:
-            raise ValueError(f"labels: expected {n_parts} labels, got {len(labels)}")
+            raise ValueError(f"labels must be {n_parts} labels, got {len(labels)}")
         self.positions = positions
         self.spheres = spheres
         self.weights = weights
@@ -175,7 +175,7 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
     (j,) = resolve_joints(anim, [joint], "joint")
     o = as_float_array(offset, "offset").ravel()
     if o.shape != (3,):
-        raise ValueError(f"offset: expected 3 numbers, got {o.size}")
+        raise ValueError(f"offset must be 3 numbers, got {o.size}")
     if frames is None:
         q = anim.rotations[:, j]
     else:
@@ -183,11 +183,11 @@ def locator_positions(anim: Animation, joint, offset, *, frames=None) -> np.ndar
         if idx.ndim != 1 or not (idx.dtype.kind in "iu" or (
                 idx.dtype.kind == "f" and np.isfinite(idx).all()
                 and (idx == np.round(idx)).all())):
-            raise ValueError("frames: expected a flat sequence of whole file frame numbers, "
+            raise ValueError("frames must be a flat sequence of whole file frame numbers, "
                              f"got {reprlib.repr(frames)}")
         if idx.size and (idx.min() < 0 or idx.max() >= anim.n_frames):
             bad = idx[(idx < 0) | (idx >= anim.n_frames)][0]
-            raise ValueError(f"frames: the animation has frames 0..{anim.n_frames - 1}, "
+            raise ValueError(f"frames must be frames of the animation, 0..{anim.n_frames - 1}, "
                              f"got {bad}")
         q = anim.rotations[idx.astype(np.int64), j]
     return np.ascontiguousarray(qrotate(q, np.broadcast_to(o, q.shape[:-1] + (3,))))
@@ -277,7 +277,7 @@ def curve_from_animation(
     ('positions', 'Head locator x', 'Head locator y')
     """
     if not isinstance(anim, Animation):
-        raise TypeError(f"anim: expected an Animation (from load_bvh), got {type(anim).__name__}")
+        raise TypeError(f"anim must be an Animation (from load_bvh), got {type(anim).__name__}")
     if mode is None:  # locators only when asked for: they cost O(N^3) each
         asked = not (rotation_joints is None and rotation_weight is None and radius is None
                      and seed is None and isinstance(locators, str) and locators == "orthogonal")
@@ -290,7 +290,8 @@ def curve_from_animation(
 
     seed = check_seed(seed, locators)
     if rotation_joints is not None and mode == "translation":
-        raise ValueError("rotation_joints: not used with mode='translation'")
+        raise ValueError("rotation_joints must be None with mode='translation' (which has no "
+                         "rotation locators), got joints")
     joint_idx = resolve_joints(anim, joints, "joints")
     rot_idx = (
         joint_idx
@@ -298,7 +299,7 @@ def curve_from_animation(
         else resolve_joints(anim, rotation_joints, "rotation_joints")
     )
     if mode != "rotation" and joint_idx.size == 0:
-        raise ValueError("joints: expected at least one joint for the translation part, got none")
+        raise ValueError("joints must be at least one joint for the translation part, got none")
 
     positions = None
     if mode != "rotation":
@@ -398,9 +399,9 @@ def _frame_range(n_all: int, start, stop, step) -> np.ndarray:
     step = check_int(step, "step", 1)
     stop = n_all if stop is None else check_int(stop, "stop")
     if not 0 <= start < n_all:
-        raise ValueError(f"start: expected 0 <= start < {n_all} (the file's frames), got {start}")
+        raise ValueError(f"start must be in 0 <= start < {n_all} (the file's frames), got {start}")
     if not start < stop <= n_all:
-        raise ValueError(f"stop: expected {start} < stop <= {n_all}, got {stop}")
+        raise ValueError(f"stop must be in {start} < stop <= {n_all}, got {stop}")
     frames = np.arange(start, stop, step, dtype=np.int64)
     if frames.size < 2:
         raise ValueError(
@@ -413,7 +414,7 @@ def _locators(anim, frames, rot_idx, locators, radius, seed):
     """The sphere parts of the locators on joints ``rot_idx`` at ``frames``, and labels."""
     if rot_idx.size == 0:
         raise ValueError(
-            "rotation_joints: expected at least one joint for the rotation locators, got none"
+            "rotation_joints must be at least one joint for the rotation locators, got none"
         )
     offsets, names = _locator_offsets(anim, locators, radius, seed, rot_idx.size)
     rot = anim.rotations[frames]

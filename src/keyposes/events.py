@@ -34,14 +34,14 @@ __all__ = ["detect_events", "event_scores", "speed_minima"]
 def _joint(anim, name, param: str) -> int:
     if isinstance(name, int | np.integer) and not isinstance(name, bool):
         if not 0 <= name < len(anim.names):
-            raise ValueError(f"{param}: joint index {name} out of range for "
-                             f"{len(anim.names)} joints")
+            raise ValueError(f"{param} must be joint indices in 0..{len(anim.names) - 1}, "
+                             f"got {name}")
         return int(name)
     if not isinstance(name, str):
-        raise TypeError(f"{param}: expected joint names or indices, got {name!r}")
+        raise TypeError(f"{param} must be joint names or indices, got {name!r}")
     if name not in anim.names:
-        raise ValueError(f"{param}: no joint named {name!r}; the joints are "
-                         f"{', '.join(anim.names)}")
+        raise ValueError(f"{param} must name joints of the animation, got {name!r}; the joints "
+                         f"are {', '.join(anim.names)}")
     return anim.names.index(name)
 
 

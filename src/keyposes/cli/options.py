@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import shutil
 
 from keyposes import _defaults
@@ -14,6 +15,9 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and raise instead of exiting."""
 
     def error(self, message):  # noqa: D401 - argparse API
+        # argparse's "argument --sigma: must be ..." from the types below, in the house's
+        # one style: "--sigma must be ..., got ...".
+        message = re.sub(r"^argument (\S+): must be ", r"\1 must be ", message)
         raise UsageError(f"{message}{did_you_mean(message)} (see '{self.prog} --help')")
 
 
@@ -21,7 +25,6 @@ def did_you_mean(message: str) -> str:
     """"; did you mean 'select'?" for argparse's "invalid choice: 'selct' (choose from
     'diagram', 'select', ...)" when a choice is close, else ""."""
     import difflib
-    import re
 
     found = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)$", message)
     if found is None:
@@ -57,9 +60,9 @@ def positive_float(text):
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
     if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
     return value
 
 
@@ -70,9 +73,9 @@ def int_at_least(low):
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
         if value < low:
-            raise argparse.ArgumentTypeError(f"expected a whole number >= {low}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be a whole number >= {low}, got {text!r}")
         return value
 
     return parse
@@ -87,9 +90,9 @@ def _fraction(text):
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1], got {text!r}") from None
     if not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a number in (0, 1], got {text!r}")
     return value
 
 
@@ -97,9 +100,9 @@ def k_value(text):
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
     if value < 2:
-        raise argparse.ArgumentTypeError(f"k must be at least 2 (both ends), got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 2 (both ends), got {text!r}")
     return value
 
 
@@ -112,10 +115,10 @@ def tolerance(text):
         value = float(number)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected a number of file units (e.g. 1.5) or a percentage of the skeleton's "
+            f"must be a number of file units (e.g. 1.5) or a percentage of the skeleton's "
             f"height (e.g. 2%), got {text!r}") from None
     if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
     return value, percent
 
 
@@ -148,17 +151,17 @@ def _step(text):
 def _frame_range(text):
     """'A:B', 'A:' or ':B' (file frame numbers, B included) -> (A or None, B or None)."""
     if ":" not in text:
-        raise argparse.ArgumentTypeError(f"expected START:END (e.g. 100:400), got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be START:END (e.g. 100:400), got {text!r}")
     a, b = text.split(":", 1)
     try:
         start = int(a) if a.strip() else None
         end = int(b) if b.strip() else None
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected whole frame numbers START:END, got {text!r}"
+            f"must be whole frame numbers START:END, got {text!r}"
         ) from None
     if start is not None and end is not None and end <= start:
-        raise argparse.ArgumentTypeError(f"END must be after START, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be START:END with END after START, got {text!r}")
     return start, end
 
 
@@ -173,16 +176,15 @@ SIZE_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 def byte_size(text):
     """A size in bytes: a whole number, or a number with K, M, G or T (powers of 1024; KB,
     KiB, ... alike), e.g. ``500M`` or ``2G``."""
-    import re
 
     m = re.fullmatch(r"\s*(\d+(?:\.\d*)?|\.\d+)\s*(?:([KMGT])(?:I?B)?|B)?\s*", text.upper())
     if m is None:
         raise argparse.ArgumentTypeError(
-            f"expected a size such as 500M or 2G (bytes, or K/M/G/T), got {text!r}")
+            f"must be a size such as 500M or 2G (bytes, or K/M/G/T), got {text!r}")
     size = float(m.group(1)) * SIZE_UNITS[m.group(2) or ""]
     if size < 1 or size != math.floor(size):
         raise argparse.ArgumentTypeError(
-            f"expected a whole number of bytes >= 1 (e.g. 500M, 2G), got {text!r}")
+            f"must be a whole number of bytes >= 1 (e.g. 500M, 2G), got {text!r}")
     return int(size)
 
 
@@ -370,9 +372,9 @@ def distance(text):
         value = float(number)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected file frames (12) or seconds (0.5s), got {text!r}") from None
+            f"must be file frames (12) or seconds (0.5s), got {text!r}") from None
     if not (value >= 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a distance >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be a distance >= 0, got {text!r}")
     return ("seconds" if seconds else "frames"), value
 
 

@@ -45,8 +45,8 @@ def check_outputs(args, inputs):
     plot = getattr(args, "plot", None)
     if plot is not None and Path(plot).suffix.lower() not in PLOT_SUFFIXES:
         raise UsageError(
-            f"--plot {plot}: expected a .png, .svg or .pdf file name "
-            f"(the extension picks the format)"
+            f"--plot must be a .png, .svg or .pdf file name (the extension picks "
+            f"the format), got {str(plot)!r}"
         )
     if getattr(args, "panels", None):
         args.panels = list(dict.fromkeys(args.panels))  # a panel named twice is drawn once

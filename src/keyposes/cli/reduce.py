@@ -75,10 +75,10 @@ def add_parser(sub):
 def _check_paths(args):
     out = Path(args.out)
     if out.suffix.lower() not in OUT_SUFFIXES:
-        raise UsageError(f"--out {args.out}: expected a .bvh or .glb file name (the extension "
-                         "picks the format)")
+        raise UsageError(f"--out must be a .bvh or .glb file name (the extension picks "
+                         f"the format), got {args.out!r}")
     if args.keys is not None and Path(args.keys).suffix.lower() != ".json":
-        raise UsageError(f"--keys {args.keys}: expected a .json file name")
+        raise UsageError(f"--keys must be a .json file name, got {args.keys!r}")
     if out.suffix.lower() == ".glb":
         try:
             import pygltflib  # noqa: F401

@@ -174,7 +174,7 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>",
     2.0
     """
     if not isinstance(data, bytes | bytearray | memoryview):
-        raise TypeError(f"data: expected bytes, got {type(data).__name__}")
+        raise TypeError(f"data must be bytes, got {type(data).__name__}")
     max_bytes = check_int(max_bytes, "max_bytes", 1)
     data = bytes(data)
     if data[:2] == b"\x1f\x8b":

@@ -38,7 +38,7 @@ def result_parts(result, name="result"):
     """(diagram, selections or None, frame numbers) of an Analysis or a SaliencyDiagram."""
     diag = getattr(result, "diagram", result)
     if not (hasattr(diag, "values") and callable(getattr(diag, "keyposes", None))):
-        raise TypeError(f"{name}: expected an Analysis (from keyposes.analyze) or a "
+        raise TypeError(f"{name} must be an Analysis (from keyposes.analyze) or a "
                         f"SaliencyDiagram, got {type(result).__name__}")
     if hasattr(result, "diagram"):
         diag = result.diagram
@@ -56,12 +56,12 @@ def whole_numbers(values, name, what):
     if arr.size == 0:
         return np.zeros(0, dtype=np.int64)
     if arr.ndim != 1:
-        raise ValueError(f"{name}: expected a flat sequence of {what}, got shape {arr.shape}")
+        raise ValueError(f"{name} must be a flat sequence of {what}, got shape {arr.shape}")
     if arr.dtype.kind not in "iu":
         whole = (arr.dtype.kind == "f" and np.isfinite(arr).all()
                  and (arr == np.round(arr)).all())
         if not whole:
-            raise TypeError(f"{name}: expected whole {what}, got {arr[:4].tolist()}")
+            raise TypeError(f"{name} must be whole {what}, got {arr[:4].tolist()}")
     return arr.astype(np.int64)
 
 
@@ -72,8 +72,8 @@ def check_frames(frames, valid, name="frames"):
     bad = arr[~np.isin(arr, valid)]
     if bad.size:
         span = f"{valid[0]}..{valid[-1]}" if valid.size else "none"
-        raise ValueError(f"{name}: frame {bad[0]} is not among the frames {span} (file frame "
-                         f"numbers, the first frame is {valid[0] if valid.size else 0})")
+        raise ValueError(f"{name} must be among the frames {span} (file frame numbers, the "
+                         f"first frame is {valid[0] if valid.size else 0}), got {bad[0]}")
     return arr
 
 
@@ -83,16 +83,16 @@ def check_ranks(ranks, n, name="ranks"):
         return np.arange(1, n + 1)
     arr = whole_numbers(ranks, name, "ranks")
     if arr.size != n:
-        raise ValueError(f"{name}: expected one rank per frame ({n}), got {arr.size}")
+        raise ValueError(f"{name} must be one rank per frame ({n}), got {arr.size}")
     if arr.size and arr.min() < 1:
-        raise ValueError(f"{name}: ranks start at 1, got {arr.min()}")
+        raise ValueError(f"{name} must be ranks from 1, got {arr.min()}")
     return arr
 
 
 def animation_frames(animation):
     """The file frame numbers of an animation's rows: 0..N-1 (a BVH file's frames)."""
     if not hasattr(animation, "positions") or not hasattr(animation, "parents"):
-        raise TypeError(f"animation: expected an Animation (from keyposes.load_bvh), got "
+        raise TypeError(f"animation must be an Animation (from keyposes.load_bvh), got "
                         f"{type(animation).__name__}")
     return np.arange(np.asarray(animation.positions).shape[0])
 

@@ -171,7 +171,7 @@ def plot_errors(result, *, mark=(), ax=None, log=None, title=None, units=None, h
     """
     sel = getattr(result, "selections", result)
     if not (hasattr(sel, "ks") and hasattr(sel, "errors")):
-        raise TypeError(f"result: expected an Analysis or Selections, got "
+        raise TypeError(f"result must be an Analysis or Selections, got "
                         f"{type(result).__name__}")
     ks = np.asarray(sel.ks, dtype=np.int64)
     mark = whole_numbers(mark, "mark", "numbers of keyframes k")

@@ -82,7 +82,7 @@ def plot_summary(
         panels = (panels,)
     unknown = [p for p in panels if p not in PANELS]
     if unknown:
-        raise ValueError(f"panels: expected names from {PANELS}, got {unknown}")
+        raise ValueError(f"panels must be names from {PANELS}, got {unknown}")
     panels = list(panels)
     if animation is None:
         panels = [p for p in panels if p not in ("poses", "trail")]
@@ -91,7 +91,8 @@ def plot_summary(
         if frame_time is None:
             frame_time = float(animation.frame_time)
     if not panels:
-        raise ValueError("panels: nothing to draw (poses and trail need the animation)")
+        raise ValueError("panels must name something to draw (poses and trail need the "
+                         "animation), got only panels that need it")
     rows = _layout(panels)
     if figsize is None:
         figsize = (12, 3.2 * sum(share for _, _, share in rows) + 0.6)
@@ -246,16 +247,16 @@ def plot_compare(
     Figure = mpl_figure()
     results = list(results)
     if not results:
-        raise ValueError("results: expected one or more analyses, got none")
+        raise ValueError("results must be one or more analyses, got none")
     for i, res in enumerate(results):
         result_parts(res, f"results[{i}]")
     if labels is None:
         labels = [f"run {i}" for i in range(1, len(results) + 1)]
     elif isinstance(labels, str):
-        raise TypeError(f"labels: expected one label per result, got the string {labels!r}")
+        raise TypeError(f"labels must be one label per result, got the string {labels!r}")
     labels = [str(label) for label in labels]
     if len(labels) != len(results):
-        raise ValueError(f"labels: expected one label per result ({len(results)}), got "
+        raise ValueError(f"labels must be one label per result ({len(results)}), got "
                          f"{len(labels)}")
     if figsize is None:
         figsize = (12, 2.4 * len(results) + 1.0)
@@ -367,11 +368,11 @@ def save_figure(fig, path, *, dpi=100):
     >>> save_figure(fig, "compare.png")  # doctest: +SKIP
     """
     if not callable(getattr(fig, "savefig", None)):
-        raise TypeError(f"fig: expected a matplotlib Figure, got {type(fig).__name__}")
+        raise TypeError(f"fig must be a matplotlib Figure, got {type(fig).__name__}")
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".png", ".svg", ".pdf"):
-        raise ValueError(f"path: expected a .png, .svg or .pdf file name, got {str(path)!r}")
+        raise ValueError(f"path must be a .png, .svg or .pdf file name, got {str(path)!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
     # Written to a hidden file beside it and renamed into place: a failed write (a full disk)
     # leaves no half picture, and an older picture of that name stays as it was.

@@ -38,16 +38,16 @@ def plot_joint_shares(shares, *, labels=None, top: int = 6, ax=None):
     ['a', 'b']
     """
     if not hasattr(shares, "shares") or not hasattr(shares, "names"):
-        raise TypeError(f"shares: expected a JointShares (from keyposes.joint_shares), got "
+        raise TypeError(f"shares must be a JointShares (from keyposes.joint_shares), got "
                         f"{type(shares).__name__}")
     if isinstance(top, bool) or not isinstance(top, int | np.integer) or top < 1:
-        raise ValueError(f"top: expected an int >= 1, got {top!r}")
+        raise ValueError(f"top must be an int >= 1, got {top!r}")
     S = np.nan_to_num(np.asarray(shares.shares, dtype=float), nan=0.0)
     n = S.shape[0]
     if labels is None:
         labels = [f"frame {int(f)}" for f in shares.frames]
     elif len(labels) != n:
-        raise ValueError(f"labels: expected {n} labels (one per key pose), got {len(labels)}")
+        raise ValueError(f"labels must be {n} labels (one per key pose), got {len(labels)}")
     order = np.argsort(-S.mean(axis=0), kind="stable")[:top]
     ax = new_ax(ax, figsize=(8, 0.45 * n + 1.2))
     import matplotlib

@@ -43,7 +43,7 @@ def plot_reduction(reduction, *, frame_time=None, title=None, figsize=(9, 3.2)):
     'joint-position error (file units)'
     """
     if not (hasattr(reduction, "errors") and hasattr(reduction, "curves")):
-        raise TypeError(f"reduction: expected a Reduction (from keyposes.reduce), got "
+        raise TypeError(f"reduction must be a Reduction (from keyposes.reduce), got "
                         f"{type(reduction).__name__}")
     Figure = mpl_figure()
     fig = Figure(figsize=figsize, layout="constrained")

@@ -131,13 +131,13 @@ def _joint_index(joint, names, n_joints):
         return 0
     if isinstance(joint, str):
         if joint not in names:
-            raise ValueError(f"joint: expected one of the animation's joints, got {joint!r}")
+            raise ValueError(f"joint must be one of the animation's joints, got {joint!r}")
         return names.index(joint)
     if isinstance(joint, int | np.integer) and not isinstance(joint, bool | np.bool_):
         if not 0 <= int(joint) < n_joints:
-            raise ValueError(f"joint: index {int(joint)} is outside 0..{n_joints - 1}")
+            raise ValueError(f"joint must be an index in 0..{n_joints - 1}, got {int(joint)}")
         return int(joint)
-    raise TypeError(f"joint: expected a joint name or index, got {type(joint).__name__}")
+    raise TypeError(f"joint must be a joint name or index, got {type(joint).__name__}")
 
 
 def _frame_range(frame_range, all_frames):
@@ -146,13 +146,14 @@ def _frame_range(frame_range, all_frames):
         return np.ones(all_frames.size, dtype=bool)
     span = whole_numbers(frame_range, "frame_range", "file frame numbers")
     if span.size != 2 or span[1] <= span[0]:
-        raise ValueError(f"frame_range: expected (first, last) with last > first, got "
+        raise ValueError(f"frame_range must be (first, last) with last > first, got "
                          f"{frame_range!r}")
     lo, hi = span.tolist()
     keep = (all_frames >= lo) & (all_frames <= hi)
     if keep.sum() < 2:
-        raise ValueError(f"frame_range: {lo}..{hi} holds {keep.sum()} of the frames "
-                         f"{all_frames[0]}..{all_frames[-1]}; a trail needs 2")
+        raise ValueError(f"frame_range must hold at least 2 of the frames "
+                         f"{all_frames[0]}..{all_frames[-1]} (a trail needs 2), got {lo}..{hi} "
+                         f"holding {keep.sum()}")
     return keep
 
 
