@@ -82,3 +82,97 @@ def test_speed_minima_refuses_bad_arguments_by_name(kw, error, words):
     with pytest.raises(error, match=words):
         keyposes.speed_minima(**kw)
     assert keyposes.speed_minima(np.column_stack([np.sin(t), t]), 0).size == 0
+
+
+def _renamed(anim, rename):
+    import dataclasses
+
+    return dataclasses.replace(anim, names=tuple(rename.get(n, n) for n in anim.names))
+
+
+@pytest.mark.parametrize(("scheme", "rename"), [
+    ("mixamo", lambda n: f"mixamorig:{n}"),
+    ("toes", lambda n: n.replace("ToeBase", "Toes")),
+    ("blender", lambda n: (n[4:].lower() + ".L" if n.startswith("Left") else
+                           n[5:].lower() + ".R" if n.startswith("Right") else n)),
+    ("unreal", lambda n: (n.replace("ToeBase", "ball")[4:].lower() + "_l"
+                          if n.startswith("Left") else
+                          n.replace("ToeBase", "ball")[5:].lower() + "_r"
+                          if n.startswith("Right") else n)),
+])
+def test_default_feet_and_hands_in_other_naming_schemes(scheme, rename):
+    """Mixamo's mixamorig:LeftToeBase, LeftToes, Blender's foot.L, Unreal's ball_l find the
+    same contacts and hand stops as CMU's names (main found none, without a word)."""
+    import warnings
+
+    anim = keyposes.sample("jumps")
+    cmu = keyposes.detect_events(anim)
+    assert cmu["contact"].size and cmu["hand_stop"].size
+    other = _renamed(anim, {n: rename(n) for n in anim.names})
+    assert set(other.names) != set(anim.names)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ev = keyposes.detect_events(other)
+    for kind in cmu:
+        np.testing.assert_array_equal(ev[kind], cmu[kind], err_msg=f"{scheme}: {kind}")
+
+
+def test_default_feet_are_the_ankles_when_there_are_no_toes():
+    anim = keyposes.sample("jumps")
+    ankles = _renamed(anim, {"LeftFoot": "l_ankle", "RightFoot": "r_ankle",
+                             "LeftToeBase": "LeftTip", "RightToeBase": "RightTip"})
+    ev = keyposes.detect_events(ankles)
+    by_hand = keyposes.detect_events(anim, feet=["LeftFoot", "RightFoot"])
+    assert ev["contact"].size
+    np.testing.assert_array_equal(ev["contact"], by_hand["contact"])
+    np.testing.assert_array_equal(ev["liftoff"], by_hand["liftoff"])
+
+
+def test_no_feet_or_hands_found_is_said():
+    anim = keyposes.sample("jumps")
+    blank = _renamed(anim, {n: f"joint{i}" for i, n in enumerate(anim.names)})
+    import warnings
+
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        ev = keyposes.detect_events(blank)
+    said = sorted(str(w.message) for w in rec)
+    assert len(said) == 2
+    assert said[0].startswith("detect_events found no feet: it looked for left and right "
+                              "toebase/toes/toe/ball or foot/ankle joints")
+    assert said[1].startswith("detect_events found no hands: it looked for left and right "
+                              "hand or wrist joints")
+    assert "'joint0', 'joint1'" in said[0] and "pass feet=[...]" in said[0]
+    assert ev["contact"].size == 0 and ev["hand_stop"].size == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        keyposes.detect_events(blank, feet=[], hands=[])  # none asked for: no warning
+
+
+@pytest.mark.parametrize("bad", [np.zeros((10, 3)), None, "walk.bvh"])
+def test_detect_events_on_what_is_not_an_animation(bad):
+    with pytest.raises(TypeError, match=r"anim must be an Animation \(from keyposes.load_bvh\)"):
+        keyposes.detect_events(bad)
+
+
+def test_detect_events_on_positions_of_the_wrong_shape():
+    take = _take(np.zeros((10, 2, 2)), ["Hips", "LeftFoot"])
+    with pytest.raises(ValueError, match=r"anim.positions must have shape \(N, 2, 3\)"):
+        keyposes.detect_events(take)
+
+
+@pytest.mark.parametrize(("names", "feet", "hands"), [
+    (["Hips", "LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase", "LeftHand",
+      "LeftHandIndex1", "RightHand"], ["LeftToeBase", "RightToeBase"], ["LeftHand", "RightHand"]),
+    (["mixamorig:Hips", "mixamorig:LeftFoot", "mixamorig:LeftToeBase", "mixamorig:LeftToe_End",
+      "mixamorig:RightHand"], ["mixamorig:LeftToeBase"], ["mixamorig:RightHand"]),
+    (["root", "foot.L", "foot.R", "hand.L", "hand.R", "toe.R"], ["toe.R"], ["hand.L", "hand.R"]),
+    (["pelvis", "l_ankle", "r_ankle", "l_wrist", "r_wrist"], ["l_ankle", "r_ankle"],
+     ["l_wrist", "r_wrist"]),
+    (["Root", "LowerBack", "Spine", "Head", "Leftover"], [], []),
+])
+def test_body_part_joints_by_name(names, feet, hands):
+    from keyposes._names import body_part_joints
+
+    assert body_part_joints(names, "feet") == feet
+    assert body_part_joints(names, "hands") == hands

@@ -8,6 +8,9 @@ under a one-to-one matching.
 
 from __future__ import annotations
 
+import reprlib
+import warnings
+
 import numpy as np
 
 from keyposes._defaults import (
@@ -18,6 +21,7 @@ from keyposes._defaults import (
     MIN_PHASE,
     ROOT_PROMINENCE,
 )
+from keyposes._names import body_part_joints, looked_for
 from keyposes._validation import (
     as_float_array,
     as_int,
@@ -28,7 +32,6 @@ from keyposes._validation import (
 )
 
 __all__ = ["detect_events", "event_scores", "speed_minima"]
-
 
 
 def _joint(anim, name, param: str) -> int:
@@ -45,13 +48,33 @@ def _joint(anim, name, param: str) -> int:
     return anim.names.index(name)
 
 
-def _default(anim, candidates) -> list[str]:
-    """The first family of names present, e.g. both toes, else both feet."""
-    for family in candidates:
-        hits = [n for n in family if n in anim.names]
-        if hits:
-            return hits
-    return []
+def _default(anim, what: str) -> list[str]:
+    """The feet or hands by name (``_names.body_part_joints``: toes, else feet or ankles;
+    hands, else wrists, in the usual naming schemes), with a warning naming what was looked
+    for when the take has none."""
+    found = body_part_joints(anim.names, what)
+    if not found:
+        warnings.warn(f"detect_events found no {what}: it looked for {looked_for(what)} among "
+                      f"the joints {reprlib.repr(list(anim.names))}; pass {what}=[...] to name "
+                      f"them ({what}=[] for none), so no {_KINDS[what]} are detected",
+                      UserWarning, stacklevel=3)
+    return found
+
+
+_KINDS = {"feet": "contacts or lift-offs", "hands": "hand stops"}
+
+
+def _check_animation(anim):
+    """anim has what detect_events reads (an Animation, or anything with its attributes)."""
+    missing = [a for a in ("names", "positions", "frame_time", "size") if not hasattr(anim, a)]
+    if missing:
+        raise TypeError(f"anim must be an Animation (from keyposes.load_bvh) or have its "
+                        f"{', '.join(missing)}, got {type(anim).__name__}")
+    P = as_float_array(anim.positions, "anim.positions", shape_hint="(N, J, 3)")
+    if P.ndim != 3 or P.shape[2] != 3 or P.shape[1] != len(anim.names):
+        raise ValueError(f"anim.positions must have shape (N, {len(anim.names)}, 3) (one row "
+                         f"of joints per frame), got {P.shape}")
+    return P
 
 
 def _smooth(x: np.ndarray, sigma_frames: float) -> np.ndarray:
@@ -87,9 +110,10 @@ def detect_events(anim, *, feet=None, hands=None, root=0, up: int = 1
     anim : Animation
         Anything with ``names``, ``positions`` (N, J, 3), ``frame_time`` and ``size()``.
     feet, hands : sequence of str or int, optional
-        The foot and hand joints. Default: ``LeftToeBase``/``RightToeBase`` (else
-        ``LeftFoot``/``RightFoot``) and ``LeftHand``/``RightHand`` where present; ``[]``
-        for none.
+        The foot and hand joints. Default: the left and right toes (else feet, else ankles)
+        and hands (else wrists), found by name in the usual schemes (``LeftToeBase``,
+        ``mixamorig:LeftToeBase``, ``LeftToes``, ``foot.L``, ``l_ankle``, ``ball_l``); a
+        warning says what was looked for when the take has none. ``[]`` for none.
     root : str or int
         The root joint (default joint 0).
     up : {0, 1, 2}
@@ -120,13 +144,13 @@ def detect_events(anim, *, feet=None, hands=None, root=0, up: int = 1
     up = as_int(up, "up")
     if up not in (0, 1, 2):
         raise ValueError(f"up must be 0, 1 or 2 (the vertical axis), got {up}")
-    P = np.asarray(anim.positions, dtype=np.float64)
+    P = _check_animation(anim)
     ft = float(anim.frame_time)
     size = float(anim.size()) or float(np.ptp(P[..., up])) or 1.0
     if feet is None:
-        feet = _default(anim, [("LeftToeBase", "RightToeBase"), ("LeftFoot", "RightFoot")])
+        feet = _default(anim, "feet")
     if hands is None:
-        hands = _default(anim, [("LeftHand", "RightHand")])
+        hands = _default(anim, "hands")
     feet = [_joint(anim, f, "feet") for f in ([feet] if isinstance(feet, str) else feet)]
     hands = [_joint(anim, h, "hands") for h in ([hands] if isinstance(hands, str) else hands)]
     r = _joint(anim, root, "root")

@@ -9,14 +9,13 @@ import re
 
 import numpy as np
 
+from keyposes._names import side
+
 # Bones that draw as sprays at the scale of a whole figure: fingers, eyes, jaw, tongue
 # (Mixamo's "LeftHandIndex1", CMU's "LThumb" and "LeftFingerBase", "LeftEye"...). A joint
 # whose name matches, and everything below it, is left out of the stick figures.
 CLUTTER = re.compile(r"(?i)thumb|index|middle|ring|pinky|little|finger|eye|jaw|tongue")
 HEAD = re.compile(r"(?i)head(?!.*(?:end|top|site))")
-# "LeftArm", "LHipJoint", "l_wrist", "mixamorig:LeftHand"; not "LowerBack" or "Root".
-LEFT = re.compile(r"^(?:.*[:_])?(?:[Ll]eft|LEFT|L(?=[A-Z_.])|l_)")
-RIGHT = re.compile(r"^(?:.*[:_])?(?:[Rr]ight|RIGHT|R(?=[A-Z_.])|r_)")
 # A take "goes somewhere" when its root's horizontal path spans more than this many figure
 # heights along its main direction; then that direction is forward. Otherwise (boxing, a
 # dance in place) forward is the way the figure faces, from its left and right joints.
@@ -106,12 +105,12 @@ def _travel(root, u, height):
 def _facing(pos, names, up):
     """The way the figure faces, from the mean left-minus-right joint vector, or None."""
     names = [str(n) for n in names]
-    left = [j for j, n in enumerate(names) if LEFT.match(n)]
-    right = [j for j, n in enumerate(names) if RIGHT.match(n)]
+    left = [j for j, n in enumerate(names) if side(n) == "left"]
+    right = [j for j, n in enumerate(names) if side(n) == "right"]
     if not left or not right or pos.shape[1] < len(names):
         return None
-    side = pos[:, left].mean(axis=1) - pos[:, right].mean(axis=1)
-    lateral = _unit(_horizontal(side.mean(axis=0), int(np.argmax(up))))
+    apart = pos[:, left].mean(axis=1) - pos[:, right].mean(axis=1)
+    lateral = _unit(_horizontal(apart.mean(axis=0), int(np.argmax(up))))
     if lateral is None:
         return None
     return _unit(np.cross(lateral, up))
@@ -155,5 +154,5 @@ def right_side(names, parents):
     right = np.zeros(n, dtype=bool)
     for j in range(n):
         name = str(names[j]) if j < len(names) else ""
-        right[j] = bool(RIGHT.match(name)) or (parents[j] >= 0 and right[parents[j]])
+        right[j] = side(name) == "right" or (parents[j] >= 0 and right[parents[j]])
     return right
