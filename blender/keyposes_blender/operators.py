@@ -1,4 +1,4 @@
-"""The add-on's operators: analyse, select keyframes, reduce, jump to a key pose, clear.
+"""The add-on's operators: analyze, select keyframes, reduce, jump to a key pose, clear.
 
 Each reports what it did in Blender's status bar and any failure as an error report (never a
 traceback): the reasons keyposes gives (ValueError, TypeError) are shown as they are, an
@@ -10,9 +10,11 @@ from __future__ import annotations
 import traceback
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from . import display, run
+from keyposes import _defaults
+
+from . import display, job, run
 
 MODES = (
     ("TRANSLATION", "Translation", "Joint positions in world space"),
@@ -24,10 +26,14 @@ ERRORS = (
     ("LINE", "Line", "Distance to the straight line between two keyframes (translation only)"),
 )
 METHODS = (
-    ("AUTO", "Auto", "Exact up to 20,000 analysed frames, refined beyond"),
+    ("AUTO", "Auto", f"Exact up to {_defaults.AUTO_EXACT_MAX:,} analyzed frames (while the "
+     "memory allows), refined beyond"),
     ("EXACT", "Exact", "The optimum for every k; memory grows with the square of the frames"),
+    ("REFINED", "Refined", "Long takes: small k from the exact method on a subsample, "
+     "refined at full resolution; larger k from the segmented and banded methods"),
     ("SEGMENTED", "Segmented", "Long takes: a sliding window, linear in the frames"),
-    ("BANDED", "Banded", "Long takes: intervals up to 300 frames, certified where exact"),
+    ("BANDED", "Banded", f"Long takes: intervals up to {_defaults.BAND} frames, certified "
+     "where exact"),
 )
 TANGENTS = (
     ("CONTINUOUS", "Continuous", "One tangent per key (aligned handles): a smooth curve"),
@@ -52,7 +58,7 @@ class KEYPOSES_OT_analyze(bpy.types.Operator):
     """Find the key poses of the active object's motion over the scene's frame range"""
 
     bl_idname = "keyposes.analyze"
-    bl_label = "Analyse Key Poses"
+    bl_label = "Analyze Key Poses"
     bl_options = {"REGISTER", "UNDO"}
 
     mode: EnumProperty(name="Mode", items=MODES, default="TRANSLATION")
@@ -63,39 +69,105 @@ class KEYPOSES_OT_analyze(bpy.types.Operator):
         name="Rotation Bones", description="Comma-separated bones that carry rotation "
         "locators, if not the same as Bones (locators are costly: a few keep it quick)")
     step: IntProperty(
-        name="Step", description="Analyse every N-th frame (the exact method's time grows "
-        "with the cube of the analysed frames)", default=1, min=1, soft_max=10)
+        name="Step", description="Analyze every N-th frame (the exact method's time grows "
+        "with the cube of the analyzed frames)", default=1, min=1, soft_max=10)
     sigma: FloatProperty(
-        name="Sigma", description="Gaussian blur of the diagram, in analysed frames",
-        default=2.0, min=1e-3, soft_max=10.0)
+        name="Sigma", description="Gaussian blur of the diagram, in analyzed frames",
+        default=_defaults.SIGMA, min=1e-3, soft_max=10.0)
     n_poses: IntProperty(name="Key Poses", description="Number of key poses to mark",
                          default=10, min=1, soft_max=50)
     error: EnumProperty(name="Error", items=ERRORS, default="INTERP")
     method: EnumProperty(name="Method", items=METHODS, default="AUTO")
+    background: BoolProperty(
+        name="In the Background", description="Run as a job: the interface stays alive, "
+        "the status bar shows progress, Esc cancels (set when invoked from the interface; "
+        "a script's call runs to the end before it returns)", default=False,
+        options={"HIDDEN", "SKIP_SAVE"})
 
     @classmethod
     def poll(cls, context):
         return context.scene is not None
 
     def invoke(self, context, event):
+        self.background = True
         return context.window_manager.invoke_props_dialog(self, width=360)
 
     def execute(self, context):
-        obj = context.active_object
         settings = run.Settings(
             mode=self.mode, bones=self.bones, rotation_bones=self.rotation_bones,
             step=self.step, sigma=self.sigma, n_poses=self.n_poses, error=self.error,
             method=self.method)
         try:
-            result, warned = run.analyse(context, obj, settings, wm=context.window_manager)
+            self._job = job.AnalysisJob(context, context.active_object, settings)
         except Exception as e:  # every failure becomes a report
             return _failed(self, e)
-        for message in warned:
-            self.report({"WARNING"}, f"keyposes: {message}")
-        n = len(context.scene.keyposes.poses)
-        self.report({"INFO"}, f"keyposes: {n} key poses of {obj.name!r} over "
-                    f"{len(result.frames)} frames ({result.analysis.method} method)")
-        return {"FINISHED"}
+        self._timer = None
+        if not self.background or context.window is None or bpy.app.background:
+            try:
+                self._job.run(context)
+            except Exception as e:
+                self._job.cancel(context)
+                return _failed(self, e)
+            return analysis_done(self, context, self._job)
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(TICK, window=context.window)
+        wm.modal_handler_add(self)
+        wm.progress_begin(0, 100)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        return modal_step(self, context, event.type)
+
+
+#: Seconds between two timer events of a running analysis.
+TICK = 0.1
+
+
+def modal_step(op, context, event_type: str) -> set[str]:
+    """The analysis operator's response to one event (``op._job`` runs): Esc cancels, a
+    timer event does the next step; others are swallowed while it runs."""
+    work = op._job
+    if event_type == "ESC":
+        work.cancel(context)
+        _end_modal(op, context)
+        op.report({"WARNING"}, "keyposes: analysis cancelled; the scene is as it was")
+        return {"CANCELLED"}
+    if event_type != "TIMER":
+        return {"RUNNING_MODAL"}
+    try:
+        finished = work.step(context)
+    except Exception as e:
+        work.cancel(context)
+        _end_modal(op, context)
+        return _failed(op, e)
+    if not finished:
+        context.window_manager.progress_update(100 * work.progress)
+        if context.workspace is not None:
+            context.workspace.status_text_set(work.status())
+        return {"RUNNING_MODAL"}
+    _end_modal(op, context)
+    return analysis_done(op, context, work)
+
+
+def _end_modal(op, context):
+    wm = context.window_manager
+    if op._timer is not None:
+        wm.event_timer_remove(op._timer)
+        op._timer = None
+    wm.progress_end()
+    if context.workspace is not None:
+        context.workspace.status_text_set(None)
+
+
+def analysis_done(op, context, work) -> set[str]:
+    """Show the finished analysis and report it (with the warnings keyposes gave)."""
+    result = work.finish(context)
+    for message in work.warnings:
+        op.report({"WARNING"}, f"keyposes: {message}")
+    n = len(context.scene.keyposes.poses)
+    op.report({"INFO"}, f"keyposes: {n} key poses of {work.object_name!r} over "
+              f"{len(result.frames)} frames ({result.analysis.method} method)")
+    return {"FINISHED"}
 
 
 class KEYPOSES_OT_select_keyframes(bpy.types.Operator):
@@ -105,27 +177,29 @@ class KEYPOSES_OT_select_keyframes(bpy.types.Operator):
     bl_label = "Select Keyframes"
     bl_options = {"REGISTER", "UNDO"}
 
-    k: IntProperty(name="Keyframes", description="Number of keyframes (0: use Tolerance)",
-                   default=0, min=0)
+    k: IntProperty(name="Keyframes", description="Number of keyframes (not given: as the "
+                   "panel says)", default=2, soft_min=2)
     max_error: FloatProperty(
         name="Tolerance", description="Fewest keyframes whose largest error is at most "
-        "this, in scene units (used when Keyframes is 0)", default=-1.0, min=-1.0,
+        "this, in scene units (not given: as the panel says)", default=0.0, soft_min=0.0,
         precision=4)
 
     def execute(self, context):
         scene = context.scene
         state = scene.keyposes
-        k, max_error = self.k or None, None
-        if k is None:
-            if self.max_error >= 0:
-                max_error = self.max_error
-            elif state.select_by == "TOLERANCE":
-                max_error = state.max_error
-            else:
-                k = state.k
+        given = {name for name in ("k", "max_error") if self.properties.is_property_set(name)}
         try:
-            frames = run.select_keyframes(scene, context.active_object, k=k,
-                                          max_error=max_error)
+            if given == {"k", "max_error"}:
+                raise ValueError(f"give k or max_error, not both (got k={self.k}, "
+                                 f"max_error={self.max_error:g})")
+            if not given:
+                given = {"max_error" if state.select_by == "TOLERANCE" else "k"}
+                k, max_error = state.k, state.max_error
+            else:
+                k, max_error = self.k, self.max_error
+            frames = run.select_keyframes(
+                scene, context.active_object, k=k if "k" in given else None,
+                max_error=max_error if "max_error" in given else None)
         except Exception as e:
             return _failed(self, e)
         self.report({"INFO"}, f"keyposes: {len(frames)} keyframes, largest error "
@@ -134,8 +208,8 @@ class KEYPOSES_OT_select_keyframes(bpy.types.Operator):
 
 
 class KEYPOSES_OT_reduce(bpy.types.Operator):
-    """Key a copy of the active object's action at the selected keyframes only, with fitted
-    Bezier handles (the original action is kept)"""
+    """Key a copy of the analyzed action at the selected keyframes only, with fitted Bezier
+    handles (the original and any earlier reduction are kept, with a fake user)"""
 
     bl_idname = "keyposes.reduce"
     bl_label = "Reduce to Keyframes"
@@ -152,11 +226,13 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
             if obj is None or obj.name != state.object_name:
                 raise ValueError("select keyframes for the active object first")
             frames = [item.frame for item in state.keyframes]
-            new, _ = reduction.reduce_action(obj, frames, tangents=self.tangents)
+            new, _ = reduction.reduce_action(obj, frames, tangents=self.tangents,
+                                             source=state.action)
         except Exception as e:
             return _failed(self, e)
-        self.report({"INFO"}, f"keyposes: {obj.name!r} now plays {new.name!r}, keyed at "
-                    f"{len(frames)} frames")
+        source = f"action {state.action.name!r}" if state.action is not None else "its action"
+        self.report({"INFO"}, f"keyposes: {obj.name!r} now plays {new.name!r}: {source} "
+                    f"keyed at {len(frames)} frames (the original is kept)")
         return {"FINISHED"}
 
 

@@ -1,4 +1,4 @@
-"""The sidebar panel (3D Viewport > Sidebar > Keyposes): analyse, the diagram, the key poses
+"""The sidebar panel (3D Viewport > Sidebar > Keyposes): analyze, the diagram, the key poses
 with jump-to-frame, keyframe selection and reduction."""
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ class KEYPOSES_PT_panel(bpy.types.Panel):
         col.operator("keyposes.analyze", icon="ARMATURE_DATA" if obj and obj.type ==
                      "ARMATURE" else "OBJECT_DATA")
         if not state.poses:
-            col.label(text="Analyse the active object's motion", icon="INFO")
+            col.label(text="Analyze the active object's motion", icon="INFO")
             return
-        col.label(text=f"Analysed: {state.object_name}")
+        col.label(text=f"Analyzed: {state.object_name}")
         img = bpy.data.images.get(IMAGE_NAME)
         if img is not None and img.preview is not None:
             col.template_icon(icon_value=img.preview.icon_id, scale=9.0)
@@ -49,7 +49,7 @@ class KEYPOSES_PT_panel(bpy.types.Panel):
         if state.select_by == "COUNT":
             op.k = state.k
         else:
-            op.k, op.max_error = 0, state.max_error
+            op.max_error = state.max_error
         if state.keyframes:
             box.label(text=f"{len(state.keyframes)} keyframes, largest error "
                       f"{state.keyframes_error:.4g}")

@@ -25,7 +25,7 @@ def diagram_pixels(values, keyposes=(), keyframes=(), *, width=512, height=160) 
     Parameters
     ----------
     values : array_like of float, shape (N,)
-        The diagram's values, one per analysed frame (any non-negative scale).
+        The diagram's values, one per analyzed frame (any non-negative scale).
     keyposes, keyframes : sequence of int
         Row indices (0 .. N-1) to mark: key poses get a tall tick at the top, keyframes a
         short one at the bottom.

@@ -27,7 +27,10 @@ class KeyframeItem(bpy.types.PropertyGroup):
 
 
 class KeyposesState(bpy.types.PropertyGroup):
-    object_name: StringProperty(name="Object", description="The object last analysed")
+    object_name: StringProperty(name="Object", description="The object last analyzed")
+    action: PointerProperty(
+        type=bpy.types.Action, name="Analyzed action",
+        description="The action the object played when it was analyzed: what Reduce fits")
     summary: StringProperty(name="Summary", description="What the last analysis did")
     poses: CollectionProperty(type=KeyposeItem)
     pose_index: IntProperty(name="Key pose", default=0)

@@ -1,12 +1,18 @@
 """Reduce an object's action to the chosen keyframes, as a new action with fitted Bezier keys.
 
 Each F-curve of the object's action (its assigned slot) is sampled at every frame of the
-analysed range, ``keyposes.fit_keys`` fits a cubic through the samples at the keyframes with
+analyzed range, ``keyposes.fit_keys`` fits a cubic through the samples at the keyframes with
 least-squares tangents, and the copy of the action gets exactly those keys: Bezier, with
 handles at a third of the neighbouring interval (a Hermite segment with slopes m_a, m_b is
 the Bezier with inner points (a + h/3, y_a + m_a h/3), (b - h/3, y_b - m_b h/3)), so Blender
-plays back the fitted curve itself. The original action is kept; the object gets the copy.
-F-curve modifiers are baked in: the samples include them, so the copy's curves have none.
+plays back the fitted curve itself. F-curve modifiers are baked in: the samples include
+them, so the copy's curves have none.
+
+The object gets the copy; the action it played before gets a fake user, and so does the
+action reduced (the one the analysis saw), so that neither is lost when the file is saved
+(Blender does not save an action without users) and each stays in the Action editor's list.
+Reducing again fits the analyzed action again (not the previous reduction) and keeps the
+previous reduction the same way.
 """
 
 from __future__ import annotations
@@ -17,19 +23,27 @@ SUFFIX = ".keyposes"
 TANGENTS = ("CONTINUOUS", "BROKEN")
 
 
-def object_fcurves(obj):
-    """The F-curves of the object's assigned action (its slot's channelbag); ValueError if none."""
+def object_fcurves(obj, action=None):
+    """The action to reduce (`action`, else the object's assigned one), the slot of it the
+    object plays (by identifier), and that slot's F-curves; ValueError if there are none."""
     from bpy_extras import anim_utils
 
     ad = obj.animation_data
-    action = None if ad is None else ad.action
     if action is None:
+        action = None if ad is None else ad.action
+    if action is None or ad is None:
         raise ValueError(f"{obj.name!r} has no action to reduce (constraints, drivers and "
-                         "NLA strips are analysed, but only an assigned action is reduced)")
-    bag = anim_utils.action_get_channelbag_for_slot(action, ad.action_slot)
+                         "NLA strips are analyzed, but only an assigned action is reduced)")
+    slot = ad.action_slot if ad.action is action else None
+    if slot is None:
+        identifier = None if ad.action_slot is None else ad.action_slot.identifier
+        slot = action.slots.get(identifier) if identifier else None
+        if slot is None and len(action.slots) == 1:
+            slot = action.slots[0]
+    bag = None if slot is None else anim_utils.action_get_channelbag_for_slot(action, slot)
     if bag is None or len(bag.fcurves) == 0:
         raise ValueError(f"action {action.name!r} has no F-curves for {obj.name!r}")
-    return action, bag.fcurves
+    return action, slot, bag.fcurves
 
 
 def sample_fcurves(fcurves, first: int, last: int) -> np.ndarray:
@@ -38,9 +52,11 @@ def sample_fcurves(fcurves, first: int, last: int) -> np.ndarray:
     return np.array([[fc.evaluate(f) for fc in fcurves] for f in frames], dtype=np.float64)
 
 
-def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
-    """Give `obj` a new action keyed at `keyframes` (scene frames, increasing); returns
-    (new action, the KeyCurves fitted). The old action stays in the file, unchanged."""
+def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", source=None):
+    """Give `obj` a new action keyed at `keyframes` (scene frames, increasing): `source` (the
+    analyzed action; default the object's own) fitted at them. Returns (new action, the
+    KeyCurves fitted). The source and the action the object played stay in the file,
+    unchanged, each with a fake user."""
     from bpy_extras import anim_utils
 
     import keyposes
@@ -51,7 +67,7 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
     if keyframes.size < 2:
         raise ValueError(f"keyframes: expected at least 2, got {keyframes.size}: select "
                          "keyframes first")
-    action, fcurves = object_fcurves(obj)
+    action, slot, fcurves = object_fcurves(obj, source)
     first, last = int(keyframes[0]), int(keyframes[-1])
     values = sample_fcurves(fcurves, first, last)
     fit = keyposes.fit_keys(values, keyframes - first, tangents=tangents.lower(),
@@ -59,10 +75,9 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
     left, right = fit.bezier_handles()
 
     ad = obj.animation_data
-    slot_identifier = ad.action_slot.identifier
     new = action.copy()
     new.name = _free_name(action.name)
-    slot = new.slots.get(slot_identifier)
+    slot = new.slots.get(slot.identifier)
     bag = anim_utils.action_get_channelbag_for_slot(new, slot)
     handle = "ALIGNED" if tangents == "CONTINUOUS" else "FREE"
     k = keyframes.size
@@ -81,6 +96,9 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
         fc.keyframe_points.foreach_set("handle_left", left[:, c].astype(np.float32).ravel())
         fc.keyframe_points.foreach_set("handle_right", right[:, c].astype(np.float32).ravel())
         fc.update()
+    for kept in (action, ad.action):
+        if kept is not None:
+            kept.use_fake_user = True
     ad.action = new
     ad.action_slot = slot
     return new, fit
@@ -89,7 +107,7 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS"):
 def _free_name(name: str) -> str:
     import bpy
 
-    base = name + SUFFIX
+    base = name if name.endswith(SUFFIX) else name + SUFFIX
     candidate, i = base, 1
     while candidate in bpy.data.actions:
         i += 1

@@ -1,19 +1,23 @@
-"""Analyse an object's motion with keyposes and keep the result for selecting keyframes.
+"""Analyze an object's motion with keyposes and keep the result for selecting keyframes.
 
 The Analysis object (its optimal k-sets for every k) lives in memory, keyed by scene name;
-the scene itself keeps what is needed to show it (``scene.keyposes``: key poses, keyframes)
-and the markers. After reopening a file, select and reduce ask to analyse again.
+the scene itself keeps what is needed to show it (``scene.keyposes``: key poses, keyframes,
+the analyzed action) and the markers. After reopening a file, select asks to analyze again.
+The analysis itself runs as a job (``job.AnalysisJob``), sampling on Blender's thread and
+keyposes on a worker thread.
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from keyposes import _defaults
+
 from . import display, sampling
 
+#: The fewest frames an analysis takes (both ends and one frame between them).
 MIN_FRAMES = 3
 
 
@@ -25,7 +29,7 @@ class Settings:
     bones: str = ""
     rotation_bones: str = ""
     step: int = 1
-    sigma: float = 2.0
+    sigma: float = _defaults.SIGMA
     n_poses: int = 10
     error: str = "INTERP"
     method: str = "AUTO"
@@ -34,61 +38,26 @@ class Settings:
 @dataclass
 class Result:
     analysis: object  # keyposes.Analysis
-    frames: np.ndarray  # scene frame of each analysed row
+    frames: np.ndarray  # scene frame of each analyzed row
     object_name: str
 
 
 RESULTS: dict[str, Result] = {}
 
 
-class Progress:
-    """Window-manager progress over two stages: sampling (0-50 %) and analysis (50-100 %),
-    and a line in the status bar saying what is being done."""
-
-    def __init__(self, wm, workspace=None):
-        self.wm = wm
-        self.workspace = workspace
-        if wm is not None:
-            wm.progress_begin(0, 100)
-
-    def say(self, text):
-        """Show `text` in the status bar now (before a step that gives no progress)."""
-        if self.workspace is None:
-            return
-        self.workspace.status_text_set(text)
-        import bpy
-
-        if not bpy.app.background:  # draw it before the long step blocks the UI
-            bpy.ops.wm.redraw_timer(type="DRAW_WIN_SWAP", iterations=1)
-
-    def sampling(self, done, total):
-        if self.wm is not None:
-            self.wm.progress_update(50 * (done + 1) / total)
-
-    def analysing(self, done, total):
-        if self.wm is not None and total:
-            self.wm.progress_update(50 + 50 * done / total)
-
-    def end(self):
-        if self.wm is not None:
-            self.wm.progress_end()
-        if self.workspace is not None:
-            self.workspace.status_text_set(None)
-
-
 def check_settings(obj, s: Settings):
     """Bone indices (joints, locator bones) for `s` on `obj`; ValueError for what cannot work."""
     if obj is None:
-        raise ValueError("no active object: select the armature or object to analyse")
+        raise ValueError("no active object: select the armature or object to analyze")
     if s.error == "LINE" and s.mode != "TRANSLATION":
         raise ValueError("error 'Line' works on positions only: use it with mode Translation")
     if obj.type != "ARMATURE":
         if s.bones or s.rotation_bones:
             raise ValueError(f"bones: {obj.name!r} is not an armature; leave Bones empty to "
-                             "analyse the object's own motion")
+                             "analyze the object's own motion")
         return [0], [0]
     if len(obj.pose.bones) == 0:
-        raise ValueError(f"armature {obj.name!r} has no bones to analyse")
+        raise ValueError(f"armature {obj.name!r} has no bones to analyze")
     bones = sampling.resolve_bones(obj, sampling.parse_names(s.bones), "bones")
     if s.rotation_bones and s.mode == "TRANSLATION":
         raise ValueError("rotation bones carry rotation locators, which mode Translation "
@@ -98,51 +67,23 @@ def check_settings(obj, s: Settings):
     return bones, rot
 
 
-def analyse(context, obj, s: Settings, wm=None) -> tuple[Result, list[str]]:
-    """Sample `obj` over the scene's frame range, analyse it, show and keep the result;
-    also the warnings keyposes gave (e.g. a window that covers the take)."""
-    import keyposes
-
-    bones, rot = check_settings(obj, s)
-    scene = context.scene
+def analysis_frames(scene, s: Settings) -> np.ndarray:
+    """The scene frames to sample: the frame range (or preview range) at the step."""
     first, last = sampling.frame_range(scene)
     frames = np.arange(first, last + 1, s.step)
     if frames.size < MIN_FRAMES:
         raise ValueError(f"frames {first}..{last} at step {s.step} give {frames.size} "
                          f"frame(s); need at least {MIN_FRAMES}")
-    progress = Progress(wm, getattr(context, "workspace", None))
-    try:
-        progress.say(f"keyposes: sampling {obj.name} at {frames.size} frames")
-        positions, rotations = sampling.sample_motion(
-            context, obj, frames, bones, rot,
-            progress=lambda i: progress.sampling(i, frames.size))
-        if np.ptp(positions, axis=0).max() == 0 and np.ptp(rotations, axis=0).max() == 0:
-            raise ValueError(f"{obj.name!r} does not move in frames {first}..{last}: "
-                             "nothing to analyse")
-        names = ([b.name for b in obj.pose.bones] if obj.type == "ARMATURE" else [obj.name])
-        curve = sampling.build_curve(positions, rotations, frames, mode=s.mode,
-                                     labels=([names[i] for i in bones], [names[i] for i in rot]))
-        extra = {} if s.method == "EXACT" else {"progress": progress.analysing}
-        progress.say(f"keyposes: analysing {frames.size} frames of {obj.name} "
-                     f"({len(curve.spheres)} rotation locators)")
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            res = keyposes.analyze(curve, error=s.error.lower(), sigma=s.sigma,
-                                   method=s.method.lower(), **extra)
-    finally:
-        progress.end()
-    result = Result(res, first + np.asarray(res.frames), obj.name)
-    RESULTS[scene.name] = result
-    show_analysis(scene, result, s.n_poses)
-    return result, [str(w.message) for w in caught]
+    return frames
 
 
-def show_analysis(scene, result: Result, n_poses: int):
+def show_analysis(scene, result: Result, n_poses: int, action=None):
     """Key-pose markers and list, the diagram image; clears an earlier keyframe choice."""
     diag = result.analysis.diagram
     rows = np.asarray(diag.keyposes(n_poses), dtype=np.int64)
     state = scene.keyposes
     state.object_name = result.object_name
+    state.action = action
     state.poses.clear()
     for rank, row in enumerate(rows, start=1):
         item = state.poses.add()
@@ -158,22 +99,23 @@ def result_for(scene, obj) -> Result:
     """The kept analysis of `obj` in `scene`; ValueError if there is none."""
     result = RESULTS.get(scene.name)
     if result is None:
-        raise ValueError("no analysis in memory for this scene: run Analyse first (results "
+        raise ValueError("no analysis in memory for this scene: run Analyze first (results "
                          "are not kept in the .blend file)")
     if obj is None or obj.name != result.object_name:
         raise ValueError(f"the last analysis is of {result.object_name!r}: make it the active "
-                         "object, or analyse this one")
+                         "object, or analyze this one")
     return result
 
 
 def select_keyframes(scene, obj, *, k=None, max_error=None) -> np.ndarray:
-    """The optimal k keyframes (or the fewest within `max_error`), marked; scene frames."""
+    """The optimal k keyframes (or the fewest within `max_error`, ``Selections.k_for``),
+    marked; scene frames."""
     result = result_for(scene, obj)
     sel = result.analysis.selections
     if (k is None) == (max_error is None):
         raise ValueError("give either k or max_error")
     if max_error is not None:
-        k = fewest_within(sel, max_error)
+        k = sel.k_for(max_error)
     rows = np.asarray(sel.keyframes(k), dtype=np.int64)
     frames = result.frames[rows]
     state = scene.keyposes
@@ -186,17 +128,3 @@ def select_keyframes(scene, obj, *, k=None, max_error=None) -> np.ndarray:
     keypose_rows = np.searchsorted(result.frames, [p.frame for p in state.poses])
     display.update_image(diag.values, keypose_rows, rows)
     return frames
-
-
-def fewest_within(sel, max_error: float) -> int:
-    """The smallest computed k whose largest error C_k is at most `max_error`."""
-    if not (np.isfinite(max_error) and max_error >= 0):
-        raise ValueError(f"tolerance: expected a finite number >= 0, got {max_error}")
-    ks = np.asarray(sel.ks)
-    errors = np.asarray(sel.errors)[ks]
-    hits = ks[errors <= max_error]
-    if hits.size == 0:
-        best = np.nanargmin(errors)
-        raise ValueError(f"tolerance {max_error:g}: no k up to {ks.max()} comes within it "
-                         f"(smallest error {errors[best]:.4g} at k = {ks[best]})")
-    return int(hits[0])

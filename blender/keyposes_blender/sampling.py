@@ -4,19 +4,18 @@ Every frame is set on the scene and read back from the evaluated depsgraph, so c
 drivers, NLA strips and parents count, exactly as the viewport shows them.
 
 * An armature gives the world-space heads of the chosen pose bones (the joints), and rotation
-  locators on the chosen bones: points at ``r * (1, 0, 0)`` and ``r * (0, 1, 0)`` in the
-  bone's own frame, which move with its world rotation only (keyposes' "orthogonal" locators).
+  locators on the chosen bones: ``keyposes.locators_from_rotations`` of the bones' world
+  rotations (points at ``r * (1, 0, 0)`` and ``r * (0, 1, 0)`` in the bone's own frame, which
+  move with its world rotation only).
 * Any other object gives its world-space location and rotation locators of its own rotation.
 """
 
 from __future__ import annotations
 
-import difflib
-
 import numpy as np
 
-#: Locator radius as a fraction of the object's size (as keyposes.curve's default).
-RADIUS_FRACTION = 0.1
+from keyposes._defaults import RADIUS_FRACTION
+
 MODES = ("TRANSLATION", "ROTATION", "BOTH")
 
 
@@ -32,59 +31,72 @@ def parse_names(text: str) -> list[str]:
     return [name.strip() for name in text.split(",") if name.strip()]
 
 
+class _Bones:
+    """An armature's bone names as the joints ``keyposes.resolve_joints`` matches names in."""
+
+    def __init__(self, obj):
+        self.names = tuple(b.name for b in obj.pose.bones)
+        self.n_joints = len(self.names)
+
+
 def resolve_bones(obj, names: list[str], param: str) -> list[int]:
-    """Indices of the named pose bones; all bones when `names` is empty."""
-    bones = [b.name for b in obj.pose.bones]
-    if not names:
-        return list(range(len(bones)))
-    out = []
-    for name in names:
-        if name not in bones:
-            close = difflib.get_close_matches(name, bones, n=3, cutoff=0.5)
-            hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-            raise ValueError(f"{param}: armature {obj.name!r} has no bone named {name!r}{hint}")
-        if bones.index(name) in out:
-            raise ValueError(f"{param}: bone {name!r} is listed twice")
-        out.append(bones.index(name))
-    return out
+    """Indices of the named pose bones (keyposes' joint matcher: closest names suggested,
+    duplicates refused); all bones when `names` is empty."""
+    from keyposes.animation import resolve_joints
+
+    return resolve_joints(_Bones(obj), names or None, param).tolist()
 
 
-def sample_motion(context, obj, frames, bones, rotation_bones, progress=None):
-    """Joint positions (N, J, 3) and rotations (N, R, 3, 3) in world space, frame by frame.
+class Sampler:
+    """Joint positions (N, J, 3) and rotations (N, R, 3, 3) in world space, sampled a few
+    frames at a time (:meth:`sample`), so that a job can give Blender back its interface
+    between two calls.
 
     ``bones``, ``rotation_bones``: pose-bone indices (ignored for an object that is not an
-    armature, which gives J = R = 1: its own location and rotation). ``progress(i)`` is called
-    after each frame. The scene's current frame is restored afterwards.
+    armature, which gives J = R = 1: its own location and rotation). Setting the frames
+    changes the scene's current frame: the caller restores it.
     """
-    scene = context.scene
-    armature = obj.type == "ARMATURE"
-    n_bones = len(obj.pose.bones) if armature else 1
-    heads = np.empty(n_bones * 3, dtype=np.float32)
-    mats = np.empty(n_bones * 16, dtype=np.float32)
-    positions = np.empty((len(frames), len(bones) if armature else 1, 3))
-    rotations = np.empty((len(frames), len(rotation_bones) if armature else 1, 3, 3))
-    current = scene.frame_current, scene.frame_subframe
-    try:
-        for i, f in enumerate(frames):
-            scene.frame_set(int(f))
+
+    def __init__(self, obj, frames, bones, rotation_bones):
+        self.obj, self.frames = obj, np.asarray(frames)
+        self.armature = obj.type == "ARMATURE"
+        n_bones = len(obj.pose.bones) if self.armature else 1
+        self.bones, self.rotation_bones = bones, rotation_bones
+        self._heads = np.empty(n_bones * 3, dtype=np.float32)
+        self._mats = np.empty(n_bones * 16, dtype=np.float32)
+        n = len(self.frames)
+        self.positions = np.empty((n, len(bones) if self.armature else 1, 3))
+        self.rotations = np.empty((n, len(rotation_bones) if self.armature else 1, 3, 3))
+        self.done = 0
+
+    @property
+    def finished(self) -> bool:
+        return self.done == len(self.frames)
+
+    def sample(self, context, count: int) -> int:
+        """Sample the next `count` frames (fewer at the end); the frames done so far."""
+        scene, obj = context.scene, self.obj
+        for i in range(self.done, min(self.done + count, len(self.frames))):
+            scene.frame_set(int(self.frames[i]))
             ev = obj.evaluated_get(context.evaluated_depsgraph_get())
             world = np.array(ev.matrix_world, dtype=np.float64)
-            if armature:
-                ev.pose.bones.foreach_get("head", heads)
-                ev.pose.bones.foreach_get("matrix", mats)
-                h = heads.reshape(-1, 3)[bones].astype(np.float64)
-                positions[i] = h @ world[:3, :3].T + world[:3, 3]
+            if self.armature:
+                ev.pose.bones.foreach_get("head", self._heads)
+                ev.pose.bones.foreach_get("matrix", self._mats)
+                h = self._heads.reshape(-1, 3)[self.bones].astype(np.float64)
+                self.positions[i] = h @ world[:3, :3].T + world[:3, 3]
                 # foreach_get gives each 4x4 matrix column by column.
-                m = mats.reshape(-1, 4, 4).transpose(0, 2, 1)[rotation_bones, :3, :3]
-                rotations[i] = world[:3, :3] @ m
+                m = self._mats.reshape(-1, 4, 4).transpose(0, 2, 1)[self.rotation_bones, :3, :3]
+                self.rotations[i] = world[:3, :3] @ m
             else:
-                positions[i, 0] = world[:3, 3]
-                rotations[i, 0] = world[:3, :3]
-            if progress is not None:
-                progress(i)
-    finally:
-        scene.frame_set(current[0], subframe=current[1])
-    return positions, _orthonormal(rotations)
+                self.positions[i, 0] = world[:3, 3]
+                self.rotations[i, 0] = world[:3, :3]
+            self.done = i + 1
+        return self.done
+
+    def motion(self):
+        """(positions, rotations): the sampled motion, rotations as proper rotation matrices."""
+        return self.positions, _orthonormal(self.rotations)
 
 
 def _orthonormal(m: np.ndarray) -> np.ndarray:
@@ -113,12 +125,16 @@ def build_curve(positions, rotations, frames, *, mode, labels, translation_weigh
     """A keyposes Curve from sampled motion (the parts that `mode` asks for).
 
     ``labels``: (joint names, rotation joint names). ``frames``: scene frame numbers; the
-    curve's frames count from the first of them (keyposes wants them >= 0).
+    curve's frames count from the first of them (keyposes wants them >= 0). The rotation
+    locators are ``keyposes.locators_from_rotations``' orthogonal ones, of radius a tenth of
+    the figure's size (``RADIUS_FRACTION``, as ``curve_from_animation``'s).
     """
+    from scipy.spatial.transform import Rotation
+
     import keyposes
 
     if mode not in MODES:
-        raise ValueError(f"mode: expected one of {', '.join(MODES)}, got {mode!r}")
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
     pos = None
     names = []
     if mode != "ROTATION":
@@ -129,10 +145,10 @@ def build_curve(positions, rotations, frames, *, mode, labels, translation_weigh
         if radius is None:
             size = object_size(positions)
             radius = RADIUS_FRACTION * size if size > 0 else 1.0
-        for j, name in enumerate(labels[1]):
-            for axis, suffix in ((0, "x"), (1, "y")):
-                spheres.append(np.ascontiguousarray(radius * rotations[:, j, :, axis]))
-                names.append(f"{name} locator {suffix}")
+        n, r = rotations.shape[:2]
+        quats = Rotation.from_matrix(rotations.reshape(-1, 3, 3)).as_quat().reshape(n, r, 4)
+        spheres = keyposes.locators_from_rotations(quats, radius=radius)
+        names += [f"{name} locator {axis}" for name in labels[1] for axis in ("x", "y")]
     weights = ([translation_weight] if pos is not None else []) + [rotation_weight] * len(
         spheres)
     first = int(frames[0])

@@ -113,7 +113,7 @@ def reduce(bvh, k):
     # that hardly move compare at float32 rounding, not at that of their tiny range.
     scale = np.maximum(np.ptp(values, axis=0), 1e-3)
     worst = int(np.argmax((np.abs(played - expected) / scale).max(axis=0)))
-    return {
+    out = {
         "keyframes": keyframes,
         "original_name": original.name,
         "new_name": new.name,
@@ -134,6 +134,43 @@ def reduce(bvh, k):
         "depsgraph_vs_fit": float((np.abs(evaluated - expected[::7]) / scale).max()),
         "fit_vs_original": float((np.abs(expected - values) / scale).max()),
     }
+    return out | _reduce_again_save_and_reopen(obj, scene, bag, k + 4)
+
+
+def _reduce_again_save_and_reopen(obj, scene, bag, k):
+    """A second reduction (k keys), then the file saved and opened again: what it holds."""
+    from bpy_extras import anim_utils
+
+    first_reduction = obj.animation_data.action
+    bpy.ops.keyposes.select_keyframes(k=k)
+    frames = [item.frame for item in scene.keyposes.keyframes]
+    bpy.ops.keyposes.reduce(tangents="BROKEN")
+    second = obj.animation_data.action
+    second_bag = anim_utils.action_get_channelbag_for_slot(second,
+                                                           obj.animation_data.action_slot)
+    first_bag = anim_utils.action_get_channelbag_for_slot(first_reduction,
+                                                          obj.animation_data.action_slot)
+    # The keys' values: the original's (the analyzed action), not the first reduction's.
+    keyed = np.array([[p.co[1] for p in fc.keyframe_points] for fc in second_bag.fcurves])
+    original = np.array([[fc.evaluate(f) for f in frames] for fc in bag.fcurves])
+    first = np.array([[fc.evaluate(f) for f in frames] for fc in first_bag.fcurves])
+    scale = np.maximum(np.ptp(original, axis=1, keepdims=True), 1e-3)
+    name, names = obj.name, (first_reduction.name, second.name)
+    path = str(Path.cwd() / "reduced.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    reopened = {}
+    for action in bpy.data.actions:
+        slot = action.slots[0]
+        fcurves = anim_utils.action_get_channelbag_for_slot(action, slot).fcurves
+        reopened[action.name] = {"keys": sorted({len(fc.keyframe_points) for fc in fcurves}),
+                                 "users": action.users, "fake_user": action.use_fake_user}
+    played = bpy.data.objects[name].animation_data.action.name
+    return {"second_keyframes": frames, "second_name": names[1],
+            "first_reduction_name": names[0],
+            "second_vs_original": float((np.abs(keyed - original) / scale).max()),
+            "second_vs_first_reduction": float((np.abs(keyed - first) / scale).max()),
+            "reopened": reopened, "reopened_plays": played}
 
 
 def _reported(call):
@@ -161,6 +198,18 @@ def errors(bvh):
     scene.frame_end = 200
     bpy.ops.keyposes.analyze(step=2)
     out["k_too_big"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=1000))
+    out["negative_tolerance"] = _reported(
+        lambda: bpy.ops.keyposes.select_keyframes(max_error=-0.5))
+    out["both_given"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=4, max_error=1))
+    out["k_one"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=1))
+    # 200 frames at step 40: 5 frames of 93 coordinates, a shape keyposes would take for a
+    # transposed array; the sampled rows are frames, so the job passes no such warning on.
+    from keyposes_blender import job, run
+
+    work = job.AnalysisJob(bpy.context, obj, run.Settings(step=40))
+    work.run(bpy.context)
+    out["step_40_warnings"] = work.warnings
+    out["step_40_frames"] = len(work.frames)
     empty_armature = bpy.data.objects.new("Bare", bpy.data.armatures.new("Bare"))
     scene.collection.objects.link(empty_armature)
     bpy.context.view_layer.objects.active = empty_armature
@@ -207,6 +256,87 @@ def empty():
                        "reduce": _reported(lambda: bpy.ops.keyposes.reduce())}
     bpy.ops.keyposes.select_keyframes(k=4)
     out["follower"]["reduce_no_action"] = _reported(lambda: bpy.ops.keyposes.reduce())
+    return out
+
+
+class _Operator:
+    """A stand-in for the running analysis operator (``op._job``, ``op._timer``, reports)."""
+
+    def __init__(self, work):
+        self._job, self._timer, self.reports = work, None, []
+
+    def report(self, kind, message):
+        self.reports.append([sorted(kind)[0], message])
+
+
+def modal(bvh):
+    """The analysis operator's modal steps, driven directly (a headless Blender has no event
+    loop): to the end, and cancelled while sampling, while analyzing and on a failure."""
+    from keyposes_blender import job, operators, run
+
+    _register()
+    obj, scene, _, last_key = _import_take(bvh)
+    scene.frame_end = last_key
+    ctx = bpy.context
+    out = {}
+
+    def scene_state():
+        return {"markers": _markers(scene, "KP"), "frame": scene.frame_current,
+                "poses": [[p.rank, p.frame] for p in scene.keyposes.poses],
+                "result": id(run.RESULTS.get(scene.name))}
+
+    # To the end, 100 frames sampled per timer event; other events are swallowed.
+    scene.frame_set(37)
+    op = _Operator(job.AnalysisJob(ctx, obj, run.Settings(step=4, n_poses=6)))
+    op._job.sample_frames = 100
+    progress, status, swallowed = [], [], []
+    while (answer := operators.modal_step(op, ctx, "TIMER")) == {"RUNNING_MODAL"}:
+        progress.append(op._job.progress)
+        status.append(op._job.status())
+        swallowed.append(sorted(operators.modal_step(op, ctx, "LEFTMOUSE")))
+        op._job.wait(0.05)
+    out["finished"] = sorted(answer)
+    out["progress"], out["status"], out["swallowed"] = progress, status, swallowed
+    out["reports"] = op.reports
+    out["after_modal"] = scene_state()
+    bpy.ops.keyposes.analyze(step=4, n_poses=6)  # the same, in one call
+    out["after_execute"] = scene_state()
+    before = scene_state()
+
+    # Esc while sampling: the frame goes back, nothing else changed.
+    op = _Operator(job.AnalysisJob(ctx, obj, run.Settings(step=2)))
+    op._job.sample_frames = 100
+    operators.modal_step(op, ctx, "TIMER")
+    out["sampling_frame"] = scene.frame_current
+    out["cancel_sampling"] = sorted(operators.modal_step(op, ctx, "ESC"))
+    out["cancel_sampling_reports"] = op.reports
+    out["after_cancel_sampling"] = scene_state()
+    out["sampling_thread"] = op._job._thread is not None
+
+    # Esc while keyposes works on its worker thread: the worker stops at its next progress
+    # report (the exact method's kernels poll for it), nothing is shown.
+    op = _Operator(job.AnalysisJob(ctx, obj, run.Settings(step=2)))
+    op._job.sample_frames = len(op._job.frames)
+    operators.modal_step(op, ctx, "TIMER")
+    out["phase_before_esc"] = op._job.phase
+    out["cancel_analysis"] = sorted(operators.modal_step(op, ctx, "ESC"))
+    op._job.wait()
+    out["worker_error"] = type(op._job.error).__name__
+    out["worker_outcome"] = op._job.outcome is not None
+    out["after_cancel_analysis"] = scene_state()
+
+    # A failure in the worker is an error report; the scene stays as it was.
+    def fails(curve, **_):
+        raise ValueError("sigma must be > 0, got -1 (raised by a test)")
+
+    op = _Operator(job.AnalysisJob(ctx, obj, run.Settings(step=8), analyze=fails))
+    op._job.sample_frames = len(op._job.frames)
+    while (answer := operators.modal_step(op, ctx, "TIMER")) == {"RUNNING_MODAL"}:
+        op._job.wait()
+    out["failure"] = sorted(answer)
+    out["failure_reports"] = op.reports
+    out["after_failure"] = scene_state()
+    out["before"] = before
     return out
 
 
@@ -275,7 +405,7 @@ def install(zip_path):
 
 
 COMMANDS = {"analyze": analyze, "reduce": reduce, "errors": errors, "empty": empty,
-            "install": install}
+            "install": install, "modal": modal}
 
 
 def main():

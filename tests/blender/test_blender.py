@@ -84,20 +84,43 @@ def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
     assert got["fcurve_vs_fit"] < 1e-4, got["worst_channel"]
     assert got["depsgraph_vs_fit"] < 1e-4
     assert got["fit_vs_original"] > 1e-3  # eight keys do not reproduce mocap: a real fit
+    # Reduced again (k + 4 keys, broken tangents): fitted from the analyzed action again, so
+    # its keys sit on the original's values, not on the first reduction's curve.
+    assert len(got["second_keyframes"]) == k + 4
+    assert got["second_vs_original"] < 1e-4
+    assert got["second_vs_first_reduction"] > 1e-3
+    # Saved and opened again: the original and both reductions are in the file, the
+    # original and the first reduction kept by a fake user, the object playing the second.
+    reopened = got["reopened"]
+    assert set(reopened) == {got["original_name"], got["new_name"], got["second_name"]}
+    assert reopened[got["original_name"]]["keys"] == sorted(set(got["original_keys_before"]))
+    assert reopened[got["new_name"]]["keys"] == [k]
+    assert reopened[got["second_name"]]["keys"] == [k + 4]
+    assert reopened[got["original_name"]]["fake_user"]
+    assert reopened[got["new_name"]]["fake_user"]
+    assert got["reopened_plays"] == got["second_name"]
 
 
 def test_errors_are_reports_that_name_the_problem(jumps_bvh, tmp_path):
     got = run_in_blender("errors", jumps_bvh, tmp_path=tmp_path)
-    assert "run Analyse first" in got["select_first"]
-    assert "no bone named 'Hed'" in got["bad_bone"] and "'Head'" in got["bad_bone"]
+    assert "run Analyze first" in got["select_first"]
+    assert got["bad_bone"].startswith("Error: bones:") and "'Hed'" in got["bad_bone"]
+    assert "did you mean 'Head'" in got["bad_bone"]
     assert "positions only" in got["line_rotation"]
     assert "select keyframes" in got["reduce_first"]
     assert "need at least 3" in got["short"]
     assert "k" in got["k_too_big"] and "1000" in got["k_too_big"]
     assert "no active object" in got["no_object"]
     assert "'Bare' has no bones" in got["no_bones"]
+    # A negative tolerance is refused, naming it (it was taken as "not given", silently).
+    assert "max_error" in got["negative_tolerance"] and "-0.5" in got["negative_tolerance"]
+    assert "not both" in got["both_given"]
+    assert "k must be" in got["k_one"] and "got 1" in got["k_one"]
+    # No "pass positions.T" advice for a short take of many bones: rows are frames here.
+    assert got["step_40_frames"] == 5
+    assert got.pop("step_40_warnings") == []
     for message in got.values():
-        assert "Traceback" not in message
+        assert "Traceback" not in str(message)
 
 
 def test_any_animated_object(tmp_path):
@@ -164,3 +187,40 @@ def test_picture_marks_spikes_and_keyframes():
         diagram_pixels([1.0])
     with pytest.raises(ValueError, match="frames to mark"):
         diagram_pixels(values, keyposes=[101])
+
+
+def test_analysis_runs_as_a_job_that_can_be_cancelled(jumps_bvh, tmp_path):
+    got = run_in_blender("modal", jumps_bvh, tmp_path=tmp_path)
+    n_frames = len(range(1, keyposes.sample("jumps").n_frames + 1, 4))
+    # Driven to the end by timer events: the same key poses as the operator run in one call,
+    # the progress never going back, the status bar saying what runs, other events swallowed.
+    assert got["finished"] == ["FINISHED"]
+    assert got["after_modal"]["markers"] == got["after_execute"]["markers"]
+    assert len(got["after_modal"]["markers"]) == 6
+    assert got["after_modal"]["frame"] == 37  # the current frame put back after sampling
+    progress = got["progress"]
+    assert progress == sorted(progress) and 0 < progress[0] and progress[-1] <= 1
+    sampled = [s for s in got["status"] if "sampling" in s]
+    assert len(sampled) == -(-n_frames // 100) - 1  # 100 frames a step; the last one starts
+    assert sampled[0] == f"keyposes: sampling jumps: frame 100 of {n_frames} (Esc to cancel)"
+    assert any(s.startswith(f"keyposes: analyzing {n_frames} frames of") for s in got["status"])
+    assert set(map(tuple, got["swallowed"])) == {("RUNNING_MODAL",)}
+    assert got["reports"][-1][0] == "INFO" and "6 key poses" in got["reports"][-1][1]
+    before = got["before"]
+    assert before["frame"] == 37
+    # Esc while sampling (the scene stood at a sampled frame): all as it was, no worker.
+    assert got["sampling_frame"] != 37
+    assert got["cancel_sampling"] == ["CANCELLED"]
+    assert got["after_cancel_sampling"] == before
+    assert not got["sampling_thread"]
+    assert got["cancel_sampling_reports"] == [
+        ["WARNING", "keyposes: analysis cancelled; the scene is as it was"]]
+    # Esc while the worker runs the kernels: it ends by the cancel, nothing shown.
+    assert got["phase_before_esc"] == "analyzing"
+    assert got["cancel_analysis"] == ["CANCELLED"]
+    assert got["worker_error"] == "Cancelled" and not got["worker_outcome"]
+    assert got["after_cancel_analysis"] == before
+    # A failure on the worker thread: an error report, the scene as it was.
+    assert got["failure"] == ["CANCELLED"]
+    assert got["failure_reports"] == [["ERROR", "sigma must be > 0, got -1 (raised by a test)"]]
+    assert got["after_failure"] == before
