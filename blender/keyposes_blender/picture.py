@@ -38,10 +38,13 @@ def diagram_pixels(values, keyposes=(), keyframes=(), *, width=512, height=160) 
         RGBA in [0, 1], row 0 at the bottom (Blender's image order).
     """
     v = np.asarray(values, dtype=np.float64).ravel()
-    if v.size < 2 or not np.isfinite(v).all():
-        raise ValueError(f"values: expected at least 2 finite numbers, got {v.size}")
+    if v.size < 2:
+        raise ValueError(f"values must be at least 2 numbers, got {v.size}")
+    if not np.isfinite(v).all():
+        raise ValueError(f"values must be finite, got {v[~np.isfinite(v)][0]} at index "
+                         f"{int(np.flatnonzero(~np.isfinite(v))[0])}")
     if min(width, height) < 2 * MARGIN + 2:
-        raise ValueError(f"width, height: expected at least {2 * MARGIN + 2}, got "
+        raise ValueError(f"width, height must be at least {2 * MARGIN + 2}, got "
                          f"{width} x {height}")
     img = np.empty((height, width, 4), dtype=np.float32)
     img[:] = BACKGROUND

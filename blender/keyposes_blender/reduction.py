@@ -62,10 +62,10 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", source=None):
     import keyposes
 
     if tangents not in TANGENTS:
-        raise ValueError(f"tangents: expected one of {', '.join(TANGENTS)}, got {tangents!r}")
+        raise ValueError(f"tangents must be one of {', '.join(TANGENTS)}, got {tangents!r}")
     keyframes = np.asarray(keyframes, dtype=np.int64)
     if keyframes.size < 2:
-        raise ValueError(f"keyframes: expected at least 2, got {keyframes.size}: select "
+        raise ValueError(f"keyframes must be at least 2, got {keyframes.size}: select "
                          "keyframes first")
     action, slot, fcurves = object_fcurves(obj, source)
     first, last = int(keyframes[0]), int(keyframes[-1])

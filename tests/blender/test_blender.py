@@ -104,7 +104,7 @@ def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
 def test_errors_are_reports_that_name_the_problem(jumps_bvh, tmp_path):
     got = run_in_blender("errors", jumps_bvh, tmp_path=tmp_path)
     assert "run Analyze first" in got["select_first"]
-    assert got["bad_bone"].startswith("Error: bones:") and "'Hed'" in got["bad_bone"]
+    assert got["bad_bone"].startswith("Error: bones must") and "'Hed'" in got["bad_bone"]
     assert "did you mean 'Head'" in got["bad_bone"]
     assert "positions only" in got["line_rotation"]
     assert "select keyframes" in got["reduce_first"]
