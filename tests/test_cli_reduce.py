@@ -128,6 +128,16 @@ def test_reduce_to_gltf_with_a_picture(walk, tmp_path, capsys):
     g = pygltflib.GLTF2().load(str(out))
     assert g.animations[0].samplers[0].interpolation == "CUBICSPLINE"
     assert png.stat().st_size > 1000
+    line = capsys.readouterr().out
+    assert "quaternion rotations, broken tangents: max error" in line
+    assert "CUBICSPLINE: three.js and Babylon.js play it as reported; Blender's importer " \
+        "ignores its tangents" in line
+    assert main(["reduce", str(walk), "-k", "6", "--out", str(out), "-q",
+                 "--gltf-samplers", "linear", "--rotations", "euler"]) == 0
+    line = capsys.readouterr().out
+    assert "euler rotations, continuous tangents" in line and "LINEAR samplers" in line
+    g = pygltflib.GLTF2().load(str(out))
+    assert {s.interpolation for s in g.animations[0].samplers} == {"LINEAR"}
 
 
 @pytest.mark.parametrize(("argv", "code", "message"), [

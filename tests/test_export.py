@@ -151,6 +151,15 @@ def test_keys_json_holds_every_channel_and_rebuilds_the_curves(reduction, tmp_pa
         assert [k["value"] for k in c["keys"]] == curves.values[:, col].tolist()
         assert [k["in"] for k in c["keys"]] == curves.in_slopes[:, col].tolist()
         assert [k["out"] for k in c["keys"]] == curves.out_slopes[:, col].tolist()
+    assert obj["version"] == 2 and obj["rotations"] == "quaternion"
+    assert len(obj["quaternions"]) == len(reduction.quaternions) == reduction.animation.n_joints
+    for entry, (j, qc) in zip(obj["quaternions"], reduction.quaternions.items(), strict=True):
+        assert entry["joint"] == reduction.animation.names[j] and entry["order"] == "xyzw"
+        assert [k["value"] for k in entry["keys"]] == qc.values.tolist()
+        assert [k["in"] for k in entry["keys"]] == qc.in_slopes.tolist()
+        assert [k["out"] for k in entry["keys"]] == qc.out_slopes.tolist()
+    euler = keys_dict(keyposes.reduce(reduction.animation, [0, 100, 2751], rotations="euler"))
+    assert euler["rotations"] == "euler" and euler["quaternions"] == []
 
 
 # --- glTF ------------------------------------------------------------------------------------
@@ -179,17 +188,40 @@ def sample_cubicspline(times, out, t):
             + (-2 * s**3 + 3 * s**2) * v[k + 1] + td * (s**3 - s**2) * a[k + 1])
 
 
-def gltf_joint_positions(g, n_joints, n_frames, frame_time):
-    """Global joint positions at every frame from the nodes and the animation."""
-    t = np.arange(n_frames) * frame_time
+def sample_linear(times, out, t, rotation):
+    """glTF 2.0 spec, Appendix C: lerp, or slerp for rotations (the shorter way round)."""
+    k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+    s = ((t - times[k]) / (times[k + 1] - times[k]))[:, None]
+    a, b = out[k], out[k + 1]
+    if not rotation:
+        return (1 - s) * a + s * b
+    dot = np.einsum("ij,ij->i", a, b)[:, None]
+    b = np.where(dot < 0, -b, b)
+    theta = np.arccos(np.clip(np.abs(dot), -1, 1))
+    small = theta < 1e-6
+    sin = np.where(small, 1.0, np.sin(theta))
+    wa = np.where(small, 1 - s, np.sin((1 - s) * theta) / sin)
+    wb = np.where(small, s, np.sin(s * theta) / sin)
+    return wa * a + wb * b
+
+
+def gltf_joint_positions(g, n_joints, n_frames, frame_time, *, step=1.0):
+    """Global joint positions at every frame (or every `step` frames) from the nodes and
+    the animation, by the spec's interpolation."""
+    t = np.arange(0, n_frames - 1 + 1e-9, step) * frame_time
+    n_frames = t.size
     trans = [np.tile(np.array(g.nodes[j].translation or [0, 0, 0], float), (n_frames, 1))
              for j in range(n_joints)]
     rot = [np.tile([0.0, 0, 0, 1], (n_frames, 1)) for _ in range(n_joints)]
     anim = g.animations[0]
     for ch in anim.channels:
         smp = anim.samplers[ch.sampler]
-        assert smp.interpolation == "CUBICSPLINE"
-        value = sample_cubicspline(accessor(g, smp.input)[:, 0], accessor(g, smp.output), t)
+        times, out = accessor(g, smp.input)[:, 0], accessor(g, smp.output)
+        if smp.interpolation == "CUBICSPLINE":
+            value = sample_cubicspline(times, out, t)
+        else:
+            assert smp.interpolation == "LINEAR"
+            value = sample_linear(times, out, t, ch.target.path == "rotation")
         if ch.target.path == "rotation":
             rot[ch.target.node] = value / np.linalg.norm(value, axis=1, keepdims=True)
         else:
@@ -219,7 +251,10 @@ def test_gltf_every_frame_reproduces_the_reconstruction(reduction, tmp_path):
     assert diff < 1e-4 * anim.size()  # float32 storage
 
 
-def test_gltf_keys_are_the_reductions_keys(reduction, tmp_path):
+def test_gltf_keys_are_the_reductions_keys_and_play_its_motion(reduction, tmp_path):
+    # Issue 22: the glb played a different curve from the one reduce measured (quaternion
+    # keys fitted apart from the Euler curves: up to 67 units on a real take). Now the
+    # quaternion curves reduce fits are the samplers.
     path = write_gltf(reduction, tmp_path / "out.glb")
     g = pygltflib.GLTF2().load(str(path))
     anim = reduction.animation
@@ -232,8 +267,10 @@ def test_gltf_keys_are_the_reductions_keys(reduction, tmp_path):
         if cols:
             rotations[j] = Rotation.from_euler(axes.upper(), anim.motion[:, cols], degrees=True)
         col += len(chans)
+    assert len(g.animations[0].channels) == 1 + len(rotations)
     for ch in g.animations[0].channels:
         smp = g.animations[0].samplers[ch.sampler]
+        assert smp.interpolation == "CUBICSPLINE"
         times = accessor(g, smp.input)[:, 0]
         np.testing.assert_allclose(times, (reduction.keyframes - first) * anim.frame_time,
                                    rtol=1e-6)
@@ -241,15 +278,35 @@ def test_gltf_keys_are_the_reductions_keys(reduction, tmp_path):
             q = accessor(g, smp.output)[1::3]
             ref = rotations[ch.target.node][reduction.keyframes].as_quat()
             assert np.abs(np.abs(np.einsum("ij,ij->i", q, ref)) - 1).max() < 1e-6
+    # Between the keys too (at every frame and at quarter frames): the reported motion.
     pos = gltf_joint_positions(g, anim.n_joints, reduction.frames.size, anim.frame_time)
-    keys = reduction.keyframes - first
-    orig = anim.positions[reduction.frames]
-    assert np.abs(pos[keys] - orig[keys]).max() < 1e-4 * anim.size()  # the key poses
-    # Between keys glTF's quaternion cubics (tangents fitted to the take's quaternions) are
-    # as close to the take as the Euler reconstruction, measured: mean 0.043 vs 0.049.
-    err = np.linalg.norm(pos - orig, axis=-1)
-    assert err.mean() < 1.25 * reduction.mean_error
-    assert err.max() < 1.25 * reduction.max_error
+    assert np.abs(pos - reduction.reconstructed.positions).max() < 1e-4 * anim.size()
+    fine = gltf_joint_positions(g, anim.n_joints, 200, anim.frame_time, step=0.25)
+    f = np.arange(0, 199 + 1e-9, 0.25)
+    quats = {}
+    for j, qc in reduction.quaternions.items():
+        q = qc.evaluate(f)
+        quats[j] = q / np.linalg.norm(q, axis=1, keepdims=True)
+    from test_reduce import local_fk
+
+    motion = reduction.curves.evaluate(f)
+    assert np.abs(fine - local_fk(anim, motion, quats)).max() < 1e-4 * anim.size()
+
+
+@pytest.mark.parametrize(("rotations", "interpolation", "rotation_keys"), [
+    ("euler", "cubic", "keys"), ("quaternion", "linear", "keys"),
+    ("quaternion", "cubic", "frames")])
+def test_gltf_plays_the_reconstruction_at_every_frame(jumps, tmp_path, rotations,
+                                                      interpolation, rotation_keys):
+    keys = np.linspace(0, 600, 20).astype(int)
+    red = keyposes.reduce(jumps.with_motion(jumps.motion[:601]), keys, rotations=rotations)
+    path = write_gltf(red, tmp_path / "out.glb", interpolation=interpolation,
+                      rotation_keys=rotation_keys)
+    g = pygltflib.GLTF2().load(str(path))
+    kinds = {g.animations[0].samplers[c.sampler].interpolation for c in g.animations[0].channels}
+    assert kinds == {"LINEAR" if interpolation == "linear" else "CUBICSPLINE"}
+    pos = gltf_joint_positions(g, jumps.n_joints, red.frames.size, jumps.frame_time)
+    assert np.abs(pos - red.reconstructed.positions).max() < 1e-4 * jumps.size()
 
 
 def test_gltf_refuses_bad_options(reduction, tmp_path):
@@ -257,6 +314,9 @@ def test_gltf_refuses_bad_options(reduction, tmp_path):
         write_gltf(reduction, tmp_path / "x.glb", rotation_keys="all")
     with pytest.raises(ValueError, match="scale must be a finite number > 0"):
         write_gltf(reduction, tmp_path / "x.glb", scale=0)
+    with pytest.raises(ValueError, match=r"interpolation must be one of \('cubic', "
+                                         r"'linear'\), got 'step'"):
+        write_gltf(reduction, tmp_path / "x.glb", interpolation="step")
     assert not (tmp_path / "x.glb").exists()
 
 

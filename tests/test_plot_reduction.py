@@ -17,7 +17,7 @@ pytestmark = pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")
 def test_plot_reduction_draws_the_errors_keys_and_worst_joint(tmp_path):
     anim = keyposes.sample("jumps")
     keys = np.linspace(0, 2751, 30).astype(int)
-    red = keyposes.reduce(anim, keys, breakdowns=3.0)
+    red = keyposes.reduce(anim, keys, breakdowns=3.0, rotations="euler")  # gimbal lock shown
     fig = plot_reduction(red, title="jumps", frame_time=anim.frame_time)
     ax = fig.axes[0]
     lines = {line.get_label(): line for line in ax.get_lines()}

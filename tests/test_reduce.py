@@ -69,17 +69,58 @@ def test_every_frame_a_key_gives_the_take_back(jumps):
     assert red.breakdowns.size == 0 and red.keyframes.tolist() == list(range(300))
 
 
-def test_errors_are_those_of_the_reconstructed_motion(jumps, rng):
+def local_fk(anim, motion, quaternions):
+    """Global joint positions from position channels in `motion` and each joint's local
+    rotation: quaternions[j] (M, 4) where given, else scipy's reading of its Euler channels
+    (an independent forward kinematics: scipy Rotations down the tree)."""
+    from scipy.spatial.transform import Rotation
+
+    m = motion.shape[0]
+    pos = np.zeros((m, anim.n_joints, 3))
+    glob = [None] * anim.n_joints
+    col = 0
+    for j, chans in enumerate(anim.channels):
+        off = np.tile(anim.offsets[j], (m, 1))
+        axes, cols = "", []
+        for c in chans:
+            if c.endswith("position"):
+                off[:, "XYZ".index(c[0])] = motion[:, col]
+            else:
+                axes += c[0]
+                cols.append(col)
+            col += 1
+        if j in quaternions:
+            local = Rotation.from_quat(quaternions[j])
+        elif cols:
+            local = Rotation.from_euler(axes, motion[:, cols], degrees=True)
+        else:
+            local = Rotation.identity(m)
+        p = anim.parents[j]
+        pos[:, j] = off if p < 0 else pos[:, p] + glob[p].apply(off)
+        glob[j] = local if p < 0 else glob[p] * local
+    return pos
+
+
+@pytest.mark.parametrize("rotations", ["quaternion", "euler"])
+def test_errors_are_those_of_the_reconstructed_motion(jumps, rng, rotations):
     keys = np.unique(np.concatenate([[0, 2751], rng.choice(2752, 60, replace=False)]))
-    red = keyposes.reduce(jumps, keys)
-    # Independently: evaluate the curves, wrap nothing, run the file's forward kinematics.
-    motion = red.curves.evaluate(np.arange(2752))
-    again = jumps.with_motion(motion)
-    err = np.linalg.norm(again.positions - jumps.positions, axis=-1)
-    np.testing.assert_allclose(red.errors, err, rtol=0, atol=1e-12)
+    red = keyposes.reduce(jumps, keys, rotations=rotations)
+    assert red.rotations == rotations
+    # Independently: evaluate the curves (quaternions normalised), run a forward kinematics
+    # of our own.
+    f = np.arange(2752)
+    motion = red.curves.evaluate(f)
+    quats = {}
+    for j, qc in red.quaternions.items():
+        q = qc.evaluate(f)
+        quats[j] = q / np.linalg.norm(q, axis=1, keepdims=True)
+    assert (len(quats) == jumps.n_joints) == (rotations == "quaternion")
+    pos = local_fk(jumps, motion, quats)
+    err = np.linalg.norm(pos - jumps.positions, axis=-1)
+    np.testing.assert_allclose(red.errors, err, rtol=0, atol=1e-9)
     assert red.max_error == pytest.approx(err.max())
     assert red.mean_error == pytest.approx(err.mean())
-    np.testing.assert_array_equal(red.reconstructed.positions, again.positions)
+    np.testing.assert_allclose(red.reconstructed.positions, pos, rtol=0, atol=1e-9)
     assert red.errors.shape == (2752, jumps.n_joints)
     assert red.frame_errors.shape == (2752,) and red.joint_errors.shape == (jumps.n_joints,)
     assert red.worst_joint == jumps.names[int(np.argmax(err.max(axis=0)))]
@@ -111,8 +152,33 @@ def test_piecewise_cubic_channels_are_reconstructed_exactly(rng):
 
     truth = KeyCurves(keys.astype(float), vals, slopes, slopes, "continuous")
     anim = chain(truth.evaluate(np.arange(81)))
-    red = keyposes.reduce(anim, keys)
+    red = keyposes.reduce(anim, keys, rotations="euler")
     assert red.max_error < 1e-9
+
+
+@pytest.mark.parametrize("tangents", ["continuous", "broken"])
+def test_quaternion_curves_are_fitted_to_the_takes_own_rotations(jumps, tangents):
+    # Independently: scipy's local rotations of the file's Euler channels, one hemisphere,
+    # fitted by fit_keys. Keys: the take's own rotations; tangents: that least squares.
+    from scipy.spatial.transform import Rotation
+
+    keys = np.linspace(0, 2751, 30).astype(int)
+    red = keyposes.reduce(jumps, keys, tangents=tangents)
+    col = 0
+    for j, chans in enumerate(jumps.channels):
+        cols = [col + i for i, c in enumerate(chans) if c.endswith("rotation")]
+        axes = "".join(c[0] for c in chans if c.endswith("rotation"))
+        col += len(chans)
+        q = Rotation.from_euler(axes, jumps.motion[:, cols], degrees=True).as_quat()
+        for f in range(1, len(q)):
+            q[f] *= 1.0 if q[f] @ q[f - 1] >= 0 else -1.0
+        mine = red.quaternions[j]
+        sign = np.sign(mine.values[0] @ q[keys[0]])
+        np.testing.assert_allclose(mine.values, sign * q[keys], atol=1e-12)
+        ref = keyposes.fit_keys(sign * q, keys, tangents=tangents)
+        np.testing.assert_allclose(mine.in_slopes, ref.in_slopes, atol=1e-9)
+        np.testing.assert_allclose(mine.out_slopes, ref.out_slopes, atol=1e-9)
+        assert mine.tangents == tangents and mine.frames.tolist() == keys.tolist()
 
 
 def test_unwrapping_removes_the_360_jumps(rng):
@@ -122,19 +188,30 @@ def test_unwrapping_removes_the_360_jumps(rng):
     wrapped = motion.copy()
     wrapped[:, 3] = (wrapped[:, 3] + 180.0) % 360.0 - 180.0  # as exporters write it
     anim = chain(wrapped)
-    red = keyposes.reduce(anim, [0, 40, 80, 119])
+    red = keyposes.reduce(anim, [0, 40, 80, 119], rotations="euler")
     assert red.max_error < 1e-9  # a straight ramp: nothing to miss once unwrapped
     wrong = anim.with_motion(keyposes.fit_keys(wrapped, [0, 40, 80, 119]).evaluate(np.arange(n)))
     assert np.abs(wrong.positions - anim.positions).max() > 1.0  # what unwrapping prevents
     assert red.curves.values[-1, 3] == pytest.approx(119 * 7.0)
+    # The quaternion fit's Euler view and its rebuilt channels are unwrapped as well.
+    quat = keyposes.reduce(anim, [0, 40, 80, 119])
+    assert quat.curves.values[-1, 3] == pytest.approx(119 * 7.0)
+    assert np.abs(np.diff(quat.reconstructed.motion[:, 3])).max() < 10
 
 
 def test_channels_that_never_move_stay_still(rng):
     motion = smooth_motion(50, rng)
     motion[:, [0, 5, 9]] = [[1.5, -20.0, 33.0]]
-    red = keyposes.reduce(chain(motion), [0, 10, 33, 49], tangents="broken")
+    red = keyposes.reduce(chain(motion), [0, 10, 33, 49], tangents="broken",
+                          rotations="euler")
     still = red.reconstructed.motion[:, [0, 5, 9]]
     assert np.array_equal(still, np.broadcast_to([1.5, -20.0, 33.0], still.shape))
+    # Quaternions: a position channel stays bit-for-bit, a joint that never turns to rounding.
+    motion[:, 9:] = [[33.0, -12.0, 140.0]]
+    quat = keyposes.reduce(chain(motion), [0, 10, 33, 49], tangents="broken")
+    assert np.array_equal(quat.reconstructed.motion[:, 0], np.full(50, 1.5))
+    np.testing.assert_allclose(quat.reconstructed.motion[:, 9:],
+                               np.broadcast_to([33.0, -12.0, 140.0], (50, 3)), atol=1e-9)
 
 
 def test_keys_inside_the_take_reduce_that_stretch(rng):
@@ -161,9 +238,13 @@ def test_breakdowns_meet_the_tolerance_and_keep_the_keys(jumps):
 
 def test_broken_tangents_fit_at_least_as_well_on_the_channels(jumps):
     keys = np.linspace(0, 2751, 40).astype(int)
-    cont = keyposes.reduce(jumps, keys)
-    brok = keyposes.reduce(jumps, keys, tangents="broken")
-    values = np.unwrap(jumps.motion, period=360, axis=0)
+    cont = keyposes.reduce(jumps, keys, rotations="euler")
+    brok = keyposes.reduce(jumps, keys, tangents="broken", rotations="euler")
+    values = cont.animation.motion.copy()
+    from keyposes.reduction.rotations import euler_filter, rotation_columns
+
+    for _j, cols, axes in rotation_columns(jumps):
+        values[:, cols] = euler_filter(axes, jumps.motion[:, cols])
     # Least squares per segment can only lower the channel misfit (not always pose error).
     miss_c = ((cont.reconstructed.motion - values) ** 2).sum()
     miss_b = ((brok.reconstructed.motion - values) ** 2).sum()
@@ -180,13 +261,16 @@ def test_gimbal_lock_is_reported(rng):
     anim = chain(motion)
     with pytest.warns(GimbalLockWarning, match="joint 'Spine': its ZXY Euler channels are "
                                                "within 10 degrees of gimbal lock"):
-        red = keyposes.reduce(anim, [0, 30, 59])
+        red = keyposes.reduce(anim, [0, 30, 59], rotations="euler")
     names = [g[0] for g in red.gimbal]
     assert names == ["Spine"]
     assert red.gimbal[0][1].min() >= 20 and red.gimbal[0][1].max() <= 40
     with warnings.catch_warnings():  # every frame a key: nothing missed, nothing said
         warnings.simplefilter("error", GimbalLockWarning)
-        keyposes.reduce(anim, np.arange(n))
+        keyposes.reduce(anim, np.arange(n), rotations="euler")
+        # Quaternion curves (the default) do not lock: nothing to say, and a closer fit.
+        quat = keyposes.reduce(anim, [0, 30, 59])
+    assert quat.gimbal == () and quat.max_error < red.max_error
 
 
 @pytest.mark.parametrize(("keys", "error", "match"), [
@@ -207,6 +291,9 @@ def test_bad_arguments(rng):
         keyposes.reduce(np.zeros((20, 12)), [0, 19])
     with pytest.raises(ValueError, match="tangents must be 'continuous' or 'broken'"):
         keyposes.reduce(anim, [0, 19], tangents="auto")
+    with pytest.raises(ValueError, match=r"rotations must be one of \('quaternion', "
+                                         r"'euler'\), got 'matrix'"):
+        keyposes.reduce(anim, [0, 19], rotations="matrix")
     with pytest.raises(ValueError, match="breakdowns must be a finite number >= 0"):
         keyposes.reduce(anim, [0, 19], breakdowns=-1.0)
     with pytest.raises(TypeError, match="breakdowns must be a real number"):
@@ -258,3 +345,28 @@ def test_a_tolerance_below_rounding_ends_with_every_frame_a_key():
     for line in out.stdout.strip().splitlines():
         n_keys, rest = line.split(maxsplit=1)
         assert 100 < int(n_keys) <= 120 and rest == "True True ['BreakdownWarning']"
+
+
+def test_euler_curves_do_not_flip_where_the_file_does(rng):
+    # An exporter writing the other Euler solution of the same rotation on some frames
+    # ((a, b, c) -> (a + 180, 180 - b, c + 180), here across b = 90): the Euler filter keeps
+    # one solution, so the keys do not swing through the flip.
+    n = 60
+    motion = smooth_motion(n, rng) * 0.3
+    motion[:, 7] = np.linspace(70, 85, n)  # the spine's middle angle, below the lock
+    flipped = motion.copy()
+    a, b, c = flipped[20:40, 6], flipped[20:40, 7], flipped[20:40, 8]
+    flipped[20:40, 6:9] = np.column_stack([a + 180, 180 - b, c + 180])
+    flipped[:, 6:9] = (flipped[:, 6:9] + 180) % 360 - 180
+    smooth, jumpy = chain(motion), chain(flipped)
+    np.testing.assert_allclose(jumpy.positions, smooth.positions, atol=1e-9)  # same poses
+    keys = [0, 15, 30, 45, 59]
+    for rotations in ("euler", "quaternion"):
+        want = keyposes.reduce(smooth, keys, rotations=rotations)
+        got = keyposes.reduce(jumpy, keys, rotations=rotations)
+        np.testing.assert_allclose(got.errors, want.errors, atol=1e-9)
+        assert np.abs(np.diff(got.curves.values[:, 6:9], axis=0)).max() < 60
+    from keyposes.reduction.rotations import euler_filter
+
+    np.testing.assert_allclose(euler_filter("ZXY", flipped[:, 6:9]), motion[:, 6:9],
+                               atol=1e-9)

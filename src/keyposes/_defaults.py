@@ -44,13 +44,20 @@ ERRORS = ("interp", "line")
 
 #: Keyframe reduction (keyposes.reduce, fit_keys): tangent modes, the first the default.
 TANGENTS = ("continuous", "broken")
+#: How reduce fits rotations, the first the default: each joint's local rotation as a
+#: unit-quaternion curve (no gimbal lock; what glTF and Blender quaternion F-curves play), or
+#: the file's Euler channels one by one.
+ROTATION_FORMS = ("quaternion", "euler")
 #: A joint is near gimbal lock where the middle angle of its Tait-Bryan Euler channels is
 #: within this many degrees of +-90; a fit missing its angles there by more than
 #: GIMBAL_BAD_FIT degrees is reported (GimbalLockWarning).
 GIMBAL_MARGIN = 10.0
 GIMBAL_BAD_FIT = 1.0
-#: glTF export: rotations keyed at the reduction's keys, or at every frame.
+#: glTF export: rotations keyed at the reduction's keys, or at every frame; samplers
+#: CUBICSPLINE (the reduction's curves) or LINEAR at every frame (plays alike everywhere,
+#: Blender's importer included, which ignores CUBICSPLINE tangents).
 GLTF_ROTATION_KEYS = ("keys", "frames")
+GLTF_INTERPOLATIONS = ("cubic", "linear")
 
 #: Saliency diagrams (docs/paper.md §1): how an optimal k-set's weight is spread over its
 #: frames (the first the default); a gain at most GAIN_RTOL * E[0, N - 1] counts as 0.

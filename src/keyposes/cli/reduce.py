@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from keyposes._defaults import GLTF_ROTATION_KEYS, TANGENTS
+from keyposes._defaults import GLTF_INTERPOLATIONS, GLTF_ROTATION_KEYS, ROTATION_FORMS, TANGENTS
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.options import (
     Formatter,
@@ -52,6 +52,9 @@ def add_parser(sub):
     g.add_argument("--tangents", choices=TANGENTS, default=TANGENTS[0],
                    help="one slope per key shared by both sides, or independent in/out "
                         "slopes")
+    g.add_argument("--rotations", choices=ROTATION_FORMS, default=ROTATION_FORMS[0],
+                   help="fit each joint's rotation as a quaternion curve (no gimbal lock), "
+                        "or each Euler channel on its own (for rigs keyed in Euler angles)")
     g.add_argument("--breakdowns", type=tolerance, metavar="VALUE[%]",
                    help="add keys where the rebuilt motion misses by more than VALUE "
                         "(file units, or %% of the skeleton's height)")
@@ -62,6 +65,11 @@ def add_parser(sub):
     g.add_argument("--gltf-rotations", choices=GLTF_ROTATION_KEYS, default="keys",
                    help="glTF: rotations keyed at the keys (tangents fitted to the take's "
                         "quaternions) or at every frame (reproduces the rebuilt motion)")
+    g.add_argument("--gltf-samplers", choices=GLTF_INTERPOLATIONS,
+                   default=GLTF_INTERPOLATIONS[0],
+                   help="glTF: CUBICSPLINE samplers with the fitted curves (three.js and "
+                        "Babylon.js play them as reported; Blender's importer ignores their "
+                        "tangents), or LINEAR at every frame (plays alike everywhere)")
     g.add_argument("--keys", metavar="KEYS.json",
                    help="write the keys as JSON: per channel frame, value, in/out tangents")
     g.add_argument("--plot", metavar="PATH",
@@ -103,7 +111,7 @@ def run(args, console):
     with console.phase(f"fitting {len(keyframes)} keys"):
         try:
             red = keyposes.reduce(anim, keyframes, tangents=args.tangents,
-                                  breakdowns=breakdowns)
+                                  breakdowns=breakdowns, rotations=args.rotations)
         except (ValueError, TypeError) as e:
             raise InputError(one_line(e)) from e
     _write(args, red, console)
@@ -123,7 +131,8 @@ def _write(args, red, console):
 
     if Path(args.out).suffix.lower() == ".glb":
         try:
-            data = gltf_bytes(red, rotation_keys=args.gltf_rotations)
+            data = gltf_bytes(red, rotation_keys=args.gltf_rotations,
+                              interpolation=args.gltf_samplers)
         except ValueError as e:  # values beyond glTF's float32
             raise InputError(f"--out {args.out}: {one_line(e)}") from e
         write_atomically(args.out, lambda f: f.write(data), binary=True)
@@ -141,5 +150,16 @@ def _summary(red, k, result, args):
     span = "" if red.frames.size == n else f" (frames {red.frames[0]}..{red.frames[-1]})"
     extra = f" + {red.breakdowns.size} breakdowns" if red.breakdowns.size else ""
     c_k = result.result.selections.error(k)
-    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}: {red.error_text()}; "
-            f"wrote {args.out}")
+    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}, {red.fitted_as}: "
+            f"{red.error_text()}; wrote {args.out}{_glb_note(args)}")
+
+
+def _glb_note(args):
+    """Who plays a written .glb as reported."""
+    if Path(args.out).suffix.lower() != ".glb":
+        return ""
+    if args.gltf_samplers == "linear":
+        return " (LINEAR samplers at every frame: plays alike in every glTF client)"
+    return (" (CUBICSPLINE: three.js and Babylon.js play it as reported; Blender's importer "
+            "ignores its tangents: use --gltf-samplers linear, or reduce in Blender with the "
+            "keyposes extension)")

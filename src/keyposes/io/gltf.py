@@ -1,26 +1,23 @@
-"""glTF 2.0 binary (``.glb``) export of a reduction: a skin and one animation, CUBICSPLINE.
+"""glTF 2.0 binary (``.glb``) export of a reduction: a skin and one animation.
 
 The skeleton becomes a node tree (one node per joint, plus one per ``End Site`` so viewers
-show the last bones), the joints a skin, and the reduction one animation whose samplers use
-glTF's ``CUBICSPLINE`` interpolation (cubic Hermite, tangents per second).
+show the last bones), the joints a skin, and the reduction one animation.
 
-What is exact and what is not (glTF keys quaternions, the reduction fits Euler angles):
+``interpolation="cubic"`` (default) writes glTF ``CUBICSPLINE`` samplers (cubic Hermite,
+tangents per second; rotations normalised after interpolating): the position channels'
+fitted curves and, with ``rotations="quaternion"`` (the reduction's default), each joint's
+fitted quaternion curve itself, at the reduction's keys. A client that follows the glTF spec
+(three.js, Babylon.js) then plays exactly the motion :class:`~keyposes.Reduction` reports
+(to float32 rounding). Joints fitted as Euler curves are keyed at every frame with the
+reconstruction's rotation and derivative (exact at the frames); ``rotation_keys="frames"``
+keys every joint so.
 
-* **Translations** (position channels, e.g. the root) are the fitted curves themselves:
-  the same keys, values and tangents; glTF evaluates the same cubic.
-* **Rotations** are keyed at the same frames with the same poses (the key quaternions are
-  the file's own local rotations at the keys). A cubic in quaternion components (glTF
-  normalises after interpolating) is not a cubic in Euler angles, so the Euler curves cannot
-  be carried over exactly; instead the quaternion tangents are fitted by least squares
-  (:func:`~keyposes.fit_keys`, same keys, same tangent mode) to the take's own quaternions
-  at every frame, the best glTF's interpolation can do with these keys. Between keys glTF's
-  motion therefore differs from :attr:`Reduction.reconstructed`, but is as close to the
-  take: on the bundled clip with 90 keys (optimal, broken tangents) the max/mean
-  joint-position error is 1.01/0.038 against the Euler reconstruction's 1.16/0.044.
-* ``rotation_keys="frames"`` keys the rotations at every frame instead, with the
-  reconstruction's values and derivatives: glTF then reproduces
-  :attr:`Reduction.reconstructed` to float32 precision (6e-5 on that clip, height 26), but
-  the rotation keys are no longer the reduction's keys.
+Blender's glTF importer (4.5) does **not** honour ``CUBICSPLINE`` tangents (it keeps the key
+values and gives them automatic handles), so a cubic file plays differently there; Blender
+users should reduce in Blender with the keyposes extension (it keys Bezier F-curves itself),
+or write ``interpolation="linear"``: ``LINEAR`` samplers at every frame, the reconstruction's
+translations and rotations, which every client plays alike (at the frames, the reported
+motion exactly; lerp/slerp between them).
 
 glTF stores float32 and assumes metres; ``scale`` converts the file's length unit.
 pygltflib (the ``[gltf]`` extra) is imported only when writing.
@@ -33,122 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from keyposes._defaults import GLTF_ROTATION_KEYS
+from keyposes._defaults import GLTF_INTERPOLATIONS, GLTF_ROTATION_KEYS
 from keyposes._files import refuse_source, replace_atomically
-from keyposes._rotations import qmul_c
+from keyposes._validation import check_choice
+from keyposes.io._gltf_keys import rotation_tracks, translation_tracks
 from keyposes.io.keys_json import check_reduction
 
-__all__ = ["gltf_rotation_keys", "write_gltf"]
+__all__ = ["gltf_bytes", "write_gltf"]
 
 
-def _axis_quaternion(axis: int, theta: np.ndarray, dtheta: np.ndarray):
-    """Components of q(theta) about one axis and of dq/dt, theta in radians, (M,) each."""
-    half = 0.5 * theta
-    s, c = np.sin(half), np.cos(half)
-    zero = np.zeros_like(theta)
-    q = [zero, zero, zero, c]
-    dq = [zero, zero, zero, -0.5 * s * dtheta]
-    q[axis] = s
-    dq[axis] = 0.5 * c * dtheta
-    return q, dq
-
-
-def local_rotation(axes: str, angles: np.ndarray, slopes: np.ndarray):
-    """A joint's local rotation from its Euler channels and its time derivative.
-
-    Parameters
-    ----------
-    axes : str
-        The joint's rotation channel axes in channel order, e.g. ``"ZXY"`` (intrinsic
-        product ``R = Rz Rx Ry``, as :func:`~keyposes.load_bvh` reads them).
-    angles, slopes : ndarray of float64, shape (M, len(axes))
-        Angles in degrees and their rates (degrees per unit time).
-
-    Returns
-    -------
-    q, dq : ndarray of float64, shape (M, 4)
-        Scalar-last unit quaternions and their derivatives (per unit time).
-    """
-    m = angles.shape[0]
-    q = (np.zeros(m), np.zeros(m), np.zeros(m), np.ones(m))
-    dq = (np.zeros(m),) * 4
-    for i, a in enumerate(axes):
-        qa, dqa = _axis_quaternion("XYZ".index(a), np.deg2rad(angles[:, i]),
-                                   np.deg2rad(slopes[:, i]))
-        q, dq = qmul_c(*q, *qa), tuple(
-            x + y for x, y in zip(qmul_c(*dq, *qa), qmul_c(*q, *dqa), strict=True))
-    return np.stack(q, axis=-1), np.stack(dq, axis=-1)
-
-
-def _channel_layout(animation):
-    """Per joint: position columns by axis (dict), rotation columns and their axes."""
-    layout, col = [], 0
-    for chans in animation.channels:
-        pos, rot, axes = {}, [], ""
-        for c in chans:
-            if c.endswith("position"):
-                pos["XYZ".index(c[0].upper())] = col
-            else:
-                rot.append(col)
-                axes += c[0].upper()
-            col += 1
-        layout.append((pos, rot, axes))
-    return layout
-
-
-def _continuous(q: np.ndarray) -> np.ndarray:
-    """Quaternions (M, 4) with signs flipped so that neighbours lie in one hemisphere."""
-    flip = np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0, -1.0, 1.0)
-    return q * np.concatenate([[1.0], np.cumprod(flip)])[:, None]
-
-
-def gltf_rotation_keys(reduction, *, rotation_keys: str = "keys"):
-    """Key times and, per joint with rotation channels, quaternions and tangents.
-
-    ``"keys"``: each joint's local rotation quaternions of the original take at every frame
-    (signs made continuous) are fitted by :func:`~keyposes.fit_keys` at the reduction's
-    keys, with its tangent mode: values at the keys are the file's own key rotations, and the
-    tangents are the least-squares best for glTF's own interpolation (a cubic in quaternion
-    components, normalised). ``"frames"``: every frame keyed with the reconstruction's
-    rotation and the derivative of the fitted Euler curves' quaternion (arriving and
-    leaving).
-
-    Returns
-    -------
-    frames : ndarray, shape (M,)
-        Key times in file frames.
-    keys : dict of int -> (q, d_in, d_out), each ndarray of shape (M, 4)
-        Per joint index: quaternions and tangents (per frame).
-    """
-    from keyposes.reduction.fit import fit_keys
-
-    curves = reduction.curves
-    span = reduction.frames
-    if rotation_keys == "keys":
-        frames = curves.frames
-        angles = reduction.animation.motion[span[0] : span[-1] + 1]
-        s_in = s_out = np.zeros_like(angles)
-    else:
-        frames = span.astype(np.float64)
-        angles = curves.evaluate(frames)
-        s_in, s_out = curves.slopes(frames)
-    keys = {}
-    for j, (_pos, rot, axes) in enumerate(_channel_layout(reduction.animation)):
-        if not rot:
-            continue
-        q, d_out = local_rotation(axes, angles[:, rot], s_out[:, rot])
-        q_c = _continuous(q)
-        if rotation_keys == "keys":
-            fit = fit_keys(q_c, reduction.keyframes - span[0], tangents=curves.tangents)
-            keys[j] = (fit.values, fit.in_slopes, fit.out_slopes)
-        else:
-            _, d_in = local_rotation(axes, angles[:, rot], s_in[:, rot])
-            sign = np.sign(np.einsum("ij,ij->i", q_c, q))[:, None]
-            keys[j] = (q_c, d_in * sign, d_out * sign)
-    return frames, keys
-
-
-def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1.0) -> Path:
+def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1.0,
+               interpolation: str = GLTF_INTERPOLATIONS[0]) -> Path:
     """Write a reduction as a glTF 2.0 binary file (``.glb``): skin plus animation.
 
     Parameters
@@ -158,11 +50,15 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
     path : str or os.PathLike
         The ``.glb`` to write (atomically; never the animation's own source file).
     rotation_keys : {"keys", "frames"}
-        ``"keys"`` (default): rotations keyed at the reduction's keys, tangents fitted in
-        quaternion space (editable keys); ``"frames"``: at every frame (matches the
-        reconstruction, many keys). See the module notes.
+        With cubic samplers: ``"keys"`` (default), quaternion-fitted joints keyed at the
+        reduction's keys with their fitted curves (editable keys); ``"frames"``, every joint
+        at every frame. See the module notes.
     scale : float
         Multiplies every length (glTF's unit is the metre; e.g. 0.01 for centimetres).
+    interpolation : {"cubic", "linear"}
+        ``"cubic"`` (default): ``CUBICSPLINE`` samplers, the reduction's own curves;
+        ``"linear"``: ``LINEAR`` samplers at every frame, which Blender's importer plays as
+        the spec does.
 
     Returns
     -------
@@ -181,18 +77,25 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
         would be infinity), naming the joint.
     """
     check_reduction(reduction)
-    if rotation_keys not in GLTF_ROTATION_KEYS:
-        raise ValueError(f"rotation_keys must be 'keys' or 'frames', got {rotation_keys!r}")
-    scale = float(scale)
-    if not (np.isfinite(scale) and scale > 0):
-        raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+    _check_options(rotation_keys, scale, interpolation)
     path = Path(os.fspath(path))
     if path.suffix.lower() == ".gltf":
         raise ValueError(f"path {str(path)!r}: write_gltf writes binary glTF, whose file "
                          "name ends in .glb (a .gltf file is read as JSON text)")
     refuse_source(reduction.animation, path)
-    data = gltf_bytes(reduction, rotation_keys=rotation_keys, scale=scale)
+    data = gltf_bytes(reduction, rotation_keys=rotation_keys, scale=scale,
+                      interpolation=interpolation)
     return replace_atomically(path, lambda f: f.write(data), binary=True)
+
+
+def _check_options(rotation_keys, scale, interpolation) -> float:
+    if rotation_keys not in GLTF_ROTATION_KEYS:
+        raise ValueError(f"rotation_keys must be 'keys' or 'frames', got {rotation_keys!r}")
+    check_choice(interpolation, "interpolation", GLTF_INTERPOLATIONS)
+    value = float(scale)
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+    return value
 
 
 class _Blob:
@@ -227,9 +130,11 @@ class _Blob:
         return len(doc.accessors) - 1
 
 
-def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0) -> bytes:
+def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0,
+               interpolation: str = GLTF_INTERPOLATIONS[0]) -> bytes:
     """The ``.glb`` contents :func:`write_gltf` writes."""
     check_reduction(reduction)
+    scale = _check_options(rotation_keys, scale, interpolation)
     try:
         import pygltflib as gl
     except ModuleNotFoundError as exc:
@@ -264,36 +169,34 @@ def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0) ->
     inverse_bind[:, 3, :3] = -rest  # column-major: the translation is the last column
     doc.skins = [gl.Skin(joints=list(range(n_j)), skeleton=roots[0],
                          inverseBindMatrices=blob.add(inverse_bind.reshape(n_j, 16), "MAT4",
-                                                            "the rest pose's joint positions"))]
+                                                      "the rest pose's joint positions"))]
     samplers, channels = [], []
 
-    def add_sampler(frames, values, d_in, d_out, kind, node, path_name):
-        times = (np.asarray(frames, dtype=np.float64) - first) * ft
-        out = np.stack([d_in / ft, values, d_out / ft], axis=1)  # per key: in, value, out
+    def add_sampler(track, kind, node, path_name, factor):
+        times = (track.frames - first) * ft
+        if track.d_in is None:
+            out, how = factor * track.values, "LINEAR"
+        else:  # per key: in-tangent, value, out-tangent; tangents per second
+            out = factor * np.stack([track.d_in / ft, track.values, track.d_out / ft], axis=1)
+            how = "CUBICSPLINE"
         what = f"joint {anim.names[node]!r}'s {path_name} keys and tangents (per second)"
         samplers.append(gl.AnimationSampler(input=blob.add(times, "SCALAR", "key times",
                                                            minmax=True),
-                                            output=blob.add(out.reshape(-1, values.shape[1]),
-                                                            kind, what),
-                                            interpolation="CUBICSPLINE"))
+                                            output=blob.add(out.reshape(-1, kind[1]),
+                                                            kind[0], what),
+                                            interpolation=how))
         channels.append(gl.AnimationChannel(sampler=len(samplers) - 1,
                                             target=gl.AnimationChannelTarget(node=node,
                                                                              path=path_name)))
 
-    curves = reduction.curves
-    rot_frames, rot_keys = gltf_rotation_keys(reduction, rotation_keys=rotation_keys)
-    for j, (pos, _rot, _axes) in enumerate(_channel_layout(anim)):
-        if pos:
-            k = curves.n_keys
-            values = np.tile(scale * anim.offsets[j], (k, 1))
-            d_in, d_out = np.zeros((k, 3)), np.zeros((k, 3))
-            for axis, col in pos.items():
-                values[:, axis] = scale * curves.values[:, col]
-                d_in[:, axis] = scale * curves.in_slopes[:, col]
-                d_out[:, axis] = scale * curves.out_slopes[:, col]
-            add_sampler(curves.frames, values, d_in, d_out, "VEC3", j, "translation")
-        if j in rot_keys:
-            add_sampler(rot_frames, *rot_keys[j], "VEC4", j, "rotation")
+    moves = translation_tracks(reduction, interpolation=interpolation)
+    turns = rotation_tracks(reduction, rotation_keys=rotation_keys,
+                            interpolation=interpolation)
+    for j in range(n_j):
+        if j in moves:
+            add_sampler(moves[j], ("VEC3", 3), j, "translation", scale)
+        if j in turns:
+            add_sampler(turns[j], ("VEC4", 4), j, "rotation", 1.0)
     doc.animations = [gl.Animation(name="reduced", samplers=samplers, channels=channels)]
     data = b"".join(blob.parts)
     doc.buffers = [gl.Buffer(byteLength=len(data))]

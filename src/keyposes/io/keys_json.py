@@ -9,10 +9,18 @@ Layout (``"format": "keyposes-keys"``, ``"version": 1``)::
      "keyframes": [0, 57, ...], "breakdowns": [...],
      "channels": [{"joint": "Hips", "channel": "Xposition",
                    "keys": [{"frame": 0, "value": 1.2, "in": 0.01, "out": 0.01}, ...]},
-                  ...]}
+                  ...],
+     "rotations": "quaternion",
+     "quaternions": [{"joint": "Hips", "order": "xyzw",
+                      "keys": [{"frame": 0, "value": [x, y, z, w], "in": [...],
+                                "out": [...]}, ...]}, ...]}
 
-Rotation values are the unwrapped Euler angles the curves were fitted on (a key may differ
-from the file's value by a multiple of 360 degrees: the same pose). Numbers are written
+Rotation channel values are Euler angles, Euler-filtered (a key may differ from the file's
+value by a multiple of 360 degrees or be the other Euler solution: the same pose). With
+``"rotations": "quaternion"`` (the default of :func:`~keyposes.reduce`) the motion is the
+``quaternions`` entries' curves (each component a cubic Hermite curve, normalised when
+played), and those joints' rotation ``channels`` are their Euler view (right at the keys, in
+value and slope). Version 2 added ``rotations`` and ``quaternions``. Numbers are written
 exactly (shortest round-trip decimals).
 """
 
@@ -53,9 +61,15 @@ def keys_dict(reduction) -> dict:
                                           curves.out_slopes[:, col].tolist(), strict=True)]
             channels.append({"joint": name, "channel": chan, "keys": keys})
             col += 1
+    quaternions = []
+    for j, qc in reduction.quaternions.items():
+        keys = [{"frame": f, "value": v, "in": i, "out": o}
+                for f, v, i, o in zip(frames, qc.values.tolist(), qc.in_slopes.tolist(),
+                                      qc.out_slopes.tolist(), strict=True)]
+        quaternions.append({"joint": anim.names[j], "order": "xyzw", "keys": keys})
     return {
         "format": "keyposes-keys",
-        "version": 1,
+        "version": 2,
         "source": str(anim.source),
         "frame_time": float(anim.frame_time),
         "fps": float(anim.fps),
@@ -66,6 +80,8 @@ def keys_dict(reduction) -> dict:
         "keyframes": [int(k) for k in reduction.keyframes],
         "breakdowns": [int(k) for k in reduction.breakdowns],
         "channels": channels,
+        "rotations": reduction.rotations,
+        "quaternions": quaternions,
     }
 
 

@@ -1,157 +1,47 @@
-"""Reduce an animation to keys: fit every file channel, rebuild the motion, measure the loss."""
+"""Reduce an animation to keys: fit every file channel (or each joint's rotation as a
+quaternion curve), rebuild the motion, measure the loss."""
 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
-from keyposes._defaults import GIMBAL_BAD_FIT, GIMBAL_MARGIN, TANGENTS
-from keyposes._validation import check_keyframes, check_tolerance
+from keyposes._defaults import GIMBAL_BAD_FIT, GIMBAL_MARGIN, ROTATION_FORMS, TANGENTS
+from keyposes._validation import check_choice, check_keyframes, check_tolerance
 from keyposes.animation import Animation
 from keyposes.reduction.fit import KeyCurves, fit_keys
+from keyposes.reduction.result import BreakdownWarning, GimbalLockWarning, Reduction
+from keyposes.reduction.rotations import (
+    continuous,
+    euler_filter,
+    euler_near,
+    euler_quaternions,
+    fits_quaternion,
+    rotation_columns,
+)
 
 __all__ = ["BreakdownWarning", "GimbalLockWarning", "Reduction", "reduce"]
 
-
-class GimbalLockWarning(UserWarning):
-    """A joint's Euler channels pass near gimbal lock and the fitted curves miss them there."""
-
-
-class BreakdownWarning(UserWarning):
-    """A breakdown tolerance below what the arithmetic reaches: keys at the frames above it
-    are all that can be done (their error is rounding in forward kinematics)."""
+#: Frames either side of a key at which the Euler view's slopes are read off the quaternion
+#: curve (a one-sided difference; the rounding it adds is ~1e-12 / EPS degrees per frame).
+EULER_VIEW_STEP = 1e-4
 
 
-@dataclass(frozen=True, eq=False)
-class Reduction:
-    """An animation reduced to keys: the fitted curves, the motion they give back, its error.
-
-    Made by :func:`reduce`. Frames are the file's frame numbers; the reduction covers
-    ``frames = keyframes[0] .. keyframes[-1]``.
-
-    Attributes
-    ----------
-    animation : Animation
-        The original.
-    reconstructed : Animation
-        The same skeleton moved by the fitted curves, one frame per entry of `frames`
-        (forward kinematics as in :func:`~keyposes.load_bvh`).
-    curves : KeyCurves
-        One curve per file channel (columns of ``animation.motion``), key times in file
-        frames; rotation channels in degrees, unwrapped (no 359 -> 0 jumps), so a key's
-        value may differ from the file's by a multiple of 360 (the same pose).
-    keyframes : ndarray of int64
-        All keys, in time order: the requested ones plus any breakdowns.
-    breakdowns : ndarray of int64
-        The keys the breakdown pass added (empty without a tolerance).
-    frames : ndarray of int64, shape (M,)
-        The frames reconstructed.
-    errors : ndarray of float64, shape (M, J)
-        Distance of each joint from its original position, file units.
-    linear_errors : ndarray of float64, shape (M, J)
-        The same for straight-line interpolation of the joint positions between the same
-        keys: what the Salient Poses error C_k measures (for a curve of joint positions,
-        C_k is the largest over frames of the norm of a frame's row of this, all joints
-        together).
-    size : float
-        The skeleton's height (:meth:`Animation.size`), for errors in percent.
-    gimbal : tuple of (str, ndarray, float)
-        Joints whose Euler channels come within ``GIMBAL_MARGIN`` degrees of gimbal lock:
-        (name, the frames where, the largest channel misfit there in degrees).
-    """
-
-    animation: Animation
-    reconstructed: Animation
-    curves: KeyCurves
-    keyframes: np.ndarray
-    breakdowns: np.ndarray
-    frames: np.ndarray
-    errors: np.ndarray
-    linear_errors: np.ndarray
-    size: float
-    gimbal: tuple = ()
-
-    @property
-    def max_error(self) -> float:
-        """Largest joint-position error over all frames and joints (file units)."""
-        return float(self.errors.max())
-
-    @property
-    def mean_error(self) -> float:
-        """Mean joint-position error over all frames and joints (file units)."""
-        return float(self.errors.mean())
-
-    @property
-    def linear_max_error(self) -> float:
-        """Largest joint-position error of linear in-betweens (file units)."""
-        return float(self.linear_errors.max())
-
-    @property
-    def linear_mean_error(self) -> float:
-        """Mean joint-position error of linear in-betweens (file units)."""
-        return float(self.linear_errors.mean())
-
-    def percent(self, value: float) -> float:
-        """`value` (file units) as a percentage of the skeleton's height (NaN if it has none)."""
-        return 100.0 * value / self.size if self.size > 0 else float("nan")
-
-    def percent_text(self, value: float, digits: int = 3) -> str:
-        """``percent(value)`` as text, e.g. ``"1.03%"``; ``""`` for a skeleton without a
-        height (all offsets zero), so that no "nan%" is printed."""
-        return f"{self.percent(value):.{digits}g}%" if self.size > 0 else ""
-
-    @property
-    def frame_errors(self) -> np.ndarray:
-        """(M,) the worst joint's error at each frame."""
-        return self.errors.max(axis=1)
-
-    @property
-    def joint_errors(self) -> np.ndarray:
-        """(J,) each joint's worst error over the frames."""
-        return self.errors.max(axis=0)
-
-    @property
-    def worst_joint(self) -> str:
-        """Name of the joint with the largest error."""
-        return self.animation.names[int(np.argmax(self.joint_errors))]
-
-    @property
-    def worst_frame(self) -> int:
-        """File frame number of the largest error."""
-        return int(self.frames[int(np.argmax(self.frame_errors))])
-
-    def summary(self) -> str:
-        """One line: keys kept, max and mean error (file units and % of height)."""
-        n = self.frames.size
-        extra = f" ({self.breakdowns.size} breakdowns)" if self.breakdowns.size else ""
-        return (f"{self.keyframes.size} keys of {n} frames{extra}: {self.error_text()}; "
-                f"linear in-betweens: max {self.linear_max_error:.4g}, mean "
-                f"{self.linear_mean_error:.4g}")
-
-    def error_text(self) -> str:
-        """``"max error 0.19 (1.03% of height, Chest at frame 32), mean 0.058 (0.323%)"``
-        (the percentages left out for a skeleton without a height)."""
-        top, mean = self.percent_text(self.max_error), self.percent_text(self.mean_error)
-        return (f"max error {self.max_error:.4g} ({top + ' of height, ' if top else ''}"
-                f"{self.worst_joint} at frame {self.worst_frame}), mean "
-                f"{self.mean_error:.4g}{f' ({mean})' if mean else ''}")
-
-    def __repr__(self) -> str:
-        return (f"Reduction({self.keyframes.size} keys, frames {self.frames[0]}.."
-                f"{self.frames[-1]}, max error {self.max_error:.4g}, mean "
-                f"{self.mean_error:.4g})")
-
-
-def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
-           breakdowns: float | None = None) -> Reduction:
+def reduce(animation: Animation, keyframes, *, tangents: str = TANGENTS[0],
+           breakdowns: float | None = None, rotations: str = ROTATION_FORMS[0]) -> Reduction:
     """Keep only the keyframes of an animation, fit cubic in-betweens, measure what is lost.
 
-    Every channel of the file (root position, each joint's Euler angles) is fitted by
-    :func:`fit_keys` through its values at the keys (rotation channels unwrapped first), the
-    curves are evaluated at every frame, and the resulting motion goes through the same
-    forward kinematics as the file: its joint positions are compared with the original's.
+    Position channels (the root's) are fitted by :func:`fit_keys` through their values at
+    the keys. Each joint's rotation is, by default, fitted as a unit-quaternion curve: its
+    local rotations at every frame (from its Euler channels, signs made continuous) are
+    fitted component by component with the same keys and tangent mode, and the curve played
+    is their cubic normalised (what glTF ``CUBICSPLINE`` rotations and Blender quaternion
+    F-curves play; no gimbal lock). ``rotations="euler"`` fits the Euler channels one by one
+    instead (Euler-filtered first: unwrapped, no flip to the other solution), for rigs keyed
+    in Euler angles. Either way the rebuilt motion goes through the same forward kinematics
+    as the file and its joint positions are compared with the original's; its channel values
+    (:attr:`Reduction.reconstructed`) are Euler angles in the file's own orders, per frame.
 
     Parameters
     ----------
@@ -163,6 +53,12 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         last key.
     tangents : {"continuous", "broken"}
         As in :func:`fit_keys`.
+    rotations : {"quaternion", "euler"}
+        ``"quaternion"`` (default): each joint's rotation as a quaternion curve (joints with
+        one rotation channel, or three with no axis repeated next to itself; others, e.g.
+        two rotation channels, keep Euler curves: see :mod:`keyposes.reduction.rotations`);
+        the curves are in :attr:`Reduction.quaternions`. ``"euler"``: every rotation
+        channel its own cubic.
     breakdowns : float, optional
         A tolerance on the joint-position error, in file units (for a percentage of the
         skeleton's height use ``p / 100 * animation.size()``). Then, as long as a stretch
@@ -180,15 +76,16 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
     ------
     TypeError, ValueError
         For something that is not an Animation, bad keyframes (not frames of the take,
-        fewer than 2, out of order, repeated), an unknown `tangents` or a negative or
-        non-finite tolerance.
+        fewer than 2, out of order, repeated), an unknown `tangents` or `rotations`, or a
+        negative or non-finite tolerance.
 
     Warns
     -----
     GimbalLockWarning
-        Where a joint's Euler channels come within ``GIMBAL_MARGIN`` degrees of gimbal lock
-        and the fitted curves miss them there by more than ``GIMBAL_BAD_FIT`` degrees (Euler
-        angles swing fast near the lock, so cubics through a few keys follow them poorly).
+        Where a joint fitted as Euler curves comes within ``GIMBAL_MARGIN`` degrees of
+        gimbal lock and the fitted curves miss its angles there by more than
+        ``GIMBAL_BAD_FIT`` degrees (Euler angles swing fast near the lock, so cubics through
+        a few keys follow them poorly). Quaternion curves do not lock.
     BreakdownWarning
         When `breakdowns` is below what the arithmetic reaches (0, 1e-300): every frame above
         it is then a key and the pass stops there; the frames still above it are keys, whose
@@ -199,16 +96,19 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
     >>> import warnings, keyposes
     >>> anim = keyposes.sample("jumps")
     >>> keys = keyposes.analyze(anim.positions[::4].reshape(688, -1)).keyframes(20) * 4
-    >>> with warnings.catch_warnings(record=True) as said:
-    ...     red = keyposes.reduce(anim, keys)
-    >>> red.frames[[0, -1]].tolist(), red.keyframes.size
-    ([0, 2748], 20)
+    >>> red = keyposes.reduce(anim, keys)
+    >>> red.frames[[0, -1]].tolist(), red.keyframes.size, red.fitted_as
+    ([0, 2748], 20, 'quaternion rotations, continuous tangents')
     >>> bool(red.mean_error < red.linear_mean_error)
     True
-    >>> red.gimbal[0][0], said[0].category.__name__     # the hips pass near gimbal lock
+    >>> hips = red.quaternions[0]                  # the root's local rotation, (x, y, z, w)
+    >>> hips.n_channels, hips.frames.tolist() == keys.tolist()
+    (4, True)
+    >>> with warnings.catch_warnings(record=True) as said:
+    ...     euler = keyposes.reduce(anim, keys, rotations="euler")
+    >>> euler.gimbal[0][0], said[0].category.__name__     # the hips pass near gimbal lock
     ('Hips', 'GimbalLockWarning')
-    >>> with warnings.catch_warnings(record=True):
-    ...     more = keyposes.reduce(anim, keys, breakdowns=2.0)      # within 2 file units
+    >>> more = keyposes.reduce(anim, keys, breakdowns=2.0)      # within 2 file units
     >>> bool(more.max_error <= 2.0), bool(more.keyframes.size > 20)
     (True, True)
     """
@@ -216,16 +116,27 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
     keys = check_keyframes(keyframes, animation.n_frames, "keyframes")
     if tangents not in TANGENTS:
         raise ValueError(f"tangents must be 'continuous' or 'broken', got {tangents!r}")
+    check_choice(rotations, "rotations", ROTATION_FORMS)
     tol = None if breakdowns is None else check_tolerance(breakdowns, "breakdowns")
     first, last = int(keys[0]), int(keys[-1])
     span = slice(first, last + 1)
-    values = _unwrapped(animation, animation.motion[span])
+    values = _filtered(animation, animation.motion[span])
+    quats = _quaternion_joints(animation, values) if rotations == "quaternion" else []
+    dense = np.concatenate([q for _, _, _, q in quats], axis=1) if quats else None
     original = animation.positions[span]
     requested = keys - first
     keys_now = requested
+    every = np.arange(first, last + 1)
     while True:
         curves = fit_keys(values, keys_now, tangents=tangents, first_frame=first)
-        motion = curves.evaluate(np.arange(first, last + 1))
+        motion = curves.evaluate(every)
+        qcurves = None
+        if quats:
+            qcurves = fit_keys(dense, keys_now, tangents=tangents, first_frame=first)
+            played = _normalised(qcurves.evaluate(every))
+            for i, (_j, cols, axes, _q) in enumerate(quats):
+                motion[:, cols] = euler_near(axes, played[:, 4 * i : 4 * i + 4],
+                                             values[:, cols])
         rebuilt = animation.with_motion(motion)
         errors = _distance(rebuilt.positions, original)
         if tol is None:
@@ -236,6 +147,12 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         keys_now = np.union1d(keys_now, extra)  # >= 1 new key: at most N rounds
     if tol is not None and errors.max() > tol:
         _say_out_of_reach(tol, float(errors.max()), keys_now.size, last - first + 1)
+    per_joint = {}
+    if quats:
+        curves = _euler_view(curves, qcurves, quats, values, keys_now)
+        per_joint = {j: _columns(qcurves, slice(4 * i, 4 * i + 4))
+                     for i, (j, _c, _a, _q) in enumerate(quats)}
+    fitted = {j for j, _c, _a, _q in quats}
     return Reduction(
         animation=animation,
         reconstructed=rebuilt,
@@ -246,39 +163,72 @@ def reduce(animation: Animation, keyframes, *, tangents: str = "continuous",
         errors=errors,
         linear_errors=_linear_errors(original, keys_now),
         size=float(animation.size()),
-        gimbal=_gimbal(animation, values, motion, first),
+        gimbal=_gimbal(animation, values, motion, first, skip=fitted),
+        rotations=rotations,
+        quaternions=per_joint,
     )
+
+
+def _filtered(animation, motion: np.ndarray) -> np.ndarray:
+    """Channel values with every joint's rotation channels Euler-filtered (unwrapped, and
+    three-axis joints kept on one Euler solution); positions as they are."""
+    values = motion.copy()
+    for _j, cols, axes in rotation_columns(animation):
+        values[:, cols] = euler_filter(axes, motion[:, cols])
+    return values
+
+
+def _quaternion_joints(animation, values: np.ndarray):
+    """(joint, rotation columns, axes, hemisphere-continuous local quaternions (M, 4)) of the
+    joints fitted as quaternion curves."""
+    return [(j, cols, axes, continuous(euler_quaternions(axes, values[:, cols])))
+            for j, cols, axes in rotation_columns(animation) if fits_quaternion(axes)]
+
+
+def _normalised(q: np.ndarray) -> np.ndarray:
+    """(M, 4 Q) quaternion components, each group of four scaled to unit length (a zero
+    group, which a fit through unit keys does not reach in practice, becomes the identity)."""
+    g = q.reshape(q.shape[0], -1, 4)
+    norm = np.linalg.norm(g, axis=-1, keepdims=True)
+    ident = np.array([0.0, 0.0, 0.0, 1.0])
+    out = np.where(norm > 1e-12, g / np.where(norm > 1e-12, norm, 1.0), ident)
+    return out.reshape(q.shape)
+
+
+def _columns(curves: KeyCurves, cols) -> KeyCurves:
+    """The KeyCurves of some channels of `curves`."""
+    return KeyCurves(curves.frames, curves.values[:, cols], curves.in_slopes[:, cols],
+                     curves.out_slopes[:, cols], curves.tangents)
+
+
+def _euler_view(curves, qcurves, quats, values, keys) -> KeyCurves:
+    """`curves` with the quaternion joints' rotation columns replaced by their Euler view:
+    the key poses' (filtered) angles and the quaternion curve's angular rates at the keys,
+    read one-sidedly (arriving, leaving) a small step from each key."""
+    t = qcurves.frames
+    lo, hi = t[0], t[-1]
+    before = np.maximum(t - EULER_VIEW_STEP, lo)
+    after = np.minimum(t + EULER_VIEW_STEP, hi)
+    q_before, q_after = (_normalised(qcurves.evaluate(x)) for x in (before, after))
+    v, s_in, s_out = curves.values.copy(), curves.in_slopes.copy(), curves.out_slopes.copy()
+    for i, (_j, cols, axes, _q) in enumerate(quats):
+        g = slice(4 * i, 4 * i + 4)
+        at = values[keys][:, cols]
+        v[:, cols] = at
+        e_b = euler_near(axes, q_before[:, g], at)
+        e_a = euler_near(axes, q_after[:, g], at)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            d_in = (at - e_b) / (t - before)[:, None]
+            d_out = (e_a - at) / (after - t)[:, None]
+        d_in[0], d_out[-1] = d_out[0], d_in[-1]  # nothing beyond the ends
+        s_in[:, cols], s_out[:, cols] = d_in, d_out
+    return KeyCurves(curves.frames, v, s_in, s_out, curves.tangents)
 
 
 def _check_animation(animation) -> None:
     if not isinstance(animation, Animation):
         raise TypeError(f"animation must be an Animation (from keyposes.load_bvh), got "
                         f"{type(animation).__name__}")
-
-
-def _rotation_columns(animation) -> list[tuple[int, list[int], str]]:
-    """Per joint: (joint index, its rotation columns in channel order, their axes "ZXY")."""
-    out, col = [], 0
-    for j, chans in enumerate(animation.channels):
-        cols, axes = [], ""
-        for c in chans:
-            if c.endswith("rotation"):
-                cols.append(col)
-                axes += c[0].upper()
-            col += 1
-        if cols:
-            out.append((j, cols, axes))
-    return out
-
-
-def _unwrapped(animation, motion: np.ndarray) -> np.ndarray:
-    """Channel values with every rotation channel unwrapped (steps of more than 180 degrees
-    between frames become the equivalent step below it); positions as they are."""
-    values = motion.copy()
-    cols = [c for _, cs, _ in _rotation_columns(animation) for c in cs]
-    if cols:
-        values[:, cols] = np.unwrap(motion[:, cols], period=360.0, axis=0)
-    return values
 
 
 def _breakdown_frames(frame_errors: np.ndarray, keys: np.ndarray, tol: float) -> np.ndarray:
@@ -330,11 +280,12 @@ def _linear_errors(positions: np.ndarray, keys: np.ndarray) -> np.ndarray:
     return _distance(positions, lerp)
 
 
-def _gimbal(animation, values, motion, first):
-    """Joints near gimbal lock, where, and how far the fit misses their angles there."""
+def _gimbal(animation, values, motion, first, *, skip=()):
+    """Joints fitted as Euler curves near gimbal lock, where, and how far the fit misses
+    their angles there (`skip`: the joints fitted as quaternions, which do not lock)."""
     out = []
-    for j, cols, axes in _rotation_columns(animation):
-        if len(cols) != 3 or len(set(axes)) != 3:
+    for j, cols, axes in rotation_columns(animation):
+        if j in skip or len(cols) != 3 or len(set(axes)) != 3:
             continue  # only Tait-Bryan triples (three different axes) lock at +-90
         middle = values[:, cols[1]]
         near = np.abs(np.cos(np.deg2rad(middle))) < np.sin(np.deg2rad(GIMBAL_MARGIN))
