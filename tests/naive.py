@@ -175,15 +175,30 @@ def error_table(positions, spheres=None, *, weights=None, error="interp", time_w
     return E
 
 
+def mean_error_table(positions):
+    """Reference table of interpolation error with the interval error the mean (not the
+    largest) of its in-between frames' distances |x_f - lerp(x_i, x_j, t)|."""
+    rows = _as_rows(positions)
+    n = len(rows)
+    E = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 2, n):
+            d = [interp_position_error(rows[i], rows[j], rows[f], (f - i) / (j - i))
+                 for f in range(i + 1, j)]
+            E[i, j] = math.fsum(d) / len(d)
+    return E
+
+
 # ----------------------------------------------------------------------------------------------
 # selection
 # ----------------------------------------------------------------------------------------------
 
 
-def salient_poses_dp(E, k_max=None, fixed=()):
+def salient_poses_dp(E, k_max=None, fixed=(), objective="max"):
     """The all-k minimax DP of DESIGN.md section 2, literally.
 
     C_1[0] = 0; C_m[j] = min over i < j of max(C_{m-1}[i], E[i][j]); C_k = C_k[N-1].
+    With objective="sum" the additive DP: C_m[j] = min over i < j of C_{m-1}[i] + E[i][j].
     Ties: among predecessors with (bitwise) equal value the smallest i wins.
     With pinned frames ``fixed``, a step i -> j that skips a pinned frame (i < p < j) is not
     allowed, so exactly the sets containing every pin are searched.
@@ -210,7 +225,10 @@ def salient_poses_dp(E, k_max=None, fixed=()):
             for i in range(j):  # ascending: a later i replaces only if strictly smaller
                 if any(i < p < j for p in pins):
                     continue
-                v = max(prev[i], float(E[i, j]))
+                if objective == "sum":
+                    v = prev[i] + float(E[i, j])
+                else:
+                    v = max(prev[i], float(E[i, j]))
                 if v < best:
                     best = v
                     arg = i
@@ -266,6 +284,42 @@ def curve_set_cost(positions, frames, spheres=None, *, weights=None):
                 total += (w * d) ** 2
             worst = max(worst, math.sqrt(total))
     return worst
+
+
+def set_sum(E, frames):
+    """Sum over consecutive chosen frames (a, b) of E[a][b], added from the first interval
+    on (the order in which a DP over frames adds them)."""
+    frames = sorted(frames)
+    total = 0.0
+    for a, b in itertools.pairwise(frames):
+        total = total + float(E[a, b])
+    return total
+
+
+def brute_force_sum(E, fixed=(), return_sets=False):
+    """The additive objective by brute force: per k the least sum of interval errors over all
+    subsets containing 0, N-1 and every frame in ``fixed``; as :func:`brute_force` returns."""
+    E = np.asarray(E, dtype=np.float64)
+    n = E.shape[0]
+    if n > 12:
+        raise ValueError("brute force is for tiny N")
+    required = sorted({0, n - 1, *map(int, fixed)})
+    free = [f for f in range(n) if f not in required]
+    C = np.full(n + 1, np.nan)
+    best_sets = {}
+    for r in range(len(free) + 1):
+        for extra in itertools.combinations(free, r):
+            frames = tuple(sorted(required + list(extra)))
+            k = len(frames)
+            c = set_sum(E, frames)
+            if np.isnan(C[k]) or c < C[k]:
+                C[k] = c
+                best_sets[k] = [frames]
+            elif c == C[k]:
+                best_sets[k].append(frames)
+    if return_sets:
+        return C, best_sets
+    return C
 
 
 def brute_force(E, fixed=(), return_sets=False):

@@ -38,6 +38,7 @@ _EXPORTS = {
     "KeyCurves": "keyposes.reduction",
     "KeyposeMatch": "keyposes.distance",
     "LongTakeSelections": "keyposes.methods.result",
+    "ManyAnalysis": "keyposes.many",
     "RefinedSelections": "keyposes.methods.result",
     "Reduction": "keyposes.reduction",
     "SaliencyDiagram": "keyposes.diagram",
@@ -45,6 +46,7 @@ _EXPORTS = {
     "Spikes": "keyposes.diagram",
     "StoreBusyError": "keyposes.exceptions",
     "analyze": "keyposes.analysis",
+    "analyze_many": "keyposes.many",
     "banded": "keyposes.methods.banded",
     "curve_from_animation": "keyposes.curve",
     "detect_events": "keyposes.events",
@@ -62,6 +64,7 @@ _EXPORTS = {
     "reduce": "keyposes.reduction",
     "refined": "keyposes.methods.refined",
     "saliency_diagram": "keyposes.diagram",
+    "salient_poses_many": "keyposes.many",
     "salient_poses": "keyposes.selection",
     "sample": "keyposes._sample",
     "segmented": "keyposes.methods.segmented",
@@ -88,6 +91,7 @@ if TYPE_CHECKING:  # the names for type checkers and IDEs (py.typed)
     from keyposes.exceptions import BVHError, BVHWarning, StoreBusyError
     from keyposes.gain import keyframe_gains
     from keyposes.io.bvh import load_bvh
+    from keyposes.many import ManyAnalysis, analyze_many, salient_poses_many
     from keyposes.methods.banded import banded
     from keyposes.methods.refined import refined
     from keyposes.methods.result import LongTakeSelections, RefinedSelections
@@ -127,6 +131,7 @@ __all__ = [
     "KeyCurves",
     "KeyposeMatch",
     "LongTakeSelections",
+    "ManyAnalysis",
     "RefinedSelections",
     "Reduction",
     "SaliencyDiagram",
@@ -136,6 +141,7 @@ __all__ = [
     "TakeError",
     "TakeResult",
     "analyze",
+    "analyze_many",
     "banded",
     "batch",
     "curve_from_animation",
@@ -156,6 +162,7 @@ __all__ = [
     "refined",
     "saliency_diagram",
     "salient_poses",
+    "salient_poses_many",
     "sample",
     "segmented",
     "skeleton_error_table",

@@ -41,6 +41,15 @@ RADIUS_FRACTION = 0.1
 
 #: Error measures of the error table.
 ERRORS = ("interp", "line")
+#: What the selection minimises over a set's intervals (the first the default): the largest
+#: interval error (Salient Poses' minimax) or their sum (the additive objective).
+OBJECTIVES = ("max", "sum")
+#: An interval's error from its in-between frames' errors (the first the default): the
+#: largest, or the mean.
+INTERVALS = ("max", "mean")
+#: The skeleton playback error of a frame from its joints' distances (the first the
+#: default): the root of their sum of squares, their mean or their sum.
+SKELETON_JOINTS = ("norm", "mean", "sum")
 
 #: Keyframe reduction (keyposes.reduce, fit_keys): tangent modes, the first the default.
 TANGENTS = ("continuous", "broken")

@@ -98,15 +98,17 @@ def check_offsets(offsets, n_joints: int) -> np.ndarray:
     return arr
 
 
-def check_ks(ks, t_min: int, name: str = "ks") -> np.ndarray:
-    """Numbers of keyframes asked for (int64, sorted, unique), each in 2..t_min."""
+def check_ks(ks, top: int, name: str = "ks") -> np.ndarray:
+    """Numbers of keyframes asked for (int64, sorted, unique), each in 2..top (the largest
+    k computed)."""
     if ks is None:
         return np.zeros(0, dtype=np.int64)
     if isinstance(ks, int | np.integer):
         ks = [ks]
     out = sorted({as_int(k, name) for k in ks})
     for k in out:
-        if not 2 <= k <= t_min:
+        if not 2 <= k <= top:
             raise ValueError(f"{name} must hold numbers of keyframes between 2 and the "
-                             f"shortest window's {t_min} frames, got {k}")
+                             f"largest k computed, {top} (k_max, or the longest window), "
+                             f"got {k}")
     return np.asarray(out, dtype=np.int64)

@@ -8,10 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from keyposes._defaults import BAND, SIGMA, THRESHOLD, WINDOW
+from keyposes._defaults import BAND, INTERVALS, OBJECTIVES, SIGMA, THRESHOLD, WINDOW
+from keyposes._kernels.many import interp_mean_lower
 from keyposes._prepared import prepare
 from keyposes._validation import (
     check_band,
+    check_choice,
     check_frame_numbers,
     check_progress,
     check_threshold,
@@ -19,7 +21,7 @@ from keyposes._validation import (
 )
 from keyposes.diagram import SaliencyDiagram, saliency_diagram
 from keyposes.methods import REGISTRY, resolve, unused_settings
-from keyposes.selection import Selections
+from keyposes.selection import Selections, salient_poses
 
 __all__ = ["Analysis", "analyze"]
 
@@ -121,6 +123,8 @@ def analyze(
     band: int = BAND,
     uncertified: bool = False,
     progress: Callable[[int, int], object] | None = None,
+    objective: str = "max",
+    interval: str = "max",
 ) -> Analysis:
     """Error table, Salient Poses for every k and the saliency diagram, in one call.
 
@@ -160,6 +164,14 @@ def analyze(
     progress : callable(done, total), optional
         Progress hook of the long-take methods (windows, table chunks, DP levels, refined
         k).
+    objective : {"max", "sum"}
+        ``"max"`` (default): minimise the largest interval error. ``"sum"``: minimise the
+        sum of the interval errors (the additive objective of :func:`salient_poses`).
+    interval : {"max", "mean"}
+        An interval's error: the largest (default) or the mean of its in-between frames'
+        errors (position parts with ``error="interp"``). Anything but ``objective="max",
+        interval="max"`` runs the exact DP on the full error table (N^2 memory), so it needs
+        the exact method.
 
     Returns
     -------
@@ -207,11 +219,39 @@ def analyze(
     if n < 3:
         warnings.warn(f"the take has {n} frames: no frame lies between two others, so every "
                       "error is 0 and there are no key poses", UserWarning, stacklevel=2)
-    entry = REGISTRY[chosen]
-    sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
+    objective = check_choice(objective, "objective", OBJECTIVES)
+    interval = check_choice(interval, "interval", INTERVALS)
+    if objective == "max" and interval == "max":
+        entry = REGISTRY[chosen]
+        sel, E = entry.run(prepared, **{name: given[name] for name in entry.params})
+    else:
+        E = _table(prepared, interval, chosen, objective)
+        sel = salient_poses(E, k_max=k_max, fixed=fixed, objective=objective)
     still = n >= 3 and prepared.negligible(float(np.max(sel.errors[sel.ks])))
     if still:
         warnings.warn(STILL, UserWarning, stacklevel=2)
     source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}
     diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)
     return Analysis(E, sel, diag, frames, sel.method, still)
+
+
+def _table(prepared, interval: str, method: str, objective: str) -> np.ndarray:
+    """The full error table for objective/interval other than max/max (exact method only):
+    the largest in-between error (``prepared.table()``) or the mean (position parts)."""
+    if method != "exact":
+        raise ValueError(f"objective={objective!r}, interval={interval!r} run the exact DP on "
+                         f"the full table; the take resolves to method={method!r} (too long "
+                         f"for it): analyze a shorter take, or windows with analyze_many")
+    if interval == "max":
+        return prepared.table()
+    if prepared.line or (prepared.P.shape[0] and (prepared.wr > 0).any()):
+        raise ValueError("interval='mean' works on position parts with error='interp' only "
+                         "(no sphere parts, no line error)")
+    n = prepared.n_frames
+    X = np.ascontiguousarray(prepared.X)
+    E = X @ X.T
+    interp_mean_lower(X, E, n, prepared.scale * prepared.wp)
+    out = np.zeros((n, n))
+    low = np.tril_indices(n, -2)
+    out[low[1], low[0]] = E[low]
+    return out

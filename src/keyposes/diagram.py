@@ -228,6 +228,18 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     return out / out.sum()
 
 
+def blur_rows(H: np.ndarray, sigma: float) -> np.ndarray:
+    """Every row of ``H`` (M, n) blurred as :class:`SaliencyDiagram` blurs ``raw`` (to
+    rounding: one matrix product with the blur's matrix, each row then divided by its sum),
+    for many diagrams of one length at once."""
+    n = H.shape[1]
+    M = np.stack([_blur(e, sigma) * 1.0 for e in np.eye(n)]) if sigma >= SIGMA_NONE \
+        else np.eye(n)
+    out = H @ M
+    total = out.sum(axis=1, keepdims=True)
+    return np.divide(out, total, out=np.zeros_like(out), where=total > 0)
+
+
 def _gaussian_full(h: np.ndarray, sigma: float, radius: int) -> np.ndarray:
     """``h`` convolved with the Gaussian of ``sigma`` truncated at ``radius``: the n + 2
     radius values of ``scipy.ndimage.gaussian_filter1d(np.pad(h, radius), sigma,

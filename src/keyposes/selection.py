@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from keyposes._defaults import OBJECTIVES
 from keyposes._kernels.dp import (
     accumulate,
     allocation_weights,
@@ -15,7 +16,13 @@ from keyposes._kernels.dp import (
     minmax_convolve,
     pack_columns,
 )
-from keyposes._validation import as_int, check_computed_ks, check_pins, check_tolerance
+from keyposes._validation import (
+    as_int,
+    check_choice,
+    check_computed_ks,
+    check_pins,
+    check_tolerance,
+)
 
 __all__ = ["Selections", "salient_poses"]
 
@@ -29,6 +36,7 @@ class Segment:
     errors: np.ndarray  # (m_max + 1,) C_m, NaN for m < 2
     offsets: np.ndarray  # (m_max + 1, n) uint16/uint32 back-pointer offsets
     iterations: int  # inner DP iterations (for benchmarks)
+    additive: bool = False  # the objective: the sum of interval errors, not the largest
 
     @property
     def n(self) -> int:
@@ -39,13 +47,15 @@ class Segment:
         return self.errors.shape[0] - 1
 
 
-def segment_dp(E: np.ndarray, start: int, stop: int, m_max: int, prune: bool) -> Segment:
-    """Run the DP on the sub-table of frames start..stop for 2..m_max keyframes."""
+def segment_dp(E: np.ndarray, start: int, stop: int, m_max: int, prune: bool,
+               additive: bool = False) -> Segment:
+    """Run the DP on the sub-table of frames start..stop for 2..m_max keyframes (the sum of
+    interval errors with ``additive``, else the largest)."""
     n = stop - start + 1
     T, valid = pack_columns(E, start, n)
     off = np.zeros((m_max + 1, n), dtype=np.uint16 if n < 65536 else np.uint32)
-    C, iters = minimax_dp(T, valid, n, m_max, prune, off)
-    return Segment(start, stop, C, off, int(iters))
+    C, iters = minimax_dp(T, valid, n, m_max, prune, off, additive)
+    return Segment(start, stop, C, off, int(iters), additive)
 
 
 class Selections:
@@ -62,8 +72,11 @@ class Selections:
     fixed : ndarray of int
         Pinned frames (sorted), empty if none.
     errors : ndarray of shape (k_max + 1,)
-        ``errors[k]`` is the optimal largest error C_k; NaN where not computed (k < 2, or
-        fewer keyframes than the pins need).
+        ``errors[k]`` is the optimal largest error C_k (with ``objective="sum"``: the
+        optimal sum of interval errors); NaN where not computed (k < 2, or fewer keyframes
+        than the pins need).
+    objective : str
+        ``"max"`` (the largest interval error is minimised) or ``"sum"``.
     method : str
         The method that made the sets: ``"exact"`` here (see :class:`~keyposes.
         LongTakeSelections` for the others).
@@ -77,6 +90,7 @@ class Selections:
         self.k_max = int(k_max)
         self.fixed = fixed
         self._segments = list(segments)
+        self.objective = "sum" if self._segments[0].additive else "max"
         if len(self._segments) == 1:
             errors = self._segments[0].errors.copy()
             self._choices = np.zeros((1, 0), dtype=np.int64)
@@ -89,7 +103,8 @@ class Selections:
         self.errors.flags.writeable = False
 
     def _allocate(self):
-        """(max, min) convolution of the segments' C curves: the exact optimal allocation."""
+        """(max, min) convolution of the segments' C curves ((min, +) for the additive
+        objective): the exact optimal allocation."""
         n_max = self.k_max - 1  # intervals
         choices = np.zeros((len(self._segments), n_max + 1), dtype=np.int64)
         F = None
@@ -100,7 +115,7 @@ class Selections:
                 F = np.full(n_max + 1, np.inf)
                 F[: min(C.shape[0], n_max + 1)] = C[: n_max + 1]
                 continue
-            F, choices[s] = minmax_convolve(F, C, n_max)
+            F, choices[s] = minmax_convolve(F, C, n_max, seg.additive)
         errors = np.full(self.k_max + 1, np.nan)
         errors[1:] = F  # k = n + 1
         return errors, choices
@@ -181,7 +196,8 @@ class Selections:
         return np.concatenate(parts)
 
     def error(self, k: int) -> float:
-        """C_k: the largest interval error of the optimal k-set."""
+        """C_k: the largest interval error of the optimal k-set (their sum with
+        ``objective="sum"``)."""
         return float(self.errors[self._check_k(k)])
 
     def k_for(self, max_error: float) -> int:
@@ -301,18 +317,29 @@ def _as_table(E) -> np.ndarray:
     return arr
 
 
+def check_sum_fits(E: np.ndarray) -> None:
+    """A ValueError when a sum of N - 1 table values could overflow float64."""
+    n = E.shape[0]
+    if n > 2 and float(np.triu(E, 2).max()) * (n - 1) >= np.finfo(np.float64).max:
+        raise ValueError(f"E's values are too large to add up (the largest times {n - 1} "
+                         f"intervals overflows float64); scale the table down for "
+                         f"objective='sum'")
+
+
 def salient_poses(
     E,
     *,
     k_max: int | None = None,
     fixed: Sequence[int] | np.ndarray = (),
     prune: bool = True,
+    objective: str = "max",
 ) -> Selections:
     """Optimal keyframes for every number of keyframes k, in one pass.
 
     For each k, finds the set of k frames containing 0 and N - 1 that minimises
-    ``C_k = max over consecutive keyframes (a, b) of E[a, b]`` (DESIGN §2), by a dynamic
-    programme over all k at once. Among equally good predecessors the smallest frame wins.
+    ``C_k = max over consecutive keyframes (a, b) of E[a, b]`` (DESIGN §2), or with
+    ``objective="sum"`` their sum, by a dynamic programme over all k at once. Among equally
+    good predecessors (bitwise-equal values) the smallest frame wins, for either objective.
 
     Parameters
     ----------
@@ -328,6 +355,11 @@ def salient_poses(
         Stop scanning predecessors early by the inclusion bound E[a, b] <= 2 E[i, j]. The
         bound is verified per column of the table in O(N^2) and only used where it holds, so
         the result is identical to ``prune=False``; only the speed differs.
+    objective : {"max", "sum"}
+        ``"max"`` (default): minimise the largest interval error (Salient Poses).
+        ``"sum"``: minimise the sum of the interval errors (the additive objective, C_m[j] =
+        min over i of C_{m-1}[i] + E[i, j]), as machine-learning pipelines score their
+        training windows; exact for every k, pins allocated by a (min, +) convolution.
 
     Returns
     -------
@@ -357,13 +389,16 @@ def salient_poses(
     >>> bool(sel.error(4) < sel.error(3))
     True
     """
+    additive = check_choice(objective, "objective", OBJECTIVES) == "sum"
     E = _as_table(E)
     n = E.shape[0]
+    if additive:
+        check_sum_fits(E)
     k_max, pins, anchors = check_pins(k_max, fixed, n)
     n_seg = anchors.size - 1
     m_cap = k_max - n_seg + 1  # most keyframes one segment can take
     segments = [
-        segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune))
+        segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune), additive)
         for a, b in zip(anchors[:-1], anchors[1:], strict=True)
     ]
     return Selections(segments, n, k_max, pins)

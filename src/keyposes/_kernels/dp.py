@@ -44,13 +44,19 @@ SWEEP_LEVELS = 32
 
 
 @njit(cache=True, nogil=True)
-def minimax_dp(T, valid, n, k_max, prune, off):
+def minimax_dp(T, valid, n, k_max, prune, off, additive=False, row=0):
     """C_m = min over m-sets of the largest table value, for m = 2..k_max; fills ``off``.
+
+    ``additive``: the sum of the set's table values instead of the largest (the additive
+    objective, C_m[j] = min over i of C_{m-1}[i] + E[i, j]); everything else is the same.
+    ``row`` > 0: column j's values are at ``T[j * row + i]`` instead of packed (the lower
+    triangle of a flattened (n, row) table holding ``E[j, i] = E[i, j]``).
 
     Tie rule: among predecessors with bitwise-equal value the smallest wins. Pruning stops the
     downward scan of column j once half the largest E[i', j] seen exceeds the best value,
-    which (where ``valid[j]``) every remaining predecessor's E[i, j] also exceeds. The stop is
-    strict, so no tie is lost. Returns (C, inner iterations). No fastmath: inf sentinels.
+    which (where ``valid[j]``) every remaining predecessor's E[i, j] also exceeds, and so
+    (C_{m-1} >= 0) its value, max or sum. The stop is strict, so no tie is lost. Returns (C,
+    inner iterations). No fastmath: inf sentinels.
 
     Column j of level m needs level m - 1 at columns < j only, so one sweep over the columns
     computes ``SWEEP_LEVELS`` levels: each packed column is read from memory once per sweep
@@ -64,7 +70,7 @@ def minimax_dp(T, valid, n, k_max, prune, off):
         n_lev = min(SWEEP_LEVELS, k_max + 1 - m0)
         V[1:] = np.inf
         for j in range(m0 - 1, n):
-            base = j * (j - 1) // 2
+            base = j * row if row > 0 else j * (j - 1) // 2
             check = prune and valid[j]
             for t in range(n_lev):
                 m = m0 + t
@@ -80,7 +86,10 @@ def minimax_dp(T, valid, n, k_max, prune, off):
                         break
                     iters += 1
                     p = V[t, i]
-                    v = p if p > e else e
+                    if additive:
+                        v = p + e
+                    else:
+                        v = p if p > e else e
                     if v <= best:
                         best = v
                         arg = i
@@ -126,8 +135,9 @@ def accumulate(off, last, ms, weights, h, start, skip_last):
 
 
 @njit(cache=True, nogil=True)
-def minmax_convolve(F, C, n_max):
-    """H[n] = min over c of max(F[n - c], C[c]); ties give the smallest c. Arrays by count.
+def minmax_convolve(F, C, n_max, additive=False):
+    """H[n] = min over c of max(F[n - c], C[c]) (``additive``: of F[n - c] + C[c]); ties
+    give the smallest c. Arrays by count.
 
     ``F`` and ``C`` are indexed by number of intervals (inf where impossible); returns
     (H, choice) for n = 0..n_max.
@@ -140,7 +150,7 @@ def minmax_convolve(F, C, n_max):
         for c in range(1, min(n, C.shape[0] - 1) + 1):
             if n - c >= F.shape[0]:
                 continue
-            v = max(F[n - c], C[c])
+            v = F[n - c] + C[c] if additive else max(F[n - c], C[c])
             if v < best:
                 best = v
                 arg = c

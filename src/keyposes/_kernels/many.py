@@ -1,0 +1,223 @@
+"""Many short windows in one compiled call: each window's table, its all-k DP and its results.
+
+A task (one per thread, :mod:`keyposes._tasks`) takes the windows ``task, task + n_tasks,
+...`` and, window by window, builds the window's error table in one (T, T) buffer, runs the
+all-k DP of :mod:`keyposes._kernels.dp` on it and writes the window's row of every result.
+No Python runs per window, and a thread holds one window's table at a time (never B x T x T).
+
+Layouts (trusted: the wrapper validates):
+
+* windows are stacked frame rows: window w is rows ``starts[w] .. starts[w + 1] - 1`` of ``X``
+  (positions, (sum T, D)) or of ``lq`` (local quaternions, (sum T, J, 4)) and ``root``
+  ((sum T, 3)), or (``TABLES``) its (T, T) error table is ``tab[tstarts[w]:tstarts[w + 1]]``
+  flattened; ``kind`` says which (``POSITIONS``, ``SKELETON`` or ``TABLES``);
+* the table buffer holds the Gram matrix in its upper triangle while the position table is
+  made, and the table ``E[j, i]`` (i < j) in its lower triangle, so column j of the table is
+  row j of the buffer, contiguous (``dp.minimax_dp(..., row=T)``);
+* results, one row per window: ``errors`` (B, K + 1) C_k (NaN where not computed, left as
+  given for skipped windows); ``sets`` (B, sum of ks) the optimal sets of the asked ``ks``
+  back to back; ``counts`` (B, T_max) int64, how many k of ``kmask`` put frame f in their set;
+  ``raw`` (B, T_max) the saliency diagram's raw values (the mean over those k of
+  [f in S(k)] / k).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from keyposes._kernels._config import FASTMATH_FINITE
+from keyposes._kernels.dp import backtrack, minimax_dp
+from keyposes._kernels.skeleton import (
+    FRAME_MAX,
+    global_positions,
+    has_children,
+    interval_distances,
+    interval_error,
+    scratch,
+)
+from keyposes._kernels.table import TINY, error_table_task, interp_sq_frame, interp_term
+
+POSITIONS = 0
+SKELETON = 1
+TABLES = 2
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
+def prepare_window(X, a, n):
+    """(Xw, scale): rows a..a+n-1 of X detrended (least-squares line in time removed: the
+    interpolation error does not change) and divided by a power of two, ``scale``, that
+    brings the largest |value| to [0.5, 1) (exact)."""
+    D = X.shape[1]
+    top = 0.0
+    for f in range(n):
+        for d in range(D):
+            top = max(top, abs(X[a + f, d]))
+    scale = 1.0
+    if top > 0.0:
+        scale = math.ldexp(1.0, math.frexp(top)[1])
+    inv = 1.0 / scale
+    Xw = np.empty((n, D))
+    mid = 0.5 * (n - 1)
+    ff = 0.0
+    for f in range(n):
+        ff += (f - mid) * (f - mid)
+    for d in range(D):
+        mean = 0.0
+        slope = 0.0
+        for f in range(n):
+            v = X[a + f, d] * inv
+            mean += v
+            slope += (f - mid) * v
+        mean /= n
+        slope = slope / ff if ff > 0.0 else 0.0
+        for f in range(n):
+            Xw[f, d] = X[a + f, d] * inv - mean - (f - mid) * slope
+    return Xw, scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
+def interp_mean_lower(Xw, E, n, scale):
+    """E[j, i] = scale * the mean over i < f < j of |X_f - lerp(X_i, X_j)|, from the Gram
+    matrix in E's upper triangle and diagonal (read only there); a frame whose squared
+    residual is below TINY of the data's (where the Gram form has lost its digits) is
+    recomputed directly."""
+    scale2 = 0.0
+    for f in range(n):
+        scale2 = max(scale2, E[f, f])
+    small = TINY * scale2
+    for i in range(n - 2):
+        gii = E[i, i]
+        for j in range(i + 2, n):
+            gij = E[i, j]
+            c2 = gii + E[j, j] - 2.0 * gij
+            c1 = 2.0 * gij - 2.0 * gii
+            inv = 1.0 / (j - i)
+            s = 0.0
+            for f in range(i + 1, j):
+                t = (f - i) * inv
+                gif = E[i, f]
+                r2 = interp_term(E[f, f] - 2.0 * gif + gii, gif, E[f, j], c1, c2, t)
+                if r2 <= small:
+                    r2 = interp_sq_frame(Xw, i, j, f, t)
+                s += math.sqrt(max(r2, 0.0))
+            E[j, i] = scale * s / (j - i - 1)
+
+
+@njit(cache=True, nogil=True)
+def position_table(X, a, n, frame_mode):
+    """A position window's table, in the lower triangle of an (n, n) buffer (returned):
+    the largest in-between error by the error-table kernel (as ``error_table`` computes it),
+    or the mean."""
+    Xw, scale = prepare_window(X, a, n)
+    E = np.dot(Xw, Xw.T)
+    if frame_mode == FRAME_MAX:
+        gd = np.empty(n)
+        for f in range(n):
+            gd[f] = E[f, f]
+        count = np.zeros(2, dtype=np.int64)
+        P = np.zeros((0, n, 3))
+        wr = np.zeros(0)
+        error_table_task(E, Xw, 1.0, P, wr, False, gd, gd.max(), 0, 1, count)
+        for j in range(n):
+            for i in range(j - 1):
+                E[j, i] = scale * E[i, j]
+    else:
+        interp_mean_lower(Xw, E, n, scale)
+    return E
+
+
+@njit(cache=True, nogil=True)
+def skeleton_lower(lq, root, offsets, parents, joint_mode, frame_mode, E, work):
+    """A skeleton window's playback table (see :mod:`keyposes._kernels.skeleton`), in the
+    lower triangle of E (n, n)."""
+    R, G, P, D, S = work
+    n = lq.shape[0]
+    J = lq.shape[1]
+    slerped = has_children(parents)
+    slerped[0] = True
+    sign = np.ones(J)
+    global_positions(lq, root, offsets, parents, R)
+    for i in range(n - 2):
+        for j in range(i + 2, n):
+            interval_distances(lq, root, offsets, parents, slerped, R, G, P, D, S, sign, i, j)
+            E[j, i] = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
+
+
+@njit(cache=True, nogil=True)
+def lower_valid(E, n):
+    """Zero the lower triangle's first subdiagonal (no in-betweens) and test the inclusion
+    bound per column: valid[j] when E[j, i] >= E[j, i'] / 2 for every i < i' < j."""
+    valid = np.zeros(n, dtype=np.bool_)
+    for j in range(1, n):
+        E[j, j - 1] = 0.0
+        ok = True
+        run = 0.0
+        for i in range(j - 1, -1, -1):
+            e = E[j, i]
+            if e < 0.5 * run:
+                ok = False
+            run = max(run, e)
+        valid[j] = ok
+    return valid
+
+
+@njit(cache=True, nogil=True)
+def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, skip, joint_mode,
+              frame_mode, additive, k_cap, ks, kmask, errors, sets, counts, raw, task, n_tasks):
+    """Windows task, task + n_tasks, ...: table, all-k DP (k up to min(T, k_cap)), results
+    (see the module's layouts). ``ks`` sorted; ``kmask[k]``: k counts for ``counts`` and
+    ``raw``."""
+    B = starts.shape[0] - 1
+    t_max = 0
+    for w in range(B):
+        t_max = max(t_max, starts[w + 1] - starts[w])
+    J = lq.shape[1]
+    work = scratch(t_max if kind == SKELETON else 1, J if kind == SKELETON else 1)
+    for w in range(task, B, n_tasks):
+        if skip[w]:
+            continue
+        a = starts[w]
+        n = starts[w + 1] - a
+        if kind == POSITIONS:
+            E = position_table(X, a, n, frame_mode)
+        elif kind == TABLES:
+            E = np.empty((n, n))
+            t0 = tstarts[w]
+            for j in range(n):
+                for i in range(j - 1):
+                    E[j, i] = tab[t0 + i * n + j]
+        else:
+            E = np.empty((n, n))
+            skeleton_lower(lq[a : a + n], root[a : a + n], offsets, parents, joint_mode,
+                           frame_mode, E, work)
+        valid = lower_valid(E, n)
+        k_max = min(n, k_cap)
+        off = np.zeros((k_max + 1, n), dtype=np.uint16)
+        C, _ = minimax_dp(E.reshape(n * n), valid, n, k_max, True, off, additive, n)
+        for k in range(2, k_max + 1):
+            errors[w, k] = C[k]
+        pos = 0
+        for q in range(ks.shape[0]):
+            k = ks[q]
+            if k <= k_max:
+                frames = backtrack(off, k, n - 1)
+                for r in range(k):
+                    sets[w, pos + r] = frames[r]
+            pos += k
+        used = 0
+        for k in range(2, k_max + 1):
+            if not kmask[k]:
+                continue
+            used += 1
+            wk = 1.0 / k
+            j = n - 1
+            counts[w, j] += 1
+            raw[w, j] += wk
+            for level in range(k, 1, -1):
+                j -= np.int64(off[level, j])
+                counts[w, j] += 1
+                raw[w, j] += wk
+        if used:
+            for f in range(n):
+                raw[w, f] /= used
