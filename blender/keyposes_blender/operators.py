@@ -35,6 +35,12 @@ METHODS = (
     ("BANDED", "Banded", f"Long takes: intervals up to {_defaults.BAND} frames, certified "
      "where exact"),
 )
+ROTATIONS = (
+    ("QUATERNION", "Quaternion", "An armature's keyed bones get quaternion curves fitted by "
+     "keyposes.reduce (their rotation mode switched to Quaternion): no gimbal lock"),
+    ("EULER", "Euler", "Every F-curve fitted on its own; the bones keep their rotation modes "
+     "(a rig animated in Euler angles)"),
+)
 TANGENTS = (
     ("CONTINUOUS", "Continuous", "One tangent per key (aligned handles): a smooth curve"),
     ("BROKEN", "Broken", "In and out tangents fitted apart (free handles): closer, with kinks"),
@@ -216,6 +222,7 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
     bl_options = {"REGISTER", "UNDO"}
 
     tangents: EnumProperty(name="Tangents", items=TANGENTS, default="CONTINUOUS")
+    rotations: EnumProperty(name="Rotations", items=ROTATIONS, default="QUATERNION")
 
     def execute(self, context):
         from . import reduction
@@ -226,8 +233,10 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
             if obj is None or obj.name != state.object_name:
                 raise ValueError("select keyframes for the active object first")
             frames = [item.frame for item in state.keyframes]
-            new, _ = reduction.reduce_action(obj, frames, tangents=self.tangents,
-                                             source=state.action)
+            render = context.scene.render
+            new, _, _ = reduction.reduce_action(
+                obj, frames, tangents=self.tangents, rotations=self.rotations,
+                source=state.action, fps=render.fps / render.fps_base)
         except Exception as e:
             return _failed(self, e)
         source = f"action {state.action.name!r}" if state.action is not None else "its action"

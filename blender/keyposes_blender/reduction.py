@@ -21,6 +21,7 @@ import numpy as np
 
 SUFFIX = ".keyposes"
 TANGENTS = ("CONTINUOUS", "BROKEN")
+ROTATIONS = ("QUATERNION", "EULER")
 
 
 def object_fcurves(obj, action=None):
@@ -52,17 +53,25 @@ def sample_fcurves(fcurves, first: int, last: int) -> np.ndarray:
     return np.array([[fc.evaluate(f) for fc in fcurves] for f in frames], dtype=np.float64)
 
 
-def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", source=None):
+def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", rotations="QUATERNION",
+                  source=None, fps=24.0):
     """Give `obj` a new action keyed at `keyframes` (scene frames, increasing): `source` (the
     analyzed action; default the object's own) fitted at them. Returns (new action, the
-    KeyCurves fitted). The source and the action the object played stay in the file,
-    unchanged, each with a fake user."""
-    from bpy_extras import anim_utils
+    KeyCurves of its F-curves, the keyposes Reduction or None). The source and the action
+    the object played stay in the file, unchanged, each with a fake user.
 
+    ``rotations="QUATERNION"`` (an armature): ``keyposes.reduce`` fits the keyed bones'
+    rotations as quaternion curves and their locations (``skeleton.Rig``), the bones switch
+    to QUATERNION mode and get rotation_quaternion F-curves in place of their Euler ones;
+    every other F-curve is fitted on its own. ``"EULER"``: every F-curve on its own, the
+    bones' rotation modes as they were.
+    """
     import keyposes
 
     if tangents not in TANGENTS:
         raise ValueError(f"tangents must be one of {', '.join(TANGENTS)}, got {tangents!r}")
+    if rotations not in ROTATIONS:
+        raise ValueError(f"rotations must be one of {', '.join(ROTATIONS)}, got {rotations!r}")
     keyframes = np.asarray(keyframes, dtype=np.int64)
     if keyframes.size < 2:
         raise ValueError(f"keyframes must be at least 2, got {keyframes.size}: select "
@@ -72,7 +81,37 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", source=None):
     values = sample_fcurves(fcurves, first, last)
     fit = keyposes.fit_keys(values, keyframes - first, tangents=tangents.lower(),
                             first_frame=first)
-    left, right = fit.bezier_handles()
+    curves = {(fc.data_path, fc.array_index): _channel(fit, c) for c, fc in enumerate(fcurves)}
+    reduction, rig = None, None
+    if rotations == "QUATERNION" and obj.type == "ARMATURE":
+        from . import skeleton
+
+        rig = skeleton.Rig(obj, fcurves)
+        if rig.turned:
+            reduction = keyposes.reduce(rig.animation(values, fps), keyframes - first,
+                                        tangents=tangents.lower(), rotations="quaternion")
+            for path in rig.replaced_paths():
+                curves.pop(path, None)
+            curves.update(rig.keyed_curves(reduction, first))
+    new = _write(obj, action, slot, curves, tangents)
+    if reduction is not None:
+        for j in rig.turned:
+            rig.bones[j].rotation_mode = "QUATERNION"
+    return new, curves, reduction
+
+
+def _channel(curves, c):
+    """Channel `c` of KeyCurves `curves`, as KeyCurves of one channel."""
+    from keyposes import KeyCurves
+
+    return KeyCurves(curves.frames, curves.values[:, c:c + 1], curves.in_slopes[:, c:c + 1],
+                     curves.out_slopes[:, c:c + 1], curves.tangents)
+
+
+def _write(obj, action, slot, curves, tangents):
+    """A copy of `action` whose F-curves of `slot` are exactly `curves` ((data_path, index)
+    -> KeyCurves of one channel), assigned to `obj`; the replaced actions get a fake user."""
+    from bpy_extras import anim_utils
 
     ad = obj.animation_data
     new = action.copy()
@@ -80,28 +119,42 @@ def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", source=None):
     slot = new.slots.get(slot.identifier)
     bag = anim_utils.action_get_channelbag_for_slot(new, slot)
     handle = "ALIGNED" if tangents == "CONTINUOUS" else "FREE"
-    k = keyframes.size
-    for c, (old_fc, fc) in enumerate(zip(fcurves, bag.fcurves, strict=True)):
-        if (old_fc.data_path, old_fc.array_index) != (fc.data_path, fc.array_index):
-            raise RuntimeError("the copied action's F-curves are not in the original's order")
+    for fc in list(bag.fcurves):
+        if (fc.data_path, fc.array_index) not in curves:
+            bag.fcurves.remove(fc)
+    have = {(fc.data_path, fc.array_index): fc for fc in bag.fcurves}
+    for (path, index), curve in curves.items():
+        fc = have.get((path, index))
+        if fc is None:
+            fc = bag.fcurves.new(path, index=index)
+            group = path.split('"')[1] if path.startswith('pose.bones["') else None
+            if group is not None:
+                fc.group = bag.groups.get(group) or bag.groups.new(group)
         for modifier in list(fc.modifiers):  # the samples, hence the fit, include them
             fc.modifiers.remove(modifier)
-        fc.keyframe_points.clear()
-        fc.keyframe_points.add(k)
-        for p in fc.keyframe_points:
-            p.interpolation = "BEZIER"
-            p.handle_left_type = p.handle_right_type = handle
-        co = np.column_stack([fit.frames, fit.values[:, c]])
-        fc.keyframe_points.foreach_set("co", co.astype(np.float32).ravel())
-        fc.keyframe_points.foreach_set("handle_left", left[:, c].astype(np.float32).ravel())
-        fc.keyframe_points.foreach_set("handle_right", right[:, c].astype(np.float32).ravel())
-        fc.update()
+        _key(fc, curve, handle)
     for kept in (action, ad.action):
         if kept is not None:
             kept.use_fake_user = True
     ad.action = new
     ad.action_slot = slot
-    return new, fit
+    return new
+
+
+def _key(fc, curve, handle):
+    """Key F-curve `fc` with the one-channel KeyCurves `curve`: Bezier keys, handles at a
+    third of the neighbouring interval."""
+    left, right = curve.bezier_handles()
+    fc.keyframe_points.clear()
+    fc.keyframe_points.add(curve.n_keys)
+    for p in fc.keyframe_points:
+        p.interpolation = "BEZIER"
+        p.handle_left_type = p.handle_right_type = handle
+    co = np.column_stack([curve.frames, curve.values[:, 0]])
+    fc.keyframe_points.foreach_set("co", co.astype(np.float32).ravel())
+    fc.keyframe_points.foreach_set("handle_left", left[:, 0].astype(np.float32).ravel())
+    fc.keyframe_points.foreach_set("handle_right", right[:, 0].astype(np.float32).ravel())
+    fc.update()
 
 
 def _free_name(name: str) -> str:

@@ -92,13 +92,28 @@ def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
     # Saved and opened again: the original and both reductions are in the file, the
     # original and the first reduction kept by a fake user, the object playing the second.
     reopened = got["reopened"]
-    assert set(reopened) == {got["original_name"], got["new_name"], got["second_name"]}
+    assert set(reopened) == {got["original_name"], got["new_name"], got["second_name"],
+                             got["third_name"]}
     assert reopened[got["original_name"]]["keys"] == sorted(set(got["original_keys_before"]))
     assert reopened[got["new_name"]]["keys"] == [k]
     assert reopened[got["second_name"]]["keys"] == [k + 4]
     assert reopened[got["original_name"]]["fake_user"]
     assert reopened[got["new_name"]]["fake_user"]
-    assert got["reopened_plays"] == got["second_name"]
+    assert got["reopened_plays"] == got["third_name"]
+    assert reopened[got["second_name"]]["fake_user"]
+    # Reduced to quaternion curves (k + 6 keys): every keyed bone switched to QUATERNION
+    # mode, no Euler curve left on them, four quaternion curves each with the keys.
+    assert len(got["third_keyframes"]) == k + 6
+    assert got["n_turned"] == got["n_bones"] == 31
+    assert got["modes"] == ["QUATERNION"] and got["euler_left"] == []
+    assert got["n_quaternion_curves"] == 4 * 31 and got["quaternion_keys"] == [k + 6]
+    # The armature as a keyposes Animation has Blender's heads (float32: 1e-6 of the
+    # height); Blender plays the Reduction's motion (float32 keys and handles); which is a
+    # real reduction (k + 2 keys do not reproduce mocap).
+    assert got["animation_vs_blender"] < 1e-5
+    assert got["played_vs_reduction"] < 1e-5
+    assert got["played_vs_original"] > 1e-3
+    assert got["played_vs_original"] <= got["reduction_max_error"] * (1 + 1e-3) + 1e-4
 
 
 def test_errors_are_reports_that_name_the_problem(jumps_bvh, tmp_path):
