@@ -124,6 +124,11 @@ class KEYPOSES_OT_analyze(bpy.types.Operator):
     def modal(self, context, event):
         return modal_step(self, context, event.type)
 
+    def cancel(self, context):
+        """Blender ends the job (a file loaded, the window closed): as Esc, without a report."""
+        self._job.cancel(context)
+        _end_modal(self, context)
+
 
 #: Seconds between two timer events of a running analysis.
 TICK = 0.1

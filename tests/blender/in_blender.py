@@ -15,6 +15,8 @@ import traceback
 from pathlib import Path
 
 import numpy as np
+from blender_scene import import_take, markers, register, reported
+from reduce_in_blender import reduce
 
 try:
     import bpy
@@ -22,247 +24,56 @@ except ImportError:  # imported by pytest's doctest collection in the main envir
     bpy = None
 
 
-def _markers(scene, prefix):
-    return sorted(((m.name, m.frame) for m in scene.timeline_markers
-                   if m.name.startswith(prefix) and m.name[len(prefix):].isdigit()),
-                  key=lambda nm: int(nm[0][len(prefix):]))
-
-
-def _register():
-    import keyposes_blender
-
-    keyposes_blender.register()
-
-
-def _import_take(bvh):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    bpy.ops.import_anim.bvh(filepath=bvh, update_scene_duration=True)
-    obj = bpy.context.active_object
-    scene = bpy.context.scene
-    first_key, last_key = obj.animation_data.action.frame_range
-    return obj, scene, int(first_key), int(last_key)
-
-
 def analyze(bvh, step, n_poses, max_error):
-    """Import the take, analyse it with the add-on's defaults but step and n; markers; the
+    """Import the take, analyze it with the add-on's defaults but step and n; markers; the
     keyframes within a tolerance; then an analysis with rotation locators."""
-    _register()
-    obj, scene, first_key, last_key = _import_take(bvh)
+    register()
+    obj, scene, first_key, last_key = import_take(bvh)
     out = {"scene_range": [scene.frame_start, scene.frame_end],
            "keyed_range": [first_key, last_key]}
     # The importer's update_scene_duration sets frame_end one past the take's last frame;
-    # analyse the take itself, as the command line does.
+    # analyze the take itself, as the command line does.
     scene.frame_end = last_key
     bpy.ops.keyposes.analyze(step=int(step), n_poses=int(n_poses))
     from keyposes_blender import run
 
     result = run.RESULTS[scene.name]
     out.update(
-        markers=_markers(scene, "KP"),
+        markers=markers(scene, "KP"),
         poses=[[p.rank, p.frame] for p in scene.keyposes.poses],
         frames=result.frames.tolist(),
         saliency=np.asarray(result.analysis.diagram.values).tolist(),
         image=list(bpy.data.images["Keyposes diagram"].size),
     )
     bpy.ops.keyposes.select_keyframes(max_error=float(max_error))
-    out["within"] = [m[1] for m in _markers(scene, "KF")]
+    out["within"] = [m[1] for m in markers(scene, "KF")]
     out["within_error"] = scene.keyposes.keyframes_error
     bpy.ops.keyposes.analyze(mode="BOTH", rotation_bones="Head, LeftHand", step=8, n_poses=5)
     result = run.RESULTS[scene.name]
-    out["both"] = {"markers": _markers(scene, "KP"), "n_frames": len(result.frames)}
+    out["both"] = {"markers": markers(scene, "KP"), "n_frames": len(result.frames)}
     return out
-
-
-def reduce(bvh, k):
-    """Analyse, select k keyframes, reduce; compare the new action with the fit."""
-    from bpy_extras import anim_utils
-
-    import keyposes
-
-    _register()
-    k = int(k)
-    obj, scene, first_key, last_key = _import_take(bvh)
-    scene.frame_end = last_key
-    original = obj.animation_data.action
-    bag = anim_utils.action_get_channelbag_for_slot(original, obj.animation_data.action_slot)
-    original_keys = [len(fc.keyframe_points) for fc in bag.fcurves]
-    noise = bag.fcurves[0].modifiers.new("NOISE")  # baked into the reduced curve, once
-    noise.scale, noise.strength = 20.0, 2.0
-    bpy.ops.keyposes.analyze(step=4)
-    bpy.ops.keyposes.select_keyframes(k=k)
-    keyframes = [m[1] for m in _markers(scene, "KF")]
-    first, last = keyframes[0], keyframes[-1]
-    frames = np.arange(first, last + 1)
-    values = np.array([[fc.evaluate(f) for fc in bag.fcurves] for f in frames])
-    expected = keyposes.fit_keys(values, np.asarray(keyframes) - first,
-                                 first_frame=first).evaluate(frames)
-    bpy.ops.keyposes.reduce(rotations="EULER")
-
-    new = obj.animation_data.action
-    new_bag = anim_utils.action_get_channelbag_for_slot(new, obj.animation_data.action_slot)
-    played = np.array([[fc.evaluate(f) for fc in new_bag.fcurves] for f in frames])
-    # Blender's own evaluation of the object (depsgraph), every 7th frame.
-    sampled = frames[::7]
-    evaluated = np.empty((sampled.size, len(new_bag.fcurves)))
-    for i, f in enumerate(sampled):
-        scene.frame_set(int(f))
-        ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-        for c, fc in enumerate(new_bag.fcurves):
-            evaluated[i, c] = ev.path_resolve(fc.data_path)[fc.array_index]
-    # Relative to each channel's range, floored at 1e-3 (radians or scene units): channels
-    # that hardly move compare at float32 rounding, not at that of their tiny range.
-    scale = np.maximum(np.ptp(values, axis=0), 1e-3)
-    worst = int(np.argmax((np.abs(played - expected) / scale).max(axis=0)))
-    out = {
-        "keyframes": keyframes,
-        "original_name": original.name,
-        "new_name": new.name,
-        "original_still_there": original.name in bpy.data.actions,
-        "original_keys_before": original_keys,
-        "original_keys_after": [len(fc.keyframe_points) for fc in bag.fcurves],
-        "n_channels": [len(bag.fcurves), len(new_bag.fcurves)],
-        "new_keys": [len(fc.keyframe_points) for fc in new_bag.fcurves],
-        "new_key_frames": sorted({round(p.co[0], 3) for fc in new_bag.fcurves
-                                  for p in fc.keyframe_points}),
-        "modifiers": [len(bag.fcurves[0].modifiers),
-                      sum(len(fc.modifiers) for fc in new_bag.fcurves)],
-        "interpolation": sorted({p.interpolation for fc in new_bag.fcurves
-                                 for p in fc.keyframe_points}),
-        "worst_channel": [new_bag.fcurves[worst].data_path, new_bag.fcurves[worst].array_index,
-                          float(np.ptp(values[:, worst]))],
-        "fcurve_vs_fit": float((np.abs(played - expected) / scale).max()),
-        "depsgraph_vs_fit": float((np.abs(evaluated - expected[::7]) / scale).max()),
-        "fit_vs_original": float((np.abs(expected - values) / scale).max()),
-    }
-    return out | _reduce_again_save_and_reopen(obj, scene, bag, k + 4)
-
-
-def _reduce_again_save_and_reopen(obj, scene, bag, k):
-    """A second reduction (k keys), then the file saved and opened again: what it holds."""
-    from bpy_extras import anim_utils
-
-    first_reduction = obj.animation_data.action
-    bpy.ops.keyposes.select_keyframes(k=k)
-    frames = [item.frame for item in scene.keyposes.keyframes]
-    bpy.ops.keyposes.reduce(tangents="BROKEN", rotations="EULER")
-    second = obj.animation_data.action
-    second_bag = anim_utils.action_get_channelbag_for_slot(second,
-                                                           obj.animation_data.action_slot)
-    first_bag = anim_utils.action_get_channelbag_for_slot(first_reduction,
-                                                          obj.animation_data.action_slot)
-    # The keys' values: the original's (the analyzed action), not the first reduction's.
-    keyed = np.array([[p.co[1] for p in fc.keyframe_points] for fc in second_bag.fcurves])
-    original = np.array([[fc.evaluate(f) for f in frames] for fc in bag.fcurves])
-    first = np.array([[fc.evaluate(f) for f in frames] for fc in first_bag.fcurves])
-    scale = np.maximum(np.ptp(original, axis=1, keepdims=True), 1e-3)
-    out = _reduce_to_quaternions(obj, scene, bag, k + 2)
-    name, names = obj.name, (first_reduction.name, second.name, out["third_name"])
-    path = str(Path.cwd() / "reduced.blend")
-    bpy.ops.wm.save_as_mainfile(filepath=path)
-    bpy.ops.wm.open_mainfile(filepath=path)
-    reopened = {}
-    for action in bpy.data.actions:
-        slot = action.slots[0]
-        fcurves = anim_utils.action_get_channelbag_for_slot(action, slot).fcurves
-        reopened[action.name] = {"keys": sorted({len(fc.keyframe_points) for fc in fcurves}),
-                                 "users": action.users, "fake_user": action.use_fake_user}
-    played = bpy.data.objects[name].animation_data.action.name
-    return out | {"second_keyframes": frames, "second_name": names[1],
-            "first_reduction_name": names[0],
-            "second_vs_original": float((np.abs(keyed - original) / scale).max()),
-            "second_vs_first_reduction": float((np.abs(keyed - first) / scale).max()),
-            "reopened": reopened, "reopened_plays": played}
-
-
-def _heads(obj, scene, frames):
-    """(M, J, 3): the pose bones' heads (armature space) at `frames`, as Blender plays them."""
-    out = np.empty((len(frames), len(obj.pose.bones), 3))
-    heads = np.empty(len(obj.pose.bones) * 3, dtype=np.float32)
-    for i, f in enumerate(frames):
-        scene.frame_set(int(f))
-        obj.pose.bones.foreach_get("head", heads)
-        out[i] = heads.reshape(-1, 3)
-    return out
-
-
-def _reduce_to_quaternions(obj, scene, bag, k):
-    """Reduce to k keys with quaternion rotations: Blender's bones against keyposes'
-    Reduction (of the armature as a keyposes Animation), frame by frame."""
-    from bpy_extras import anim_utils
-    from keyposes_blender import reduction, skeleton
-
-    import keyposes
-
-    bpy.ops.keyposes.select_keyframes(k=k)
-    keys = np.array([item.frame for item in scene.keyposes.keyframes])
-    first, last = int(keys[0]), int(keys[-1])
-    rig = skeleton.Rig(obj, bag.fcurves)
-    values = reduction.sample_fcurves(bag.fcurves, first, last)
-    anim = rig.animation(values, scene.render.fps)
-    frames = np.arange(first, last + 1, 3)
-    order = [obj.pose.bones.find(name) for name in rig.names]
-    playing = obj.animation_data.action
-    obj.animation_data.action = scene.keyposes.action  # the original, for a moment
-    original = _heads(obj, scene, frames)[:, order]
-    obj.animation_data.action = playing
-    bpy.ops.keyposes.reduce(rotations="QUATERNION")
-    played = _heads(obj, scene, frames)[:, order]
-    red = keyposes.reduce(anim, keys - first, rotations="quaternion")
-    new = obj.animation_data.action
-    new_bag = anim_utils.action_get_channelbag_for_slot(new, obj.animation_data.action_slot)
-    size = anim.size()
-    turned = [rig.names[j] for j in rig.turned]
-    paths = {(fc.data_path.split('"')[1], fc.data_path.rsplit(".", 1)[1])
-             for fc in new_bag.fcurves}
-    return {
-        "third_name": new.name,
-        "third_keyframes": keys.tolist(),
-        "n_turned": len(turned), "n_bones": len(rig.names),
-        "modes": sorted({obj.pose.bones[n].rotation_mode for n in turned}),
-        "euler_left": sorted(n for n in turned if (n, "rotation_euler") in paths),
-        "quaternion_keys": sorted({len(fc.keyframe_points) for fc in new_bag.fcurves
-                                   if fc.data_path.endswith("rotation_quaternion")}),
-        "n_quaternion_curves": sum(fc.data_path.endswith("rotation_quaternion")
-                                   for fc in new_bag.fcurves),
-        # relative to the figure's height
-        "animation_vs_blender": float(np.abs(anim.positions[frames - first] - original).max()
-                                      / size),
-        "played_vs_reduction": float(np.abs(red.reconstructed.positions[frames - first]
-                                            - played).max() / size),
-        "played_vs_original": float(np.abs(played - original).max() / size),
-        "reduction_max_error": red.max_error / size,
-    }
-
-
-def _reported(call):
-    """The error message an operator reports (bpy raises it as RuntimeError in scripts)."""
-    try:
-        call()
-    except RuntimeError as e:
-        return str(e)
-    return None
 
 
 def errors(bvh):
     """Bad input gets an error report naming the problem."""
-    _register()
-    obj, scene, _, _ = _import_take(bvh)
+    register()
+    obj, scene, _, _ = import_take(bvh)
     out = {
-        "select_first": _reported(lambda: bpy.ops.keyposes.select_keyframes(k=5)),
-        "bad_bone": _reported(lambda: bpy.ops.keyposes.analyze(bones="Hed", step=8)),
-        "line_rotation": _reported(lambda: bpy.ops.keyposes.analyze(mode="ROTATION",
+        "select_first": reported(lambda: bpy.ops.keyposes.select_keyframes(k=5)),
+        "bad_bone": reported(lambda: bpy.ops.keyposes.analyze(bones="Hed", step=8)),
+        "line_rotation": reported(lambda: bpy.ops.keyposes.analyze(mode="ROTATION",
                                                                     error="LINE")),
-        "reduce_first": _reported(lambda: bpy.ops.keyposes.reduce()),
+        "reduce_first": reported(lambda: bpy.ops.keyposes.reduce()),
     }
     scene.frame_end = 2
-    out["short"] = _reported(lambda: bpy.ops.keyposes.analyze())
+    out["short"] = reported(lambda: bpy.ops.keyposes.analyze())
     scene.frame_end = 200
     bpy.ops.keyposes.analyze(step=2)
-    out["k_too_big"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=1000))
-    out["negative_tolerance"] = _reported(
+    out["k_too_big"] = reported(lambda: bpy.ops.keyposes.select_keyframes(k=1000))
+    out["negative_tolerance"] = reported(
         lambda: bpy.ops.keyposes.select_keyframes(max_error=-0.5))
-    out["both_given"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=4, max_error=1))
-    out["k_one"] = _reported(lambda: bpy.ops.keyposes.select_keyframes(k=1))
+    out["both_given"] = reported(lambda: bpy.ops.keyposes.select_keyframes(k=4, max_error=1))
+    out["k_one"] = reported(lambda: bpy.ops.keyposes.select_keyframes(k=1))
     # 200 frames at step 40: 5 frames of 93 coordinates, a shape keyposes would take for a
     # transposed array; the sampled rows are frames, so the job passes no such warning on.
     from keyposes_blender import job, run
@@ -274,16 +85,16 @@ def errors(bvh):
     empty_armature = bpy.data.objects.new("Bare", bpy.data.armatures.new("Bare"))
     scene.collection.objects.link(empty_armature)
     bpy.context.view_layer.objects.active = empty_armature
-    out["no_bones"] = _reported(lambda: bpy.ops.keyposes.analyze())
+    out["no_bones"] = reported(lambda: bpy.ops.keyposes.analyze())
     bpy.context.view_layer.objects.active = None
-    out["no_object"] = _reported(lambda: bpy.ops.keyposes.analyze())
+    out["no_object"] = reported(lambda: bpy.ops.keyposes.analyze())
     return out
 
 
 def empty():
     """An animated empty (not an armature): it eases in and out of each key (Blender's
     default Bezier keys), so the keys are its key poses."""
-    _register()
+    register()
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.frame_start, scene.frame_end = 1, 61
@@ -295,7 +106,7 @@ def empty():
         obj.keyframe_insert("location", frame=f)
     bpy.ops.keyposes.analyze(n_poses=2)
     bpy.ops.keyposes.select_keyframes(k=4)
-    out = {"markers": _markers(scene, "KP"), "keyframes": _markers(scene, "KF"),
+    out = {"markers": markers(scene, "KP"), "keyframes": markers(scene, "KF"),
            "error": scene.keyposes.keyframes_error, "panel": _draw_panel()}
     # A follower without animation of its own: a Copy Location constraint on the mover and a
     # parent that turns it, so only Blender's evaluation (the depsgraph) sees it move.
@@ -313,10 +124,10 @@ def empty():
     bpy.context.view_layer.objects.active = follower
     bpy.ops.keyposes.analyze(n_poses=2, mode="BOTH")
     out["follower"] = {"animation": follower.animation_data is not None,
-                       "markers": _markers(scene, "KP"),
-                       "reduce": _reported(lambda: bpy.ops.keyposes.reduce())}
+                       "markers": markers(scene, "KP"),
+                       "reduce": reported(lambda: bpy.ops.keyposes.reduce())}
     bpy.ops.keyposes.select_keyframes(k=4)
-    out["follower"]["reduce_no_action"] = _reported(lambda: bpy.ops.keyposes.reduce())
+    out["follower"]["reduce_no_action"] = reported(lambda: bpy.ops.keyposes.reduce())
     return out
 
 
@@ -335,14 +146,14 @@ def modal(bvh):
     loop): to the end, and cancelled while sampling, while analyzing and on a failure."""
     from keyposes_blender import job, operators, run
 
-    _register()
-    obj, scene, _, last_key = _import_take(bvh)
+    register()
+    obj, scene, _, last_key = import_take(bvh)
     scene.frame_end = last_key
     ctx = bpy.context
     out = {}
 
     def scene_state():
-        return {"markers": _markers(scene, "KP"), "frame": scene.frame_current,
+        return {"markers": markers(scene, "KP"), "frame": scene.frame_current,
                 "poses": [[p.rank, p.frame] for p in scene.keyposes.poses],
                 "result": id(run.RESULTS.get(scene.name))}
 
@@ -461,7 +272,7 @@ def install(zip_path):
         "site_packages": [str(p) for p in Path(user).rglob("site-packages")],
         "wheel_packages": sorted(p.name for p in Path(user).rglob("site-packages/*")
                                  if p.is_dir()),
-        "markers": _markers(scene, "KP"),
+        "markers": markers(scene, "KP"),
     }
 
 

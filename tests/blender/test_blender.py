@@ -48,7 +48,7 @@ def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
     tolerance = (errors[i - 1] + errors[i]) / 2
     got = run_in_blender("analyze", jumps_bvh, STEP, N_POSES, tolerance, tmp_path=tmp_path)
     # Blender's importer puts file frame f at scene frame f + 1 and sets the scene's end one
-    # past the take (the test analyses the keyed range, as the command line does).
+    # past the take (the test analyzes the keyed range, as the command line does).
     n_file = keyposes.sample("jumps").n_frames
     offset = 1
     assert got["keyed_range"] == [offset, n_file - 1 + offset]
