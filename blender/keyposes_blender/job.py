@@ -82,11 +82,10 @@ class AnalysisJob:
 
     def run(self, context):
         """Every step in this call (no window to come back to): sample all, wait for the
-        worker. Returns :meth:`finish`'s result."""
+        worker; then :meth:`finish` shows the result."""
         self.sample_frames = len(self.frames)
         while not self.step(context):
             self.wait()
-        return self.finish(context)
 
     def wait(self, timeout=None):
         """Wait for the worker to end (at most `timeout` seconds); nothing while sampling."""

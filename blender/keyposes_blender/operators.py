@@ -172,7 +172,10 @@ def _end_modal(op, context):
 
 def analysis_done(op, context, work) -> set[str]:
     """Show the finished analysis and report it (with the warnings keyposes gave)."""
-    result = work.finish(context)
+    try:
+        result = work.finish(context)
+    except Exception as e:
+        return _failed(op, e)
     for message in work.warnings:
         op.report({"WARNING"}, f"keyposes: {message}")
     n = len(context.scene.keyposes.poses)
