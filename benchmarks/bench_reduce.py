@@ -1,20 +1,25 @@
 """Keyframe reduction: how close the reduced motion stays, by way of choosing the keys.
 
-For k = 2%, 5%, 10%, 20% of the frames, the max and mean joint-position error (file units
-and % of the skeleton's height) of:
+For k = 2%, 5%, 10%, 20% of the frames (every frame analysed), the max and mean
+joint-position error (file units and % of the skeleton's height) of:
 
-(a) the optimal Salient Poses keyframes with fitted cubics (``keyposes.reduce``),
-(b) the same keys with linear in-betweens: of the channels (what a DCC tool's linear keys
-    play back, through forward kinematics), and of the joint positions (what C_k measures),
-(c) uniformly spaced keys with fitted cubics,
-(d) greedy curve simplification (Douglas-Peucker on the pose curve, time-matched distance,
-    splitting the worst stretch at its worst frame until k keys) with fitted cubics;
+(u) uniformly spaced keys, fitted by keyposes.reduce's defaults,
+(d) Douglas-Peucker keys (greedy top-down splitting of the pose curve, time-matched
+    distance, at the worst frame of the worst stretch until k keys), same fitter,
+(o) the straight-line-optimal keys (Salient Poses, ``error="interp"`` on all joint
+    positions: the optimal C_k), same fitter,
+(s) straight lines between the default's own keys in joint positions (what C_k measures; not
+    a playable animation: bones stretch),
+(D) keyposes' default: the keys ``keyposes reduce -k K`` keeps (its default selection error,
+    ``REDUCE_ERROR``) fitted by ``keyposes.reduce``'s defaults (``REDUCE_TANGENTS``,
+    ``ROTATION_FORMS[0]``);
 
-on the bundled clip and on a synthetic take (the clip's skeleton moved by smooth random
-Euler angles), plus the fitting time per 1,000 frames x 31 joints against the selection's.
+on the bundled clip, a synthetic take (the clip's skeleton moved by smooth random Euler
+angles) and any BVH files given with ``--takes`` (benchmarks/README.md says which real takes
+the table used and where they come from).
 
-    NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py            # both takes, ~1-2 min
-    NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --take jumps
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py            # clip + synthetic
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --takes a.bvh b.bvh
 """
 
 from __future__ import annotations
@@ -24,12 +29,16 @@ import heapq
 import os
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
 import keyposes
+from keyposes import _defaults
 
 FRACTIONS = (0.02, 0.05, 0.10, 0.20)
+COLUMNS = ("uniform", "Douglas-Peucker", "line-optimal", "straight lines (positions)",
+           "default")
 
 
 def synthetic_take(n_frames: int = 2000, seed: int = 0):
@@ -74,100 +83,88 @@ def douglas_peucker(X: np.ndarray, k: int) -> np.ndarray:
     return np.array(sorted(keys), dtype=np.int64)
 
 
-def linear_channels_error(anim, keys: np.ndarray) -> np.ndarray:
-    """(N, J) joint-position error of linear in-betweens of the (unwrapped) channels."""
-    f = np.arange(keys[0], keys[-1] + 1)
-    values = anim.motion.copy()
-    rot = [i for i, name in enumerate(c for cs in anim.channels for c in cs)
-           if name.endswith("rotation")]
-    values[:, rot] = np.unwrap(values[:, rot], period=360.0, axis=0)
-    lin = np.column_stack([np.interp(f, keys, values[keys, c]) for c in range(values.shape[1])])
-    return np.linalg.norm(anim.with_motion(lin).positions - anim.positions[f], axis=-1)
+def default_selection(anim):
+    """What ``keyposes reduce`` analyses by default: every joint's position, its default
+    selection error, every frame, the exact method."""
+    curve = keyposes.curve_from_animation(anim, mode=_defaults.CURVE_MODE)
+    error = getattr(_defaults, "REDUCE_ERROR", "interp")
+    return keyposes.analyze(curve, error=error, method="exact"), error
 
 
-def rows_for(anim, name: str, *, step: int = 1):
-    """The table rows of one take (selection on all joint positions, exact method)."""
+def rows_for(anim, name: str):
+    """The table rows of one take, and the seconds the two selections took."""
     n = anim.n_frames
-    X = anim.positions.reshape(n, -1)[::step]
+    X = anim.positions.reshape(n, -1)
     t0 = time.perf_counter()
-    res = keyposes.analyze(X, method="exact")
-    t_select = time.perf_counter() - t0
-    size = anim.size()
+    line = keyposes.analyze(X, method="exact")
+    t1 = time.perf_counter()
+    default, error = default_selection(anim)
+    t2 = time.perf_counter()
     rows = []
     for frac in FRACTIONS:
-        k = max(2, round(frac * n / step))
-        opt = res.keyframes(k) * step
-        opt[-1] = n - 1  # with a step the last analysed frame may stop short of the end
-        uni = np.unique(np.linspace(0, n - 1, k).round().astype(np.int64))
-        dp = douglas_peucker(anim.positions.reshape(n, -1), k)
+        k = max(2, round(frac * n))
+        sets = [np.unique(np.linspace(0, n - 1, k).round().astype(np.int64)),
+                douglas_peucker(X, k), line.keyframes(k), default.keyframes(k)]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
-            a = keyposes.reduce(anim, opt)
-            c = keyposes.reduce(anim, uni)
-            d = keyposes.reduce(anim, dp)
-        lin = linear_channels_error(anim, opt)
-        cells = [(a.errors.max(), a.errors.mean()), (lin.max(), lin.mean()),
-                 (a.linear_errors.max(), a.linear_errors.mean()),
-                 (c.errors.max(), c.errors.mean()), (d.errors.max(), d.errors.mean())]
-        rows.append((name, n, k, frac, size, cells))
-    return rows, t_select
-
-
-def fit_timing(anim, repeat: int = 5):
-    """Median seconds of fit_keys on all channels and of the whole reduce, per 1,000 frames
-    x 31 joints, with keys at 5% of the frames."""
-    n = anim.n_frames
-    keys = np.unique(np.linspace(0, n - 1, max(2, n // 20)).round().astype(np.int64))
-    values = anim.motion
-    fits, reds = [], []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
-        keyposes.reduce(anim, keys)  # warm
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            keyposes.fit_keys(values, keys)
-            t1 = time.perf_counter()
-            keyposes.reduce(anim, keys)
-            t2 = time.perf_counter()
-            fits.append(t1 - t0)
-            reds.append(t2 - t1)
-    per = 1000.0 / n * 31.0 / anim.n_joints
-    return float(np.median(fits)) * per, float(np.median(reds)) * per
+            reds = [keyposes.reduce(anim, keys) for keys in sets]
+        own = reds[-1]
+        cells = [(r.max_error, r.mean_error) for r in reds[:3]]
+        cells += [(own.linear_max_error, own.linear_mean_error),
+                  (own.max_error, own.mean_error)]
+        rows.append((name, n, k, frac, anim.size(), cells))
+    return rows, {"line": t1 - t0, error: t2 - t1}
 
 
 def table(rows) -> str:
-    head = ("| take | k (% of N) | (a) optimal + cubic | (b) same keys, linear channels | "
-            "(b') same keys, linear positions | (c) uniform + cubic | (d) Douglas-Peucker + "
-            "cubic |\n|---|---|---|---|---|---|---|")
+    head = ("| take | k (% of N) | " + " | ".join(COLUMNS) + " |\n|---|---|"
+            + "---|" * len(COLUMNS))
     out = [head]
     for name, n, k, frac, size, cells in rows:
-        txt = [f"{mx:.3g} / {mean:.3g} ({100 * mx / size:.2g}% / {100 * mean / size:.2g}%)"
-               for mx, mean in cells]
+        best_max = min(mx for mx, _ in cells)
+        best_mean = min(mean for _, mean in cells)
+        txt = []
+        for mx, mean in cells:
+            a = f"**{mx:.3g}**" if mx == best_max else f"{mx:.3g}"
+            b = f"**{mean:.3g}**" if mean == best_mean else f"{mean:.3g}"
+            txt.append(f"{a} / {b} ({100 * mx / size:.2g}%)")
         out.append(f"| {name} (N = {n}) | {k} ({100 * frac:g}%) | " + " | ".join(txt) + " |")
     return "\n".join(out)
 
 
+def verdict(rows) -> str:
+    """How often the default has the smallest max, and its mean against the best column."""
+    wins = sum(cells[-1][0] <= min(mx for mx, _ in cells) for *_, cells in rows)
+    ratio = [cells[-1][1] / min(mean for _, mean in cells) for *_, cells in rows]
+    return (f"default has the smallest max error in {wins} of {len(rows)} rows; its mean is "
+            f"within {max(ratio):.2f}x of the best column's (worst row)")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--take", choices=("jumps", "synthetic", "both"), default="both")
+    p.add_argument("--take", choices=("jumps", "synthetic", "both", "none"), default="both")
     p.add_argument("--frames", type=int, default=2000, help="synthetic take length")
+    p.add_argument("--takes", nargs="*", default=[], metavar="BVH",
+                   help="more takes (BVH files) to measure")
     args = p.parse_args(argv)
     takes = []
     if args.take in ("jumps", "both"):
         takes.append(("jumps", keyposes.sample("jumps")))
     if args.take in ("synthetic", "both"):
         takes.append(("synthetic", synthetic_take(args.frames)))
+    takes += [(Path(path).stem, keyposes.load_bvh(path)) for path in args.takes]
     rows = []
-    print(f"load average {os.getloadavg()[0]:.1f}; cells: max / mean joint-position error, "
-          "file units (% of skeleton height)")
+    print(f"load average {os.getloadavg()[0]:.1f}; defaults: keys by error "
+          f"{getattr(_defaults, 'REDUCE_ERROR', 'interp')!r}, {_defaults.REDUCE_TANGENTS} "
+          f"tangents, {_defaults.ROTATION_FORMS[0]} rotations; cells: max / mean "
+          "joint-position error, file units (max in % of skeleton height); bold: best")
     for name, anim in takes:
-        r, t_select = rows_for(anim, name)
+        r, seconds = rows_for(anim, name)
         rows += r
-        fit, red = fit_timing(anim)
-        print(f"{name}: selection (analyze, exact, all k) {t_select:.2f} s for {anim.n_frames} "
-              f"frames; per 1,000 frames x 31 joints: fit_keys {1e3 * fit:.1f} ms, whole "
-              f"reduce (fit + FK + errors) {1e3 * red:.1f} ms")
+        print(f"{name}: {anim.n_frames} frames; selection seconds "
+              + ", ".join(f"{e} {s:.2f}" for e, s in seconds.items()), flush=True)
     print(table(rows))
+    print(verdict(rows))
 
 
 if __name__ == "__main__":

@@ -28,13 +28,13 @@ def test_douglas_peucker_splits_at_the_worst_frame(bench):
     assert bench.douglas_peucker(X, 50).size == 11  # stops when every frame is a key
 
 
-def test_rows_and_timing_on_a_toy_take(bench):
+def test_rows_on_a_toy_take(bench):
     anim = bench.synthetic_take(120)
-    rows, t_select = bench.rows_for(anim, "toy")
-    assert len(rows) == len(bench.FRACTIONS) and t_select > 0
+    rows, seconds = bench.rows_for(anim, "toy")
+    assert len(rows) == len(bench.FRACTIONS) and all(s > 0 for s in seconds.values())
     for _name, n, k, _frac, size, cells in rows:
-        assert n == 120 and k >= 2 and size > 0
+        assert n == 120 and k >= 2 and size > 0 and len(cells) == len(bench.COLUMNS)
         assert all(mx >= mean >= 0 for mx, mean in cells)
-    assert "| toy (N = 120) |" in bench.table(rows)
-    fit, red = bench.fit_timing(anim, repeat=1)
-    assert 0 < fit < red
+    text = bench.table(rows)
+    assert "| toy (N = 120) |" in text and "**" in text
+    assert bench.verdict(rows).startswith("default has the smallest max error in ")

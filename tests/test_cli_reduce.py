@@ -122,20 +122,20 @@ def test_reduce_to_gltf_with_a_picture(walk, tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out, png = tmp_path / "o.glb", tmp_path / "o.png"
     assert main(["reduce", str(walk), "-k", "6", "--out", str(out), "--plot", str(png),
-                 "-q", "--tangents", "broken"]) == 0
+                 "-q", "--tangents", "continuous"]) == 0
     import pygltflib
 
     g = pygltflib.GLTF2().load(str(out))
     assert g.animations[0].samplers[0].interpolation == "CUBICSPLINE"
     assert png.stat().st_size > 1000
     line = capsys.readouterr().out
-    assert "quaternion rotations, broken tangents: max error" in line
+    assert "quaternion rotations, continuous tangents: max error" in line
     assert "CUBICSPLINE: three.js and Babylon.js play it as reported; Blender's importer " \
         "ignores its tangents" in line
     assert main(["reduce", str(walk), "-k", "6", "--out", str(out), "-q",
                  "--gltf-samplers", "linear", "--rotations", "euler"]) == 0
     line = capsys.readouterr().out
-    assert "euler rotations, continuous tangents" in line and "LINEAR samplers" in line
+    assert "euler rotations, broken tangents" in line and "LINEAR samplers" in line
     g = pygltflib.GLTF2().load(str(out))
     assert {s.interpolation for s in g.animations[0].samplers} == {"LINEAR"}
 

@@ -293,20 +293,28 @@ def test_gltf_keys_are_the_reductions_keys_and_play_its_motion(reduction, tmp_pa
     assert np.abs(fine - local_fk(anim, motion, quats)).max() < 1e-4 * anim.size()
 
 
-@pytest.mark.parametrize(("rotations", "interpolation", "rotation_keys"), [
-    ("euler", "cubic", "keys"), ("quaternion", "linear", "keys"),
-    ("quaternion", "cubic", "frames")])
-def test_gltf_plays_the_reconstruction_at_every_frame(jumps, tmp_path, rotations,
+@pytest.mark.parametrize(("rotations", "tangents", "interpolation", "rotation_keys"), [
+    ("euler", "broken", "cubic", "keys"), ("quaternion", "broken", "linear", "keys"),
+    ("quaternion", "continuous", "cubic", "frames"), ("quaternion", "linear", None, "keys")])
+def test_gltf_plays_the_reconstruction_at_every_frame(jumps, tmp_path, rotations, tangents,
                                                       interpolation, rotation_keys):
     keys = np.linspace(0, 600, 20).astype(int)
-    red = keyposes.reduce(jumps.with_motion(jumps.motion[:601]), keys, rotations=rotations)
+    red = keyposes.reduce(jumps.with_motion(jumps.motion[:601]), keys, rotations=rotations,
+                          tangents=tangents)
     path = write_gltf(red, tmp_path / "out.glb", interpolation=interpolation,
                       rotation_keys=rotation_keys)
     g = pygltflib.GLTF2().load(str(path))
-    kinds = {g.animations[0].samplers[c.sampler].interpolation for c in g.animations[0].channels}
-    assert kinds == {"LINEAR" if interpolation == "linear" else "CUBICSPLINE"}
+    samplers = [g.animations[0].samplers[c.sampler] for c in g.animations[0].channels]
+    linear = interpolation == "linear" or tangents == "linear"
+    assert {s.interpolation for s in samplers} == {"LINEAR" if linear else "CUBICSPLINE"}
+    if tangents == "linear":  # lerp and slerp: keyed at the keys only
+        assert {accessor(g, s.input).shape[0] for s in samplers} == {20}
     pos = gltf_joint_positions(g, jumps.n_joints, red.frames.size, jumps.frame_time)
     assert np.abs(pos - red.reconstructed.positions).max() < 1e-4 * jumps.size()
+    if tangents == "linear":
+        with pytest.raises(ValueError, match="interpolation must be 'linear' for a reduction "
+                                             "with linear tangents"):
+            write_gltf(red, tmp_path / "c.glb", interpolation="cubic")
 
 
 def test_gltf_refuses_bad_options(reduction, tmp_path):

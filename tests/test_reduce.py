@@ -289,7 +289,7 @@ def test_bad_arguments(rng):
     anim = chain(smooth_motion(20, rng))
     with pytest.raises(TypeError, match="animation must be an Animation"):
         keyposes.reduce(np.zeros((20, 12)), [0, 19])
-    with pytest.raises(ValueError, match="tangents must be 'continuous' or 'broken'"):
+    with pytest.raises(ValueError, match="tangents must be 'continuous', 'broken' or 'linear'"):
         keyposes.reduce(anim, [0, 19], tangents="auto")
     with pytest.raises(ValueError, match=r"rotations must be one of \('quaternion', "
                                          r"'euler'\), got 'matrix'"):
@@ -370,3 +370,22 @@ def test_euler_curves_do_not_flip_where_the_file_does(rng):
 
     np.testing.assert_allclose(euler_filter("ZXY", flipped[:, 6:9]), motion[:, 6:9],
                                atol=1e-9)
+
+
+def test_linear_keys_play_back_what_the_skeleton_error_scores(jumps):
+    # With linear tangents reduce lerps the root and slerps every joint's local rotation:
+    # the playback skeleton_error_table scores. One interval's playback depends on its two
+    # keys only, so the minimax DP on that table is exact for the reduction's own error:
+    # the largest frame error (all joints together, as the table's joints="norm") is C_k.
+    anim = jumps.with_motion(jumps.motion[300:500])
+    sel = keyposes.salient_poses(keyposes.skeleton_error_table(anim))
+    for k in (3, 8, 20):
+        red = keyposes.reduce(anim, sel.keyframes(k), tangents="linear")
+        frame_norm = np.sqrt((red.errors**2).sum(axis=1))
+        assert frame_norm.max() == pytest.approx(sel.error(k), rel=1e-9, abs=1e-9)
+        assert red.max_error <= sel.error(k) + 1e-9
+        assert red.fitted_as == "quaternion rotations, linear tangents"
+    # Any other keys play back no better than C_k (the DP's optimum).
+    other = np.linspace(0, 199, 8).astype(int)
+    red = keyposes.reduce(anim, other, tangents="linear")
+    assert np.sqrt((red.errors**2).sum(axis=1)).max() >= sel.error(8) - 1e-9

@@ -212,7 +212,7 @@ def test_bad_values_and_options_are_refused():
         fit_keys(np.zeros((4, 2, 2)), [0, 3])
     with pytest.raises(TypeError, match="values must hold real numbers"):
         fit_keys(np.array([True, False]), [0, 1])
-    with pytest.raises(ValueError, match="tangents must be 'continuous' or 'broken'"):
+    with pytest.raises(ValueError, match="tangents must be 'continuous', 'broken' or 'linear'"):
         fit_keys(np.zeros(4), [0, 3], tangents="smooth")
     with pytest.raises(TypeError, match="first_frame must be a real number"):
         fit_keys(np.zeros(4), [0, 3], first_frame="1")
@@ -236,3 +236,14 @@ def test_slopes_are_the_derivatives(rng):
         arriving, leaving = curves.slopes(curves.frames)  # at keys: the key's own slopes
         assert np.array_equal(arriving, curves.in_slopes)
         assert np.array_equal(leaving, curves.out_slopes)
+
+
+def test_linear_tangents_are_straight_lines(rng):
+    y = rng.normal(0, 3, (40, 3))
+    keys = [0, 7, 8, 25, 39]
+    curves = fit_keys(y, keys, tangents="linear")
+    f = np.arange(40)
+    ref = np.column_stack([np.interp(f, keys, y[keys, c]) for c in range(3)])
+    np.testing.assert_allclose(curves.evaluate(f), ref, atol=1e-12)
+    assert curves.tangents == "linear"
+    np.testing.assert_array_equal(curves.in_slopes[1:], curves.out_slopes[:-1])

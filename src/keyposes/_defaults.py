@@ -51,8 +51,14 @@ INTERVALS = ("max", "mean")
 #: default): the root of their sum of squares, their mean or their sum.
 SKELETON_JOINTS = ("norm", "mean", "sum")
 
-#: Keyframe reduction (keyposes.reduce, fit_keys): tangent modes, the first the default.
-TANGENTS = ("continuous", "broken")
+#: Keyframe reduction (keyposes.reduce, fit_keys): tangent modes, the first fit_keys' default
+#: ("linear": straight lines between the keys; reduce slerps quaternion rotations).
+TANGENTS = ("continuous", "broken", "linear")
+#: reduce's tangents (fit_keys keeps TANGENTS[0]): broken, independent in- and out-slopes per
+#: segment, had the smaller max and mean joint error than continuous ones at every k = 2, 5,
+#: 10, 20% of the frames on the four takes of benchmarks/bench_reduce.py, with any keys
+#: (optimal, uniform, Douglas-Peucker), e.g. 1.29 vs 1.78 on the bundled clip at 2%.
+REDUCE_TANGENTS = "broken"
 #: How reduce fits rotations, the first the default: each joint's local rotation as a
 #: unit-quaternion curve (no gimbal lock; what glTF and Blender quaternion F-curves play), or
 #: the file's Euler channels one by one.

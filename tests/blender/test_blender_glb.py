@@ -64,3 +64,19 @@ def test_a_cubic_glb_plays_differently_in_blender(reduction, tmp_path):
     keys = reduction.keyframes - reduction.frames[0]
     assert np.abs(heads[keys] - reported[keys]).max() < 1e-4 * anim.size()  # the key poses
     assert np.abs(heads - reported).max() > 0.01 * anim.size()  # not what is between them
+
+
+def test_linear_keys_play_in_blender_nearly_as_reported(tmp_path):
+    # A reduction with linear tangents (lerp, slerp) is written with LINEAR samplers at its
+    # keys only. Blender's importer keys them as linear quaternion F-curves, which it plays
+    # as a normalised lerp, not the spec's slerp: exact at the keys, close between them
+    # (measured 0.21 units, 0.8% of the height, here); docs/reduce.md says so.
+    anim = keyposes.sample("jumps")
+    anim = anim.with_motion(anim.motion[:481])
+    red = keyposes.reduce(anim, np.linspace(0, 480, 41).astype(int), tangents="linear")
+    glb = write_gltf(red, tmp_path / "keys.glb")
+    names, heads = blender_heads(glb, anim.fps, red.frames.size, tmp_path)
+    reported = red.reconstructed.positions[:, [anim.names.index(n) for n in names]]
+    keys = red.keyframes - red.frames[0]
+    assert np.abs(heads[keys] - reported[keys]).max() < 1e-4 * anim.size()
+    assert np.abs(heads - reported).max() < 0.02 * anim.size()

@@ -6,7 +6,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from keyposes._defaults import GLTF_INTERPOLATIONS, GLTF_ROTATION_KEYS, ROTATION_FORMS, TANGENTS
+from keyposes._defaults import (
+    GLTF_INTERPOLATIONS,
+    GLTF_ROTATION_KEYS,
+    REDUCE_TANGENTS,
+    ROTATION_FORMS,
+    TANGENTS,
+)
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.options import (
     Formatter,
@@ -26,7 +32,7 @@ EPILOG = """\
 examples:
   keyposes reduce walk.bvh -k 40 --out walk_40.bvh
   keyposes reduce walk.bvh --max-error 2% --out walk.glb --keys walk_keys.json --plot walk.png
-  keyposes reduce walk.bvh -k 40 --breakdowns 0.5 --tangents broken --out walk_40.bvh
+  keyposes reduce walk.bvh -k 40 --breakdowns 0.5 --tangents continuous --out walk_40.bvh
 """
 
 
@@ -49,9 +55,9 @@ def add_parser(sub):
     add_keys_choice(p, many=False)
     add_curve_options(p)
     g = p.add_argument_group("reduction")
-    g.add_argument("--tangents", choices=TANGENTS, default=TANGENTS[0],
+    g.add_argument("--tangents", choices=TANGENTS, default=REDUCE_TANGENTS,
                    help="one slope per key shared by both sides, or independent in/out "
-                        "slopes")
+                        "slopes (default: broken, the closer fit)")
     g.add_argument("--rotations", choices=ROTATION_FORMS, default=ROTATION_FORMS[0],
                    help="fit each joint's rotation as a quaternion curve (no gimbal lock), "
                         "or each Euler channel on its own (for rigs keyed in Euler angles)")
@@ -66,10 +72,11 @@ def add_parser(sub):
                    help="glTF: rotations keyed at the keys (tangents fitted to the take's "
                         "quaternions) or at every frame (reproduces the rebuilt motion)")
     g.add_argument("--gltf-samplers", choices=GLTF_INTERPOLATIONS,
-                   default=GLTF_INTERPOLATIONS[0],
                    help="glTF: CUBICSPLINE samplers with the fitted curves (three.js and "
                         "Babylon.js play them as reported; Blender's importer ignores their "
-                        "tangents), or LINEAR at every frame (plays alike everywhere)")
+                        "tangents), or LINEAR, which plays alike everywhere: at the keys "
+                        "with --tangents linear, else at every frame (default: cubic, "
+                        "linear with --tangents linear)")
     g.add_argument("--keys", metavar="KEYS.json",
                    help="write the keys as JSON: per channel frame, value, in/out tangents")
     g.add_argument("--plot", metavar="PATH",
@@ -151,13 +158,16 @@ def _summary(red, k, result, args):
     extra = f" + {red.breakdowns.size} breakdowns" if red.breakdowns.size else ""
     c_k = result.result.selections.error(k)
     return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}, {red.fitted_as}: "
-            f"{red.error_text()}; wrote {args.out}{_glb_note(args)}")
+            f"{red.error_text()}; wrote {args.out}{_glb_note(args, red)}")
 
 
-def _glb_note(args):
+def _glb_note(args, red):
     """Who plays a written .glb as reported."""
     if Path(args.out).suffix.lower() != ".glb":
         return ""
+    linear = red.curves.tangents == "linear"
+    if linear:
+        return " (LINEAR samplers at the keys: plays alike in every glTF client)"
     if args.gltf_samplers == "linear":
         return " (LINEAR samplers at every frame: plays alike in every glTF client)"
     return (" (CUBICSPLINE: three.js and Babylon.js play it as reported; Blender's importer "

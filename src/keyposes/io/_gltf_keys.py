@@ -10,9 +10,10 @@ Two kinds of sampler (``interpolation``):
   two rotation channels) have no quaternion spline equal to them: they are keyed at every
   frame with the reconstruction's rotation and its derivative, arriving and leaving (exact at
   every frame, cubic between). ``rotation_keys="frames"`` keys every joint that way.
-* ``"linear"``: glTF ``LINEAR`` at every frame, the reconstruction's translations and
-  rotations (lerp and slerp between frames, which every client plays alike, Blender's
-  importer included): the reported motion at every frame, wherever it is opened.
+* ``"linear"``: glTF ``LINEAR``. A reduction with linear tangents (lerp and slerp between
+  its keys) is keyed at its keys: exactly what it played. Otherwise every frame, the
+  reconstruction's translations and rotations (lerp and slerp between frames): the reported
+  motion at every frame, wherever it is opened (Blender's importer included).
 """
 
 from __future__ import annotations
@@ -110,16 +111,20 @@ def rotation_tracks(reduction, *, rotation_keys: str = "keys",
     local = None
     if interpolation == "linear":
         local = _local_quaternions(recon)
+    linear_keys = reduction.curves.tangents == "linear" and rotation_keys == "keys"
     curves = reduction.curves
     tracks = {}
     euler_at, s_in, s_out = None, None, None
     for j, (_pos, rot, axes) in enumerate(channel_layout(anim)):
         if not rot:
             continue
-        if interpolation == "linear":
-            tracks[j] = Track(span, _continuous(local[:, j]))
-            continue
         qc = reduction.quaternions.get(j)
+        if interpolation == "linear":  # the keys where the reduction slerps, else frames
+            if qc is not None and linear_keys:
+                tracks[j] = Track(qc.frames, qc.values)
+            else:
+                tracks[j] = Track(span, _continuous(local[:, j]))
+            continue
         if qc is not None and rotation_keys == "keys":
             tracks[j] = Track(qc.frames, qc.values, qc.in_slopes, qc.out_slopes)
         elif qc is not None:  # every frame, from the quaternion curve itself
@@ -148,6 +153,13 @@ def translation_tracks(reduction, *, interpolation: str = "cubic") -> dict:
     tracks = {}
     for j, (pos, _rot, _axes) in enumerate(channel_layout(anim)):
         if not pos:
+            continue
+        if interpolation == "linear" and curves.tangents == "linear":  # lerp: the keys
+            k = curves.n_keys
+            values = np.tile(anim.offsets[j], (k, 1))
+            for axis, col in pos.items():
+                values[:, axis] = curves.values[:, col]
+            tracks[j] = Track(curves.frames, values)
             continue
         if interpolation == "linear":
             m = reduction.frames.size

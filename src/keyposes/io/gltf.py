@@ -40,7 +40,7 @@ __all__ = ["gltf_bytes", "write_gltf"]
 
 
 def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1.0,
-               interpolation: str = GLTF_INTERPOLATIONS[0]) -> Path:
+               interpolation: str | None = None) -> Path:
     """Write a reduction as a glTF 2.0 binary file (``.glb``): skin plus animation.
 
     Parameters
@@ -55,10 +55,12 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
         at every frame. See the module notes.
     scale : float
         Multiplies every length (glTF's unit is the metre; e.g. 0.01 for centimetres).
-    interpolation : {"cubic", "linear"}
-        ``"cubic"`` (default): ``CUBICSPLINE`` samplers, the reduction's own curves;
-        ``"linear"``: ``LINEAR`` samplers at every frame, which Blender's importer plays as
-        the spec does.
+    interpolation : {"cubic", "linear"}, optional
+        ``"cubic"``: ``CUBICSPLINE`` samplers, the reduction's own curves; ``"linear"``:
+        ``LINEAR`` samplers, at the keys for a reduction with ``tangents="linear"`` (what it
+        played: lerp and slerp), else at every frame; either way Blender's importer plays
+        them as the spec does. Default: ``"linear"`` for a linear reduction, else
+        ``"cubic"``.
 
     Returns
     -------
@@ -77,7 +79,7 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
         would be infinity), naming the joint.
     """
     check_reduction(reduction)
-    _check_options(rotation_keys, scale, interpolation)
+    _check_options(rotation_keys, scale, interpolation, reduction)
     path = Path(os.fspath(path))
     if path.suffix.lower() == ".gltf":
         raise ValueError(f"path {str(path)!r}: write_gltf writes binary glTF, whose file "
@@ -88,14 +90,21 @@ def write_gltf(reduction, path, *, rotation_keys: str = "keys", scale: float = 1
     return replace_atomically(path, lambda f: f.write(data), binary=True)
 
 
-def _check_options(rotation_keys, scale, interpolation) -> float:
+def _check_options(rotation_keys, scale, interpolation, reduction):
+    """(scale as a float, the interpolation: the reduction's own kind when None)."""
     if rotation_keys not in GLTF_ROTATION_KEYS:
         raise ValueError(f"rotation_keys must be 'keys' or 'frames', got {rotation_keys!r}")
+    linear = reduction.curves.tangents == "linear"
+    if interpolation is None:
+        interpolation = "linear" if linear else GLTF_INTERPOLATIONS[0]
     check_choice(interpolation, "interpolation", GLTF_INTERPOLATIONS)
+    if linear and interpolation == "cubic":
+        raise ValueError("interpolation must be 'linear' for a reduction with linear "
+                         "tangents (it slerps its rotations), got 'cubic'")
     value = float(scale)
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
-    return value
+    return value, interpolation
 
 
 class _Blob:
@@ -131,10 +140,10 @@ class _Blob:
 
 
 def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0,
-               interpolation: str = GLTF_INTERPOLATIONS[0]) -> bytes:
+               interpolation: str | None = None) -> bytes:
     """The ``.glb`` contents :func:`write_gltf` writes."""
     check_reduction(reduction)
-    scale = _check_options(rotation_keys, scale, interpolation)
+    scale, interpolation = _check_options(rotation_keys, scale, interpolation, reduction)
     try:
         import pygltflib as gl
     except ModuleNotFoundError as exc:

@@ -31,7 +31,15 @@ from scipy.linalg import solveh_banded
 from keyposes._defaults import TANGENTS
 from keyposes._validation import as_float_array, as_real, check_keyframes
 
-__all__ = ["KeyCurves", "fit_keys"]
+__all__ = ["KeyCurves", "check_tangents", "fit_keys"]
+
+
+def check_tangents(tangents) -> str:
+    """One of TANGENTS; a ValueError naming them otherwise."""
+    if not (isinstance(tangents, str) and tangents in TANGENTS):
+        raise ValueError(f"tangents must be 'continuous', 'broken' or 'linear', got "
+                         f"{tangents!r}")
+    return tangents
 
 
 def _basis(s: np.ndarray):
@@ -205,10 +213,12 @@ def fit_keys(values, keyframes, *, tangents: str = "continuous",
     keyframes : array_like of int, shape (K,)
         Rows of `values` to key, 0 <= keyframes < N, strictly increasing, K >= 2. Rows
         before the first and after the last key are not fitted.
-    tangents : {"continuous", "broken"}
+    tangents : {"continuous", "broken", "linear"}
         ``"continuous"`` (default): one slope per key shared by both sides (a smooth curve,
         what an animator's "auto-clamped"/"aligned" handles give). ``"broken"``: independent
-        in- and out-slopes, fitted per segment (closer fit, kinks at keys).
+        in- and out-slopes, fitted per segment (closer fit, kinks at keys). ``"linear"``:
+        each segment's chord slope on both its sides, which makes the cubic the straight
+        line between the keys (nothing fitted: linear keys).
     first_frame : float
         The frame number of row 0: key times are ``first_frame + keyframes``.
 
@@ -260,12 +270,12 @@ def fit_keys(values, keyframes, *, tangents: str = "continuous",
                          f"{y.shape}")
     n = y.shape[0]
     keys = check_keyframes(keyframes, n, "keyframes")
-    if tangents not in TANGENTS:
-        raise ValueError(f"tangents must be 'continuous' or 'broken', got {tangents!r}")
+    check_tangents(tangents)
     start = as_real(first_frame, "first_frame")
     if not np.isfinite(start):
         raise ValueError(f"first_frame must be finite, got {start}")
-    fit = _fit_continuous if tangents == "continuous" else _fit_broken
+    fit = {"continuous": _fit_continuous, "broken": _fit_broken,
+           "linear": _fit_linear}[tangents]
     m_in, m_out = fit(y, keys)
     return KeyCurves(start + keys.astype(np.float64), y[keys].copy(), m_in, m_out, tangents)
 
@@ -390,4 +400,13 @@ def _fit_broken(y: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray
     slopes_in[1:] = m_in
     slopes_in[0] = slopes_out[0]
     slopes_out[-1] = slopes_in[-1]
+    return slopes_in, slopes_out
+
+
+def _fit_linear(y: np.ndarray, keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Chord slopes: the Hermite cubic with m_a = m_b = (y_b - y_a) / h is the line."""
+    h = np.diff(keys).astype(np.float64)
+    chord = (y[keys[1:]] - y[keys[:-1]]) / h[:, None]
+    slopes_in = np.concatenate([chord[:1], chord])
+    slopes_out = np.concatenate([chord, chord[-1:]])
     return slopes_in, slopes_out

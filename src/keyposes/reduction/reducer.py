@@ -7,10 +7,15 @@ import warnings
 
 import numpy as np
 
-from keyposes._defaults import GIMBAL_BAD_FIT, GIMBAL_MARGIN, ROTATION_FORMS, TANGENTS
+from keyposes._defaults import (
+    GIMBAL_BAD_FIT,
+    GIMBAL_MARGIN,
+    REDUCE_TANGENTS,
+    ROTATION_FORMS,
+)
 from keyposes._validation import check_choice, check_keyframes, check_tolerance
 from keyposes.animation import Animation
-from keyposes.reduction.fit import KeyCurves, fit_keys
+from keyposes.reduction.fit import KeyCurves, check_tangents, fit_keys
 from keyposes.reduction.result import BreakdownWarning, GimbalLockWarning, Reduction
 from keyposes.reduction.rotations import (
     continuous,
@@ -28,7 +33,7 @@ __all__ = ["BreakdownWarning", "GimbalLockWarning", "Reduction", "reduce"]
 EULER_VIEW_STEP = 1e-4
 
 
-def reduce(animation: Animation, keyframes, *, tangents: str = TANGENTS[0],
+def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
            breakdowns: float | None = None, rotations: str = ROTATION_FORMS[0]) -> Reduction:
     """Keep only the keyframes of an animation, fit cubic in-betweens, measure what is lost.
 
@@ -51,8 +56,15 @@ def reduce(animation: Animation, keyframes, *, tangents: str = TANGENTS[0],
         File frame numbers to keep, strictly increasing, at least 2 (e.g.
         ``analyze(...).keyframes(k)``). The reduction covers the frames from the first to the
         last key.
-    tangents : {"continuous", "broken"}
-        As in :func:`fit_keys`.
+    tangents : {"broken", "continuous", "linear"}
+        As in :func:`fit_keys`; default ``"broken"`` (independent in- and out-slopes per
+        segment), which measured closer than continuous tangents on every take and k of
+        ``benchmarks/bench_reduce.py``. With broken tangents a segment's curves depend on
+        its two keys only. ``"linear"``: linear keys, the root's position lerped and each
+        quaternion joint's rotation **slerped** between the keys (what glTF ``LINEAR``
+        samplers play): the playback :func:`~keyposes.skeleton_error_table` scores, so keys
+        chosen by ``salient_poses(skeleton_error_table(animation))`` are the optimal linear
+        keys of this reduction (its largest frame error, all joints together, is C_k).
     rotations : {"quaternion", "euler"}
         ``"quaternion"`` (default): each joint's rotation as a quaternion curve (joints with
         one rotation channel, or three with no axis repeated next to itself; others, e.g.
@@ -98,7 +110,7 @@ def reduce(animation: Animation, keyframes, *, tangents: str = TANGENTS[0],
     >>> keys = keyposes.analyze(anim.positions[::4].reshape(688, -1)).keyframes(20) * 4
     >>> red = keyposes.reduce(anim, keys)
     >>> red.frames[[0, -1]].tolist(), red.keyframes.size, red.fitted_as
-    ([0, 2748], 20, 'quaternion rotations, continuous tangents')
+    ([0, 2748], 20, 'quaternion rotations, broken tangents')
     >>> bool(red.mean_error < red.linear_mean_error)
     True
     >>> hips = red.quaternions[0]                  # the root's local rotation, (x, y, z, w)
@@ -114,8 +126,7 @@ def reduce(animation: Animation, keyframes, *, tangents: str = TANGENTS[0],
     """
     _check_animation(animation)
     keys = check_keyframes(keyframes, animation.n_frames, "keyframes")
-    if tangents not in TANGENTS:
-        raise ValueError(f"tangents must be 'continuous' or 'broken', got {tangents!r}")
+    check_tangents(tangents)
     check_choice(rotations, "rotations", ROTATION_FORMS)
     tol = None if breakdowns is None else check_tolerance(breakdowns, "breakdowns")
     first, last = int(keys[0]), int(keys[-1])
@@ -133,7 +144,10 @@ def reduce(animation: Animation, keyframes, *, tangents: str = TANGENTS[0],
         qcurves = None
         if quats:
             qcurves = fit_keys(dense, keys_now, tangents=tangents, first_frame=first)
-            played = _normalised(qcurves.evaluate(every))
+            if tangents == "linear":  # slerp between the keys, as glTF LINEAR plays
+                played = _slerped(qcurves.values, keys_now, every.size)
+            else:
+                played = _normalised(qcurves.evaluate(every))
             for i, (_j, cols, axes, _q) in enumerate(quats):
                 motion[:, cols] = euler_near(axes, played[:, 4 * i : 4 * i + 4],
                                              values[:, cols])
@@ -195,6 +209,26 @@ def _normalised(q: np.ndarray) -> np.ndarray:
     return out.reshape(q.shape)
 
 
+def _slerped(values: np.ndarray, keys: np.ndarray, m: int) -> np.ndarray:
+    """(m, 4 Q): each group of four key quaternions `values` (K, 4 Q) slerped between
+    neighbouring keys (rows `keys`), the shorter way round."""
+    k = values.shape[0]
+    qa = values.reshape(k, -1, 4)
+    f = np.arange(m)
+    seg = np.clip(np.searchsorted(keys, f, side="right") - 1, 0, k - 2)
+    s = ((f - keys[seg]) / (keys[seg + 1] - keys[seg]))[:, None, None]
+    a, b = qa[seg], qa[seg + 1]
+    dot = np.einsum("fqi,fqi->fq", a, b)[..., None]
+    b = np.where(dot < 0, -b, b)
+    theta = np.arccos(np.clip(np.abs(dot), 0.0, 1.0))
+    sin = np.sin(theta)
+    small = sin < 1e-9
+    safe = np.where(small, 1.0, sin)
+    wa = np.where(small, 1.0 - s, np.sin((1.0 - s) * theta) / safe)
+    wb = np.where(small, s, np.sin(s * theta) / safe)
+    return _normalised((wa * a + wb * b).reshape(m, -1))
+
+
 def _columns(curves: KeyCurves, cols) -> KeyCurves:
     """The KeyCurves of some channels of `curves`."""
     return KeyCurves(curves.frames, curves.values[:, cols], curves.in_slopes[:, cols],
@@ -215,12 +249,16 @@ def _euler_view(curves, qcurves, quats, values, keys) -> KeyCurves:
         g = slice(4 * i, 4 * i + 4)
         at = values[keys][:, cols]
         v[:, cols] = at
-        e_b = euler_near(axes, q_before[:, g], at)
-        e_a = euler_near(axes, q_after[:, g], at)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            d_in = (at - e_b) / (t - before)[:, None]
-            d_out = (e_a - at) / (after - t)[:, None]
-        d_in[0], d_out[-1] = d_out[0], d_in[-1]  # nothing beyond the ends
+        if curves.tangents == "linear":  # linear keys: the chords of the key angles
+            d = np.diff(at, axis=0) / np.diff(t)[:, None]
+            d_in, d_out = np.concatenate([d[:1], d]), np.concatenate([d, d[-1:]])
+        else:
+            e_b = euler_near(axes, q_before[:, g], at)
+            e_a = euler_near(axes, q_after[:, g], at)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                d_in = (at - e_b) / (t - before)[:, None]
+                d_out = (e_a - at) / (after - t)[:, None]
+            d_in[0], d_out[-1] = d_out[0], d_in[-1]  # nothing beyond the ends
         s_in[:, cols], s_out[:, cols] = d_in, d_out
     return KeyCurves(curves.frames, v, s_in, s_out, curves.tangents)
 

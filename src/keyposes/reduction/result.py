@@ -57,7 +57,9 @@ class Reduction:
         the short way). The joint plays ``q(t) / |q(t)|``: each component a cubic Hermite
         curve (``.evaluate``, ``.bezier_handles()``) normalised, which is what glTF
         ``CUBICSPLINE`` rotation samplers and Blender quaternion F-curves play. Key values
-        are unit quaternions (the take's own local rotations at the keys).
+        are unit quaternions (the take's own local rotations at the keys). With
+        ``tangents="linear"`` the slopes are the chords and the joint plays the **slerp**
+        between its keys (glTF ``LINEAR``), not the normalised chord.
     keyframes : ndarray of int64
         All keys, in time order: the requested ones plus any breakdowns.
     breakdowns : ndarray of int64
