@@ -92,7 +92,8 @@ def default_selection(anim):
 
 
 def rows_for(anim, name: str):
-    """The table rows of one take, and the seconds the two selections took."""
+    """The table rows of one take, the seconds the two selections took, and the default
+    selection."""
     n = anim.n_frames
     X = anim.positions.reshape(n, -1)
     t0 = time.perf_counter()
@@ -113,7 +114,7 @@ def rows_for(anim, name: str):
         cells += [(own.linear_max_error, own.linear_mean_error),
                   (own.max_error, own.mean_error)]
         rows.append((name, n, k, frac, anim.size(), cells))
-    return rows, {"line": t1 - t0, error: t2 - t1}
+    return rows, {"line": t1 - t0, error: t2 - t1}, default
 
 
 def table(rows) -> str:
@@ -140,12 +141,41 @@ def verdict(rows) -> str:
             f"within {max(ratio):.2f}x of the best column's (worst row)")
 
 
+def decimate_rows(anim, name: str, npz: Path, selection):
+    """Blender Decimate (RATIO) against keyposes' default at equal total keys (keys summed
+    over channels; keyposes keys every channel at its k frames): rows of (name, keep,
+    decimate keys, its max, mean, keyposes keys, its max, mean)."""
+    data = np.load(npz)
+    original, decimated = data["original"], data["decimated"]
+    rows = []
+    for i, keep in enumerate(data["ratios"]):
+        err = np.linalg.norm(decimated[i] - original, axis=-1)
+        k = max(2, round(int(data["keys"][i]) / anim.n_channels))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
+            red = keyposes.reduce(anim, selection.keyframes(k))
+        rows.append((name, float(keep), int(data["keys"][i]), float(err.max()),
+                     float(err.mean()), k * anim.n_channels, red.max_error, red.mean_error))
+    return rows
+
+
+def decimate_table(rows) -> str:
+    out = ["| take | Decimate keep | Decimate keys | Decimate max / mean | keyposes keys | "
+           "keyposes max / mean |", "|---|---|---|---|---|---|"]
+    for name, keep, dk, dmax, dmean, kk, kmax, kmean in rows:
+        out.append(f"| {name} | {100 * keep:g}% | {dk} | {dmax:.3g} / {dmean:.3g} | {kk} | "
+                   f"{kmax:.3g} / {kmean:.3g} |")
+    return "\n".join(out)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--take", choices=("jumps", "synthetic", "both", "none"), default="both")
     p.add_argument("--frames", type=int, default=2000, help="synthetic take length")
     p.add_argument("--takes", nargs="*", default=[], metavar="BVH",
                    help="more takes (BVH files) to measure")
+    p.add_argument("--decimate", metavar="DIR",
+                   help="folder of peer_decimate.py results (dec_TAKE.npz) to compare with")
     args = p.parse_args(argv)
     takes = []
     if args.take in ("jumps", "both"):
@@ -153,18 +183,23 @@ def main(argv=None):
     if args.take in ("synthetic", "both"):
         takes.append(("synthetic", synthetic_take(args.frames)))
     takes += [(Path(path).stem, keyposes.load_bvh(path)) for path in args.takes]
-    rows = []
+    rows, peer = [], []
     print(f"load average {os.getloadavg()[0]:.1f}; defaults: keys by error "
           f"{getattr(_defaults, 'REDUCE_ERROR', 'interp')!r}, {_defaults.REDUCE_TANGENTS} "
           f"tangents, {_defaults.ROTATION_FORMS[0]} rotations; cells: max / mean "
           "joint-position error, file units (max in % of skeleton height); bold: best")
     for name, anim in takes:
-        r, seconds = rows_for(anim, name)
+        r, seconds, selection = rows_for(anim, name)
         rows += r
+        npz = Path(args.decimate or "") / f"dec_{name}.npz"
+        if args.decimate and npz.is_file():
+            peer += decimate_rows(anim, name, npz, selection)
         print(f"{name}: {anim.n_frames} frames; selection seconds "
               + ", ".join(f"{e} {s:.2f}" for e, s in seconds.items()), flush=True)
     print(table(rows))
     print(verdict(rows))
+    if peer:
+        print(decimate_table(peer))
 
 
 if __name__ == "__main__":

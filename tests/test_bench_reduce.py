@@ -30,7 +30,8 @@ def test_douglas_peucker_splits_at_the_worst_frame(bench):
 
 def test_rows_on_a_toy_take(bench):
     anim = bench.synthetic_take(120)
-    rows, seconds = bench.rows_for(anim, "toy")
+    rows, seconds, selection = bench.rows_for(anim, "toy")
+    assert selection.selections.n_frames == 120
     assert len(rows) == len(bench.FRACTIONS) and all(s > 0 for s in seconds.values())
     for _name, n, k, _frac, size, cells in rows:
         assert n == 120 and k >= 2 and size > 0 and len(cells) == len(bench.COLUMNS)
@@ -38,3 +39,18 @@ def test_rows_on_a_toy_take(bench):
     text = bench.table(rows)
     assert "| toy (N = 120) |" in text and "**" in text
     assert bench.verdict(rows).startswith("default has the smallest max error in ")
+
+
+def test_decimate_rows_compare_at_equal_total_keys(bench, tmp_path):
+    anim = bench.synthetic_take(100)
+    pos = anim.positions
+    npz = tmp_path / "dec_toy.npz"
+    off = np.zeros_like(pos)
+    off[50, 3] = [3.0, 4.0, 0.0]  # one joint 5 units off at one frame
+    np.savez(npz, original=pos, decimated=np.stack([pos + off]), ratios=np.array([0.1]),
+             keys=np.array([10 * anim.n_channels]), n_fcurves=np.array([anim.n_channels]))
+    _rows, _seconds, selection = bench.rows_for(anim, "toy")
+    (row,) = bench.decimate_rows(anim, "toy", npz, selection)
+    assert row[:5] == ("toy", 0.1, 10 * anim.n_channels, 5.0, 5.0 / pos[..., 0].size)
+    assert row[5] == 10 * anim.n_channels and row[6] >= row[7] > 0
+    assert "| toy | 10% |" in bench.decimate_table([row])
