@@ -8,6 +8,7 @@ unexpected failure says so and leaves the details in the console.
 from __future__ import annotations
 
 import traceback
+import warnings
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
@@ -229,7 +230,8 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
     bl_label = "Reduce to Keyframes"
     bl_options = {"REGISTER", "UNDO"}
 
-    tangents: EnumProperty(name="Tangents", items=TANGENTS, default="CONTINUOUS")
+    tangents: EnumProperty(name="Tangents", items=TANGENTS,
+                           default=_defaults.REDUCE_TANGENTS.upper())  # keyposes.reduce's
     rotations: EnumProperty(name="Rotations", items=ROTATIONS, default="QUATERNION")
 
     def execute(self, context):
@@ -242,14 +244,23 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
                 raise ValueError("select keyframes for the active object first")
             frames = [item.frame for item in state.keyframes]
             render = context.scene.render
-            new, _, _ = reduction.reduce_action(
-                obj, frames, tangents=self.tangents, rotations=self.rotations,
-                source=state.action, fps=render.fps / render.fps_base)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                new, _, red = reduction.reduce_action(
+                    obj, frames, tangents=self.tangents, rotations=self.rotations,
+                    source=state.action, fps=render.fps / render.fps_base)
         except Exception as e:
             return _failed(self, e)
+        for w in caught:
+            self.report({"WARNING"}, f"keyposes: {w.message}")
         source = f"action {state.action.name!r}" if state.action is not None else "its action"
+        played = ""
+        if red is not None:
+            share = red.percent_text(red.max_error)
+            played = (f"; bones as quaternion curves, largest joint error {red.max_error:.4g}"
+                      + (f" ({share} of the figure's height)" if share else ""))
         self.report({"INFO"}, f"keyposes: {obj.name!r} now plays {new.name!r}: {source} "
-                    f"keyed at {len(frames)} frames (the original is kept)")
+                    f"keyed at {len(frames)} frames{played} (the original is kept)")
         return {"FINISHED"}
 
 

@@ -53,7 +53,7 @@ def sample_fcurves(fcurves, first: int, last: int) -> np.ndarray:
     return np.array([[fc.evaluate(f) for fc in fcurves] for f in frames], dtype=np.float64)
 
 
-def reduce_action(obj, keyframes, *, tangents="CONTINUOUS", rotations="QUATERNION",
+def reduce_action(obj, keyframes, *, tangents="BROKEN", rotations="QUATERNION",
                   source=None, fps=24.0):
     """Give `obj` a new action keyed at `keyframes` (scene frames, increasing): `source` (the
     analyzed action; default the object's own) fitted at them. Returns (new action, the

@@ -36,7 +36,7 @@ def reduce(bvh, k):
     values = np.array([[fc.evaluate(f) for fc in bag.fcurves] for f in frames])
     expected = keyposes.fit_keys(values, np.asarray(keyframes) - first,
                                  first_frame=first).evaluate(frames)
-    bpy.ops.keyposes.reduce(rotations="EULER")
+    bpy.ops.keyposes.reduce(tangents="CONTINUOUS", rotations="EULER")
 
     new = obj.animation_data.action
     new_bag = anim_utils.action_get_channelbag_for_slot(new, obj.animation_data.action_slot)
