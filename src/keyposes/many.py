@@ -16,9 +16,17 @@ from collections.abc import Iterable
 import numpy as np
 
 from keyposes._defaults import OBJECTIVES, SIGMA
-from keyposes._kernels.many import POSITIONS, SKELETON, TABLES, many_task
+from keyposes._kernels.many import (
+    NEGATIVE,
+    OK,
+    POSITIONS,
+    SKELETON,
+    TABLES,
+    ZERO_QUATERNION,
+    many_task,
+)
 from keyposes._tasks import n_threads, run_tasks
-from keyposes._validation import as_int, check_choice, check_sigma
+from keyposes._validation import as_int, check_bool, check_choice, check_sigma
 from keyposes._validation_many import as_real_array, check_ks
 from keyposes.diagram import blur_rows
 from keyposes.skeleton import check_skeleton, modes
@@ -141,19 +149,6 @@ def _stack(windows, what: str, item_ndim: int, shape_hint: str):
     return rows, starts, lengths
 
 
-def _bad_windows(rows: np.ndarray, starts: np.ndarray, what: str) -> dict[int, str]:
-    """Windows holding NaN or inf, by index, with where."""
-    finite = np.isfinite(rows).reshape(rows.shape[0], -1).all(axis=1)
-    if finite.all():
-        return {}
-    per = np.logical_and.reduceat(finite, starts[:-1])
-    out = {}
-    for b in np.flatnonzero(~per):
-        f = int(np.argmin(finite[starts[b] : starts[b + 1]]))
-        out[int(b)] = f"window {b} holds NaN or inf in its {what} (frame {f})"
-    return out
-
-
 def analyze_many(
     windows,
     *,
@@ -251,8 +246,7 @@ def analyze_many(
                 raise ValueError(f"{name} is for error='skeleton'; with error='interp' the "
                                  f"windows are positions")
         rows, starts, lengths = _stack(windows, "number of columns D", 2, "(T, D)")
-        failures = _bad_windows(rows, starts, "positions")
-        data = dict(kind=POSITIONS, X=rows)
+        data = dict(kind=POSITIONS, X=rows, what="positions")
         joint_mode, frame_mode = modes(interval, "norm")
     else:
         joint_mode, frame_mode = modes(interval, joints)
@@ -261,7 +255,6 @@ def analyze_many(
             raise ValueError(f"windows must be quaternions, 4 values per joint, got shape "
                              f"{rows.shape[1:]} per frame")
         skel = check_skeleton(offsets, parents, rows.shape[1])
-        failures = _bad_windows(rows, starts, "rotations")
         if root_positions is None:
             root = np.zeros((rows.shape[0], 3))
         else:
@@ -269,34 +262,11 @@ def analyze_many(
             if root.shape[1] != 3 or not np.array_equal(rstarts, starts):
                 raise ValueError("root_positions must hold one (T, 3) position per frame of "
                                  "each window, as windows")
-            for b, why in _bad_windows(root, starts, "root positions").items():
-                failures.setdefault(b, why)
-        ok = np.ones(rows.shape[0], dtype=bool)
-        for b in failures:
-            ok[starts[b] : starts[b + 1]] = False
-        lq = _unit_rows(rows, ok, starts, scalar_first)
-        data = dict(kind=SKELETON, lq=lq, root=root, offsets=skel.offsets,
-                    parents=skel.parents)
-    return _run(data, starts, lengths, failures, objective, joint_mode, frame_mode, k_max, ks,
-                k_range, sigma)
-
-
-def _unit_rows(q: np.ndarray, ok: np.ndarray, starts: np.ndarray, scalar_first: bool):
-    """Unit quaternions of the rows ``ok`` (identity elsewhere); a quaternion of zero length
-    is a ValueError naming its window, frame and joint."""
-    if scalar_first:
-        q = q[..., [1, 2, 3, 0]]
-    norm = np.sqrt(np.einsum("fjc,fjc->fj", q, q))
-    zero = ~(norm > 0) & ok[:, None]
-    if zero.any():
-        row, joint = (int(v) for v in np.argwhere(zero)[0])
-        b = int(np.searchsorted(starts, row, side="right") - 1)
-        raise ValueError(f"windows must be quaternions of non-zero length; window {b}, frame "
-                         f"{row - starts[b]}, joint {joint} has length 0")
-    out = np.zeros_like(q)
-    out[..., 3] = 1.0
-    out[ok] = q[ok] / norm[ok][..., None]
-    return out
+        data = dict(kind=SKELETON, lq=rows, root=root, offsets=skel.offsets,
+                    parents=skel.parents, scalar_first=check_bool(scalar_first, "scalar_first"),
+                    what="rotations or root positions")
+    return _run(data, starts, lengths, objective, joint_mode, frame_mode, k_max, ks, k_range,
+                sigma)
 
 
 def salient_poses_many(
@@ -353,20 +323,14 @@ def salient_poses_many(
     tstarts = np.zeros(lengths.size + 1, dtype=np.int64)
     np.cumsum(lengths * lengths, out=tstarts[1:])
     tab = np.concatenate([t.reshape(-1) for t in arrays])
-    failures = {}
-    for b, t in enumerate(arrays):
-        upper = t[np.triu_indices(t.shape[0], 2)]
-        if not np.isfinite(upper).all():
-            failures[b] = f"table {b} holds NaN or inf above its diagonal"
-        elif (upper < 0).any():
-            failures[b] = f"table {b} holds a negative entry above its diagonal"
-    data = dict(kind=TABLES, tab=tab, tstarts=tstarts)
-    return _run(data, starts, lengths, failures, objective, 0, 0, k_max, ks, k_range, sigma)
+    data = dict(kind=TABLES, tab=tab, tstarts=tstarts, what="table")
+    return _run(data, starts, lengths, objective, 0, 0, k_max, ks, k_range, sigma)
 
 
-def _run(data, starts, lengths, failures, objective, joint_mode, frame_mode, k_max, ks,
-         k_range, sigma) -> ManyAnalysis:
-    """Check the selection's options, run the kernel's tasks, blur the diagrams."""
+def _run(data, starts, lengths, objective, joint_mode, frame_mode, k_max, ks, k_range,
+         sigma) -> ManyAnalysis:
+    """Check the selection's options, run the kernel's tasks, blur the diagrams; windows
+    with bad data become ``failures`` (a zero quaternion is an error)."""
     additive = check_choice(objective, "objective", OBJECTIVES) == "sum"
     sigma = check_sigma(sigma)
     t_max = int(lengths.max())
@@ -386,29 +350,49 @@ def _run(data, starts, lengths, failures, objective, joint_mode, frame_mode, k_m
             if not 2 <= k <= cap:
                 raise ValueError(f"k_range must hold k between 2 and {cap}, got {k}")
             kmask[k] = True
-    if failures:
-        names = "; ".join(failures[b] for b in sorted(failures)[:5])
-        more = f" (and {len(failures) - 5} more)" if len(failures) > 5 else ""
-        warnings.warn(f"{len(failures)} of {lengths.size} windows left out: {names}{more}; "
-                      f"the others are computed (see .failures)", UserWarning, stacklevel=3)
     B = lengths.size
-    skip = np.zeros(B, dtype=np.bool_)
-    skip[list(failures)] = True
     errors = np.full((B, cap + 1), np.nan)
     sets = np.full((B, int(keep.sum())), -1, dtype=np.int64)
     counts = np.zeros((B, t_max), dtype=np.int64)
     raw = np.zeros((B, t_max))
+    status = np.zeros((B, 3), dtype=np.int64)
     args = _kernel_args(data)
     T = max(1, min(n_threads(), B))
-    run_tasks(many_task, [(*args, starts, skip, joint_mode, frame_mode, additive, cap, keep,
-                           kmask, errors, sets, counts, raw, t, T) for t in range(T)])
+    run_tasks(many_task, [(*args, starts, data.get("scalar_first", False), joint_mode,
+                           frame_mode, additive, cap, keep, kmask, errors, sets, counts, raw,
+                           status, t, T) for t in range(T)])
+    failures = _failures(status, data["what"], data["kind"])
+    if failures:
+        names = "; ".join(failures[b] for b in sorted(failures)[:5])
+        more = f" (and {len(failures) - 5} more)" if len(failures) > 5 else ""
+        warnings.warn(f"{len(failures)} of {B} windows left out: {names}{more}; the others "
+                      f"are computed (see .failures)", UserWarning, stacklevel=3)
     saliency = np.full((B, t_max), np.nan)
-    done = ~skip
+    done = status[:, 0] == OK
     for n in np.unique(lengths[done]):
         rows = np.flatnonzero(done & (lengths == n))
         saliency[rows, :n] = blur_rows(raw[rows, :n], sigma)
     return ManyAnalysis(lengths, errors, sets, keep, counts, raw, saliency,
                         "sum" if additive else "max", failures, sigma)
+
+
+def _failures(status: np.ndarray, what: str, kind: int) -> dict[int, str]:
+    """The windows the kernel refused, by index, with why; a ValueError for a quaternion of
+    zero length (bad input, not bad data)."""
+    zero = np.flatnonzero(status[:, 0] == ZERO_QUATERNION)
+    if zero.size:
+        b = int(zero[0])
+        raise ValueError(f"windows must be quaternions of non-zero length; window {b}, frame "
+                         f"{status[b, 1]}, joint {status[b, 2]} has length 0")
+    out = {}
+    for b in np.flatnonzero(status[:, 0] != OK):
+        code, f, j = (int(v) for v in status[b])
+        if kind == TABLES:
+            bad = "a negative entry" if code == NEGATIVE else "NaN or inf"
+            out[int(b)] = f"table {b} holds {bad} above its diagonal (E[{f}, {j}])"
+        else:
+            out[int(b)] = f"window {b} holds NaN or inf in its {what} (frame {f})"
+    return out
 
 
 def _kernel_args(data: dict) -> tuple:

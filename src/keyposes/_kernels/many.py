@@ -31,9 +31,9 @@ from keyposes._kernels.dp import backtrack, minimax_dp
 from keyposes._kernels.skeleton import (
     FRAME_MAX,
     global_positions,
-    has_children,
     interval_distances,
     interval_error,
+    interval_work,
     scratch,
 )
 from keyposes._kernels.table import TINY, error_table_task, interp_sq_frame, interp_term
@@ -134,13 +134,12 @@ def skeleton_lower(lq, root, offsets, parents, joint_mode, frame_mode, E, work):
     R, G, P, D, S = work
     n = lq.shape[0]
     J = lq.shape[1]
-    slerped = has_children(parents)
-    slerped[0] = True
-    sign = np.ones(J)
+    rot, sign, k2, dd = interval_work(parents, n)
     global_positions(lq, root, offsets, parents, R)
     for i in range(n - 2):
         for j in range(i + 2, n):
-            interval_distances(lq, root, offsets, parents, slerped, R, G, P, D, S, sign, i, j)
+            interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd,
+                               i, j)
             E[j, i] = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
 
 
@@ -162,35 +161,108 @@ def lower_valid(E, n):
     return valid
 
 
+# Window status codes (``status[w] = (code, frame, joint)``).
+OK = 0
+NOT_FINITE = 1  # NaN or inf in the window's data (frame)
+ZERO_QUATERNION = 2  # a quaternion of length 0 (frame, joint)
+NEGATIVE = 3  # a table entry below 0 (row, column)
+
+
 @njit(cache=True, nogil=True)
-def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, skip, joint_mode,
-              frame_mode, additive, k_cap, ks, kmask, errors, sets, counts, raw, task, n_tasks):
+def check_positions(X, a, n, status):
+    """status = (NOT_FINITE, frame, 0) for the first frame with NaN or inf; True if fine."""
+    for f in range(n):
+        for d in range(X.shape[1]):
+            if not np.isfinite(X[a + f, d]):
+                status[0] = NOT_FINITE
+                status[1] = f
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def unit_window(lq, root, a, n, scalar_first, q, status):
+    """q[:n] = the window's quaternions scaled to unit length (reordered to scalar-last when
+    ``scalar_first``); False with ``status`` set for NaN/inf (rotations or root) or a
+    quaternion of zero length."""
+    J = lq.shape[1]
+    for f in range(n):
+        for c in range(3):
+            if not np.isfinite(root[a + f, c]):
+                status[0] = NOT_FINITE
+                status[1] = f
+                return False
+        for b in range(J):
+            s = 0.0
+            for c in range(4):
+                v = lq[a + f, b, (c + 1) % 4] if scalar_first else lq[a + f, b, c]
+                if not np.isfinite(v):
+                    status[0] = NOT_FINITE
+                    status[1] = f
+                    status[2] = b
+                    return False
+                q[f, b, c] = v
+                s += v * v
+            if not s > 0.0:
+                status[0] = ZERO_QUATERNION
+                status[1] = f
+                status[2] = b
+                return False
+            inv = 1.0 / math.sqrt(s)
+            for c in range(4):
+                q[f, b, c] *= inv
+    return True
+
+
+@njit(cache=True, nogil=True)
+def table_lower(tab, t0, n, status):
+    """The (n, n) table at ``tab[t0:]``, strict upper triangle (j - i >= 2) into the lower
+    one; None with ``status`` set for a value that is not finite or negative."""
+    E = np.empty((n, n))
+    for j in range(n):
+        for i in range(j - 1):
+            e = tab[t0 + i * n + j]
+            if not (e >= 0.0 and e < np.inf):
+                status[0] = NEGATIVE if e < 0.0 else NOT_FINITE
+                status[1] = i
+                status[2] = j
+                return None
+            E[j, i] = e
+    return E
+
+
+@njit(cache=True, nogil=True)
+def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, scalar_first,
+              joint_mode, frame_mode, additive, k_cap, ks, kmask, errors, sets, counts, raw,
+              status, task, n_tasks):
     """Windows task, task + n_tasks, ...: table, all-k DP (k up to min(T, k_cap)), results
     (see the module's layouts). ``ks`` sorted; ``kmask[k]``: k counts for ``counts`` and
-    ``raw``."""
+    ``raw``. A window whose data is bad gets ``status[w]`` (code, frame, joint) and no
+    results; the others are computed."""
     B = starts.shape[0] - 1
     t_max = 0
     for w in range(B):
         t_max = max(t_max, starts[w + 1] - starts[w])
     J = lq.shape[1]
     work = scratch(t_max if kind == SKELETON else 1, J if kind == SKELETON else 1)
+    qbuf = np.empty((t_max if kind == SKELETON else 1, J, 4))
     for w in range(task, B, n_tasks):
-        if skip[w]:
-            continue
         a = starts[w]
         n = starts[w + 1] - a
         if kind == POSITIONS:
+            if not check_positions(X, a, n, status[w]):
+                continue
             E = position_table(X, a, n, frame_mode)
         elif kind == TABLES:
-            E = np.empty((n, n))
-            t0 = tstarts[w]
-            for j in range(n):
-                for i in range(j - 1):
-                    E[j, i] = tab[t0 + i * n + j]
+            E = table_lower(tab, tstarts[w], n, status[w])
+            if E is None:
+                continue
         else:
+            if not unit_window(lq, root, a, n, scalar_first, qbuf, status[w]):
+                continue
             E = np.empty((n, n))
-            skeleton_lower(lq[a : a + n], root[a : a + n], offsets, parents, joint_mode,
-                           frame_mode, E, work)
+            skeleton_lower(qbuf[:n], root[a : a + n], offsets, parents, joint_mode, frame_mode,
+                           E, work)
         valid = lower_valid(E, n)
         k_max = min(n, k_cap)
         off = np.zeros((k_max + 1, n), dtype=np.uint16)

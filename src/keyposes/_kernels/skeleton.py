@@ -94,100 +94,122 @@ def global_positions(lq, root, offsets, parents, R):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _slerp_sines(lq, i, j, b, S, sign):
-    """S[b, n] = sin(n theta / g) for n = 0..g (or n: lerp) for joint b's keys i, j; returns
-    the sign (+1 or -1) that puts q_j in q_i's hemisphere, through ``sign[b]``."""
+def _slerp_sines(lq, i, j, rot, S, sign, k2, d):
+    """For each slerped joint b = rot[r]: S[b, n] = sin(n theta / g) / sin(theta / g) ... up
+    to a common factor (n = 0..g; n itself for a lerp), theta the angle between q_i and
+    q_j taken in q_i's hemisphere, whose sign goes to ``sign[b]``. The recurrence runs over
+    all joints at once (independent chains, not one latency-bound chain per joint)."""
     g = j - i
-    dot = 0.0
-    for c in range(4):
-        dot += lq[i, b, c] * lq[j, b, c]
-    sg = 1.0 if dot >= 0.0 else -1.0
-    sign[b] = sg
-    dm = 0.0
-    dp = 0.0
-    for c in range(4):
-        u = sg * lq[j, b, c]
-        dm += (u - lq[i, b, c]) ** 2
-        dp += (u + lq[i, b, c]) ** 2
-    theta = 2.0 * math.atan2(math.sqrt(dm), math.sqrt(dp))
-    S[b, 0] = 0.0
-    if theta < LERP_ANGLE:
-        for n in range(1, g + 1):
-            S[b, n] = float(n)
-        return
-    delta = theta / g
-    h = math.sin(0.5 * delta)
-    k = 4.0 * h * h
-    s = 0.0
-    d = math.sin(delta)
+    for r in range(rot.shape[0]):
+        b = rot[r]
+        dot = 0.0
+        for c in range(4):
+            dot += lq[i, b, c] * lq[j, b, c]
+        sg = 1.0 if dot >= 0.0 else -1.0
+        sign[b] = sg
+        dm = 0.0
+        dp = 0.0
+        for c in range(4):
+            u = sg * lq[j, b, c]
+            dm += (u - lq[i, b, c]) ** 2
+            dp += (u + lq[i, b, c]) ** 2
+        theta = 2.0 * math.atan2(math.sqrt(dm), math.sqrt(dp))
+        S[b, 0] = 0.0
+        if theta < LERP_ANGLE:
+            k2[r] = 0.0  # s_n = n: the lerp's weights
+            d[r] = 1.0
+        else:
+            h = math.sin(0.5 * theta / g)
+            k2[r] = 4.0 * h * h
+            d[r] = 2.0 * math.sqrt(1.0 - h * h)  # sin(delta) / sin(delta / 2)
+    for r in range(rot.shape[0]):
+        S[rot[r], 0] = 0.0
     for n in range(1, g + 1):
-        s += d
-        d -= k * s
-        S[b, n] = s
+        for r in range(rot.shape[0]):
+            b = rot[r]
+            s = S[b, n - 1] + d[r]
+            d[r] -= k2[r] * s
+            S[b, n] = s
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _place(gq, gp, out, real, d, ox, oy, oz, n):
+    """out[:, k] = gp[:, k] + gq[:, k] applied to the offset; d[k] = |out[:, k] - real[:, k]|."""
+    for k in range(n):
+        qx, qy, qz, qw = gq[0, k], gq[1, k], gq[2, k], gq[3, k]
+        tx = 2.0 * (qy * oz - qz * oy)
+        ty = 2.0 * (qz * ox - qx * oz)
+        tz = 2.0 * (qx * oy - qy * ox)
+        px = gp[0, k] + ox + qw * tx + (qy * tz - qz * ty)
+        py = gp[1, k] + oy + qw * ty + (qz * tx - qx * tz)
+        pz = gp[2, k] + oz + qw * tz + (qx * ty - qy * tx)
+        out[0, k] = px
+        out[1, k] = py
+        out[2, k] = pz
+        dx = px - real[0, k]
+        dy = py - real[1, k]
+        dz = pz - real[2, k]
+        d[k] = math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def _turn(gq, out, Sb, g, inv, ax, ay, az, aw, bx, by, bz, bw, n):
+    """out[:, k] = gq[:, k] * slerp(a, b) at in-between k (weights from the sines Sb)."""
+    for k in range(n):
+        wa = Sb[g - 1 - k] * inv
+        wb = Sb[k + 1] * inv
+        lx = wa * ax + wb * bx
+        ly = wa * ay + wb * by
+        lz = wa * az + wb * bz
+        lw = wa * aw + wb * bw
+        qx, qy, qz, qw = gq[0, k], gq[1, k], gq[2, k], gq[3, k]
+        out[0, k] = qw * lx + qx * lw + qy * lz - qz * ly
+        out[1, k] = qw * ly - qx * lz + qy * lw + qz * lx
+        out[2, k] = qw * lz + qx * ly - qy * lx + qz * lw
+        out[3, k] = qw * lw - qx * lx - qy * ly - qz * lz
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def interval_distances(lq, root, offsets, parents, slerped, R, G, P, D, S, sign, i, j):
+def interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd, i, j):
     """D[b, k] = distance of joint b at in-between frame i + 1 + k (k < j - i - 1) between
     its rebuilt position (keys i and j interpolated, forward kinematics) and ``R``.
 
-    ``slerped[b]``: joint b has children (only those rotations are interpolated).
+    ``rot``: the joints whose rotations are interpolated (the root and every joint with
+    children, ascending); ``k2``, ``dd`` scratch of their length.
     """
     J = lq.shape[1]
     g = j - i
     n = g - 1
     inv_g = 1.0 / g
-    for b in range(J):
-        if slerped[b]:
-            _slerp_sines(lq, i, j, b, S, sign)
-    for b in range(J):
-        p = parents[b]
-        if b == 0:
-            for c in range(3):
-                r0 = root[i, c]
-                r1 = root[j, c]
-                for k in range(n):
-                    t = (k + 1) * inv_g
-                    P[0, c, k] = r0 + t * (r1 - r0)
-        else:
-            ox, oy, oz = offsets[b, 0], offsets[b, 1], offsets[b, 2]
-            for k in range(n):
-                qx, qy, qz, qw = G[p, 0, k], G[p, 1, k], G[p, 2, k], G[p, 3, k]
-                tx = 2.0 * (qy * oz - qz * oy)
-                ty = 2.0 * (qz * ox - qx * oz)
-                tz = 2.0 * (qx * oy - qy * ox)
-                P[b, 0, k] = P[p, 0, k] + ox + qw * tx + (qy * tz - qz * ty)
-                P[b, 1, k] = P[p, 1, k] + oy + qw * ty + (qz * tx - qx * tz)
-                P[b, 2, k] = P[p, 2, k] + oz + qw * tz + (qx * ty - qy * tx)
+    _slerp_sines(lq, i, j, rot, S, sign, k2, dd)
+    for c in range(3):  # the root: lerped; G[0] starts as the identity
+        r0 = root[i, c]
+        r1 = root[j, c]
         for k in range(n):
-            dx = P[b, 0, k] - R[b, 0, i + 1 + k]
-            dy = P[b, 1, k] - R[b, 1, i + 1 + k]
-            dz = P[b, 2, k] - R[b, 2, i + 1 + k]
-            D[b, k] = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if slerped[b]:
-            inv = 1.0 / S[b, g]
+            t = (k + 1) * inv_g
+            P[0, c, k] = r0 + t * (r1 - r0)
+        for k in range(n):
+            G[0, c, k] = 0.0
+    for k in range(n):
+        G[0, 3, k] = 1.0
+    for k in range(n):
+        dx = P[0, 0, k] - R[0, 0, i + 1 + k]
+        dy = P[0, 1, k] - R[0, 1, i + 1 + k]
+        dz = P[0, 2, k] - R[0, 2, i + 1 + k]
+        D[0, k] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    r = 0
+    for b in range(J):
+        if b > 0:
+            p = parents[b]
+            _place(G[p], P[p], P[b], R[b, :, i + 1 :], D[b], offsets[b, 0], offsets[b, 1],
+                   offsets[b, 2], n)
+        if r < rot.shape[0] and rot[r] == b:
+            r += 1
             sg = sign[b]
-            ax, ay, az, aw = lq[i, b, 0], lq[i, b, 1], lq[i, b, 2], lq[i, b, 3]
-            bx, by, bz, bw = (sg * lq[j, b, 0], sg * lq[j, b, 1], sg * lq[j, b, 2],
-                              sg * lq[j, b, 3])
-            for k in range(n):
-                wa = S[b, g - 1 - k] * inv
-                wb = S[b, k + 1] * inv
-                lx = wa * ax + wb * bx
-                ly = wa * ay + wb * by
-                lz = wa * az + wb * bz
-                lw = wa * aw + wb * bw
-                if b == 0:
-                    G[0, 0, k] = lx
-                    G[0, 1, k] = ly
-                    G[0, 2, k] = lz
-                    G[0, 3, k] = lw
-                else:
-                    qx, qy, qz, qw = G[p, 0, k], G[p, 1, k], G[p, 2, k], G[p, 3, k]
-                    G[b, 0, k] = qw * lx + qx * lw + qy * lz - qz * ly
-                    G[b, 1, k] = qw * ly - qx * lz + qy * lw + qz * lx
-                    G[b, 2, k] = qw * lz + qx * ly - qy * lx + qz * lw
-                    G[b, 3, k] = qw * lw - qx * lx - qy * ly - qz * lz
+            gq = G[parents[b]] if b > 0 else G[0]
+            _turn(gq, G[b], S[b], g, 1.0 / S[b, g], lq[i, b, 0], lq[i, b, 1], lq[i, b, 2],
+                  lq[i, b, 3], sg * lq[j, b, 0], sg * lq[j, b, 1], sg * lq[j, b, 2],
+                  sg * lq[j, b, 3], n)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
@@ -215,12 +237,22 @@ def interval_error(D, n, J, joint_mode, frame_mode):
 
 
 @njit(cache=True, nogil=True)
-def has_children(parents):
-    """(J,) bool: whether each joint is some joint's parent."""
-    out = np.zeros(parents.shape[0], dtype=np.bool_)
-    for b in range(1, parents.shape[0]):
-        out[parents[b]] = True
-    return out
+def rotated_joints(parents):
+    """The joints whose local rotation moves some joint (the root and every parent),
+    ascending."""
+    J = parents.shape[0]
+    mark = np.zeros(J, dtype=np.bool_)
+    mark[0] = True
+    for b in range(1, J):
+        mark[parents[b]] = True
+    return np.flatnonzero(mark)
+
+
+@njit(cache=True, nogil=True)
+def interval_work(parents, T):
+    """(rot, sign, k2, dd): per-joint scratch of :func:`interval_distances`."""
+    rot = rotated_joints(parents)
+    return rot, np.ones(parents.shape[0]), np.zeros(rot.shape[0]), np.zeros(rot.shape[0])
 
 
 @njit(cache=True, nogil=True)
@@ -230,13 +262,12 @@ def skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, out, work
     R, G, P, D, S = work
     T = lq.shape[0]
     J = lq.shape[1]
-    slerped = has_children(parents)
-    slerped[0] = True
-    sign = np.ones(J)
+    rot, sign, k2, dd = interval_work(parents, T)
     global_positions(lq, root, offsets, parents, R)
     for i in range(T - 2):
         for j in range(i + 2, T):
-            interval_distances(lq, root, offsets, parents, slerped, R, G, P, D, S, sign, i, j)
+            interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd,
+                               i, j)
             out[i, j] = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
 
 
@@ -248,9 +279,7 @@ def playback_errors(lq, root, offsets, parents, keys, out):
     T = lq.shape[0]
     J = lq.shape[1]
     R, G, P, D, S = scratch(T, J)
-    slerped = has_children(parents)
-    slerped[0] = True
-    sign = np.ones(J)
+    rot, sign, k2, dd = interval_work(parents, T)
     global_positions(lq, root, offsets, parents, R)
     out[:] = 0.0
     for q in range(keys.shape[0] - 1):
@@ -258,7 +287,7 @@ def playback_errors(lq, root, offsets, parents, keys, out):
         j = keys[q + 1]
         if j - i < 2:
             continue
-        interval_distances(lq, root, offsets, parents, slerped, R, G, P, D, S, sign, i, j)
+        interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd, i, j)
         for k in range(j - i - 1):
             for b in range(J):
                 out[i + 1 + k, b] = D[b, k]
