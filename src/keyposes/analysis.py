@@ -9,7 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._defaults import BAND, INTERVALS, OBJECTIVES, SIGMA, THRESHOLD, WINDOW
-from keyposes._kernels.many import interp_mean_lower
+from keyposes._kernels.many import interp_lower
+from keyposes._kernels.skeleton import FRAME_MEAN
 from keyposes._prepared import prepare
 from keyposes._validation import (
     check_band,
@@ -250,7 +251,7 @@ def _table(prepared, interval: str, method: str, objective: str) -> np.ndarray:
     n = prepared.n_frames
     X = np.ascontiguousarray(prepared.X)
     E = X @ X.T
-    interp_mean_lower(X, E, n, prepared.scale * prepared.wp)
+    interp_lower(X, E, n, prepared.scale * prepared.wp, FRAME_MEAN)
     out = np.zeros((n, n))
     low = np.tril_indices(n, -2)
     out[low[1], low[0]] = E[low]

@@ -23,6 +23,9 @@ from keyposes.selection import Selections
 __all__ = ["SaliencyDiagram", "Spikes", "saliency_diagram"]
 
 TRUNCATE = 4.0  # Gaussian kernel radius in sigmas
+# Blur matrices kept by blur_matrix (one per window length and sigma of batch calls).
+BLUR_MATRICES = 8
+_BLUR_CACHE: dict = {}
 RADIUS_NUMPY = 256  # kernel radii (frames) blurred by numpy's passes; wider ones by scipy
 # Below this sigma the kernel's radius, int(TRUNCATE * sigma + 0.5), is 0 frames: the blur is
 # the identity (as scipy.ndimage would do for such sigma, but without its 1 / sigma^2).
@@ -228,14 +231,26 @@ def _blur(h: np.ndarray, sigma: float) -> np.ndarray:
     return out / out.sum()
 
 
+def blur_matrix(n: int, sigma: float) -> np.ndarray:
+    """The (n, n) matrix M of the diagrams' blur (:class:`SaliencyDiagram`): ``raw @ M``
+    divided by its sum is the blurred diagram of ``raw`` (to rounding), for many diagrams of
+    one length at once. The last few are kept (BLUR_MATRICES)."""
+    key = (int(n), float(sigma))
+    M = _BLUR_CACHE.get(key)
+    if M is None:
+        M = np.stack([_blur(e, sigma) for e in np.eye(n)]) if sigma >= SIGMA_NONE \
+            else np.eye(n)
+        M.flags.writeable = False
+        if len(_BLUR_CACHE) >= BLUR_MATRICES:
+            _BLUR_CACHE.pop(next(iter(_BLUR_CACHE)))
+        _BLUR_CACHE[key] = M
+    return M
+
+
 def blur_rows(H: np.ndarray, sigma: float) -> np.ndarray:
     """Every row of ``H`` (M, n) blurred as :class:`SaliencyDiagram` blurs ``raw`` (to
-    rounding: one matrix product with the blur's matrix, each row then divided by its sum),
-    for many diagrams of one length at once."""
-    n = H.shape[1]
-    M = np.stack([_blur(e, sigma) * 1.0 for e in np.eye(n)]) if sigma >= SIGMA_NONE \
-        else np.eye(n)
-    out = H @ M
+    rounding: one product with :func:`blur_matrix`, each row then divided by its sum)."""
+    out = H @ blur_matrix(H.shape[1], sigma)
     total = out.sum(axis=1, keepdims=True)
     return np.divide(out, total, out=np.zeros_like(out), where=total > 0)
 

@@ -28,7 +28,7 @@ from keyposes._kernels.many import (
 from keyposes._tasks import n_threads, run_tasks
 from keyposes._validation import as_int, check_bool, check_choice, check_sigma
 from keyposes._validation_many import as_real_array, check_ks
-from keyposes.diagram import blur_rows
+from keyposes.diagram import blur_matrix, blur_rows
 from keyposes.skeleton import check_skeleton, modes
 
 __all__ = ["ManyAnalysis", "analyze_many", "salient_poses_many"]
@@ -356,22 +356,24 @@ def _run(data, starts, lengths, objective, joint_mode, frame_mode, k_max, ks, k_
     counts = np.zeros((B, t_max), dtype=np.int64)
     raw = np.zeros((B, t_max))
     status = np.zeros((B, 3), dtype=np.int64)
+    saliency = np.full((B, t_max), np.nan)
+    blur = blur_matrix(t_max, sigma)  # windows of the longest length are blurred inside
     args = _kernel_args(data)
     T = max(1, min(n_threads(), B))
     run_tasks(many_task, [(*args, starts, data.get("scalar_first", False), joint_mode,
                            frame_mode, additive, cap, keep, kmask, errors, sets, counts, raw,
-                           status, t, T) for t in range(T)])
+                           blur, saliency, status, t, T) for t in range(T)])
     failures = _failures(status, data["what"], data["kind"])
     if failures:
         names = "; ".join(failures[b] for b in sorted(failures)[:5])
         more = f" (and {len(failures) - 5} more)" if len(failures) > 5 else ""
         warnings.warn(f"{len(failures)} of {B} windows left out: {names}{more}; the others "
                       f"are computed (see .failures)", UserWarning, stacklevel=3)
-    saliency = np.full((B, t_max), np.nan)
     done = status[:, 0] == OK
-    for n in np.unique(lengths[done]):
-        rows = np.flatnonzero(done & (lengths == n))
-        saliency[rows, :n] = blur_rows(raw[rows, :n], sigma)
+    if lengths.min() < t_max:  # the shorter windows, by length
+        for n in np.unique(lengths[done & (lengths < t_max)]):
+            rows = np.flatnonzero(done & (lengths == n))
+            saliency[rows, :n] = blur_rows(raw[rows, :n], sigma)
     return ManyAnalysis(lengths, errors, sets, keep, counts, raw, saliency,
                         "sum" if additive else "max", failures, sigma)
 

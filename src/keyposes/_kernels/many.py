@@ -36,7 +36,7 @@ from keyposes._kernels.skeleton import (
     interval_work,
     scratch,
 )
-from keyposes._kernels.table import TINY, error_table_task, interp_sq_frame, interp_term
+from keyposes._kernels.table import TINY, interp_sq_frame, interp_term
 
 POSITIONS = 0
 SKELETON = 1
@@ -77,11 +77,13 @@ def prepare_window(X, a, n):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
-def interp_mean_lower(Xw, E, n, scale):
-    """E[j, i] = scale * the mean over i < f < j of |X_f - lerp(X_i, X_j)|, from the Gram
-    matrix in E's upper triangle and diagonal (read only there); a frame whose squared
-    residual is below TINY of the data's (where the Gram form has lost its digits) is
-    recomputed directly."""
+def interp_lower(Xw, E, n, scale, frame_mode):
+    """E[j, i] = scale * the largest (``FRAME_MAX``) or the mean (``FRAME_MEAN``) over
+    i < f < j of |X_f - lerp(X_i, X_j)|, from the Gram matrix in E's upper triangle and
+    diagonal (read only there), each frame by the expression every interpolation kernel
+    uses (``table.interp_term``). Where the Gram form has lost its digits it is recomputed
+    directly, as ``error_table`` does: an interval whose largest squared residual is below
+    TINY of the data's (max), or such a frame (mean)."""
     scale2 = 0.0
     for f in range(n):
         scale2 = max(scale2, E[f, f])
@@ -98,32 +100,29 @@ def interp_mean_lower(Xw, E, n, scale):
                 t = (f - i) * inv
                 gif = E[i, f]
                 r2 = interp_term(E[f, f] - 2.0 * gif + gii, gif, E[f, j], c1, c2, t)
-                if r2 <= small:
-                    r2 = interp_sq_frame(Xw, i, j, f, t)
-                s += math.sqrt(max(r2, 0.0))
-            E[j, i] = scale * s / (j - i - 1)
+                if frame_mode == FRAME_MAX:
+                    s = max(s, r2)
+                else:
+                    if r2 <= small:
+                        r2 = interp_sq_frame(Xw, i, j, f, t)
+                    s += math.sqrt(max(r2, 0.0))
+            if frame_mode == FRAME_MAX:
+                if s <= small:
+                    s = 0.0
+                    for f in range(i + 1, j):
+                        s = max(s, interp_sq_frame(Xw, i, j, f, (f - i) * inv))
+                E[j, i] = scale * math.sqrt(s)
+            else:
+                E[j, i] = scale * s / (j - i - 1)
 
 
 @njit(cache=True, nogil=True)
 def position_table(X, a, n, frame_mode):
-    """A position window's table, in the lower triangle of an (n, n) buffer (returned):
-    the largest in-between error by the error-table kernel (as ``error_table`` computes it),
-    or the mean."""
+    """A position window's table, in the lower triangle of an (n, n) buffer (returned): the
+    largest or the mean in-between interpolation error (see :func:`interp_lower`)."""
     Xw, scale = prepare_window(X, a, n)
     E = np.dot(Xw, Xw.T)
-    if frame_mode == FRAME_MAX:
-        gd = np.empty(n)
-        for f in range(n):
-            gd[f] = E[f, f]
-        count = np.zeros(2, dtype=np.int64)
-        P = np.zeros((0, n, 3))
-        wr = np.zeros(0)
-        error_table_task(E, Xw, 1.0, P, wr, False, gd, gd.max(), 0, 1, count)
-        for j in range(n):
-            for i in range(j - 1):
-                E[j, i] = scale * E[i, j]
-    else:
-        interp_mean_lower(Xw, E, n, scale)
+    interp_lower(Xw, E, n, scale, frame_mode)
     return E
 
 
@@ -234,11 +233,12 @@ def table_lower(tab, t0, n, status):
 @njit(cache=True, nogil=True)
 def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, scalar_first,
               joint_mode, frame_mode, additive, k_cap, ks, kmask, errors, sets, counts, raw,
-              status, task, n_tasks):
+              blur, saliency, status, task, n_tasks):
     """Windows task, task + n_tasks, ...: table, all-k DP (k up to min(T, k_cap)), results
     (see the module's layouts). ``ks`` sorted; ``kmask[k]``: k counts for ``counts`` and
-    ``raw``. A window whose data is bad gets ``status[w]`` (code, frame, joint) and no
-    results; the others are computed."""
+    ``raw``. A window of ``blur.shape[0]`` frames also gets ``saliency[w] = raw[w] @ blur``
+    divided by its sum (the blurred diagram). A window whose data is bad gets ``status[w]``
+    (code, frame, joint) and no results; the others are computed."""
     B = starts.shape[0] - 1
     t_max = 0
     for w in range(B):
@@ -293,3 +293,13 @@ def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, scalar_
         if used:
             for f in range(n):
                 raw[w, f] /= used
+        if n == blur.shape[0] and used:
+            total = 0.0
+            for c in range(n):
+                v = 0.0
+                for f in range(n):
+                    v += raw[w, f] * blur[f, c]
+                saliency[w, c] = v
+                total += v
+            for c in range(n):
+                saliency[w, c] /= total

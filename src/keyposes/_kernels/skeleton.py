@@ -133,8 +133,9 @@ def _slerp_sines(lq, i, j, rot, S, sign, k2, d):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _place(gq, gp, out, real, d, ox, oy, oz, n):
-    """out[:, k] = gp[:, k] + gq[:, k] applied to the offset; d[k] = |out[:, k] - real[:, k]|."""
+def _place(gq, gp, out, real, f0, d, ox, oy, oz, n):
+    """out[:, k] = gp[:, k] + gq[:, k] applied to the offset; d[k] = |out[:, k] -
+    real[:, f0 + k]|."""
     for k in range(n):
         qx, qy, qz, qw = gq[0, k], gq[1, k], gq[2, k], gq[3, k]
         tx = 2.0 * (qy * oz - qz * oy)
@@ -146,9 +147,9 @@ def _place(gq, gp, out, real, d, ox, oy, oz, n):
         out[0, k] = px
         out[1, k] = py
         out[2, k] = pz
-        dx = px - real[0, k]
-        dy = py - real[1, k]
-        dz = pz - real[2, k]
+        dx = px - real[0, f0 + k]
+        dy = py - real[1, f0 + k]
+        dz = pz - real[2, f0 + k]
         d[k] = math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
@@ -201,7 +202,7 @@ def interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2,
     for b in range(J):
         if b > 0:
             p = parents[b]
-            _place(G[p], P[p], P[b], R[b, :, i + 1 :], D[b], offsets[b, 0], offsets[b, 1],
+            _place(G[p], P[p], P[b], R[b], i + 1, D[b], offsets[b, 0], offsets[b, 1],
                    offsets[b, 2], n)
         if r < rot.shape[0] and rot[r] == b:
             r += 1
