@@ -147,6 +147,7 @@ def decimate_rows(anim, name: str, npz: Path, selection):
     decimate keys, its max, mean, keyposes keys, its max, mean)."""
     data = np.load(npz)
     original, decimated = data["original"], data["decimated"]
+    mode = str(data["mode"]) if "mode" in data else "RATIO"
     rows = []
     for i, keep in enumerate(data["ratios"]):
         err = np.linalg.norm(decimated[i] - original, axis=-1)
@@ -154,16 +155,16 @@ def decimate_rows(anim, name: str, npz: Path, selection):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
             red = keyposes.reduce(anim, selection.keyframes(k))
-        rows.append((name, float(keep), int(data["keys"][i]), float(err.max()),
+        rows.append((name, f"{mode} {keep:g}", int(data["keys"][i]), float(err.max()),
                      float(err.mean()), k * anim.n_channels, red.max_error, red.mean_error))
     return rows
 
 
 def decimate_table(rows) -> str:
-    out = ["| take | Decimate keep | Decimate keys | Decimate max / mean | keyposes keys | "
+    out = ["| take | Decimate setting | Decimate keys | Decimate max / mean | keyposes keys | "
            "keyposes max / mean |", "|---|---|---|---|---|---|"]
     for name, keep, dk, dmax, dmean, kk, kmax, kmean in rows:
-        out.append(f"| {name} | {100 * keep:g}% | {dk} | {dmax:.3g} / {dmean:.3g} | {kk} | "
+        out.append(f"| {name} | {keep} | {dk} | {dmax:.3g} / {dmean:.3g} | {kk} | "
                    f"{kmax:.3g} / {kmean:.3g} |")
     return "\n".join(out)
 
@@ -175,7 +176,7 @@ def main(argv=None):
     p.add_argument("--takes", nargs="*", default=[], metavar="BVH",
                    help="more takes (BVH files) to measure")
     p.add_argument("--decimate", metavar="DIR",
-                   help="folder of peer_decimate.py results (dec_TAKE.npz) to compare with")
+                   help="folder of peer_decimate.py results (dec_TAKE*.npz) to compare with")
     args = p.parse_args(argv)
     takes = []
     if args.take in ("jumps", "both"):
@@ -191,9 +192,9 @@ def main(argv=None):
     for name, anim in takes:
         r, seconds, selection = rows_for(anim, name)
         rows += r
-        npz = Path(args.decimate or "") / f"dec_{name}.npz"
-        if args.decimate and npz.is_file():
-            peer += decimate_rows(anim, name, npz, selection)
+        for npz in sorted(Path(args.decimate or ".").glob(f"dec_{name}*.npz")):
+            if args.decimate:
+                peer += decimate_rows(anim, name, npz, selection)
         print(f"{name}: {anim.n_frames} frames; selection seconds "
               + ", ".join(f"{e} {s:.2f}" for e, s in seconds.items()), flush=True)
     print(table(rows))

@@ -51,6 +51,6 @@ def test_decimate_rows_compare_at_equal_total_keys(bench, tmp_path):
              keys=np.array([10 * anim.n_channels]), n_fcurves=np.array([anim.n_channels]))
     _rows, _seconds, selection = bench.rows_for(anim, "toy")
     (row,) = bench.decimate_rows(anim, "toy", npz, selection)
-    assert row[:5] == ("toy", 0.1, 10 * anim.n_channels, 5.0, 5.0 / pos[..., 0].size)
+    assert row[:5] == ("toy", "RATIO 0.1", 10 * anim.n_channels, 5.0, 5.0 / pos[..., 0].size)
     assert row[5] == 10 * anim.n_channels and row[6] >= row[7] > 0
-    assert "| toy | 10% |" in bench.decimate_table([row])
+    assert "| toy | RATIO 0.1 |" in bench.decimate_table([row])
