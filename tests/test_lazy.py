@@ -129,7 +129,8 @@ def test_rough_curves_exercise_the_redo(rng, monkeypatch):
     monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False: calls.append(full)
                         or kernels.lazy_dp(mode, threads, full))
     redos = redos_two = 0
-    for n in range(8, 30):
+    for n in range(8, 60):  # (a redo is only needed where a dropped candidate can win,
+        # ties by frame included: a few of these sizes on two threads)
         X = rng.normal(size=(n, 2)) * rng.choice([0.01, 1.0, 100.0], size=(n, 1))
         for error in ("interp", "line"):
             calls.clear()

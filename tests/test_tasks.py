@@ -62,7 +62,7 @@ def test_the_table_kernel_counts_every_row_block():
     counts = counters(T)
     for t in range(T):  # serial here: the tasks write disjoint rows
         error_table_task(GE, parts.X, parts.wp, parts.P, parts.wr, False, gd,
-                          float(gd.max()), t, T, counts[t])
+                          float(gd.max()), t, T, counts[t], parts.holds())
     n_blocks = -(-n // BLOCK)
     assert counts[:, 0].tolist() == counts[:, 1].tolist()
     assert counts[:, 1].sum() == n_blocks * BLOCK

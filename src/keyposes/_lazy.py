@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
-from keyposes._kernels.entries import SEED, SPHERE_ROUND, STAMP, entry_mode
+from keyposes._kernels.entries import RUN_START, SEED, SPHERE_ROUND, STAMP, entry_mode
 from keyposes._kernels.lazy import (
     N_STATS,
     PROG_FLUSHED,
@@ -87,6 +87,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     n_seg = anchors.size - 1
     m_cap = k_max - n_seg + 1
     G, gd, scale2, has_pos, sym = gram(parts)
+    hold = parts.holds()
+    hstart = hold_starts(hold)
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
@@ -122,7 +124,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         invt[1:] = 1.0 / np.arange(1, m)
         tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                   has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
-                  done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs, 1 + t)
+                  done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs, hold, hstart,
+                  *run_workspace(m), 1 + t)
                  for t in range(nth)]
         if progress is None and nth == 1:
             kernel(*tasks[0])
@@ -163,6 +166,23 @@ def sweep(mode, threads, *args, full=False):
     j = lazy_dp(mode, threads)(*args)
     if j:
         lazy_dp(mode, threads, full=True)(*args[:-1], j)
+
+
+def hold_starts(hold: np.ndarray) -> np.ndarray:
+    """(N,) int64: the first frame of each frame's run of equal frames, from ``hold`` (the
+    last frame of each frame's run, ``PreparedCurve.holds``)."""
+    f = np.arange(hold.size, dtype=np.int64)
+    first = np.ones(hold.size, dtype=bool)
+    first[1:] = hold[1:] != hold[:-1]
+    return np.maximum.accumulate(np.where(first, f, 0))
+
+
+def run_workspace(n):
+    """One kernel call's running minima over held frames, per level (see _kernels/lazy.py):
+    runv (values) and runs (RUN_START -1: none yet)."""
+    runs = np.zeros((3, n + 2), dtype=np.int64)
+    runs[RUN_START] = -1
+    return np.full(n + 2, np.inf), runs
 
 
 def workspace(n, N, S):

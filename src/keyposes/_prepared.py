@@ -66,6 +66,9 @@ class PreparedCurve:
     # e with every weighted part's largest |value| (position, before detrending, or
     # radius) below 2**e, in the table's units; None when every part weighs 0.
     size_exponent: int | None = None
+    # hold[i]: the last frame of the run of frames equal to frame i in every part, before
+    # scaling and detrending (hold_ends); None: no frame equals the next
+    hold: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -105,13 +108,21 @@ class PreparedCurve:
             X = X - X.mean(axis=0) if self.line else detrend(X)
         return np.ascontiguousarray(X), np.ascontiguousarray(self.P[:, a:b])
 
+    def holds(self, a: int = 0, b: int | None = None) -> np.ndarray:
+        """``hold_ends`` of frames a..b-1 (local indices): an interval inside a run of
+        equal frames has error 0, which the kernels give it without computing it."""
+        b = self.n_frames if b is None else b
+        if self.hold is None:
+            return np.arange(b - a, dtype=np.int64)
+        return np.minimum(self.hold[a:b], b - 1) - a
+
     def table(self) -> np.ndarray:
         """The full error table (N, N): ``E[i, j]`` for i < j, zeros elsewhere."""
-        return self._table(self.X, self.P)
+        return self._table(self.X, self.P, self.holds())
 
     def window_table(self, a: int, b: int) -> np.ndarray:
         """The full error table of frames a..b-1 (same kernel and numerics as :meth:`table`)."""
-        return self._table(*self.local_parts(a, b))
+        return self._table(*self.local_parts(a, b), self.holds(a, b))
 
     @property
     def n_band_chunks(self) -> int:
@@ -167,7 +178,7 @@ class PreparedCurve:
                 raise ValueError(overflow_message())
         return E
 
-    def _table(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+    def _table(self, X: np.ndarray, P: np.ndarray, hold: np.ndarray) -> np.ndarray:
         n = X.shape[0]
         has_pos = X.shape[1] and self.wp > 0
         GE = gram(X) if has_pos else np.zeros((n, n))
@@ -176,7 +187,7 @@ class PreparedCurve:
         T = n_tasks(n, BLOCK)
         counts = counters(T)
         run_tasks(error_table_task, [(GE, X, self.wp, P, self.wr, self.line, gd, scale2, t,
-                                       T, counts[t]) for t in range(T)])
+                                       T, counts[t], hold) for t in range(T)])
         for i in range(n):  # only the strict upper triangle is the table; E[i, i+1] = 0
             GE[i, : i + 2] = 0.0
         return self.unscale(GE)
@@ -208,6 +219,25 @@ def gram(X: np.ndarray) -> np.ndarray:
         for c in range(r + T, n, T):
             G[c : c + T, r : r + T] = G[r : r + T, c : c + T].T
     return G
+
+
+def hold_ends(parts: Sequence[np.ndarray]) -> np.ndarray | None:
+    """(N,) int64: for each frame the last frame of the run of frames equal to it in every
+    part (arrays (N, ...)); None where no frame equals the next.
+
+    Examples
+    --------
+    >>> hold_ends([np.array([[0.0], [1.0], [1.0], [1.0], [2.0]])]).tolist()
+    [0, 3, 3, 3, 4]
+    """
+    n = parts[0].shape[0]
+    same = np.ones(max(n - 1, 0), dtype=bool)
+    for u in parts:
+        same &= (u[1:] == u[:-1]).reshape(n - 1, -1).all(axis=1)
+    if not same.any():
+        return None
+    breaks = np.append(np.flatnonzero(~same), n - 1)  # frame f differs from f + 1
+    return breaks[np.searchsorted(breaks, np.arange(n))]
 
 
 def n_tasks(n_rows: int, block: int) -> int:
@@ -324,6 +354,7 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
     # finished table (unscale), so no square in the kernels under- or overflows whatever
     # the data's scale, the radii or the weights.
     has_positions = X is not None
+    hold = hold_ends(([X] if has_positions else []) + list(parts))
     mags = []  # (mantissa, exponent) of each weighted part, before the common factor
     sizes = []  # e of each weighted part's size (< 2**e) before detrending, if above 0
     if X is None:
@@ -364,7 +395,7 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
     # long-take methods treat a zero-weight sphere part as absent).
     wr[(wr == 0) & (ws > 0)] = SMALLEST
     return PreparedCurve(X, wp, P, wr, line, float(np.ldexp(1.0, top)),
-                         max(sizes) if sizes else None)
+                         max(sizes) if sizes else None, hold)
 
 
 def _exponent(x: float) -> int:

@@ -15,6 +15,7 @@ from numba import njit
 from keyposes._kernels._config import FASTMATH
 from keyposes._kernels.lazy_ops import max2
 from keyposes._kernels.table import (
+    interp_sq_frame,
     interp_term,
     interval_error,
     line_gram,
@@ -42,9 +43,14 @@ SPHERE_ROUND = 64.0 * 2.220446049250313e-16
 # mi[i, HI], the frame of the partial maximum mi[i, ARGF], and (across columns) the scan seed
 # mi[i, SEED]; mf[i, LB] the partial maximum (squared kernel units), mf[i, EV] the complete
 # entry (table units), mf[i, GIJ] = G[i, j] and mf[i, C2] = |X_j - X_i|^2 (interp_term).
-STAMP, STATE, LO, HI, ARGF, SEED = 0, 1, 2, 3, 4, 5
+# INTERP mode, while the partial maximum is at most TINY times the data's (where the table
+# recomputes the entry directly): mf[i, EV] holds the partial maximum of the direct values
+# (table.interp_sq_frame) over the same frames, at frame mi[i, ARGD], until complete.
+STAMP, STATE, LO, HI, ARGF, SEED, ARGD = 0, 1, 2, 3, 4, 5, 6
 LB, EV, GIJ, C2 = 0, 1, 2, 3
 UNTOUCHED, PARTIAL, DONE = 0, 1, 2
+# Rows of the running minima over held frames (runs[row, m], see held_candidate).
+RUN_START, RUN_UPTO, RUN_ARG = 0, 1, 2
 # Scratch rows of the table kernels (scr[OUT], ...), length N.
 OUT, PF, SLO, SHI = 0, 1, 2, 3
 
@@ -60,13 +66,15 @@ def entry_mode(n_spheres, has_pos, line):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def lower_bound(mode, lb, sph_abs, w2, scale, tiny):
+def lower_bound(mode, lb, lbd, sph_abs, w2, scale, tiny):
     """A lower bound, in the table's units, on an entry whose partial maximum is ``lb``
-    (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND).
+    (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND;
+    ``lbd``: INTERP mode, the direct values' partial maximum, see ARGD).
     Scalars only, so not inlined: compiled once for every mode, and LLVM inlines it."""
     if mode == INTERP:
-        # below TINY the table recomputes the interval directly: no Gram bound
-        return math.sqrt(w2 * lb) * scale if lb > tiny else 0.0
+        # at most TINY, the table recomputes the interval directly (its value is then at
+        # least lbd) unless its whole Gram maximum exceeds TINY
+        return math.sqrt(w2 * (lb if lb > tiny else min(lbd, tiny))) * scale
     elif mode == LINE:
         return math.sqrt(w2 * max2(lb, 0.0)) * scale
     else:
@@ -80,7 +88,7 @@ def memo_bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny):
         return 0.0
     if mi[i, STATE] == DONE:
         return mf[i, EV]
-    return lower_bound(mode, mf[i, LB], sph_abs * (j - i + 4), w2, scale, tiny)
+    return lower_bound(mode, mf[i, LB], mf[i, EV], sph_abs * (j - i + 4), w2, scale, tiny)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
@@ -185,3 +193,47 @@ def merge_revived(alive, na, revived, nr, merged):
     for c in range(k):
         alive[c] = merged[c]
     return k
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def held_candidate(V, vbuf, vb, flushed, runv, runs, m, hs, j):
+    """(C, i): the least (C_{m-1}[i], i) over the frames i = max(hs, m - 2) .. j - 1 that
+    equal frame j (their entries (i, j) are 0), level m's running minimum ``runv[m]``,
+    ``runs[:, m]`` (RUN_START: the run's first frame hs, RUN_UPTO: the last frame in it,
+    RUN_ARG: its frame) grown by the columns since; -1 for none. ``V[vb + i]`` is
+    C_{m-1}[i] for i <= flushed, else in the ring ``vbuf`` (see lazy.py). O(1) per column
+    and level along a run, where each held frame was a candidate of its own."""
+    s_m = max2(hs, m - 2)
+    if runs[RUN_START, m] != hs:
+        runs[RUN_START, m] = hs
+        runs[RUN_UPTO, m] = s_m - 1
+        runs[RUN_ARG, m] = -1
+        runv[m] = math.inf
+    pr = runv[m]
+    ir = runs[RUN_ARG, m]
+    ring = vbuf.shape[0] - 1
+    for ic in range(max2(runs[RUN_UPTO, m] + 1, s_m), j):
+        pc = V[vb + ic] if ic <= flushed else vbuf[ic & ring, m - 1]
+        if (pc < pr) | (ir < 0):
+            pr = pc
+            ir = ic
+    runs[RUN_UPTO, m] = j - 1
+    runs[RUN_ARG, m] = ir
+    runv[m] = pr
+    return pr, ir
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def direct_scan(X, fa, fb, f0, f1, inv, mi, mf, i):
+    """INTERP mode, below TINY: the direct values' partial maximum of entry (fa, fb) in the
+    memo (mf[i, EV] at frame mi[i, ARGD], see ARGD) grown over frames f0..f1, each as
+    table.interp_sq_direct computes it (t = (f - fa) * inv), O(D) per frame."""
+    dd = mf[i, EV]
+    fdm = mi[i, ARGD]
+    for fd in range(f0, f1 + 1):
+        vd = interp_sq_frame(X, fa, fb, fd, (fd - fa) * inv)
+        if vd > dd:
+            dd = vd
+            fdm = fd
+    mf[i, EV] = dd
+    mi[i, ARGD] = fdm

@@ -48,6 +48,7 @@ from keyposes._kernels.cells import (
     yield_cpu,
 )
 from keyposes._kernels.entries import (
+    ARGD,
     ARGF,
     C2,
     DONE,
@@ -66,6 +67,8 @@ from keyposes._kernels.entries import (
     UNTOUCHED,
     ZERO,
     complete_entry,
+    direct_scan,
+    held_candidate,
     line_scan,
     lower_bound,
     memo_bound,
@@ -132,7 +135,7 @@ def _make_lazy_dp(mode, par, full):
     @njit(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy", no_cfunc_wrapper=True)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
-                 revived, merged, invt, sph_abs, j0):
+                 revived, merged, invt, sph_abs, hold, hstart, runv, runs, j0):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
         and the back-pointers ``offT``, exactly as ``dp.minimax_dp`` over the error table of
         those frames (in the table's units: ``scale`` multiplies the kernels' values, as
@@ -154,7 +157,11 @@ def _make_lazy_dp(mode, par, full):
         entry settled against the best (settle, below); one that loses on its entry is dropped
         from the column's candidates, with its lower bound. C_m is not monotone in m: when a
         later level's best reaches the smallest dropped bound, that level is redone over the
-        dropped candidates too (those that could win return to the live list). Every
+        dropped candidates too (those that could win return to the live list), only when the
+        least (bound, frame) of the dropped beats (best, arg): ties by frame, as on a hold's
+        zeros, need none. Frames equal to frame j (a hold, ``hstart``; their
+        entries are 0, as ``hold`` gives the table) enter each level as one candidate, their
+        least (C_{m-1}[i], i) (entries.held_candidate), not one by one. Every
         comparison orders by (value, index), so the smallest i wins among equal values in any
         visiting order.
         ``stats`` gains triples, visits, redos, completed entries and waits; ``cells``
@@ -173,8 +180,15 @@ def _make_lazy_dp(mode, par, full):
                 break
             na = np.int64(0)  # level 2 has the single candidate 0
             nd = np.int64(0)
-            dropmin = inf
+            dropmin = inf  # the least (bound, frame) of the dropped candidates
+            dropi = np.int64(n)
             flushed = acquire(prog, PROG_FLUSHED)  # V holds columns 0 .. flushed
+            # frames hs .. j - 1 (local) are equal to frame j: their entries are 0, and they
+            # enter each level as one candidate, the least (C_{m-1}[i], i) over them (the
+            # running minimum runv[m], runs[RUN_ARG, m]), not one by one
+            hs = max2(np.int64(hstart[a + j]), a) - a
+            if hs >= j:
+                hs = j  # (no earlier frame equals frame j)
             slot = j & (RING - 1)
             vbuf[slot, 1] = inf  # level 1: only the first frame
             # column j - 1 (another thread's when nth > 1): level m > 2 here needs its level
@@ -208,7 +222,7 @@ def _make_lazy_dp(mode, par, full):
                 if m > last:
                     break
                 if m == 3:
-                    for i1 in range(1, j):
+                    for i1 in range(1, max2(hs, 1)):
                         alive[na] = i1
                         na += 1
                 lo_i = m - 2
@@ -242,16 +256,26 @@ def _make_lazy_dp(mode, par, full):
                 best = inf
                 arg = g
                 stats[1] += na + 1
+                if (m >= 3) & (hs < j):
+                    # the held frames as one candidate (its entry is 0): the least
+                    # (C_{m-1}[i], i) over i = max(hs, m - 2) .. j - 1, kept level by level
+                    # as the run grows column by column
+                    pr, ir = held_candidate(V, vbuf, vb, flushed, runv, runs, m, hs, j)
+                    stats[1] += 1
+                    vc = pr if pr > 0.0 else 0.0  # max(C_{m-1}[i], E[i, j] = 0), as settle
+                    best = vc
+                    arg = ir
                 # pass 0: the live candidates; pass 1, only when the best reached the smallest
                 # dropped bound: the dropped ones (one loop, so its steps are compiled once; the
                 # kernel without the rare steps stops at this column instead)
                 for phase in range(1 + full):
                     if full and phase == 1:
-                        if dropmin > best:
+                        if (dropmin > best) | ((dropmin == best) & (dropi >= arg)):
                             break
                         stats[2] += 1
                         stats[1] += nd
                         dropmin = inf
+                        dropi = n
                     src = dropped if full and phase == 1 else alive
                     count = na + phase * (nd - na)
                     w = np.int64(0)
@@ -311,7 +335,8 @@ def _make_lazy_dp(mode, par, full):
                                 fa = a + i
                                 fb = a + j
                                 if not complete and mi[i, STATE] == UNTOUCHED:
-                                    if fb - fa < 2 or mode == ZERO:
+                                    if fb - fa < 2 or mode == ZERO or hold[fa] >= fb:
+                                        # (frames fa..fb all equal: E = 0, as the table)
                                         mf[i, EV] = 0.0
                                         mi[i, STATE] = DONE
                                         complete = True
@@ -331,6 +356,8 @@ def _make_lazy_dp(mode, par, full):
                                         mi[i, HI] = s - 1
                                         mf[i, LB] = 0.0
                                         mi[i, ARGF] = s
+                                        mf[i, EV] = 0.0  # (the direct values', see ARGD)
+                                        mi[i, ARGD] = s
                                         if mode == INTERP and thr < inf:
                                             # the seed alone, its Gram entry G[fa, s] read as
                                             # G[s, fa] when G is symmetric: the seeds of
@@ -345,6 +372,9 @@ def _make_lazy_dp(mode, par, full):
                                             stats[0] += 1
                                             mi[i, HI] = s
                                             mf[i, LB] = max2(vs0, 0.0)
+                                            if mf[i, LB] <= tiny:
+                                                mf[i, EV] = interp_sq_frame(
+                                                    X, fa, fb, s, (s - fa) * invt[fb - fa])
                                 while not complete:
                                     l0 = np.int64(mi[i, LO])
                                     h0 = np.int64(mi[i, HI])
@@ -356,11 +386,11 @@ def _make_lazy_dp(mode, par, full):
                                         if mode == INTERP:
                                             if lb <= tiny:  # as the table: directly
                                                 # the maximum of table.interp_sq_direct's
-                                                # values (>= 0: in any order)
-                                                lb = 0.0
-                                                for fd in range(fa + 1, fb):
-                                                    lb = max2(lb, interp_sq_frame(
-                                                        X, fa, fb, fd, (fd - fa) * invt[fb - fa]))
+                                                # values (>= 0: in any order), every frame
+                                                # scanned (the Gram maximum never exceeded
+                                                # TINY on the way)
+                                                lb = mf[i, EV]
+                                                mi[i, ARGF] = mi[i, ARGD]
                                             mf[i, EV] = math.sqrt(w2 * lb) * scale
                                         elif mode == ZERO:
                                             mf[i, EV] = 0.0
@@ -374,10 +404,11 @@ def _make_lazy_dp(mode, par, full):
                                         complete = True
                                         break
                                     else:
-                                        vl = lower_bound(mode, mf[i, LB], sph_abs * (fb - fa + 4),
-                                                    w2, scale, tiny)
+                                        vl = lower_bound(mode, mf[i, LB], mf[i, EV],
+                                                         sph_abs * (fb - fa + 4), w2, scale, tiny)
                                         if (vl > thr) | (tie_loses & (vl >= thr)):
-                                            mi[i, SEED] = mi[i, ARGF]
+                                            tin = (mode == INTERP) & (mf[i, LB] <= tiny)
+                                            mi[i, SEED] = mi[i, ARGD] if tin else mi[i, ARGF]
                                             lbc = vl  # (= memo_bound now)
                                             break
                                         ext = max2(1, (h0 - l0 + 1) // 2)
@@ -436,6 +467,12 @@ def _make_lazy_dp(mode, par, full):
                                             if pm1 > pm:
                                                 pm = pm1
                                                 fm = fm1
+                                            if pm <= tiny:
+                                                # the Gram form has cancelled (a hold, a
+                                                # steady drift): the direct values too, a
+                                                # lower bound the Gram values are not
+                                                stats[0] += f1 - f0 + 1
+                                                direct_scan(X, fa, fb, f0, f1, inv, mi, mf, i)
                                         elif mode == LINE:
                                             pm, fm = line_scan(G, gd, X, fa, fb, f0, f1, gii,
                                                                gij, c2, tiny, rnd, pm, fm)
@@ -467,22 +504,26 @@ def _make_lazy_dp(mode, par, full):
                         if fast or phase == 0:
                             dropped[nd] = i
                             nd += 1
-                            dropmin = min2(dropmin, lbc)
+                            if (lbc < dropmin) | ((lbc == dropmin) & (i < dropi)):
+                                dropmin = lbc
+                                dropi = i
                         elif not ((lbc > best) | ((lbc == best) & (i > arg))):  # may win later
                             revived[nr] = i
                             nr += 1
                         else:
                             dropped[w] = i
                             w += 1
-                            dropmin = min2(dropmin, lbc)
+                            if (lbc < dropmin) | ((lbc == dropmin) & (i < dropi)):
+                                dropmin = lbc
+                                dropi = i
                     if fast or phase == 0:
                         na = w
                     else:
                         nd = w
                         if nr:
                             na = merge_revived(alive, na, revived, nr, merged)
-                if fast and dropmin <= best:
-                    return j  # a redo (a rare step)
+                if fast and ((dropmin < best) | ((dropmin == best) & (dropi < arg))):
+                    return j  # a redo (a rare step): a dropped candidate may win
                 vbuf[slot, m] = best
                 offT[j, m] = j - arg
                 if par:

@@ -379,8 +379,20 @@ def row_scratch(M, S):
             np.empty(BLOCK), np.empty(BLOCK))
 
 
+# No held frames (see interp_lanes_held): the band kernels' rows.
+NO_HOLD = np.zeros(0, dtype=np.int64)
+
+
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2, out):
+    """:func:`interp_lanes_held` without held frames."""
+    interp_lanes_held(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2, out,
+                      NO_HOLD)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def interp_lanes_held(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, w2, out,
+                      hold):
     """e[b] = E[i0 + b, j] for the BLOCK rows of a block at once, all with i0 + BLOCK <= j.
 
     The lanes b are independent maxima, so the inner loop over b vectorises where a single
@@ -389,6 +401,9 @@ def interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, 
     ``pT[f, b] = |X_f - X_{i0+b}|^2`` hold the block's rows transposed; ``lanes[b] = b`` as
     floats. ``out`` (N,) is contiguous scratch: every array a helper gets has one layout, so
     each helper compiles once (a column of ``pT`` compiled two of them a second time).
+    ``hold`` (N,) or empty: ``hold[i]`` the last frame of the run of frames equal to frame i
+    (``_prepared.hold_ends``); an interval inside a run is 0, its exact value, without the
+    direct recomputation below (every frame of a hold would cost O(N D) per interval).
     """
     for b in range(BLOCK):
         i = i0 + b
@@ -412,22 +427,25 @@ def interp_lanes(gj, goff, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2, e, 
     for b in range(BLOCK):
         i = i0 + b
         emax = e[b]
-        if emax <= TINY * scale2:  # cancelled: recompute directly (``out`` is scratch)
+        if hold.shape[0] and hold[i] >= j:
+            emax = 0.0
+        elif emax <= TINY * scale2:  # cancelled: recompute directly (``out`` is scratch)
             interp_sq_direct(X, i, j, out)
             emax = _max_range(out, i + 1, j)
         e[b] = math.sqrt(w2 * max(emax, 0.0))
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
+def error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count, hold):
     """Task ``task`` of ``n_tasks`` of the table: blocks ``task, task + n_tasks, ...`` of
     ``BLOCK`` rows, written into ``GE`` (the Gram matrix of ``X`` on entry, or zeros when
     D == 0); ``gd`` is the Gram diagonal and ``scale2`` its largest entry (both 0 without a
     position part). The tasks run on threads (:mod:`keyposes._tasks`): dealt round-robin, a
     few per thread, they balance the triangle. ``count`` is the task's progress counter
-    ``[rows done, rows]`` (:mod:`keyposes._progress`). Afterwards the caller zeroes
-    everything but the strict upper triangle (the tasks read the later rows' lower
-    triangles) and ``E[i, i+1]``.
+    ``[rows done, rows]`` (:mod:`keyposes._progress`); ``hold`` as in
+    :func:`interp_lanes_held` (an interval inside a run of equal frames is 0). Afterwards
+    the caller zeroes everything but the strict upper triangle (the tasks read the later
+    rows' lower triangles) and ``E[i, i+1]``.
 
     Each later row ``GE[j]`` is read once per block rather than once per row, and
     (interpolation error on positions only) the block's rows are computed as vector lanes
@@ -454,12 +472,15 @@ def error_table_task(GE, X, wp, P, wr, line, gd, scale2, task, n_tasks, count):
                     pT[f, b] = pf[b, f]
         for j in range(i0 + 2, N):
             if lanes_ok and j >= i1:
-                interp_lanes(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1, c2,
-                              e, w2, out)
+                interp_lanes_held(GE[j], 0, X, gd, i0, j, scale2, gT, pT, lanes, inv, c1,
+                                  c2, e, w2, out, hold)
                 for b in range(BLOCK):
                     GE[i0 + b, j] = e[b]
                 continue
             for i in range(i0, min(i1, j - 1)):
+                if hold[i] >= j:  # inside a run of equal frames: exactly 0
+                    GE[i, j] = 0.0
+                    continue
                 GE[i, j] = interval_error(GE[j], 0, X, gd, i, j, line, scale2, gi[i - i0],
                                      pf[i - i0], out, has_pos, P, wr, w2, arc, lo, hi)
         count[0] += BLOCK
