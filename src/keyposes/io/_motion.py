@@ -142,6 +142,6 @@ def _first_bad_number(data, body_start, newlines, starts, line_of):
                 float(tok)
             except ValueError:
                 return int(line), tok
-            if b"_" in tok:  # Python's float() accepts "1_0"; numpy does not
+            if b"_" in tok:  # Python's float() accepts "1_0"; numpy and the header do not
                 return int(line), tok
     return int(lines[-1]) if lines.size else 0, None

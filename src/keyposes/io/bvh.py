@@ -11,13 +11,8 @@ object per number), so files with 100,000 frames load in about a second.
 
 from __future__ import annotations
 
-import errno
-import gzip
-import io
 import math
 import os
-import stat
-import zlib
 
 import numpy as np
 
@@ -26,6 +21,7 @@ from keyposes._validation import check_int
 from keyposes.animation import CHANNELS, Animation, forward_kinematics
 from keyposes.exceptions import BVHError, BVHSizeError, BVHWarning
 from keyposes.io._motion import clip, parse_motion, show
+from keyposes.io._read import check_memory, gunzip, read_file, read_stream, too_big
 
 __all__ = ["Animation", "BVHError", "BVHWarning", "load_bvh", "parse_bvh"]
 
@@ -87,48 +83,16 @@ def load_bvh(path, *, max_bytes: int = MAX_BVH_BYTES) -> Animation:
     """
     max_bytes = check_int(max_bytes, "max_bytes", 1)
     if hasattr(path, "read"):
-        data = path.read(max_bytes + 1)
+        data = read_stream(path, max_bytes)
         source = str(getattr(path, "name", "<file>"))
     else:
         source = os.fspath(path)
-        data = _read_file(source, max_bytes)
+        data = read_file(source, max_bytes)
     if isinstance(data, str):
         data = data.encode("utf-8")
     if len(data) > max_bytes:
-        raise BVHSizeError(_too_big(source, max_bytes), max_bytes)
+        raise BVHSizeError(too_big(source, max_bytes), max_bytes)
     return parse_bvh(data, source=source, max_bytes=max_bytes)
-
-
-def _read_file(source: str, limit: int) -> bytes:
-    """The bytes of a regular file, at most ``limit + 1`` of them.
-
-    Opened without blocking and checked with ``fstat`` before reading, so that a FIFO, a
-    device (``/dev/zero``) or a socket is refused at once instead of hanging or filling memory.
-    """
-    fd = os.open(source, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
-    try:
-        st = os.fstat(fd)
-        if stat.S_ISDIR(st.st_mode):
-            raise IsADirectoryError(errno.EISDIR, "is a folder, not a BVH file", source)
-        if not stat.S_ISREG(st.st_mode):
-            kind = ("a named pipe (FIFO)" if stat.S_ISFIFO(st.st_mode) else
-                    "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
-                    "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-            raise OSError(errno.EINVAL, f"is {kind}; BVH files are read from regular files "
-                          "only", source)
-        if st.st_size > limit:
-            raise BVHSizeError(_too_big(source, limit, st.st_size), limit)
-    except BaseException:
-        os.close(fd)
-        raise
-    with os.fdopen(fd, "rb") as fh:
-        return fh.read(limit + 1)
-
-
-def _too_big(source: str, limit: int, size: int | None = None) -> str:
-    what = f" ({size:,} bytes)" if size is not None else ""
-    return (f"{source}: larger than max_bytes={limit:,} bytes{what}; pass a larger "
-            "max_bytes to load_bvh / parse_bvh to read it")
 
 
 def parse_bvh(data: bytes, *, source: str = "<bytes>",
@@ -178,12 +142,13 @@ def parse_bvh(data: bytes, *, source: str = "<bytes>",
     max_bytes = check_int(max_bytes, "max_bytes", 1)
     data = bytes(data)
     if data[:2] == b"\x1f\x8b":
-        data = _gunzip(data, max_bytes, source)
+        data = gunzip(data, max_bytes, source)
     if data.startswith(b"\xef\xbb\xbf"):  # UTF-8 byte-order mark (some Windows exporters)
         data = data[3:]
     if data.count(b"\r") != data.count(b"\r\n"):  # classic Mac line ends, maybe mixed
         data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
     header = _parse_header(data, source)
+    check_memory(data, header.body_start, header.n_channels, header.parents, source)
     motion, lines = parse_motion(data, header.body_start, header.body_line, header.n_channels,
                                  header.n_frames_header, source)
     positions, rotations = forward_kinematics(header.parents, header.offsets, header.channels,
@@ -270,20 +235,6 @@ class _Tokens:
         return rest
 
 
-def _gunzip(data: bytes, limit: int, source: str) -> bytes:
-    """Inflate gzip data (any number of members), at most ``limit`` bytes of it."""
-    try:
-        with gzip.GzipFile(fileobj=io.BytesIO(data)) as fh:
-            out = fh.read(limit + 1)
-    except (OSError, EOFError, zlib.error) as exc:
-        # (the library's own words, short: SHOWN is for quoting the file, not them)
-        raise BVHError(f"{source}: not a readable gzip file ({clip(str(exc), 200)})") from None
-    if len(out) > limit:
-        raise BVHSizeError(f"{source}: inflates to more than max_bytes={limit:,} bytes; pass "
-                           "a larger max_bytes to load_bvh / parse_bvh to read it", limit)
-    return out
-
-
 def _parse_header(data: bytes, source: str) -> _Header:
     ts = _Tokens(data)
     h = _Header()
@@ -295,7 +246,7 @@ def _parse_header(data: bytes, source: str) -> _Header:
     def expect_number(what: str) -> float:
         tok = ts.next()
         try:
-            value = float(tok) if tok is not None else None
+            value = float(tok) if tok is not None and b"_" not in tok else None
         except ValueError:
             value = None
         if value is None or not math.isfinite(value):
@@ -327,7 +278,7 @@ def _parse_header(data: bytes, source: str) -> _Header:
     if len(words) != 3 or words[0].upper() != b"FRAMES" or words[1] != b":":
         fail("'Frames: <count>'", b" ".join(line) if line else None)
     try:
-        n = int(words[2])
+        n = int(words[2]) if b"_" not in words[2] else -1
     except ValueError:
         n = -1
     if n < 0:
@@ -344,7 +295,7 @@ def _parse_header(data: bytes, source: str) -> _Header:
     ):
         fail("'Frame Time: <seconds>'", b" ".join(line) if line else None)
     try:
-        ft = float(words[3])
+        ft = float(words[3]) if b"_" not in words[3] else math.nan
     except ValueError:
         ft = math.nan
     if not (math.isfinite(ft) and ft > 0 and math.isfinite(1.0 / ft)):
@@ -406,7 +357,7 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
                 fail(f"'CHANNELS' in {kind} {clip(name)!r}", tok)
             tok = ts.next()
             try:
-                n = int(tok) if tok is not None else -1
+                n = int(tok) if tok is not None and b"_" not in tok else -1
             except ValueError:
                 n = -1
             if n < 0:
@@ -418,7 +369,7 @@ def _parse_joint_tree(ts: _Tokens, h: _Header, fail, expect_number) -> None:
                 if key not in CHANNELS:
                     fail(
                         f"a channel name (Xposition, Yposition, Zposition, Xrotation, "
-                        f"Yrotation or Zrotation; {n} declared)",
+                        f"Yrotation or Zrotation; {clip(str(n))} declared)",
                         tok,
                     )
                 chans.append(key)

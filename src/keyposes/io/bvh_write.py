@@ -22,6 +22,12 @@ from keyposes.animation import Animation
 __all__ = ["format_bvh", "write_bvh"]
 
 
+# Joints deeper than this are written at its indentation (the braces carry the structure):
+# two spaces a level made a deep chain's file grow with its depth squared (a 20,000-deep
+# chain, which loads in about a second, needed a string of gigabytes).
+MAX_INDENT = 64
+
+
 def _number(x: float) -> str:
     """The shortest exact decimal of x ("0" for either zero, no ".0" on whole numbers)."""
     x = float(x) + 0.0  # -0.0 -> 0.0
@@ -126,7 +132,7 @@ def _write(anim, f) -> None:
         stack = [(root, 0, False)]
         while stack:  # depth first, iterative (deep skeletons cannot overflow recursion)
             j, depth, closing = stack.pop()
-            pad = "  " * depth
+            pad = "  " * min(depth, MAX_INDENT)
             if closing:
                 for off in ends[j]:
                     lines += [f"{pad}  End Site", f"{pad}  {{", f"{pad}    {offset(off)}",

@@ -17,13 +17,13 @@ Examples
 
 from __future__ import annotations
 
-import os
 import warnings
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from keyposes._lazy import lazy_salient_poses
+from keyposes._memory import available_memory
 from keyposes._prepared import PreparedCurve
 from keyposes._validation import check_int, check_k, check_progress
 from keyposes.methods import MEMORY_SHARE, duration, gib
@@ -129,21 +129,6 @@ def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float
     dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (
         K_FLOOR + (1.0 - K_FLOOR) * (k / n) ** 0.25)
     return nbytes, dp + GRAM_SECONDS_PER_FLOP * n * n * d
-
-
-def available_memory() -> float | None:
-    """Bytes of memory available to a new allocation (Linux MemAvailable), or None."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    try:
-        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
 
 
 def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
