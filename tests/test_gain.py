@@ -114,8 +114,9 @@ def test_gain_bad_input(rng):
     sel = keyposes.salient_poses(E)
     with pytest.raises(ValueError, match="weighting must be"):
         keyposes.saliency_diagram(sel, weighting="gains")
-    with pytest.raises(ValueError, match="table= .* or curve="):
-        keyposes.saliency_diagram(sel, weighting="gain")
+    np.testing.assert_array_equal(  # the selections remember their table (sel.origin)
+        keyposes.saliency_diagram(sel, weighting="gain").values,
+        keyposes.saliency_diagram(sel, weighting="gain", table=E).values)
     with pytest.raises(ValueError, match="either table or curve"):
         keyposes.saliency_diagram(sel, weighting="gain", table=E, curve=X)
     with pytest.raises(ValueError, match="table must be the \\(10, 10\\)"):
@@ -142,3 +143,35 @@ def test_gain_sharpens_the_sine_extremes():
     assert all(abs(a - b) <= 2 for a, b in zip(kp, [25, 75, 124, 174], strict=True))
     # the ends (never dropped) lose their dominance
     assert gain.raw[0] < uni.raw[0]
+
+
+def test_a_selection_remembers_where_its_errors_came_from():
+    """saliency_diagram(sel, weighting="gain") on the README's own pattern (issue 24 defect
+    8): it refused selections from salient_poses(error_table(X)) and from analyze(X) unless
+    table= or curve= was passed again."""
+    import keyposes
+    from keyposes._prepared import prepare
+    from keyposes.methods import REGISTRY
+
+    t = np.linspace(0, 4 * np.pi, 120)
+    X = np.column_stack([t, np.sin(t), np.cos(2 * t)])
+    E = keyposes.error_table(X)
+    sel = keyposes.salient_poses(E)
+    assert sel.origin is not None
+    by_itself = keyposes.saliency_diagram(sel, weighting="gain")
+    told = keyposes.saliency_diagram(sel, weighting="gain", table=E)
+    np.testing.assert_array_equal(by_itself.values, told.values)
+    assert not np.array_equal(by_itself.values, keyposes.saliency_diagram(sel).values)
+
+    res = keyposes.analyze(X)
+    later = keyposes.saliency_diagram(res.selections, weighting="gain")
+    np.testing.assert_array_equal(
+        later.values, keyposes.saliency_diagram(res.selections, weighting="gain",
+                                                curve=X).values)
+    np.testing.assert_allclose(later.values, keyposes.analyze(X, weighting="gain")
+                               .diagram.values, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(later.values, by_itself.values, rtol=0, atol=1e-12)
+
+    direct, _ = REGISTRY["exact"].run(prepare(X), k_max=None, fixed=())
+    with pytest.raises(ValueError, match="do not say where their errors came from"):
+        keyposes.saliency_diagram(direct, weighting="gain")

@@ -231,8 +231,9 @@ def analyze(
     still = n >= 3 and prepared.negligible(float(np.max(sel.errors[sel.ks])))
     if still:
         warnings.warn(STILL, UserWarning, stacklevel=2)
-    source = {} if weighting != "gain" else {"table": E} if E is not None else {"curve": prepared}
-    diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting, **source)
+    if sel.origin is None:  # the gain weighting (now or later) reads merged intervals here
+        sel.origin = E if E is not None else prepared
+    diag = saliency_diagram(sel, sigma=sigma, k_range=k_range, weighting=weighting)
     return Analysis(E, sel, diag, frames, sel.method, still)
 
 

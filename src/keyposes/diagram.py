@@ -320,9 +320,11 @@ def saliency_diagram(
         of its two intervals if it were dropped and they merged (:func:`keyframe_gains`);
         the ends get 0; a set with no gain at all (k = 2) falls back to uniform.
     table, curve
-        ``"gain"`` only, one of the two: the error table the selections came from, or the
-        curve (anything :func:`error_table` takes), from which the few entries needed are
-        computed directly (the long-take methods keep no table).
+        ``"gain"`` only, at most one of the two: the error table the selections came from,
+        or the curve (anything :func:`error_table` takes), from which the few entries needed
+        are computed directly (the long-take methods keep no table). Default: where the
+        selections' errors came from (``selections.origin``: the table given to
+        :func:`salient_poses`, the curve given to :func:`~keyposes.analyze`).
 
     Returns
     -------
@@ -339,8 +341,7 @@ def saliency_diagram(
     1.0
     >>> diag.keyposes(2).tolist()
     [25, 74]
-    >>> gain = keyposes.saliency_diagram(sel, sigma=3, weighting="gain",
-    ...                                  curve=np.column_stack([t, np.sin(t)]))
+    >>> gain = keyposes.saliency_diagram(sel, sigma=3, weighting="gain")
     >>> sorted(gain.keyposes(2).tolist()), bool(gain.values[25] > diag.values[25])
     ([25, 74], True)
     """
@@ -355,6 +356,9 @@ def saliency_diagram(
                          "pass weighting='gain'")
     source = None
     if weighting == "gain":
+        if table is None and curve is None and selections.origin is not None:
+            origin = selections.origin
+            table, curve = (origin, None) if isinstance(origin, np.ndarray) else (None, origin)
         source = IntervalSource(selections.n_frames, table, curve)
     computed = selections.ks
     ks = computed if k_range is None else check_k_range(k_range, computed)

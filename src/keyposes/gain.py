@@ -41,8 +41,10 @@ class IntervalSource:
         if table is not None and curve is not None:
             raise ValueError("give either table or curve for the gain weighting, not both")
         if table is None and curve is None:
-            raise ValueError("weighting='gain' needs E at merged intervals: pass table= (the "
-                             "error table) or curve= (the curve the selections came from)")
+            raise ValueError("weighting='gain' needs E at merged intervals, and these "
+                             "selections do not say where their errors came from (a "
+                             "method's run made them, not salient_poses or analyze): pass "
+                             "table= (the error table) or curve= (the curve they came from)")
         self._table = None
         self._parts = None
         if table is not None:

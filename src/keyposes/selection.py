@@ -80,9 +80,14 @@ class Selections:
     method : str
         The method that made the sets: ``"exact"`` here (see :class:`~keyposes.
         LongTakeSelections` for the others).
+    origin : ndarray or PreparedCurve or None
+        Where the errors came from: the error table (:func:`salient_poses`) or the prepared
+        curve (:func:`~keyposes.analyze`); ``saliency_diagram(sel, weighting="gain")`` reads
+        the errors of merged intervals from it. None for selections a method made directly.
     """
 
     method = "exact"
+    origin = None
 
     def __init__(self, segments: Sequence[Segment], n_frames: int, k_max: int,
                  fixed: np.ndarray):
@@ -401,4 +406,6 @@ def salient_poses(
         segment_dp(E, int(a), int(b), min(int(b - a + 1), m_cap), bool(prune), additive)
         for a, b in zip(anchors[:-1], anchors[1:], strict=True)
     ]
-    return Selections(segments, n, k_max, pins)
+    sel = Selections(segments, n, k_max, pins)
+    sel.origin = E  # for the gain weighting's merged intervals
+    return sel
