@@ -35,6 +35,9 @@ BANDED_K_MAX = 2000
 #: only, which answers a typical take (3,000 frames, 31 joints) in seconds; rotation locators
 #: on every joint cost O(N^3) each.
 CURVE_MODE = "translation"
+#: The fewest frames an analysis of a take takes (both ends and one frame between them): the
+#: command line, batch runs and the Blender extension refuse shorter takes alike.
+MIN_FRAMES = 3
 
 #: Rotation locators: radius as a fraction of the skeleton's size (its rest-pose height).
 RADIUS_FRACTION = 0.1

@@ -122,6 +122,7 @@ def check_frames(frames, n: int, name: str) -> np.ndarray:
             frames = sorted(frames)
         except TypeError:  # mixed types: the dtype check below names the problem
             frames = list(frames)
+    refuse_bools(frames, name, "integer frame indices")
     try:
         arr = np.asarray(frames)
     except Exception:  # ragged sequences and the like
@@ -170,6 +171,16 @@ def check_pins(k_max, fixed, n: int) -> tuple[int, np.ndarray, np.ndarray]:
     return k_max, pins, anchors
 
 
+def refuse_bools(values, name: str, what: str) -> None:
+    """A TypeError for a bool among the items of a list or tuple: numpy turns
+    ``[True, 454]`` into ``[1, 454]``, which would take True for frame 1."""
+    if isinstance(values, list | tuple):
+        for v in values:
+            if isinstance(v, bool | np.bool_):
+                raise TypeError(f"{name} must be {what}, got a bool ({v!r}) among them: "
+                                f"{reprlib.repr(values)}")
+
+
 def check_keyframes(keyframes, n: int, name: str = "keyframes", *, first: int = 0) -> np.ndarray:
     """Keyframes as int64 row indices: at least 2, whole numbers, strictly increasing, each a
     frame of the take (numbered ``first .. first + n - 1``); returned as ``frame - first``.
@@ -177,6 +188,7 @@ def check_keyframes(keyframes, n: int, name: str = "keyframes", *, first: int = 
     Unlike :func:`check_frames` nothing is sorted for the caller: keys out of order or
     repeated are an error that names the first offending pair.
     """
+    refuse_bools(keyframes, name, "integer frame numbers")
     try:
         arr = np.asarray(keyframes)
     except Exception:  # ragged sequences and the like

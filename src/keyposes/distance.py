@@ -322,6 +322,8 @@ def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
     if not isinstance(take, str | bytes) and not any(take is k for k in keys):
         raise TypeError(f"take must be a key of results (a take's path or name), got "
                         f"{type(take).__name__}")
+    if not keys:
+        raise ValueError(f"results must hold takes, got none (no take {take!r} to compare)")
     if take not in results:
         hits = [k for k in keys if str(k).endswith(str(take))]
         if len(hits) != 1:

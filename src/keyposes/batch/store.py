@@ -137,16 +137,25 @@ class Store:
         if not marker.is_file():
             if not create:
                 raise FileNotFoundError(
-                    f"store: {root} is not a keyposes batch store (no {_MARKER} in it); "
-                    f"create one with keyposes.batch(paths, out={str(root)!r})"
+                    f"{name} must be a keyposes batch store (a folder with {_MARKER}), got "
+                    f"{str(root)!r}, which is not a keyposes batch store; create one with "
+                    f"keyposes.batch(paths, out={str(root)!r})"
                 )
             if root.exists() and any(root.iterdir()):
                 raise ValueError(
-                    f"{name}: {root} is a folder with other files in it and not a keyposes batch "
-                    f"store; give a new or empty folder"
+                    f"{name} must be a new or empty folder, or a keyposes batch store; got "
+                    f"{str(root)!r}, a folder with other files in it and not a keyposes batch "
+                    "store"
                 )
         else:
-            info = json.loads(marker.read_text(encoding="utf-8"))
+            try:
+                info = json.loads(marker.read_text(encoding="utf-8"))
+            except (ValueError, UnicodeDecodeError) as e:  # JSONDecodeError is a ValueError
+                raise ValueError(f"{name} must be a keyposes batch store, but its {marker} is "
+                                 f"not readable JSON ({e}); restore the file, or run the "
+                                 "batch into a new folder") from None
+            if not isinstance(info, dict):
+                info = {"format": None, "version": None}
             if info.get("format") != STORE_FORMAT or info.get("version", 0) > STORE_VERSION:
                 raise ValueError(
                     f"store: {root} has format {info.get('format')!r} version "
@@ -154,6 +163,13 @@ class Store:
                     f"version {STORE_VERSION}"
                 )
         store = cls(root)
+        if not create:
+            lost = [f.name for f in (store.takes, store.errors) if not f.is_dir()]
+            if lost:
+                raise FileNotFoundError(
+                    f"{name} must be a whole keyposes batch store, but {root} has no "
+                    f"{' and no '.join(f + '/' for f in lost)} folder (a store holds takes/ "
+                    "and errors/); rerun the batch into it to redo its takes")
         if create:
             store.takes.mkdir(parents=True, exist_ok=True)
             store.errors.mkdir(parents=True, exist_ok=True)
@@ -163,6 +179,11 @@ class Store:
                 tmp.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
                 os.replace(tmp, marker)
         return store
+
+    @staticmethod
+    def holds_store(folder) -> bool:
+        """Whether ``folder`` is a batch store (it has the store's description file)."""
+        return (Path(os.fspath(folder)) / _MARKER).is_file()
 
     def take_file(self, key: str) -> Path:
         return self.takes / f"take-{key}.parquet"

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from keyposes._defaults import MAX_BVH_BYTES
+from keyposes._defaults import MAX_BVH_BYTES, MIN_FRAMES
 
 
 def limit_numba_threads(host_threads: Mapping[str, int] | None) -> None:
@@ -50,6 +50,11 @@ def analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any],
 
     anim = parse_bvh(data, source=name, max_bytes=max_bytes)
     curve = curve_from_animation(anim, **settings["curve"])
+    if len(curve.frames) < MIN_FRAMES:  # as every command refuses it, not stored
+        step = "" if len(curve.frames) == anim.n_frames else \
+            f", {len(curve.frames)} of them analysed (the settings' start, stop and step)"
+        raise ValueError(f"the take must have at least {MIN_FRAMES} frames to analyse (both "
+                         f"ends and one between), got {anim.n_frames}{step}")
     res = analyze(curve, **settings["analysis"])
     frames = np.asarray(res.frames, dtype=np.int64)
     return {

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import warnings
 from pathlib import Path
 
 from keyposes._defaults import WEIGHTINGS
@@ -302,10 +303,16 @@ def run_takes(args, console):
     if args.plot:
         raise UsageError("--plot draws one take's settings; with several files use --json")
     runs = []
-    for path in args.files:
-        anim = load(path, args.max_read)
-        settings = settings_from(args)
-        runs.append(compute(path, anim, settings, prepare(anim, settings, console), console))
+    for i, path in enumerate(args.files, start=1):
+        # What the library says of one take (a still take, a header's frame count) names it.
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            anim = load(path, args.max_read)
+            settings = settings_from(args)
+            runs.append(compute(path, anim, settings, prepare(anim, settings, console),
+                                console))
+        for w in said:
+            warnings.warn(f"take {i} ({path}): {w.message}", w.category, stacklevel=1)
     if args.axis == "seconds":
         D = _distances([r.result for r in runs], "seconds", [r.frame_time for r in runs])
         unit = "seconds"
@@ -350,14 +357,21 @@ def run_store(args, console):
     if args.files:
         raise UsageError("--store compares the takes of a store; give no FILE with it")
     from keyposes.batch.results import load_batch
+    from keyposes.batch.store import Store
+    from keyposes.cli.errors import InputError
 
+    if not Store.holds_store(args.store):
+        raise InputError(f"--store must be a keyposes batch store, got {str(args.store)!r}, "
+                         f"which is not one; create one with 'keyposes batch FILES --out "
+                         f"{args.store}'")
     try:
         results = load_batch(args.store)
         near = nearest_takes(results, args.nearest, n=args.keyposes, axis=args.axis)
     except (ValueError, TypeError, OSError) as e:
-        from keyposes.cli.errors import InputError
-
         raise InputError(str(e).splitlines()[0]) from e
+    if not near:  # the store holds that one take only
+        raise InputError(f"the store {args.store} holds one take, {args.nearest}: there is no "
+                         "other take to compare it with")
     unit = "seconds" if args.axis == "seconds" else "fractions of each take"
     report = table(["rank", "take", "distance"],
                    [(i + 1, k, d) for i, (k, d) in enumerate(near)], ["{}", "{}", "{:.4g}"])

@@ -14,6 +14,15 @@ from keyposes.cli.errors import UsageError
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line and raise instead of exiting."""
 
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # A value that starts like a negative number ("-1%", "-1e3", "-.5") is a value, as
+        # Python 3.13's argparse reads it; 3.11's took "--max-error -1%" for an option and
+        # said "expected one argument" where "-1" got the value's own message. (No option
+        # of the command looks like a negative number, the condition argparse checks.)
+        if hasattr(self, "_negative_number_matcher"):
+            self._negative_number_matcher = re.compile(r"^-\.?\d")
+
     def error(self, message):  # noqa: D401 - argparse API
         # argparse's "argument --sigma: must be ..." from the types below, in the house's
         # one style: "--sigma must be ..., got ...".

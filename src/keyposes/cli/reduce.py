@@ -26,7 +26,7 @@ from keyposes.cli.output import check_outputs, emit, save_figures, write_atomica
 from keyposes.cli.run import load, settings_from
 from keyposes.cli.select import chosen_keyframes, tolerance_in_units
 
-OUT_SUFFIXES = (".bvh", ".glb")
+OUT_SUFFIXES = (".bvh", ".bvh.gz", ".glb")  # .bvh.gz written gzip-compressed, as write_bvh
 
 EPILOG = """\
 examples:
@@ -66,8 +66,9 @@ def add_parser(sub):
                         "(file units, or %% of the skeleton's height)")
     g = p.add_argument_group("output")
     g.add_argument("--out", required=True, metavar="OUT.bvh|OUT.glb",
-                   help="the reduced motion: a BVH file, or glTF binary with the keys "
-                        "(needs pygltflib: pip install \"keyposes[gltf]\")")
+                   help="the reduced motion: a BVH file (.bvh.gz: compressed), or glTF "
+                        "binary with the keys (needs pygltflib: pip install "
+                        "\"keyposes[gltf]\")")
     g.add_argument("--gltf-rotations", choices=GLTF_ROTATION_KEYS, default="keys",
                    help="glTF: rotations keyed at the keys (tangents fitted to the take's "
                         "quaternions) or at every frame (reproduces the rebuilt motion)")
@@ -89,9 +90,9 @@ def add_parser(sub):
 
 def _check_paths(args):
     out = Path(args.out)
-    if out.suffix.lower() not in OUT_SUFFIXES:
-        raise UsageError(f"--out must be a .bvh or .glb file name (the extension picks "
-                         f"the format), got {args.out!r}")
+    if not out.name.lower().endswith(OUT_SUFFIXES):
+        raise UsageError(f"--out must be a .bvh, .bvh.gz or .glb file name (the extension "
+                         f"picks the format), got {args.out!r}")
     if args.keys is not None and Path(args.keys).suffix.lower() != ".json":
         raise UsageError(f"--keys must be a .json file name, got {args.keys!r}")
     if out.suffix.lower() == ".glb":
@@ -142,6 +143,11 @@ def _write(args, red, console):
                               interpolation=args.gltf_samplers)
         except ValueError as e:  # values beyond glTF's float32
             raise InputError(f"--out {args.out}: {one_line(e)}") from e
+        write_atomically(args.out, lambda f: f.write(data), binary=True)
+    elif Path(args.out).suffix.lower() == ".gz":
+        import gzip
+
+        data = gzip.compress(format_bvh(red.reconstructed).encode("utf-8"), mtime=0)
         write_atomically(args.out, lambda f: f.write(data), binary=True)
     else:
         text = format_bvh(red.reconstructed)

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from keyposes import _defaults
+from keyposes._defaults import MIN_FRAMES
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.explain import (
     analysis_failed,
@@ -28,8 +29,6 @@ from keyposes.cli.explain import (
 AUTO_BUDGET = 4.0e9
 SPHERE_COST = 20.0
 SECONDS_PER_UNIT = 0.7e-9
-# The fewest frames an analysis takes (both ends and one frame between them).
-MIN_FRAMES = 3
 
 
 def load(path, max_bytes=_defaults.MAX_BVH_BYTES):

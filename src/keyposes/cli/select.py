@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -99,7 +100,10 @@ def tolerance_in_units(given, anim, option):
     if not size > 0:
         raise InputError(f"{option} {value:g}%: the skeleton has no height (all its offsets "
                          "are zero); give the tolerance in file units")
-    return value / 100.0 * size
+    # A percentage past the float range in file units (1.7e308% of a skeleton over 100
+    # units tall) is every error there is: the largest float, not an infinity the
+    # library's checks then refuse.
+    return min(value / 100.0 * size, sys.float_info.max)
 
 
 def _tolerance_text(given, tol):
