@@ -170,16 +170,20 @@ def test_child_ends_when_the_command_is_gone(tmp_path):
 
 
 DEMO = """
-import sys
+import os, signal, sys
 from keyposes.cli import ahead
 ahead.wanted = lambda: True
-start = ahead.start
-def noted():
-    child = start()
-    with open(sys.argv[1], "w") as f:
-        f.write(str(child.pid))
-    return child
-ahead.start = noted
+on_compile = ahead.FirstRun.on_compile
+def noted(self):
+    first = not self.asked
+    on_compile(self)  # starts the child, which the command now holds (self.child)
+    if first and self.child is not None:
+        tmp = sys.argv[1] + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(str(self.child.pid))
+        os.replace(tmp, sys.argv[1])  # whole or absent
+        signal.pause()  # the command is in its first compilation here, until the Ctrl-C
+ahead.FirstRun.on_compile = noted
 from keyposes.cli import main
 sys.exit(main(["demo", "--plot", sys.argv[2]]))
 """
@@ -188,23 +192,29 @@ sys.exit(main(["demo", "--plot", sys.argv[2]]))
 def test_ctrl_c_while_the_child_works(tmp_path):
     # Ctrl-C at a terminal signals the command's process group: the command says
     # "interrupted" and exits 130, without a traceback, and its child is gone with it. (An
-    # empty Numba cache: the child starts with the first compilation.)
+    # empty Numba cache: the child starts with the first compilation.) The command waits in
+    # that compilation, after the child started, until the signal comes: the outcome does
+    # not depend on how busy the machine is (the signal used to land anywhere in the demo,
+    # e.g. before the command held its child, which then outlived it).
     pid_file = tmp_path / "child.pid"
     proc = subprocess.Popen([sys.executable, "-c", DEMO, str(pid_file), str(tmp_path / "d.png")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env=_env(tmp_path, NUMBA_CACHE_DIR=str(tmp_path / "nb")),
                             start_new_session=True, cwd=tmp_path)
-    deadline = time.monotonic() + 60
-    while not pid_file.exists() or not pid_file.read_text():
-        assert proc.poll() is None and time.monotonic() < deadline
-        time.sleep(0.02)
-    child = int(pid_file.read_text())
-    time.sleep(0.3)
-    os.kill(child, 0)  # the child runs
-    os.killpg(proc.pid, signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    try:
+        while not pid_file.exists():  # waiting for the command to get there, not a race
+            assert proc.poll() is None, proc.communicate()[1].decode()
+            time.sleep(0.02)
+        child = int(pid_file.read_text())
+        os.kill(child, 0)  # the child runs (or has finished and waits to be reaped)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert proc.returncode == 130, err
     assert err.decode().strip().splitlines()[-1] == "keyposes: interrupted"
     assert b"Traceback" not in err
-    with pytest.raises(ProcessLookupError):
+    with pytest.raises(ProcessLookupError):  # stopped and reaped by the command
         os.kill(child, 0)
