@@ -10,6 +10,8 @@ import importlib
 import importlib.util
 from typing import TYPE_CHECKING
 
+from keyposes._version import __version__ as __version__
+
 # keyposes.batch is both a package and its function: bound here, before anything imports the
 # package's modules (which would set the attribute to the package). The package imports
 # neither numba nor Dask at import.
@@ -21,8 +23,6 @@ from keyposes.batch import (
     batch,
     load_batch,
 )
-
-__version__ = "0.1.0"
 
 # Public name -> the module that defines it, imported on first use (PEP 562), so that
 # ``import keyposes`` and ``keyposes --help`` load neither numba nor scipy.

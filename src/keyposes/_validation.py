@@ -172,13 +172,12 @@ def check_pins(k_max, fixed, n: int) -> tuple[int, np.ndarray, np.ndarray]:
 
 
 def refuse_bools(values, name: str, what: str) -> None:
-    """A TypeError for a bool among the items of a list or tuple: numpy turns
-    ``[True, 454]`` into ``[1, 454]``, which would take True for frame 1."""
-    if isinstance(values, list | tuple):
-        for v in values:
-            if isinstance(v, bool | np.bool_):
-                raise TypeError(f"{name} must be {what}, got a bool ({v!r}) among them: "
-                                f"{reprlib.repr(values)}")
+    """A bool in a list is refused: numpy turns [True, 454] into [1, 454] (frame 1)."""
+    bools = [v for v in values if isinstance(v, bool | np.bool_)] \
+        if isinstance(values, list | tuple) else []
+    if bools:
+        raise TypeError(f"{name} must be {what}, got a bool ({bools[0]!r}) among them: "
+                        f"{reprlib.repr(values)}")
 
 
 def check_keyframes(keyframes, n: int, name: str = "keyframes", *, first: int = 0) -> np.ndarray:
@@ -435,8 +434,7 @@ def _range_inside(r: range, computed: np.ndarray) -> np.ndarray:
 def as_positions(x, name: str = "positions") -> np.ndarray:
     """A position part (N, D) as float64: a 1-D signal (N,) is one column (N, 1).
 
-    Warns (UserWarning) when the array looks transposed: far more columns than rows
-    (D > 10 N), as a (3, 300) array of 300 frames of 3 coordinates would be.
+    Warns (UserWarning) when it looks transposed: D > 10 N, as a (3, 300) array would.
     """
     arr = as_float_array(x, name, shape_hint="of shape (N, D)")
     if arr.ndim == 1:

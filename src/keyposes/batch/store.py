@@ -256,7 +256,7 @@ class Store:
 
     def write_take(self, path: str, digest: str, settings_json: str, out: Mapping) -> None:
         pa, _ = import_pyarrow()
-        from keyposes import __version__
+        from keyposes._version import __version__
 
         frames, values = out["frames"], out["values"]
         kp = out["keyposes"]
@@ -292,7 +292,7 @@ class Store:
 
     def write_error(self, path: str, digest, settings_json: str, error_type, message) -> None:
         pa, _ = import_pyarrow()
-        from keyposes import __version__
+        from keyposes._version import __version__
 
         schema = error_schema(pa)
         row = {

@@ -10,7 +10,7 @@ from pathlib import Path
 from keyposes._defaults import WEIGHTINGS
 from keyposes.cli.console import Console
 from keyposes.cli.errors import UsageError
-from keyposes.cli.explain import analysis_failed
+from keyposes.cli.explain import analysis_failed, ordinal
 from keyposes.cli.options import (
     Formatter,
     add_curve_options,
@@ -37,7 +37,6 @@ from keyposes.cli.run import (
     check_locator_joints,
     compute,
     load,
-    ordinal,
     prepare,
     settings_from,
 )

@@ -14,6 +14,13 @@ def resolved_method(m, settings):
     return methods.resolve(settings.method, m)
 
 
+def ordinal(n):
+    """1st, 2nd, 3rd, 4th, ..., 11th, 12th, 13th, 21st, ..."""
+    if n % 100 in (11, 12, 13):
+        return f"{n}th"
+    return f"{n}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th') }"
+
+
 def near_ties(rows):
     """A note naming the ranks that are near ties with the next one, or None."""
     from keyposes.diagram import NEAR_TIE
@@ -70,8 +77,6 @@ def method_used(result, settings, n):
 
 def refined_parts(p):
     """The refined method's parts in words, from its parameters (see method_used)."""
-    from keyposes.cli.run import ordinal
-
     lo, hi = p["refined_k"]
     step = p["step"]
     parts = [f"k {lo}..{hi} by the exact DP on every {ordinal(step)} frame, each keyframe "

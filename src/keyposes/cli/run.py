@@ -18,6 +18,7 @@ from keyposes.cli.explain import (
     check_exact_fits,
     method_note,
     method_used,
+    ordinal,
     out_of_memory,
 )
 
@@ -215,12 +216,6 @@ def band_of(settings):
     from keyposes._defaults import BAND
 
     return BAND
-
-
-def ordinal(n):
-    if n % 100 in (11, 12, 13):
-        return f"{n}th"
-    return f"{n}{ {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th') }"
 
 
 def _work(m, n_parts, settings):
