@@ -144,7 +144,7 @@ def test_reduce_to_gltf_with_a_picture(walk, tmp_path, capsys):
     (["-k", "5"], 2, "the following arguments are required: --out"),
     (["-k", "5", "--max-error", "1", "--out", "o.bvh"], 2, "not allowed with argument"),
     (["--out", "o.bvh"], 2, "one of the arguments -k --max-error is required"),
-    (["-k", "5", "--out", "o.txt"], 2, "--out must be a .bvh or .glb file name"),
+    (["-k", "5", "--out", "o.txt"], 2, "--out must be a .bvh, .bvh.gz or .glb file name"),
     (["-k", "5", "--out", "o.bvh", "--keys", "k.txt"], 2, "--keys must be a .json file name"),
     (["--max-error", "-1", "--out", "o.bvh"], 2, "a finite number >= 0"),
     (["--max-error", "abc%", "--out", "o.bvh"], 2, "a number of file units"),

@@ -35,7 +35,7 @@ def test_contacts_and_liftoffs_of_a_stepping_foot():
 
 def test_detect_events_bad_joint_names():
     anim = keyposes.sample("jumps")
-    with pytest.raises(ValueError, match="feet must name joints of the animation, got 'LeftFot'"):
+    with pytest.raises(ValueError, match="feet must name a joint of the animation, got 'LeftFot'"):
         keyposes.detect_events(anim, feet=["LeftFot"])
     with pytest.raises(ValueError, match="hands must be joint indices in 0..30, got 99"):
         keyposes.detect_events(anim, hands=[99])

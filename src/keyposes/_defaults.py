@@ -16,6 +16,10 @@ SIGMA = 2.0
 #: is busy, see methods.exact.needs), the refined method beyond (methods.auto_choice).
 METHODS = ("auto", "exact", "banded", "segmented", "refined")
 AUTO_EXACT_MAX = 20000
+#: The automatic step (the command line's --step auto, the Blender extension's): the
+#: smallest step whose estimated work (methods.work, in table-kernel evaluations of 0.7 ns
+#: each here) stays below this, about 3 s on this project's 2-core machine.
+AUTO_BUDGET = 4.0e9
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
 #: step leaving at most REFINE_FRAMES frames, each keyframe then refined within +-s frames at
 #: full resolution, for k up to REFINE_K (and up to the segmented variant's smallest k).
@@ -87,6 +91,11 @@ GAIN_RTOL = 1e-9
 DIAGRAM_AXES = ("frames", "normalized", "seconds")
 MATCH_N = 10
 MATCH_OFFSET_FRACTION = 0.1
+#: Pictures (keyposes.plot and the command line): the panels of a summary, the key poses
+#: marked on a diagram and the stick figures drawn.
+PANELS = ("diagram", "errors", "poses", "trail")
+SHOWN_KEYPOSES = 10
+SHOWN_POSES = 8
 #: Events (§4): a foot is down within CONTACT_HEIGHT skeleton sizes of its lowest height (the
 #: take's 2nd percentile) and slower than CONTACT_SPEED sizes per second; contacts and
 #: flights shorter than MIN_PHASE seconds are jitter; root extremes need ROOT_PROMINENCE

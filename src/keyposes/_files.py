@@ -131,7 +131,7 @@ def _running(pid: int) -> bool:
 def refuse_source(animation, path) -> None:
     """Raise a ValueError if ``path`` is the file ``animation`` was read from (an input file
     is never overwritten); nothing to check for an animation from bytes or a new path."""
-    source = getattr(animation, "source", None)
+    source = animation.source
     path = Path(os.fspath(path))
     if not source or not os.path.exists(source) or not path.exists():
         return

@@ -82,7 +82,7 @@ class Analysis:
     def parameters(self) -> dict | None:
         """What the method ran with, when it says (the refined method: ``step``, the k
         ranges of its parts, ``window``, ``band``); None otherwise."""
-        own = getattr(self.selections, "parameters", None)
+        own = self.selections.parameters
         return dict(own) if own is not None else None
 
     def keyposes(self, n: int | None = None, *, include_ends: bool = False,

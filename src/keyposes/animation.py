@@ -26,8 +26,9 @@ import numpy as np
 
 from keyposes._rotations import qmul_c, qrotate_c
 from keyposes._validation import as_float_array
+from keyposes.exceptions import JointNameError
 
-__all__ = ["CHANNELS", "Animation", "forward_kinematics", "resolve_joints"]
+__all__ = ["CHANNELS", "Animation", "find_joint", "forward_kinematics", "resolve_joints"]
 
 #: Channel name (lower case) -> (kind, axis): kind "pos" or "rot", axis 0, 1, 2 for x, y, z.
 CHANNELS = {
@@ -196,7 +197,7 @@ def resolve_joints(anim: Animation, joints, param: str) -> np.ndarray:
     out = []
     for item in joints:
         if isinstance(item, str):
-            out.append(_joint_by_name(anim.names, item, param))
+            out.append(find_joint(anim.names, item, param))
         elif isinstance(item, int | np.integer) and not isinstance(item, bool):
             if not -n_j <= item < n_j:
                 raise ValueError(f"{param} must hold joint indices in {-n_j}..{n_j - 1}, got "
@@ -209,20 +210,36 @@ def resolve_joints(anim: Animation, joints, param: str) -> np.ndarray:
     return np.asarray(out, dtype=np.int64)
 
 
-def _joint_by_name(names: Sequence[str], item: str, param: str) -> int:
+def find_joint(names: Sequence[str], item: str, param: str = "name", *,
+               ignore_case: bool = False) -> int:
+    """Index of the joint named ``item`` among ``names``: the one with exactly that name, else
+    (``ignore_case``) the one whose name matches ignoring case. The one joint-name matcher of
+    the library, the command line and the Blender extension.
+
+    Raises :class:`~keyposes.exceptions.JointNameError` (a ValueError) naming ``param`` when
+    no joint or several have the name; it carries the indices of the joints with that name
+    and the closest names (``difflib``, then ignoring case, then names containing it).
+    """
+    names = [str(n) for n in names]
     hits = [i for i, name in enumerate(names) if name == item]
+    if not hits and ignore_case:
+        hits = [i for i, name in enumerate(names) if name.lower() == item.lower()]
     if len(hits) == 1:
         return hits[0]
     if hits:
-        raise ValueError(f"{param} must name one joint; {len(hits)} joints are named {item!r} "
-                         f"(indices {hits}), give the index instead")
+        raise JointNameError(f"{param} must name one joint; {len(hits)} joints are named "
+                             f"{item!r} (indices {hits}), give the index instead",
+                             param=param, name=item, hits=hits)
     close = difflib.get_close_matches(item, names, n=3, cutoff=0.5)
     if not close:
         lower = {name.lower(): name for name in names}
         close = [lower[m] for m in difflib.get_close_matches(item.lower(), list(lower), n=3,
                                                              cutoff=0.5)]
+    if not close:
+        close = [name for name in names if item.lower() in name.lower()][:3]
     hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-    raise ValueError(f"{param} must name a joint of the animation, got {item!r}{hint}")
+    raise JointNameError(f"{param} must name a joint of the animation, got {item!r}{hint}",
+                         param=param, name=item, close=close)
 
 
 def forward_kinematics(parents, offsets, channels, motion: np.ndarray):

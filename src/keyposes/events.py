@@ -30,6 +30,7 @@ from keyposes._validation import (
     check_int,
     check_real,
 )
+from keyposes.animation import find_joint
 
 __all__ = ["detect_events", "event_scores", "speed_minima"]
 
@@ -42,10 +43,7 @@ def _joint(anim, name, param: str) -> int:
         return int(name)
     if not isinstance(name, str):
         raise TypeError(f"{param} must be joint names or indices, got {name!r}")
-    if name not in anim.names:
-        raise ValueError(f"{param} must name joints of the animation, got {name!r}; the joints "
-                         f"are {', '.join(anim.names)}")
-    return anim.names.index(name)
+    return find_joint(anim.names, name, param)
 
 
 def _default(anim, what: str) -> list[str]:

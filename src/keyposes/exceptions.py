@@ -7,7 +7,7 @@ stores, so that callers can catch them by name.
 
 from __future__ import annotations
 
-__all__ = ["BVHError", "BVHWarning", "StoreBusyError"]
+__all__ = ["BVHError", "BVHWarning", "JointNameError", "StoreBusyError"]
 
 
 class BVHError(ValueError):
@@ -29,3 +29,15 @@ class BVHWarning(UserWarning):
 
 class StoreBusyError(OSError):
     """Another batch run is writing to this store."""
+
+
+class JointNameError(ValueError):
+    """A joint name that names no joint, or several. ``.param`` is the parameter, ``.name``
+    the name given, ``.hits`` the indices of the joints with that name (several: ambiguous;
+    none: unknown) and ``.close`` the closest names, so that a caller (the command line)
+    can say it in its own words without reading the message."""
+
+    def __init__(self, message: str, *, param: str, name: str, hits=(), close=()):
+        super().__init__(message)
+        self.param, self.name = param, name
+        self.hits, self.close = tuple(hits), tuple(close)

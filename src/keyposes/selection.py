@@ -88,6 +88,8 @@ class Selections:
 
     method = "exact"
     origin = None
+    source = None  # the refined method's: which part gave each k's set
+    parameters = None  # what the method ran with, where it says (the refined method)
 
     def __init__(self, segments: Sequence[Segment], n_frames: int, k_max: int,
                  fixed: np.ndarray):

@@ -69,7 +69,7 @@ def analyze_bytes(name: str, data: bytes, settings: Mapping[str, Any],
         "ks": np.asarray(res.diagram.ks, dtype=np.int64),
         "ck": np.asarray(res.selections.errors, dtype=np.float64),
         "keyposes": np.asarray(res.keyposes(), dtype=np.int64),
-        "method": str(getattr(res, "method", "exact")),
+        "method": str(res.method),
     }
 
 

@@ -89,7 +89,7 @@ def report_diagram(args, anim, source, console):
     if ties:
         console.note_at_end(ties)
     shares = None
-    if getattr(args, "joints_table", False) and rows:
+    if args.joints_table and rows:
         shares = _joint_shares(result, args.keyposes, console)
         report += "\n\n" + _shares_table(rows, shares)
     if args.plot:

@@ -60,7 +60,7 @@ def method_used(result, settings, n):
         else:
             what = "--window" if chosen == "segmented" else "--band"
             reason += f"; the {chosen} method's {what} covers the take, so the exact method ran"
-    own = getattr(result, "parameters", None)
+    own = result.parameters
     if own is not None:
         parameters = dict(own)
     elif ran == "segmented":

@@ -257,7 +257,7 @@ def _add_joint_options(g, *, modes, batch):
             "-m",
             "--mode",
             choices=("translation", "rotation", "both"),
-            default="translation",
+            default=_defaults.CURVE_MODE,
             help="joint positions, joint rotations (rotation locators), or both "
             "(default: translation)",
         )
@@ -303,7 +303,7 @@ def _add_method_options(g):
     g.add_argument(
         "--method",
         choices=_defaults.METHODS,
-        default="auto",
+        default=_defaults.METHODS[0],
         help="exact: the exact DP without the error table (memory quadratic in the "
         "frames); segmented, banded: "
         f"the long-take methods (linear); auto (default): exact up to "
@@ -359,7 +359,7 @@ def add_diagram_options(p, *, sigma=True):
         "-n",
         "--keyposes",
         type=positive_int,
-        default=10,
+        default=_defaults.SHOWN_KEYPOSES,
         metavar="N",
         help="number of key poses to report",
     )
@@ -401,8 +401,8 @@ def add_output_options(p, *, plot_default=None, figures=True):
         g.add_argument(
             "--panels",
             nargs="+",
-            choices=("diagram", "errors", "poses", "trail"),
-            default=["diagram", "errors", "poses", "trail"],
+            choices=_defaults.PANELS,
+            default=list(_defaults.PANELS),
             metavar="NAME",
             help="which pictures to draw: diagram, errors (the C_k curve), poses (stick "
             "figures), trail (default: all four)",
@@ -415,7 +415,7 @@ def add_output_options(p, *, plot_default=None, figures=True):
         g.add_argument(
             "--poses",
             type=positive_int,
-            default=8,
+            default=_defaults.SHOWN_POSES,
             metavar="N",
             help="number of key poses drawn as stick figures",
         )

@@ -151,7 +151,7 @@ def settings_json(run):
     s["frames"] = [int(run.frames[0]), int(run.frames[-1])]
     s["fixed"] = [int(f) for f in s["fixed"]]
     s["n_frames"] = int(run.frames.size)
-    s["method"] = str(getattr(run.result, "method", "exact"))
+    s["method"] = str(run.result.method)
     s["joints"] = s["joints"] if s["joints"] is not None else list(run.anim.names)
     s["min_distance"] = run.min_distance()  # analysed frames; None: the library's default
     return s

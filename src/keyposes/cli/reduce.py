@@ -69,7 +69,8 @@ def add_parser(sub):
                    help="the reduced motion: a BVH file (.bvh.gz: compressed), or glTF "
                         "binary with the keys (needs pygltflib: pip install "
                         "\"keyposes[gltf]\")")
-    g.add_argument("--gltf-rotations", choices=GLTF_ROTATION_KEYS, default="keys",
+    g.add_argument("--gltf-rotations", choices=GLTF_ROTATION_KEYS,
+                   default=GLTF_ROTATION_KEYS[0],
                    help="glTF: rotations keyed at the keys (tangents fitted to the take's "
                         "quaternions) or at every frame (reproduces the rebuilt motion)")
     g.add_argument("--gltf-samplers", choices=GLTF_INTERPOLATIONS,

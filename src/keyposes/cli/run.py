@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import time
 import warnings
 from pathlib import Path
@@ -21,15 +20,6 @@ from keyposes.cli.explain import (
     ordinal,
     out_of_memory,
 )
-
-# --step auto keeps the estimated error-table work below this many units: one unit is one
-# (interval, in-between frame) triple of the position part (N^3 / 6 in all), and each sphere
-# part costs SPHERE_COST units per triple (slerp trigonometry is dearer than a Gram update,
-# whose rows run as vector lanes). Measured on a 2-core machine: 1e9 units is about 0.7 s
-# (2752 frames, positions only: ~2.5 s, so the demo analyses every frame).
-AUTO_BUDGET = 4.0e9
-SPHERE_COST = 20.0
-SECONDS_PER_UNIT = 0.7e-9
 
 
 def load(path, max_bytes=_defaults.MAX_BVH_BYTES):
@@ -78,29 +68,26 @@ def _size(n):
 
 
 def check_joint(anim, name, what="joint"):
+    """The index of the joint an option names (the library's matcher, case ignored when no
+    joint has the exact name: -j head finds Head), or an InputError in the options' words."""
+    from keyposes.animation import find_joint
+    from keyposes.exceptions import JointNameError
+
     names = list(anim.names)
-    hits = [i for i, n in enumerate(names) if n == name]
-    if not hits:  # -j head finds Head
-        hits = [i for i, n in enumerate(names) if n.lower() == name.lower()]
-    if len(hits) > 1:  # the options pick joints by name: which one is meant is unknown
-        raise InputError(
-            f"{what} {name!r} is ambiguous: {len(hits)} joints of the file have that name "
-            f"({', '.join(repr(names[i]) for i in hits)}: joints "
-            f"{', '.join(map(str, hits))} in file order); rename one in the file, or pick it "
-            "by index in Python (curve_from_animation(anim, joints=[...]))"
-        )
-    if hits:
-        return hits[0]
-    close = difflib.get_close_matches(name, names, n=3, cutoff=0.5)
-    if not close:
-        close = [n for n in names if name.lower() in n.lower()][:3]
-    hint = (
-        f"; did you mean {', '.join(close)}?"
-        if close
-        else f"; the file has {len(names)} joints: {', '.join(names[:6])}"
-        + (", ..." if len(names) > 6 else "")
-    )
-    raise InputError(f"unknown {what} {name!r}{hint}")
+    try:
+        return find_joint(names, name, what, ignore_case=True)
+    except JointNameError as e:
+        if e.hits:  # the options pick joints by name: which one is meant is unknown
+            raise InputError(
+                f"{what} {name!r} is ambiguous: {len(e.hits)} joints of the file have that "
+                f"name ({', '.join(repr(names[i]) for i in e.hits)}: joints "
+                f"{', '.join(map(str, e.hits))} in file order); rename one in the file, or "
+                "pick it by index in Python (curve_from_animation(anim, joints=[...]))"
+            ) from None
+        hint = (f"; did you mean {', '.join(e.close)}?" if e.close else
+                f"; the file has {len(names)} joints: {', '.join(names[:6])}"
+                + (", ..." if len(names) > 6 else ""))
+        raise InputError(f"unknown {what} {name!r}{hint}") from None
 
 
 def _joint_names(anim, joints):
@@ -113,8 +100,8 @@ def _joint_names(anim, joints):
 class Settings:
     """Everything that decides one run (what the JSON's "settings" records)."""
 
-    mode: str = "translation"
-    error: str = "interp"
+    mode: str = _defaults.CURVE_MODE
+    error: str = _defaults.ERRORS[0]
     joints: list | None = None
     rotation_joints: list | None = None
     sigma: float = _defaults.SIGMA
@@ -122,7 +109,7 @@ class Settings:
     step: int = 1
     frames: tuple = (None, None)
     fixed: tuple = ()
-    method: str = "auto"
+    method: str = _defaults.METHODS[0]
     window: int | None = None
     band: int | None = None
     threshold: float | None = None
@@ -187,7 +174,11 @@ def _frame_indices(all_frames, settings, n_parts, console):
             )
     auto = settings.step is None
     if auto:
-        settings.step = _auto_step(inside.size, n_parts, settings)
+        from keyposes import methods
+
+        settings.step = methods.auto_step(settings.method, inside.size,
+                                          positions=bool(n_parts[0]), spheres=n_parts[1],
+                                          window=settings.window, band=settings.band)
     # As curve_from_animation(start=, stop=, step=): range(first, last + 1, step).
     idx = inside[:: settings.step]
     if settings.fixed:
@@ -219,21 +210,11 @@ def band_of(settings):
 
 
 def _work(m, n_parts, settings):
-    """Estimated work of analysing m frames, in units of AUTO_BUDGET (see there)."""
+    """methods.work of the run's method on m frames of a curve with n_parts parts."""
     from keyposes import methods
 
-    n_pos, n_sph = n_parts
-    per_triple = max((1.0 if n_pos else 0.0) + SPHERE_COST * n_sph, 1.0)
-    triples = methods.cost(settings.method, m, window=settings.window, band=settings.band)
-    return triples * per_triple
-
-
-def _auto_step(n, n_parts, settings):
-    """Smallest step whose estimated work stays under AUTO_BUDGET."""
-    step = 1
-    while _work(n / step, n_parts, settings) > AUTO_BUDGET and n / step > 3:
-        step += 1
-    return step
+    return methods.work(settings.method, m, positions=bool(n_parts[0]), spheres=n_parts[1],
+                        window=settings.window, band=settings.band)
 
 
 def _take(curve, idx):
@@ -357,7 +338,9 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
     fixed = tuple(int(i) for i in np.searchsorted(curve.frames, settings.fixed))
     t0 = time.perf_counter()
     label = f"analysing {n} frames"
-    expected = _work(n, _n_parts(curve), settings) * SECONDS_PER_UNIT
+    from keyposes.methods import SECONDS_PER_EVALUATION
+
+    expected = _work(n, _n_parts(curve), settings) * SECONDS_PER_EVALUATION
     extra = {}
     if settings.method != "auto":
         extra["method"] = settings.method
@@ -404,20 +387,26 @@ def settings_from(args):
         for name, users in methods.unused_settings(method, **given):
             raise UsageError(f"--{name} is an option of the {' and '.join(users)} methods; "
                              f"--method {method} does not use it")
+    unset = Settings()  # an option a command lacks takes the run's default (_defaults)
+
+    def given(name):
+        value = getattr(args, name, None)
+        return getattr(unset, name) if value is None else value
+
     return Settings(
-        mode=getattr(args, "mode", "translation"),
-        error=getattr(args, "error", "interp"),
+        mode=given("mode"),
+        error=given("error"),
         joints=args.joints,
         rotation_joints=args.rotation_joints,
-        sigma=getattr(args, "sigma", 2.0),
-        weighting=getattr(args, "weighting", None) or "uniform",
+        sigma=given("sigma"),
+        weighting=given("weighting"),
         step=args.step,
-        frames=args.frames or (None, None),
+        frames=args.frames or unset.frames,
         fixed=tuple(sorted(set(args.fixed))),
         method=args.method,
         window=args.window,
         band=args.band,
-        threshold=getattr(args, "threshold", None),
-        uncertified=bool(getattr(args, "uncertified", False)),
-        min_distance=getattr(args, "min_distance", None),
+        threshold=given("threshold"),
+        uncertified=bool(given("uncertified")),
+        min_distance=given("min_distance"),
     )

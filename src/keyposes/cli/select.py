@@ -161,7 +161,7 @@ def _selection(result, k):
         err = float(sel.error(k))
     except ValueError as e:
         raise InputError(one_line(e)) from e
-    source = getattr(sel, "source", None)
+    source = sel.source
     return {
         "k": k,
         "error": err if math.isfinite(err) else None,

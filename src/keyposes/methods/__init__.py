@@ -24,16 +24,19 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import keyposes._defaults
-from keyposes._defaults import BAND, METHODS, REFINE_FRAMES, WINDOW
+from keyposes._defaults import AUTO_BUDGET, BAND, METHODS, REFINE_FRAMES, WINDOW
 from keyposes._validation import check_choice
 
-__all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "available_memory", "cost",
-           "exact_needs", "resolve", "unused_settings"]
+__all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "auto_step",
+           "available_memory", "cost", "exact_needs", "resolve", "unused_settings", "work"]
 
-# The table kernel's rate, seconds per (interval, in-between frame) evaluation, measured on
-# this project's 2-core machine (the command line's SECONDS_PER_UNIT): cost() gives the exact
-# method's estimated seconds in these units.
+# The table kernel's rate, seconds per (interval, in-between frame) evaluation of the
+# position part, measured on this project's 2-core machine: cost() gives the exact method's
+# estimated seconds in these units. A sphere part costs SPHERE_COST evaluations per triple
+# (slerp trigonometry is dearer than a Gram update, whose rows run as vector lanes; 1e9
+# units were about 0.7 s, 2752 frames of positions only ~2.5 s).
 SECONDS_PER_EVALUATION = 0.7e-9
+SPHERE_COST = 20.0
 #: The exact method plans to use at most this share of the available memory (else
 #: method="exact" is refused and "auto" runs the refined method).
 MEMORY_SHARE = 0.9
@@ -174,3 +177,33 @@ def cost(method: str, n: int, **params) -> float:
     methods' table entries; for the exact method, its estimated seconds
     (:func:`exact_needs`) in those units. ``window=``/``band=`` as given (None: default)."""
     return REGISTRY[resolve(method, n)].estimate(n, **params)
+
+
+def work(method: str, n: float, *, positions: bool = True, spheres: int = 0,
+         window: int | None = None, band: int | None = None) -> float:
+    """Estimated work of analysing n frames of a curve with a position part (or not) and
+    ``spheres`` sphere parts, in evaluations of the table kernel's position part
+    (``SECONDS_PER_EVALUATION`` each): :func:`cost` times what one (interval, in-between
+    frame) triple costs, a sphere part ``SPHERE_COST`` times a position part.
+
+    >>> work("exact", 1000, spheres=1) == 21 * work("exact", 1000)
+    True
+    """
+    per_triple = max((1.0 if positions else 0.0) + SPHERE_COST * spheres, 1.0)
+    return cost(method, n, window=window, band=band) * per_triple
+
+
+def auto_step(method: str, n: int, *, positions: bool = True, spheres: int = 0,
+              window: int | None = None, band: int | None = None) -> int:
+    """The automatic step: the smallest step s whose estimated :func:`work` on n / s frames
+    stays below ``AUTO_BUDGET`` (``keyposes._defaults``), or the step leaving 3 frames. One
+    rule for the command line's ``--step auto`` and the Blender extension.
+
+    >>> auto_step("auto", 2752), auto_step("auto", 2752, spheres=31) > 1
+    (1, True)
+    """
+    step = 1
+    while work(method, n / step, positions=positions, spheres=spheres, window=window,
+               band=band) > AUTO_BUDGET and n / step > 3:
+        step += 1
+    return step

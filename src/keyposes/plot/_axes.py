@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-PANELS = ("diagram", "errors", "poses", "trail")
 # Colours: the diagram, raw weights, spikes (ranked), the trail.
 LINE = "#1f4e99"
 RAW = "#9aa5b1"
@@ -42,8 +41,8 @@ def result_parts(result, name="result"):
                         f"SaliencyDiagram, got {type(result).__name__}")
     if hasattr(result, "diagram"):
         diag = result.diagram
-        sel = getattr(result, "selections", None)
-        frames = np.asarray(getattr(result, "frames", np.arange(len(diag.values))))
+        sel = result.selections  # an Analysis: it has both
+        frames = np.asarray(result.frames)
     else:
         diag, sel = result, None
         frames = np.arange(len(diag.values))

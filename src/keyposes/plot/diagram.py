@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from keyposes._defaults import SHOWN_KEYPOSES
 from keyposes.plot._axes import (
     LINE,
     RAW,
@@ -19,7 +20,7 @@ from keyposes.plot._axes import (
 def plot_diagram(
     result,
     *,
-    n=10,
+    n=SHOWN_KEYPOSES,
     keyposes=None,
     frame_time=None,
     first_frame=0,
@@ -100,7 +101,7 @@ def plot_diagram(
     ax.plot(x, values, color=color, linewidth=1.4, label=label or "saliency (blurred)")
     # The ends carry the weight of every optimal set; scale to the inside so that the spikes
     # use the height, and say when the ends go off the top.
-    margin = int(3 * float(getattr(diag, "sigma", 2.0))) + 2
+    margin = int(3 * float(diag.sigma)) + 2
     inner = values[margin:-margin] if values.size > 4 * margin else values
     top = max(inner.max() if inner.size else 0.0, values[kp].max() if kp.size else 0.0)
     if top <= 0:

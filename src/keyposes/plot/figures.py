@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from keyposes._defaults import SHOWN_KEYPOSES, SHOWN_POSES
 from keyposes._files import replace_atomically
 from keyposes.plot._axes import (
     LINE,
@@ -27,8 +28,8 @@ def plot_summary(
     animation=None,
     *,
     panels=PANELS,
-    n=10,
-    n_poses=8,
+    n=SHOWN_KEYPOSES,
+    n_poses=SHOWN_POSES,
     frame_time=None,
     first_frame=0,
     trail_joint=None,
@@ -207,7 +208,7 @@ def plot_compare(
     results,
     labels=None,
     *,
-    n=10,
+    n=SHOWN_KEYPOSES,
     frame_time=None,
     first_frame=0,
     title=None,
