@@ -1,4 +1,4 @@
-"""Slow, obviously-correct reference implementations of DESIGN.md section 2.
+"""Slow, obviously-correct reference implementations of docs/definitions.md.
 
 Plain Python loops over frames, intervals and subsets. Imports nothing from ``keyposes``: this
 module is the oracle the package is checked against, so it must not share code with it.
@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-# Slerp thresholds, as in DESIGN.md section 3.
+# Slerp thresholds, as in docs/definitions.md (Exactness notes).
 LERP_SIN = 1e-12  # sin(omega) below this (endpoints nearly equal): normalised lerp
 ANTIPODAL_SIN = 1e-6  # sin(omega) below this with p_i . p_j < 0: no unique slerp
 
@@ -195,7 +195,7 @@ def mean_error_table(positions):
 
 
 def salient_poses_dp(E, k_max=None, fixed=(), objective="max"):
-    """The all-k minimax DP of DESIGN.md section 2, literally.
+    """The all-k minimax DP of docs/definitions.md (Selections), literally.
 
     C_1[0] = 0; C_m[j] = min over i < j of max(C_{m-1}[i], E[i][j]); C_k = C_k[N-1].
     With objective="sum" the additive DP: C_m[j] = min over i < j of C_{m-1}[i] + E[i][j].
@@ -457,7 +457,7 @@ def joint_shares(positions, spheres, weights, sets, frames, width=3):
 
 
 # ----------------------------------------------------------------------------------------------
-# skeleton playback error (DESIGN.md section 2, "Errors for what plays back")
+# skeleton playback error (docs/definitions.md, Errors: skeleton playback error)
 # ----------------------------------------------------------------------------------------------
 
 

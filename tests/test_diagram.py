@@ -1,4 +1,5 @@
-"""keyposes.saliency_diagram and keyposes.analyze against the naive saliency of DESIGN.md §2."""
+"""keyposes.saliency_diagram and keyposes.analyze against the naive saliency of
+docs/definitions.md."""
 
 from types import SimpleNamespace
 

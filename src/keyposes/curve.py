@@ -1,4 +1,4 @@
-"""Curves from animations: joint positions plus rotation locators (DESIGN.md section 2).
+"""Curves from animations: joint positions plus rotation locators (docs/definitions.md, Curves).
 
 A :class:`Curve` is what the error table reads: an optional position part (N, D) and any
 number of sphere parts (N, 3), each with a weight. :func:`curve_from_animation` builds one

@@ -302,7 +302,7 @@ def saliency_diagram(
 
     Each optimal k-set spreads weight 1 over its frames (1/k on each, or by what each
     frame buys); the diagram is the mean of these over the chosen k values, then convolved
-    with a Gaussian (DESIGN §2, docs/definitions.md).
+    with a Gaussian (docs/definitions.md, Saliency diagram and key poses).
 
     Parameters
     ----------

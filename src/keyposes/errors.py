@@ -21,7 +21,7 @@ def error_table(
     """Error of every interval: how far its in-between frames stray from interpolation.
 
     ``E[i, j]`` is the largest error of a frame ``i < f < j`` when the motion between ``i``
-    and ``j`` is replaced by an interpolation of those two frames (DESIGN §2).
+    and ``j`` is replaced by an interpolation of those two frames (docs/definitions.md, Errors).
 
     Parameters
     ----------

@@ -344,9 +344,10 @@ def salient_poses(
     """Optimal keyframes for every number of keyframes k, in one pass.
 
     For each k, finds the set of k frames containing 0 and N - 1 that minimises
-    ``C_k = max over consecutive keyframes (a, b) of E[a, b]`` (DESIGN §2), or with
-    ``objective="sum"`` their sum, by a dynamic programme over all k at once. Among equally
-    good predecessors (bitwise-equal values) the smallest frame wins, for either objective.
+    ``C_k = max over consecutive keyframes (a, b) of E[a, b]`` (docs/definitions.md,
+    Selections), or with ``objective="sum"`` their sum, by a dynamic programme over all k at
+    once. Among equally good predecessors (bitwise-equal values) the smallest frame wins, for
+    either objective.
 
     Parameters
     ----------

@@ -4,7 +4,7 @@ Between keys i and j each joint's local rotation is slerped (quaternions in any 
 shorter way round), the root position is lerped, and forward kinematics through the
 skeleton's offsets rebuilds every joint; an in-between frame's error combines the rebuilt
 joints' distances from the real ones, an interval's error is the largest or the mean over its
-in-between frames (DESIGN §2, "Errors for what plays back"). One kernel module
+in-between frames (docs/definitions.md, Errors: skeleton playback error). One kernel module
 (:mod:`keyposes._kernels.skeleton`) computes it for the selection (:func:`skeleton_error_table`),
 the batch entry (:func:`keyposes.analyze_many`) and the reduction
 (:func:`skeleton_playback_errors`).

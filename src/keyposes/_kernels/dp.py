@@ -21,7 +21,8 @@ def pack_columns(E, a, n):
 
     ``valid[j]`` is True when E[i, j] >= E[i', j] / 2 for every i < i' < j: the condition
     under which the DP may stop scanning column j early. It holds for interpolation error on
-    position parts (DESIGN §3) and is checked here exactly, so any table is safe to prune.
+    position parts (docs/definitions.md, Exactness notes) and is checked here exactly, so
+    any table is safe to prune.
     """
     T = np.empty(n * (n - 1) // 2)
     valid = np.zeros(n, dtype=np.bool_)

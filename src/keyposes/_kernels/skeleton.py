@@ -1,10 +1,11 @@
 """Skeleton playback error: slerp of local rotations, lerp of the root, forward kinematics.
 
-One kernel module for every user of the error (DESIGN §2, "Errors for what plays back"): the
-error table of one take or window (:func:`skeleton_table`, for the selection and the batch
-entry) and the per-frame, per-joint distances of a playback between given keys
-(:func:`playback_errors`, for the reduction). Both call :func:`interval_distances`, so an
-interval's rebuilt poses are computed by the same code whoever asks.
+One kernel module for every user of the error (docs/definitions.md, Errors: skeleton
+playback error): the error table of one take or window (:func:`skeleton_table`, for the
+selection and the batch entry) and the per-frame, per-joint distances of a playback between
+given keys (:func:`playback_errors`, for the reduction). Both call
+:func:`interval_distances`, so an interval's rebuilt poses are computed by the same code
+whoever asks.
 
 Layouts (trusted: the wrappers validate):
 

@@ -24,7 +24,7 @@ from keyposes.cli.output import (
     write_csv,
     write_json,
 )
-from keyposes.cli.run import analyse, check_joint, load, settings_from
+from keyposes.cli.run import analyze_take, check_joint, load, settings_from
 
 EPILOG = """\
 examples:
@@ -72,7 +72,7 @@ def report_diagram(args, anim, source, console):
     """Analyse ``anim`` and write what ``args`` asks for (shared with ``keyposes demo``)."""
     if args.trail_joint is not None:
         check_joint(anim, args.trail_joint, "--trail-joint joint")
-    result = analyse(source, anim, settings_from(args), console)
+    result = analyze_take(source, anim, settings_from(args), console)
     rows = result.keypose_rows(args.keyposes)
     if not rows and result.moves():  # a still take: the library's warning says why
         n = len(result.curve.frames)

@@ -371,7 +371,7 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
     return done
 
 
-def analyse(source, anim, settings, console, *, curve_cache=None, k_max=None):
+def analyze_take(source, anim, settings, console, *, curve_cache=None, k_max=None):
     curve = prepare(anim, settings, console, curve_cache=curve_cache)
     return compute(source, anim, settings, curve, console, k_max=k_max)
 

@@ -58,7 +58,7 @@ def run(args, console):
     check_outputs(args, [args.file])
     anim = load(args.file, args.max_read)
     settings = settings_from(args)
-    result, ks, tol = analyse_for_keys(args, anim, settings, console)
+    result, ks, tol = analyze_for_keys(args, anim, settings, console)
     out = [_selection(result, k) for k in ks]
     if tol is not None:
         out[0]["max_error"] = tol
@@ -113,7 +113,7 @@ def _tolerance_text(given, tol):
     return f"{tol:.4g} file units"
 
 
-def analyse_for_keys(args, anim, settings, console):
+def analyze_for_keys(args, anim, settings, console):
     """The analysis for -k K... or --max-error: (run, the ks, the tolerance in file units or
     None). --max-error runs the DP for every k and takes the smallest k with C_k <= it."""
     curve = prepare(anim, settings, console)
@@ -144,7 +144,7 @@ def analyse_for_keys(args, anim, settings, console):
 def chosen_keyframes(args, anim, settings, console):
     """(run, k, the file frame numbers select prints for it, tolerance or None): the keys
     ``keyposes reduce`` keeps, by the very code path of ``keyposes select``."""
-    result, ks, tol = analyse_for_keys(args, anim, settings, console)
+    result, ks, tol = analyze_for_keys(args, anim, settings, console)
     chosen = _selection(result, ks[0])
     return result, ks[0], np.array([kf["frame"] for kf in chosen["keyframes"]]), tol
 

@@ -1,4 +1,5 @@
-"""The banded DP for long takes (DESIGN §4): a band table, the exact DP over it, certified.
+"""The banded DP for long takes (docs/definitions.md, Long takes): a band table, the exact
+DP over it, certified.
 
 The error table is computed for intervals of at most ``band`` frames only and the exact
 minimax DP runs over it. Every k whose banded optimum is below a lower bound on all longer

@@ -1,4 +1,5 @@
-"""The exact method: the exact all-k minimax DP (DESIGN §2), without the error table.
+"""The exact method: the exact all-k minimax DP (docs/definitions.md, Selections), without
+the error table.
 
 The lazy DP (``keyposes._lazy``, kernel ``_kernels/lazy.py``) evaluates only the entries, and
 the frames of them, that the DP's decisions need, and gives bitwise the result of

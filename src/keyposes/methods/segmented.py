@@ -1,4 +1,5 @@
-"""The segmented variant for long takes (DESIGN §4): exact windows, cuts, exact allocation.
+"""The segmented variant for long takes (docs/definitions.md, Long takes): exact windows,
+cuts, exact allocation.
 
 A window of ``window`` frames slides along the take, the take is cut at an important key pose
 of each window's saliency diagram and each segment is solved exactly; cuts are keyframes and

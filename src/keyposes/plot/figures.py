@@ -6,11 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
-from keyposes._defaults import SHOWN_KEYPOSES, SHOWN_POSES
+from keyposes._defaults import PANELS, SHOWN_KEYPOSES, SHOWN_POSES
 from keyposes._files import replace_atomically
 from keyposes.plot._axes import (
     LINE,
-    PANELS,
     add_frame_axis,
     animation_frames,
     mpl_figure,
