@@ -188,3 +188,52 @@ def test_nearest_takes_of_no_results():
 
     with pytest.raises(ValueError, match="results must hold takes, got none"):
         nearest_takes({}, "a")
+
+
+# ---------------------------------------------------------------------------------------------
+# the library raises with its parameters as data; the command line words them as options
+
+
+def test_a_parameter_error_keeps_its_parameters_as_data():
+    import pickle
+
+    from keyposes.cli.explain import cli_words
+    from keyposes.exceptions import ParameterError
+
+    e = ParameterError("{k_max} is too small with {band}; raise {or:k_max|band}, or pass "
+                       "{uncertified:set}", kind="demo", k_max=5, band=300, uncertified=True)
+    assert isinstance(e, ValueError)
+    assert str(e) == ("k_max=5 is too small with band=300; raise k_max or band, or pass "
+                      "uncertified=True")
+    assert cli_words(e, k_option=True) == ("-k 5 is too small with --band 300; raise the "
+                                           "largest -k or --band, or pass --uncertified")
+    assert cli_words(e, k_option=False) == ("the largest k (5) is too small with --band 300; "
+                                            "raise --band, or pass --uncertified")
+    back = pickle.loads(pickle.dumps(e))
+    assert (str(back), back.kind, back.values) == (str(e), "demo", e.values)
+    # any wording: nothing in the command line reads it
+    other = ParameterError("with {band} and {window} nothing fits", band=2, window=9)
+    assert cli_words(other, k_option=False) == "with --band 2 and --window 9 nothing fits"
+
+
+def test_the_library_says_parameters_the_command_line_says_options(tmp_path, capsys):
+    import numpy as np
+
+    import keyposes
+
+    t = np.linspace(0, 6 * np.pi, 200)
+    X = np.column_stack([t, np.sin(t), np.cos(3 * t)])
+    with pytest.raises(ValueError, match=r"k_max=3 is too small: with band=20 .*raise k_max "
+                                         r"or band$"):
+        keyposes.analyze(X, method="banded", band=20, k_max=3)
+    with pytest.warns(UserWarning, match=r"^window=600 >= the 200 frames of the take: running "
+                                         r"the exact method instead$"):
+        keyposes.analyze(X, method="segmented")
+    take = tmp_path / "t.bvh"
+    take.write_text(_bvh_text(n=200))
+    code, _, err = _run(["select", take, "-k", "3", "--method", "banded", "--band", "20"],
+                        capsys)
+    assert code == 1 and "-k 3 is too small: with --band 20" in err
+    assert "raise the largest -k or --band" in err and "k_max" not in err
+    code, _, err = _run(["diagram", take, "--method", "segmented", "--window", "500"], capsys)
+    assert code == 0 and "warning: --window 500 >= the 200 frames of the take" in err

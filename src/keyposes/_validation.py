@@ -11,6 +11,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from keyposes._defaults import WINDOW
+from keyposes.exceptions import ParameterError
 
 #: Rows of one sphere part may differ in norm by this much, relative to their mean norm,
 #: before the part is refused (shared by :class:`~keyposes.Curve` and ``error_table``). Loose
@@ -147,8 +148,7 @@ def check_frames(frames, n: int, name: str) -> np.ndarray:
     if bad.any():
         raise ValueError(f"{name} must lie in 0..{n - 1} (the frames of the take), got "
                          f"{arr[bad][0].item()!r}")
-    arr = arr.astype(np.int64)
-    uniq, counts = np.unique(arr, return_counts=True)
+    uniq, counts = np.unique(arr.astype(np.int64), return_counts=True)
     if (counts > 1).any():
         raise ValueError(f"{name} must not repeat a frame; frame {uniq[counts > 1][0]} is given "
                          f"{counts.max()} times")
@@ -166,8 +166,8 @@ def check_pins(k_max, fixed, n: int) -> tuple[int, np.ndarray, np.ndarray]:
     pins = check_frames(fixed, n, "fixed")
     anchors = np.union1d(pins, [0, n - 1])
     if anchors.size > 2 and k_max < anchors.size:
-        raise ValueError(f"k_max={k_max} is less than the {anchors.size} keyframes the pins "
-                         "and both ends need")
+        raise ParameterError(f"{{k_max}} is less than the {anchors.size} keyframes the pins "
+                             "and both ends need", kind="pins", k_max=k_max)
     return k_max, pins, anchors
 
 

@@ -11,6 +11,7 @@ from keyposes.cli import batch, compare, demo, diagram, reduce, select, warmup
 from keyposes.cli.ahead import ahead
 from keyposes.cli.console import PROG, Console, fail
 from keyposes.cli.errors import InputError, UsageError, one_line
+from keyposes.cli.explain import cli_words
 from keyposes.cli.options import Parser, wrap
 
 # The subcommands, in the order of the help text: each module has add_parser(sub), whose
@@ -106,7 +107,7 @@ def main(argv=None):
         console.flush_deferred()
         seen = set()
         for w in caught:
-            text = one_line(w.message)
+            text = cli_words(w.message, k_option=False)  # options, not parameters
             if text not in seen:
                 seen.add(text)
                 console.note(f"warning: {text}")

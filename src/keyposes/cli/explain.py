@@ -144,34 +144,44 @@ def out_of_memory(n, settings):
     return what + "; analyse fewer frames (--step, --frames) or use --method refined"
 
 
-# Library phrases that name Python parameters, and what the command line calls them.
-_LIBRARY_TERMS = (
-    (", or pass uncertified=True for the band's unproven optimum",
-     ", or pass --uncertified for the band's unproven optimum"),
-    ("; pass uncertified=True for the band's optimum",
-     "; pass --uncertified for the band's optimum"),
-    ("; raise band,", "; raise --band,"),
-    ("band=", "--band "),
-    ("window=", "--window "),
-    ("threshold=", "--threshold "),
-    ("sigma=", "--sigma "),
-)
+# The library's parameters that the analysing commands offer as options.
+OPTIONS = {"band": "--band", "window": "--window", "threshold": "--threshold",
+           "sigma": "--sigma", "uncertified": "--uncertified"}
 
 
-def _cli_terms(e, *, k_option):
-    """A library error as one line in the command line's words (options, not parameters).
+def option_words(*, k_option):
+    """How the command line spells a library parameter in a ParameterError or
+    ParameterWarning (``spell`` of their ``words``): ``band=300`` is ``--band 300``.
 
-    ``k_option``: the largest -k is the library's k_max (select); elsewhere there is no such
-    option and "raise k_max" is dropped.
+    ``k_option``: the largest -k is the library's k_max (select); elsewhere no option sets
+    it, and it is left out of "raise k_max or band".
     """
-    text = one_line(e)
-    for old, new in _LIBRARY_TERMS:
-        text = text.replace(old, new)
-    more = "raise the largest -k or --band" if k_option else "raise --band"
-    text = text.replace("raise k_max or band", more).replace("raise k_max or --band", more)
-    if "cuts between windows" in text:
+
+    def spell(name, value, form):
+        if name == "k_max":
+            if form == "name":
+                return "the largest -k" if k_option else ""
+            return f"-k {value}" if k_option else f"the largest k ({value})"
+        option = OPTIONS.get(name)
+        if option is None:
+            return None  # not an option: the library's own spelling
+        return option if form in ("name", "set") else f"{option} {value}"
+
+    return spell
+
+
+def cli_words(e, *, k_option):
+    """A library error or warning as one line in the command line's words: a
+    ParameterError/ParameterWarning spelt with the options (no wording is read); the
+    segmented method's cuts also point to the methods that give every k."""
+    from keyposes.exceptions import ParameterError, ParameterWarning
+
+    if not isinstance(e, ParameterError | ParameterWarning):
+        return one_line(e)
+    text = " ".join(e.words(option_words(k_option=k_option)).split())
+    if e.kind == "segmented_cuts":
         text += "; --method refined or auto gives every k"
-    return text.replace("k_max=", "k=")
+    return text
 
 
 def analysis_failed(e, *, k_option):
@@ -179,4 +189,4 @@ def analysis_failed(e, *, k_option):
     if isinstance(e, ArithmeticError):  # a numerical failure, not a refusal: say so
         return InputError(f"the analysis failed with these settings ({type(e).__name__}: "
                           f"{one_line(e)}); try other values, e.g. of --sigma")
-    return InputError(_cli_terms(e, k_option=k_option))
+    return InputError(cli_words(e, k_option=k_option))

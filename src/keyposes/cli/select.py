@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from keyposes.cli.errors import InputError, one_line
+from keyposes.cli.errors import InputError
+from keyposes.cli.explain import cli_words
 from keyposes.cli.options import (
     Formatter,
     add_curve_options,
@@ -160,7 +161,7 @@ def _selection(result, k):
         idx = np.asarray(sel.keyframes(k), dtype=np.int64)
         err = float(sel.error(k))
     except ValueError as e:
-        raise InputError(one_line(e)) from e
+        raise InputError(cli_words(e, k_option=True)) from e
     source = sel.source
     return {
         "k": k,

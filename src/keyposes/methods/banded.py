@@ -22,6 +22,7 @@ from keyposes._kernels.band import (
 )
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import check_band, check_bool, check_frames, check_k, check_progress
+from keyposes.exceptions import ParameterError
 from keyposes.methods.exact import fallback, pieces
 from keyposes.methods.result import LongTakeSelections, Outcome
 from keyposes.selection import Segment
@@ -57,10 +58,11 @@ def run(
     k_max = default_k_max(n, k_min) if k_max is None else check_k(k_max, n, "k_max")
     if band >= n - 1:
         return fallback(prepared, k_max, pins,
-                        f"band={band} >= the {n - 1} frame steps of the take", band=band)
+                        f"{{band}} >= the {n - 1} frame steps of the take", band=band)
     if k_max < k_min:
-        raise ValueError(f"k_max={k_max} is too small: with band={band} (and the pins) no set "
-                         f"has fewer than {k_min} keyframes; raise k_max or band")
+        raise ParameterError(f"{{k_max}} is too small: with {{band}} (and the pins) no set has "
+                             f"fewer than {k_min} keyframes; raise {{or:k_max|band}}",
+                             kind="banded_k_max", k_max=k_max, band=band)
     uncertified = check_bool(uncertified, "uncertified")
     return Outcome(_banded(prepared, pins, band, k_max, uncertified, progress))
 
@@ -188,10 +190,11 @@ def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress, quie
     if np.isfinite(bound) and proof <= 0.0 and not uncertified:
         if quiet:
             return None
-        raise ValueError(f"nothing can be certified with band={band}: the bound on longer "
-                         f"intervals ({bound:.3g}) is at the table's rounding level (a hold or "
-                         f"straight stretch longer than {band} frames); raise band, or pass "
-                         "uncertified=True for the band's unproven optimum")
+        raise ParameterError(f"nothing can be certified with {{band}}: the bound on longer "
+                             f"intervals ({bound:.3g}) is at the table's rounding level (a hold "
+                             f"or straight stretch longer than {band} frames); raise "
+                             "{band:name}, or pass {uncertified:set} for the band's unproven "
+                             "optimum", kind="uncertifiable", band=band, uncertified=True)
     cap = proof if np.isfinite(bound) and not uncertified else np.inf
     step = n_chunks
     segments = []
@@ -207,9 +210,10 @@ def _banded(parts: PreparedCurve, pins, band, k_max, uncertified, progress, quie
         if quiet:
             return None
         # With pins, every piece between them needs a certified value for some total k.
-        raise ValueError(f"no k up to k_max={k_max} could be certified with band={band} "
-                         f"(bound {bound:.4g}); raise k_max or band, or pass "
-                         "uncertified=True for the band's unproven optimum")
+        raise ParameterError(f"no k up to {{k_max}} could be certified with {{band}} (bound "
+                             f"{bound:.4g}); raise {{or:k_max|band}}, or pass "
+                             "{uncertified:set} for the band's unproven optimum",
+                             kind="uncertifiable", k_max=k_max, band=band, uncertified=True)
     return sel
 
 

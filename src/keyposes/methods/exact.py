@@ -27,6 +27,7 @@ from keyposes._lazy import lazy_salient_poses
 from keyposes._memory import available_memory
 from keyposes._prepared import PreparedCurve
 from keyposes._validation import check_int, check_k, check_progress
+from keyposes.exceptions import ParameterWarning
 from keyposes.methods import MEMORY_SHARE, duration, gib
 from keyposes.methods.result import LongTakeSelections, Outcome
 
@@ -75,8 +76,10 @@ def fallback(prepared: PreparedCurve, k_max: int, pins: np.ndarray, why: str,
              **params) -> Outcome:
     """The exact method for a long-take call whose window or band covers the take, with a
     warning saying why; the selections are a LongTakeSelections of method "exact" that
-    records ``params`` (``window=`` or ``band=``)."""
-    warnings.warn(f"{why}: running the exact method instead", stacklevel=4)
+    records ``params`` (``window=`` or ``band=``); ``why`` names them as fields (a
+    :class:`~keyposes.exceptions.ParameterWarning` template)."""
+    warnings.warn(ParameterWarning(f"{why}: running the exact method instead",
+                                   kind="covers_take", **params), stacklevel=4)
     sel, E = run(prepared, k_max=k_max, fixed=pins)
     return Outcome(LongTakeSelections.from_exact(sel, **params), E)
 

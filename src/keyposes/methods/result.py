@@ -10,6 +10,7 @@ import numpy as np
 from keyposes._kernels.band import minmax_convolve_scan
 from keyposes._kernels.dp import allocation_weights
 from keyposes._validation import check_computed_ks
+from keyposes.exceptions import ParameterError
 from keyposes.selection import Selections
 
 __all__ = ["LongTakeSelections", "Outcome", "RefinedSelections"]
@@ -111,8 +112,9 @@ class LongTakeSelections(Selections):
     def _check_k(self, k) -> int:
         k = super()._check_k(k)
         if not np.isfinite(self.errors[k]):
-            raise ValueError(f"k={k} has no result: the banded DP keeps only certified "
-                             "values; pass uncertified=True for the band's optimum")
+            raise ParameterError(f"k={k} has no result: the banded DP keeps only certified "
+                                 "values; pass {uncertified:set} for the band's optimum",
+                                 kind="uncertified_k", uncertified=True)
         return k
 
     def _fewest_k_hint(self) -> str:

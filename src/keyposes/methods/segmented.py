@@ -26,6 +26,7 @@ from keyposes._validation import (
     check_window,
 )
 from keyposes.diagram import saliency_diagram
+from keyposes.exceptions import ParameterError
 from keyposes.methods.exact import fallback, pieces
 from keyposes.methods.result import LongTakeSelections, Outcome
 from keyposes.selection import Segment, salient_poses, segment_dp
@@ -53,7 +54,7 @@ def run(
     sigma = check_sigma(sigma)
     k_max, pins, _ = check_pins(k_max, fixed, n)
     if window >= n:
-        return fallback(prepared, k_max, pins, f"window={window} >= the {n} frames of the take",
+        return fallback(prepared, k_max, pins, f"{{window}} >= the {n} frames of the take",
                         window=window)
     segments, inclusion = _segmented(prepared, pins, window, threshold, sigma, k_max, progress)
     sel = LongTakeSelections(segments, n, k_max, pins, method="segmented", window=window,
@@ -174,9 +175,9 @@ def _segmented(parts: PreparedCurve, pins, window, threshold, sigma, k_max, prog
             progress(b, n - 1)
     if k_max < len(segments) + 1:
         cuts = len(segments) - n_seg_min
-        raise ValueError(f"k_max={k_max} is less than the {len(segments) + 1} keyframes the "
-                         f"{cuts} cut{'s' if cuts != 1 else ''} between windows, the pins and "
-                         "both ends need")
+        raise ParameterError(f"{{k_max}} is less than the {len(segments) + 1} keyframes the "
+                             f"{cuts} cut{'s' if cuts != 1 else ''} between windows, the pins "
+                             "and both ends need", kind="segmented_cuts", k_max=k_max)
     return segments, inclusion
 
 
