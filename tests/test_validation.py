@@ -467,7 +467,7 @@ def test_fixed_as_a_set_is_sorted():
 
 @pytest.mark.parametrize(("fixed", "match"), [
     ({"a": 1}, "got dict"), ([1, None], "got dtype object"), ({1, "a"}, "fixed"),
-    (3, r"for one frame write \[3\]"), ([True, False], "dtype bool"), ([np.inf], "inf"),
+    (3, r"for one frame write \[3\]"), ([True, False], "got a bool"), ([np.inf], "inf"),
 ])
 def test_fixed_wrong_kind_names_fixed(fixed, match):
     with pytest.raises((TypeError, ValueError), match=match):

@@ -33,7 +33,7 @@ def add_parser(sub):
     add_curve_options(p)
     add_diagram_options(p)
     add_output_options(p, plot_default=PLOT)
-    p.set_defaults(run=run)
+    p.set_defaults(run=run, joints_table=False)  # diagram's report reads it
     return p
 
 
