@@ -307,7 +307,7 @@ def test_select_with_a_long_take_method_reports_status(sample_file, tmp_path, ca
          "-k", "3"],
         capsys,
     )
-    assert code == 1 and "k=3 " in err and "k_max" not in err and err.count("\n") == 1
+    assert code == 1 and "-k 3 is less than" in err and "k_max" not in err and err.count("\n") == 1
 
 
 # ---------------------------------------------------------------------------------------------
