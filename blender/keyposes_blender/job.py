@@ -42,7 +42,10 @@ class AnalysisJob:
     def __init__(self, context, obj, settings, *, analyze=None):
         bones, rot = run.check_settings(obj, settings)
         scene = context.scene
-        self.frames = run.analysis_frames(scene, settings)
+        self.frames, self.frame_step = run.analysis_frames(scene, settings, len(rot))
+        self.auto_step = settings.step == 0
+        first, last = sampling.frame_range(scene)
+        self.n_range = last - first + 1
         self.obj, self.settings = obj, settings
         self.object_name = obj.name
         ad = obj.animation_data
@@ -100,6 +103,13 @@ class AnalysisJob:
             self._restore_frame(context)
         if self.phase in ("sampling", "analyzing"):
             self.phase = "cancelled"
+
+    def note(self) -> str | None:
+        """What the automatic step did, when it skipped frames (as the command line says)."""
+        if not (self.auto_step and self.frame_step > 1):
+            return None
+        return (f"analyzing 1 frame in {self.frame_step} ({len(self.frames)} of {self.n_range}) "
+                "to stay quick (the automatic Step); Step 1 analyzes all")
 
     def finish(self, context) -> run.Result:
         """Keep and show the result (markers, list, diagram); the analysis' warnings are in

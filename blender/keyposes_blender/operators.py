@@ -76,8 +76,10 @@ class KEYPOSES_OT_analyze(bpy.types.Operator):
         name="Rotation Bones", description="Comma-separated bones that carry rotation "
         "locators, if not the same as Bones (locators are costly: a few keep it quick)")
     step: IntProperty(
-        name="Step", description="Analyze every N-th frame (the exact method's time grows "
-        "with the cube of the analyzed frames)", default=1, min=1, soft_max=10)
+        name="Step", description="Analyze every N-th frame; 0: automatic (as the command "
+        "line's --step auto: the smallest step whose estimated work stays within a few "
+        "seconds; the exact method's time grows with the cube of the analyzed frames, and "
+        "rotation locators multiply it)", default=0, min=0, soft_max=10)
     sigma: FloatProperty(
         name="Sigma", description="Gaussian blur of the diagram, in analyzed frames",
         default=_defaults.SIGMA, min=1e-3, soft_max=10.0)
@@ -177,6 +179,8 @@ def analysis_done(op, context, work) -> set[str]:
         result = work.finish(context)
     except Exception as e:
         return _failed(op, e)
+    if work.note() is not None:
+        op.report({"INFO"}, f"keyposes: {work.note()}")
     for message in work.warnings:
         op.report({"WARNING"}, f"keyposes: {message}")
     n = len(context.scene.keyposes.poses)

@@ -28,7 +28,7 @@ class Settings:
     mode: str = "TRANSLATION"
     bones: str = ""
     rotation_bones: str = ""
-    step: int = 1
+    step: int = 0  # 0: automatic (methods.auto_step, the command line's --step auto)
     sigma: float = _defaults.SIGMA
     n_poses: int = 10
     error: str = "INTERP"
@@ -67,14 +67,25 @@ def check_settings(obj, s: Settings):
     return bones, rot
 
 
-def analysis_frames(scene, s: Settings) -> np.ndarray:
-    """The scene frames to sample: the frame range (or preview range) at the step."""
+def analysis_frames(scene, s: Settings, n_rotation_bones: int) -> tuple[np.ndarray, int]:
+    """The scene frames to sample: the frame range (or preview range) at the step, and the
+    step. Step 0 is keyposes' automatic step (``methods.auto_step``, as the command line's
+    ``--step auto``): the smallest whose estimated work stays within a few seconds, for the
+    method and the curve's parts (positions, two locators per rotation bone)."""
     first, last = sampling.frame_range(scene)
-    frames = np.arange(first, last + 1, s.step)
+    n = last - first + 1
+    step = s.step
+    if step == 0 and n >= MIN_FRAMES:
+        from keyposes import methods
+
+        step = methods.auto_step(s.method.lower(), n, positions=s.mode != "ROTATION",
+                                 spheres=0 if s.mode == "TRANSLATION" else 2 * n_rotation_bones)
+    frames = np.arange(first, last + 1, max(step, 1))
     if frames.size < MIN_FRAMES:
-        raise ValueError(f"frames {first}..{last} at step {s.step} give {frames.size} "
-                         f"frame(s); need at least {MIN_FRAMES}")
-    return frames
+        at = f" at step {step}" if step > 1 else ""
+        raise ValueError(f"frames {first}..{last}{at} give {frames.size} frame(s); need at "
+                         f"least {MIN_FRAMES}")
+    return frames, max(step, 1)
 
 
 def show_analysis(scene, result: Result, n_poses: int, action=None):

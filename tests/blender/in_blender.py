@@ -48,9 +48,15 @@ def analyze(bvh, step, n_poses, max_error):
     bpy.ops.keyposes.select_keyframes(max_error=float(max_error))
     out["within"] = [m[1] for m in markers(scene, "KF")]
     out["within_error"] = scene.keyposes.keyframes_error
-    bpy.ops.keyposes.analyze(mode="BOTH", rotation_bones="Head, LeftHand", step=8, n_poses=5)
+    # Rotation locators on two bones at the automatic step (Step 0, the default).
+    from keyposes_blender import job
+
+    both = run.Settings(mode="BOTH", rotation_bones="Head, LeftHand", n_poses=5)
+    work = job.AnalysisJob(bpy.context, obj, both)
+    bpy.ops.keyposes.analyze(mode="BOTH", rotation_bones="Head, LeftHand", n_poses=5)
     result = run.RESULTS[scene.name]
-    out["both"] = {"markers": markers(scene, "KP"), "n_frames": len(result.frames)}
+    out["both"] = {"markers": markers(scene, "KP"), "n_frames": len(result.frames),
+                   "step": work.frame_step, "note": work.note()}
     return out
 
 

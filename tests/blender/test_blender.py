@@ -18,6 +18,7 @@ import pytest
 from blender_env import ROOT, keyposes_cli, run_in_blender
 
 import keyposes
+from keyposes import methods
 
 sys.path.insert(0, str(ROOT / "blender"))
 
@@ -63,8 +64,14 @@ def test_markers_sit_on_the_command_lines_key_poses(jumps_bvh, tmp_path):
     # The fewest keyframes within the tolerance: the first k whose C_k is at most it.
     assert len(got["within"]) == ks[np.flatnonzero(errors <= tolerance)[0]]
     assert got["within_error"] <= tolerance
-    # Rotation locators on two bones: it runs, at step 8, and marks five key poses.
-    assert got["both"]["n_frames"] == len(range(0, n_file, 8))
+    # Rotation locators on two bones at the automatic step: the library's (the command
+    # line's --step auto), said in a note; it marks five key poses.
+    step = methods.auto_step("auto", n_file, positions=True, spheres=4)
+    assert step > 1
+    n_both = len(range(0, n_file, step))
+    assert got["both"]["step"] == step and got["both"]["n_frames"] == n_both
+    assert got["both"]["note"] == (f"analyzing 1 frame in {step} ({n_both} of {n_file}) to "
+                                   "stay quick (the automatic Step); Step 1 analyzes all")
     assert [name for name, _ in got["both"]["markers"]] == [f"KP{r}" for r in range(1, 6)]
 
 
