@@ -18,7 +18,7 @@ from keyposes import _defaults
 from . import display, sampling
 
 #: The fewest frames an analysis takes (both ends and one frame between them).
-MIN_FRAMES = 3
+MIN_FRAMES = _defaults.MIN_FRAMES
 
 
 @dataclass

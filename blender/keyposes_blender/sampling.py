@@ -31,20 +31,19 @@ def parse_names(text: str) -> list[str]:
     return [name.strip() for name in text.split(",") if name.strip()]
 
 
-class _Bones:
-    """An armature's bone names as the joints ``keyposes.resolve_joints`` matches names in."""
-
-    def __init__(self, obj):
-        self.names = tuple(b.name for b in obj.pose.bones)
-        self.n_joints = len(self.names)
-
-
 def resolve_bones(obj, names: list[str], param: str) -> list[int]:
-    """Indices of the named pose bones (keyposes' joint matcher: closest names suggested,
-    duplicates refused); all bones when `names` is empty."""
-    from keyposes.animation import resolve_joints
+    """Indices of the named pose bones (keyposes' joint matcher, ``animation.find_joint``:
+    the closest names suggested); all bones when `names` is empty."""
+    from keyposes.animation import find_joint
 
-    return resolve_joints(_Bones(obj), names or None, param).tolist()
+    bones = [b.name for b in obj.pose.bones]
+    if not names:
+        return list(range(len(bones)))
+    out = [find_joint(bones, name, param) for name in names]
+    if len(set(out)) != len(out):
+        twice = next(n for n in names if names.count(n) > 1)
+        raise ValueError(f"{param} must not list a bone twice, got {twice!r} twice")
+    return out
 
 
 class Sampler:

@@ -67,6 +67,7 @@ def errors(bvh):
     out = {
         "select_first": reported(lambda: bpy.ops.keyposes.select_keyframes(k=5)),
         "bad_bone": reported(lambda: bpy.ops.keyposes.analyze(bones="Hed", step=8)),
+        "bone_twice": reported(lambda: bpy.ops.keyposes.analyze(bones="Head, Neck, Head")),
         "line_rotation": reported(lambda: bpy.ops.keyposes.analyze(mode="ROTATION",
                                                                     error="LINE")),
         "reduce_first": reported(lambda: bpy.ops.keyposes.reduce()),

@@ -128,6 +128,7 @@ def test_errors_are_reports_that_name_the_problem(jumps_bvh, tmp_path):
     assert "run Analyze first" in got["select_first"]
     assert got["bad_bone"].startswith("Error: bones must") and "'Hed'" in got["bad_bone"]
     assert "did you mean 'Head'" in got["bad_bone"]
+    assert "bones must not list a bone twice, got 'Head' twice" in got["bone_twice"]
     assert "positions only" in got["line_rotation"]
     assert "select keyframes" in got["reduce_first"]
     assert "need at least 3" in got["short"]
