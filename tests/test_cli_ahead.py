@@ -141,30 +141,36 @@ def test_child_writes_the_bytecode_fonts_and_kernel(tmp_path, monkeypatch):
 
 
 def _sleeping_child(tmp_path):
-    """ahead.start() with a child that sleeps instead of working (its stop paths only)."""
+    """ahead.start() with a child that sleeps instead of working (its stop paths only).
+
+    Returned once the child has installed its SIGTERM handler and its watch on the pipe
+    (it says so on stdout): a signal sent earlier would meet Python's default handler, and
+    how long the child takes to get there depends on how busy the machine is.
+    """
     code = textwrap.dedent("""
-        import signal, threading, time
+        import signal, sys, threading, time
         from keyposes.cli import ahead
         signal.signal(signal.SIGTERM, ahead._exit)
         threading.Thread(target=ahead._exit_with_parent, daemon=True).start()
+        print("ready", flush=True)
         time.sleep(60)
     """)
-    return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
-                            env=_env(tmp_path), start_new_session=True)
+    child = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, env=_env(tmp_path),
+                             start_new_session=True)
+    assert child.stdout.readline() == b"ready\n"  # blocks until then, however long
+    return child
 
 
 def test_stop_ends_a_running_child(tmp_path):
     child = _sleeping_child(tmp_path)
-    time.sleep(1.0)
-    t0 = time.perf_counter()
     ahead.stop(child)
-    assert child.returncode == 0  # SIGTERM unwinds it (SystemExit), no kill needed
-    assert time.perf_counter() - t0 < ahead.STOP_WAIT
+    # SIGTERM unwinds it (SystemExit 0) within STOP_WAIT; a kill after it would give -9
+    assert child.returncode == 0
 
 
 def test_child_ends_when_the_command_is_gone(tmp_path):
     child = _sleeping_child(tmp_path)
-    time.sleep(1.0)
     child.stdin.close()  # what the command's death does to the pipe
     assert child.wait(timeout=10) == 0
 
