@@ -8,7 +8,7 @@ importer, records every bone head at every frame (the original), then for each r
 restores the action, runs ``bpy.ops.graph.decimate(mode="RATIO", factor=1 - KEEP)`` (the
 factor is the fraction of keys to remove; KEEP defaults to 2, 5, 10, 20%), or with
 ``--error`` ``mode="ERROR", remove_error_margin=ERROR`` (each F-curve's own tolerance, in
-its units: degrees and file units; defaults 0.1, 0.3, 1, 3), on all its
+its units: degrees and file units; defaults 0.003, 0.01, 0.03, 0.1), on all its
 F-curves (headless: a window area switched to the Graph Editor, ``temp_override``,
 ``dopesheet.show_only_selected = False``) and records the heads again and the keys left
 (summed over F-curves). bench_reduce.py --decimate reads OUT.npz. Distances do not depend on
@@ -80,7 +80,7 @@ if __name__ == "__main__":
     try:
         error = "--error" in sys.argv[3:]
         values = [float(r) for r in sys.argv[3:] if r != "--error"]
-        defaults = [0.1, 0.3, 1.0, 3.0] if error else [0.02, 0.05, 0.1, 0.2]
+        defaults = [0.003, 0.01, 0.03, 0.1] if error else [0.02, 0.05, 0.1, 0.2]
         main(sys.argv[1], sys.argv[2], values or defaults, "ERROR" if error else "RATIO")
     except Exception:
         traceback.print_exc()
