@@ -317,6 +317,19 @@ def test_gltf_plays_the_reconstruction_at_every_frame(jumps, tmp_path, rotations
             write_gltf(red, tmp_path / "c.glb", interpolation="cubic")
 
 
+def test_gltf_plays_hinges_and_two_channel_joints(tmp_path, rng):
+    from test_reduce import odd_chain, smooth_motion
+
+    anim = odd_chain(smooth_motion(80, rng))
+    red = keyposes.reduce(anim, [0, 20, 45, 79])
+    g = pygltflib.GLTF2().load(str(write_gltf(red, tmp_path / "odd.glb")))
+    counts = {ch.target.node: accessor(g, g.animations[0].samplers[ch.sampler].input).shape[0]
+              for ch in g.animations[0].channels if ch.target.path == "rotation"}
+    assert counts == {0: 4, 1: 4, 2: 80}  # the two-channel head: every frame
+    pos = gltf_joint_positions(g, anim.n_joints, 80, anim.frame_time)
+    assert np.abs(pos - red.reconstructed.positions).max() < 1e-4 * anim.size()
+
+
 def test_gltf_refuses_bad_options(reduction, tmp_path):
     with pytest.raises(ValueError, match="rotation_keys must be 'keys' or 'frames'"):
         write_gltf(reduction, tmp_path / "x.glb", rotation_keys="all")

@@ -389,3 +389,52 @@ def test_linear_keys_play_back_what_the_skeleton_error_scores(jumps):
     other = np.linspace(0, 199, 8).astype(int)
     red = keyposes.reduce(anim, other, tangents="linear")
     assert np.sqrt((red.errors**2).sum(axis=1)).max() >= sel.error(8) - 1e-9
+
+
+def odd_chain(motion):
+    """chain() with a one-channel spine (Xrotation, a hinge) and a two-channel head
+    (Zrotation Xrotation), from a (N, 12) motion (columns 7, 9 and 10 used for them)."""
+    n = len(motion)
+    text = CHAIN.format(n=n, ft=1 / 30, root="Zrotation Xrotation Yrotation",
+                        spine="Zrotation Xrotation Yrotation")
+    text = text.replace("CHANNELS 3 Zrotation Xrotation Yrotation\n    JOINT Head",
+                        "CHANNELS 1 Xrotation\n    JOINT Head", 1)
+    text = text.replace("      CHANNELS 3 Zrotation Xrotation Yrotation",
+                        "      CHANNELS 2 Zrotation Xrotation", 1)
+    rows = np.column_stack([motion[:, :6], motion[:, 7], motion[:, 9:11]])
+    text += "\n".join(" ".join(repr(float(v)) for v in row) for row in rows) + "\n"
+    return parse_bvh(text.encode())
+
+
+def test_rotation_orders_differ_between_joints(rng):
+    # Each joint's own channel order, a hinge with one channel and a joint with two (which
+    # keeps Euler curves: a quaternion between its keys may be no pose its channels hold).
+    motion = smooth_motion(80, rng)
+    anim = chain(motion, root="Xrotation Yrotation Zrotation", spine="Yrotation Zrotation "
+                 "Xrotation")
+    red = keyposes.reduce(anim, [0, 20, 45, 79])
+    assert sorted(red.quaternions) == [0, 1, 2]
+    f = np.arange(80)
+    quats = {j: qc.evaluate(f) / np.linalg.norm(qc.evaluate(f), axis=1, keepdims=True)
+             for j, qc in red.quaternions.items()}
+    pos = local_fk(anim, red.curves.evaluate(f), quats)
+    np.testing.assert_allclose(red.reconstructed.positions, pos, atol=1e-9)
+    odd = odd_chain(motion)
+    assert odd.channels[1] == ("Xrotation",) and odd.channels[2] == ("Zrotation", "Xrotation")
+    red = keyposes.reduce(odd, [0, 20, 45, 79])
+    assert sorted(red.quaternions) == [0, 1]  # the two-channel head keeps Euler curves
+    hinge = red.reconstructed.motion[:, 6]  # the hinge's channel, rebuilt from its quaternion
+    q = red.quaternions[1].evaluate(f)
+    angle = 2 * np.arctan2(q[:, 0], q[:, 3])  # about x only: the hinge stays a hinge
+    assert np.abs(q[:, 1:3]).max() < 1e-12
+    np.testing.assert_allclose(np.cos(np.deg2rad(hinge)), np.cos(angle), atol=1e-12)
+    np.testing.assert_allclose(np.sin(np.deg2rad(hinge)), np.sin(angle), atol=1e-12)
+    np.testing.assert_allclose(red.reconstructed.motion[:, 7:9], red.curves.evaluate(f)[:, 7:9],
+                               atol=1e-12)
+
+
+def test_two_keys_next_to_each_other(rng):
+    # The shortest take a reduction covers: two frames, both keys (nothing to fit between).
+    anim = chain(smooth_motion(2, rng))
+    red = keyposes.reduce(anim, [0, 1])
+    assert red.max_error < 1e-9 and red.keyframes.tolist() == [0, 1]
