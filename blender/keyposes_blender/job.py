@@ -26,6 +26,22 @@ SAMPLE_SECONDS = 0.05
 TRANSPOSED = ".*if the frames are the columns"
 
 
+#: Seconds Blender takes to set a frame and read the pose back (``frame_set`` and the
+#: depsgraph; measured 1.6 ms for the bundled take's 31 bones), for the progress bar's split.
+SECONDS_PER_SAMPLE = 1.6e-3
+
+
+def _sampling_share(settings, n: int, n_rotation_bones: int) -> float:
+    """The sampling's share of the estimated seconds (the analysis' from ``methods.work``)."""
+    from keyposes import methods
+
+    spheres = 0 if settings.mode == "TRANSLATION" else 2 * n_rotation_bones
+    analysis = methods.SECONDS_PER_EVALUATION * methods.work(
+        settings.method.lower(), n, positions=settings.mode != "ROTATION", spheres=spheres)
+    sampling = SECONDS_PER_SAMPLE * n
+    return float(np.clip(sampling / (sampling + analysis), 0.05, 0.95))
+
+
 class Cancelled(Exception):
     """The analysis was cancelled (Esc); raised in the worker by the progress hook."""
 
@@ -46,6 +62,7 @@ class AnalysisJob:
         self.auto_step = settings.step == 0
         first, last = sampling.frame_range(scene)
         self.n_range = last - first + 1
+        self.sampling_share = _sampling_share(settings, len(self.frames), len(rot))
         self.obj, self.settings = obj, settings
         self.object_name = obj.name
         ad = obj.animation_data
@@ -127,10 +144,12 @@ class AnalysisJob:
 
     @property
     def progress(self) -> float:
-        """The work done, 0..1: sampling the first half, the analysis the second."""
+        """The work done, 0..1: the sampling and the analysis in proportion to their
+        estimated seconds (:attr:`sampling_share` of the bar is the sampling's)."""
+        share = self.sampling_share
         if self.phase == "sampling":
-            return 0.5 * self.sampler.done / len(self.frames)
-        return 0.5 + 0.5 * min(max(self.fraction, 0.0), 1.0)
+            return share * self.sampler.done / len(self.frames)
+        return share + (1.0 - share) * min(max(self.fraction, 0.0), 1.0)
 
     def status(self) -> str:
         """A line for the status bar."""

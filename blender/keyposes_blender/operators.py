@@ -111,7 +111,10 @@ class KEYPOSES_OT_analyze(bpy.types.Operator):
         except Exception as e:  # every failure becomes a report
             return _failed(self, e)
         self._timer = None
-        if not self.background or context.window is None or bpy.app.background:
+        # A script's call, the Adjust Last Operation panel's redo and a Blender without a
+        # window run it all here; a call from the interface runs the job.
+        if (not self.background or self.options.is_repeat or context.window is None
+                or bpy.app.background):
             try:
                 self._job.run(context)
             except Exception as e:

@@ -170,11 +170,12 @@ def modal(bvh):
     op._job.sample_frames = 100
     progress, status, swallowed = [], [], []
     while (answer := operators.modal_step(op, ctx, "TIMER")) == {"RUNNING_MODAL"}:
-        progress.append(op._job.progress)
+        progress.append([op._job.phase, op._job.progress])
         status.append(op._job.status())
         swallowed.append(sorted(operators.modal_step(op, ctx, "LEFTMOUSE")))
         op._job.wait(0.05)
     out["finished"] = sorted(answer)
+    out["sampling_share"] = op._job.sampling_share
     out["progress"], out["status"], out["swallowed"] = progress, status, swallowed
     out["reports"] = op.reports
     out["after_modal"] = scene_state()

@@ -221,8 +221,15 @@ def test_analysis_runs_as_a_job_that_can_be_cancelled(jumps_bvh, tmp_path):
     assert got["after_modal"]["markers"] == got["after_execute"]["markers"]
     assert len(got["after_modal"]["markers"]) == 6
     assert got["after_modal"]["frame"] == 37  # the current frame put back after sampling
-    progress = got["progress"]
+    progress = [p for _, p in got["progress"]]
     assert progress == sorted(progress) and 0 < progress[0] and progress[-1] <= 1
+    # The bar is split by estimated seconds: 688 frames of positions are quick to analyze
+    # (methods.work), so the sampling takes most of it.
+    share = got["sampling_share"]
+    assert 0.5 < share <= 0.95
+    assert all(p <= share for phase, p in got["progress"] if phase == "sampling")
+    assert all(p >= share for phase, p in got["progress"] if phase == "analyzing")
+    assert {phase for phase, _ in got["progress"]} == {"sampling", "analyzing"}
     sampled = [s for s in got["status"] if "sampling" in s]
     assert len(sampled) == -(-n_frames // 100) - 1  # 100 frames a step; the last one starts
     assert sampled[0] == f"keyposes: sampling jumps: frame 100 of {n_frames} (Esc to cancel)"
