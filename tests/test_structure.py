@@ -14,10 +14,10 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "keyposes"
 # The house rule is "a module over ~450 lines must be mended in the same change".
 MAX_LINES = 450
-# Over the limit and being changed by another piece of work at the time of writing (the
-# kernels of the held-poses and cubic value functions): to be split when that lands. A
-# module here that falls under the limit fails the test, so the list only shrinks.
-PENDING = {"keyposes._kernels.table", "keyposes._kernels.lazy"}
+# Over the limit: the lazy DP's kernel is one closure of ~400 lines (its variants are
+# constants of the closure, so Numba prunes them), to be split into helper kernels; a module
+# here that falls under the limit fails the test, so the list only shrinks.
+PENDING = {"keyposes._kernels.lazy"}
 
 
 def _modules() -> dict[str, Path]:
@@ -125,3 +125,21 @@ def test_no_import_of_another_modules_private_name():
     modules = _modules()
     assert [b for name, path in modules.items()
             for b in _private_imports(name, path, modules)] == []
+
+
+def test_command_line_defaults_are_read_not_written():
+    """A command-line option's default is a name (from _defaults, or a constant of the
+    command), never a number or string written again beside the library's."""
+    written = []
+    for path in sorted((PACKAGE / "cli").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr == "add_argument"):
+                continue
+            for kw in node.keywords:
+                v = kw.value
+                literal = (isinstance(v, ast.Constant) and v.value not in (None, False, True)
+                           or isinstance(v, ast.List | ast.Tuple) and v.elts)
+                if kw.arg == "default" and literal:
+                    written.append(f"{path.name}:{node.lineno}: {ast.unparse(v)}")
+    assert written == []

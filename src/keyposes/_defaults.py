@@ -90,6 +90,9 @@ GAIN_RTOL = 1e-9
 #: longer take's span.
 DIAGRAM_AXES = ("frames", "normalized", "seconds")
 MATCH_N = 10
+#: Comparing takes of different lengths (match_keyposes, nearest_takes, compare --axis): time
+#: as a fraction of each take.
+TAKES_AXIS = "normalized"
 MATCH_OFFSET_FRACTION = 0.1
 #: Pictures (keyposes.plot and the command line): the panels of a summary, the key poses
 #: marked on a diagram and the stick figures drawn.

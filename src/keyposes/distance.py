@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._defaults import DIAGRAM_AXES as AXES
-from keyposes._defaults import MATCH_N, MATCH_OFFSET_FRACTION
+from keyposes._defaults import MATCH_N, MATCH_OFFSET_FRACTION, TAKES_AXIS
 from keyposes._validation import as_float_array, as_int, as_real
 
 __all__ = ["KeyposeMatch", "diagram_distance", "match_keyposes", "nearest_takes"]
@@ -202,7 +202,7 @@ def monotone_matching(ta: np.ndarray, tb: np.ndarray, max_offset: float,
     return pairs[::-1], float(D[na, nb])
 
 
-def match_keyposes(a, b, *, n: int | None = MATCH_N, axis: str = "normalized",
+def match_keyposes(a, b, *, n: int | None = MATCH_N, axis: str = TAKES_AXIS,
                    frame_time=None, max_offset: float | None = None) -> KeyposeMatch:
     """Which key pose of one take corresponds to which of another: an optimal monotone
     matching of their spikes in time.
@@ -280,7 +280,7 @@ def match_keyposes(a, b, *, n: int | None = MATCH_N, axis: str = "normalized",
     )
 
 
-def nearest_takes(results, take, *, n: int = 5, axis: str = "normalized"
+def nearest_takes(results, take, *, n: int = 5, axis: str = TAKES_AXIS
                   ) -> list[tuple[str, float]]:
     """The takes of a batch store whose diagrams are nearest to one take's.
 

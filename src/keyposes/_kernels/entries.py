@@ -30,12 +30,12 @@ from keyposes._kernels.table import (
 INTERP, LINE, SPHERES, ZERO = 0, 1, 2, 3
 # Sphere parts: a partial maximum prunes only this far below its value. The table evaluates
 # the exact arcsine form only where its cheaper slerp bounds reach the largest lower bound
-# (table._sphere_interval), and those bounds round differently (measured: on a held pose the
+# (sphere.sphere_interval), and those bounds round differently (measured: on a held pose the
 # exact form's largest value, 1.9e-33, sat at a frame whose bound was 0, so the table's entry
 # is 0). The bounds' slerp points are off by at most ~(n + 4) 4 eps on the unit sphere over
 # an interval of n frames, which moves a squared chord by at most 4 times that: an absolute
 # allowance of SPHERE_ROUND (n + 4) sum(wr^2), and a relative SPHERE_SLACK beyond
-# table.BOUND_MARGIN.
+# sphere.BOUND_MARGIN.
 SPHERE_SLACK = 1e-7
 SPHERE_ROUND = 64.0 * 2.220446049250313e-16
 # Memo of the column's entries, one record per local row i (one cache line each):

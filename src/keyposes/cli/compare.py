@@ -7,7 +7,7 @@ import itertools
 import warnings
 from pathlib import Path
 
-from keyposes._defaults import WEIGHTINGS
+from keyposes._defaults import TAKES_AXIS, WEIGHTINGS
 from keyposes.cli.console import Console
 from keyposes.cli.errors import UsageError
 from keyposes.cli.explain import analysis_failed, ordinal
@@ -84,7 +84,7 @@ def add_parser(sub):
     add_diagram_options(p)
     add_output_options(p, figures=False)
     t = p.add_argument_group("comparing takes (diagram distances: docs/paper.md)")
-    t.add_argument("--axis", choices=("normalized", "seconds"), default="normalized",
+    t.add_argument("--axis", choices=("normalized", "seconds"), default=TAKES_AXIS,
                    help="common time axis of takes of different length: a fraction of each "
                    "take, or seconds")
     t.add_argument("--store", metavar="DIR",
