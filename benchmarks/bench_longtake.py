@@ -1,5 +1,6 @@
-"""Long-take benchmarks: scaling of the segmented and banded methods, and their quality
-against the exact method.
+"""Long-take benchmarks: scaling of the long-take methods (segmented, banded, and what
+``method="auto"`` runs beyond the exact limit: the refined method), and the quality of the
+first two against the exact method.
 
 pytest-benchmark (timings, small set; ``KEYPOSES_BENCH_FULL=1`` adds N = 30,000 and 100,000)::
 
@@ -11,6 +12,8 @@ The table of benchmarks/README.md (each scaling case in a fresh process, for its
                                                    # 3 fresh processes each); quality
     python benchmarks/bench_longtake.py --quick    # N = 10,000 and 20,000; quality at 2,000
     python benchmarks/bench_longtake.py --split    # banded: table / bounds / DP, kernels alone
+    python benchmarks/bench_longtake.py --methods auto --sizes 30000 60000 100000 --no-quality
+                                                   # analyze(X) as is (refined beyond 20,000)
 """
 
 import argparse
@@ -53,12 +56,15 @@ SIZES = [10_000] + ([30_000, 100_000] if FULL else [])
 
 
 @pytest.mark.parametrize("n", SIZES)
-@pytest.mark.parametrize("method", ["segmented", "banded"])
+@pytest.mark.parametrize("method", ["segmented", "banded", "auto"])
 def test_scaling(benchmark, method, n):
-    """Whole analysis (selections for every k + diagram); target 100,000 frames <= 60 s."""
+    """Whole analysis (selections for every k + diagram); targets: 100,000 frames <= 60 s
+    (segmented, banded; issue 5), <= 10 s for auto, i.e. the refined method (issue 25)."""
+    if method == "auto" and n <= 20_000:
+        pytest.skip("auto runs the exact method up to 20,000 frames")
     X = smooth_curve(n)
     res = benchmark.pedantic(_run, args=(method, X), rounds=1, iterations=1, warmup_rounds=0)
-    assert res.method == method
+    assert res.method == ("refined" if method == "auto" else method)
 
 
 @pytest.mark.parametrize("n", [2000])
@@ -129,18 +135,23 @@ def quality(n, window=DEFAULT_WINDOW, band=DEFAULT_BAND, seed=0):
 
 
 def _scale_case(method, n):
-    """One scaling case in this process: wall time (warm JIT) and peak RSS."""
-    _run(method, smooth_curve(400), window=100, band=50)
+    """One scaling case in this process: wall and CPU time (warm JIT), peak RSS."""
+    if method == "auto":  # warm the refined method's kernels (auto: exact on small takes)
+        keyposes.analyze(smooth_curve(4000), method="refined")
+    else:
+        _run(method, smooth_curve(400), window=100, band=50)
     X = smooth_curve(n)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     res = _run(method, X)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MB (Linux: KiB)
     sel = res.selections
     ks = sel.ks
-    return {"method": method, "n": n, "seconds": dt, "peak_rss_mb": rss,
-            "k_from": int(ks[0]), "k_to": int(ks[-1]),
-            "certified": int(sel.certified.sum()), "segments": int(sel.cuts.size - 1)}
+    cuts = getattr(sel, "cuts", None)
+    return {"method": res.method, "n": n, "seconds": dt, "cpu": cpu, "peak_rss_mb": rss,
+            "k_from": int(ks[0]), "k_to": int(ks[-1]), "load": os.getloadavg()[0],
+            "certified": int(sel.certified.sum()),
+            "segments": int(cuts.size - 1) if cuts is not None else None}
 
 
 def banded_split(n, band=DEFAULT_BAND):
@@ -181,6 +192,8 @@ def _scale_in_subprocess(method, n, repeat=1):
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
     r = dict(runs[0])
     r["seconds"] = float(np.median([x["seconds"] for x in runs]))
+    r["cpu"] = float(np.median([x["cpu"] for x in runs]))
+    r["load"] = float(np.median([x["load"] for x in runs]))
     r["peak_rss_mb"] = max(x["peak_rss_mb"] for x in runs)
     return r
 
@@ -195,12 +208,13 @@ def main(argv=None):
     p.add_argument("--repeat", type=int, default=3,
                    help="fresh processes per scaling case; the median time is shown")
     p.add_argument("--methods", nargs="+", default=["segmented", "banded"],
-                   choices=["segmented", "banded"])
+                   choices=["segmented", "banded", "auto"])
+    p.add_argument("--sizes", type=int, nargs="+", help="frames (default by --quick)")
     args = p.parse_args(argv)
     if args.case:
         print(json.dumps(_scale_case(args.case[0], int(args.case[1]))))
         return
-    sizes = [10_000, 20_000] if args.quick else [10_000, 30_000, 100_000]
+    sizes = args.sizes or ([10_000, 20_000] if args.quick else [10_000, 30_000, 100_000])
     threads = os.environ.get("NUMBA_NUM_THREADS", str(os.cpu_count()))
     print(f"# {os.cpu_count()} cores, NUMBA_NUM_THREADS={threads}, D = 93 smooth curve; "
           f"scaling: median of {args.repeat} fresh processes\n")
@@ -214,8 +228,9 @@ def main(argv=None):
                   f"{r['scanned']:.3g} |", flush=True)
         return
     if not args.no_scaling:
-        print("| method | N | wall s | peak RSS MB | k range | certified k | segments |")
-        print("|---|---|---|---|---|---|---|")
+        print("| method | N | wall s | CPU s | load | peak RSS MB | k range | certified k | "
+              "segments |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for method in args.methods:
             prev = None
             for n in sizes:
@@ -224,9 +239,10 @@ def main(argv=None):
                 if prev is not None:
                     per2 = (r['seconds'] / prev['seconds']) ** (np.log(2) / np.log(n / prev['n']))
                     ratio = f" (t(2N)/t(N) = {per2:.2f})"
-                print(f"| {method} | {n:,} | {r['seconds']:.1f}{ratio} | "
+                print(f"| {r['method']} | {n:,} | {r['seconds']:.1f}{ratio} | "
+                      f"{r['cpu']:.1f} | {r['load']:.1f} | "
                       f"{r['peak_rss_mb']:.0f} | {r['k_from']}..{r['k_to']} | "
-                      f"{r['certified']} | {r['segments']} |", flush=True)
+                      f"{r['certified']} | {r['segments'] or '-'} |", flush=True)
                 prev = r
         print()
     if not args.no_quality:

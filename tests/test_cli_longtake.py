@@ -150,7 +150,9 @@ def test_exact_needs_grows_with_the_take():
 @pytest.mark.parametrize("method, option", [("exact", ["--window", "30"]),
                                             ("exact", ["--uncertified"]),
                                             ("segmented", ["--band", "20"]),
-                                            ("banded", ["--threshold", "0.3"])])
+                                            ("banded", ["--threshold", "0.3"]),
+                                            ("segmented", ["--refine-k", "3"]),
+                                            ("banded", ["--certify"])])
 def test_an_option_the_method_does_not_use_is_a_usage_error(sample_file, capsys, method,
                                                             option):
     code, _, err = run_main(["select", sample_file, "--step", "8", "-k", "4", "--method",
@@ -158,3 +160,28 @@ def test_an_option_the_method_does_not_use_is_a_usage_error(sample_file, capsys,
     assert code == 2 and err.count("\n") == 1, err
     assert f"{option[0]} is an option of the " in err
     assert f"--method {method} does not use it" in err
+
+
+def test_refine_k_and_certify_from_the_command_line(long_take, sample_file, tmp_path, capsys):
+    out_json = tmp_path / "s.json"
+    code, _, err = run_main(["select", sample_file, "--step", "8", "-k", "3", "40",
+                             "--window", "60", "--refine-k", "3", "--certify", "--band", "30",
+                             "--json", out_json], capsys)
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    p = data["method"]["parameters"]
+    assert p["refined_k"] == [2, 3] and p["subsample_k"][0] == 4
+    assert p.get("band", 30) == 30 and "is ignored" not in err  # --band goes to --certify
+    assert data["settings"]["refine_k"] == 3 and data["settings"]["certify"] is True
+    assert "k 4.." in err and "by that DP alone" in err
+    X = keyposes.curve_from_animation(keyposes.load_bvh(sample_file), step=8).positions
+    for s in data["selections"]:
+        rows = [kf["frame"] // 8 for kf in s["keyframes"]]
+        assert s["error"] == pytest.approx(naive.curve_set_cost(X, rows), rel=1e-9)
+        if s["status"] == "certified":
+            assert s["by"] == "banded"
+
+
+def test_refine_k_must_be_a_whole_number(sample_file, capsys):
+    code, _, err = run_main(["select", sample_file, "--refine-k", "-1", "-k", "3"], capsys)
+    assert code == 2 and "--refine-k must be a whole number >= 0, got '-1'" in err

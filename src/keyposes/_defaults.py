@@ -21,10 +21,16 @@ AUTO_EXACT_MAX = 20000
 #: each here) stays below this, about 3 s on this project's 2-core machine.
 AUTO_BUDGET = 4.0e9
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
-#: step leaving at most REFINE_FRAMES frames, each keyframe then refined within +-s frames at
-#: full resolution, for k up to REFINE_K (and up to the segmented variant's smallest k).
+#: step leaving at most REFINE_FRAMES frames, for k up to REFINE_K (and up to the segmented
+#: variant's smallest k); the k up to REFINE_K (its refine_k) then refined within +-s frames
+#: at full resolution: each refined k costs O(N) (about 30 passes over the frames, ~0.1 s
+#: per 100,000 frames of 31 joints), so refining a fixed number of them keeps the method
+#: linear in N (refining every k up to the segmented variant's smallest, about N / 500,
+#: made it quadratic: 75 s at 100,000 frames). REFINE_CERTIFY: whether it also runs the
+#: banded DP to certify larger k (as long again as the rest at 100,000 frames; off).
 REFINE_FRAMES = 3000
 REFINE_K = 50
+REFINE_CERTIFY = False
 #: Segmented variant: window length (frames) and cut threshold (a fraction of the highest
 #: spike in the window's later half).
 WINDOW = 600

@@ -123,6 +123,8 @@ def analyze(
     threshold: float = THRESHOLD,
     band: int = BAND,
     uncertified: bool = False,
+    refine_k: int | None = None,
+    certify: bool | None = None,
     progress: Callable[[int, int], object] | None = None,
     objective: str = "max",
     interval: str = "max",
@@ -146,22 +148,27 @@ def analyze(
         without building the table: it evaluates the few entries (and frames of them) the
         DP needs; O(N^2) memory (8 N^2 bytes for the Gram matrix, 4 N k_max for the DP),
         refused up front, saying what it needs, when the machine lacks it.
-        ``"refined"``: every k from 2 to k_max on a long take (:func:`refined`): small k
-        from the exact DP on a subsample, refined at full resolution; larger k from the
-        segmented variant and the banded DP's certified results. ``"segmented"``,
-        ``"banded"``: the long-take methods of :func:`segmented` and :func:`banded` (linear
-        in N). ``"auto"`` (default): exact up to 20,000 frames while the machine has the
-        memory (``keyposes.methods.auto_choice``), refined beyond. A window or band that
+        ``"refined"``: every k from 2 to k_max on a long take (:func:`refined`, linear in
+        N): small k from the exact DP on a subsample, refined at full resolution; larger k
+        from the segmented variant (and, with ``certify=True``, the banded DP's certified
+        results). ``"segmented"``, ``"banded"``: the long-take methods of
+        :func:`segmented` and :func:`banded` (linear in N). ``"auto"`` (default): exact
+        up to 20,000 frames while the machine has the memory
+        (``keyposes.methods.auto_choice``), refined beyond. A window or band that
         covers the whole take, or a take that fits the refined method's subsample, runs the
         exact method, with a warning.
     window, threshold
         The segmented variant's window length (>= 3 frames) and cut threshold (in (0, 1])
         (also the refined method's, for its larger k).
     band : int
-        The banded DP's longest interval (>= 2 frames) (also the refined method's).
+        The banded DP's longest interval (>= 2 frames) (also the refined method's, with
+        ``certify=True``).
     uncertified : bool
         Banded: also the band's optimum for the k the certificate cannot prove (status
         ``"approximate"``), as in :func:`banded`.
+    refine_k, certify
+        Refined: the k refined at full resolution (2..refine_k, default 50), and whether
+        the banded DP certifies larger k (default False), as in :func:`refined`.
     progress : callable(done, total), optional
         Progress hook of the long-take methods (windows, table chunks, DP levels, refined
         k).
@@ -204,14 +211,16 @@ def analyze(
     if method != "auto":  # (with auto, the long-take settings are for when a take is long)
         changed = {name: value for name, value, default in (
             ("window", window, WINDOW), ("threshold", threshold, THRESHOLD),
-            ("band", band, BAND), ("uncertified", uncertified, False)) if value != default}
+            ("band", band, BAND), ("uncertified", uncertified, False),
+            ("refine_k", refine_k, None), ("certify", certify, None)) if value != default}
         for name, users in unused_settings(chosen, **changed):
             warnings.warn(f"method={method!r} does not use {name}= (a setting of the "
                           f"{' and '.join(users)} methods); it is ignored", UserWarning,
                           stacklevel=2)
     given = {"window": check_window(window), "threshold": check_threshold(threshold),
              "band": check_band(band), "progress": check_progress(progress),
-             "sigma": sigma, "uncertified": uncertified, "k_max": k_max, "fixed": fixed}
+             "sigma": sigma, "uncertified": uncertified, "k_max": k_max, "fixed": fixed,
+             "refine_k": refine_k, "certify": certify}
     frames = getattr(positions, "frames", None)
     if frames is None or isinstance(positions, np.ndarray):
         frames = np.arange(n, dtype=np.int64)

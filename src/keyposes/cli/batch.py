@@ -16,7 +16,7 @@ from keyposes.cli.options import add_curve_options, add_read_limit, int_at_least
 # The options that become batch() settings when given.
 SETTINGS = (
     "joints", "rotation_joints", "mode", "error", "step", "k_max", "sigma", "method", "window",
-    "threshold", "band", "uncertified",
+    "threshold", "band", "uncertified", "refine_k", "certify",
 )
 
 

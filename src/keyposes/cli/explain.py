@@ -77,10 +77,17 @@ def method_used(result, settings, n):
 
 def refined_parts(p):
     """The refined method's parts in words, from its parameters (see method_used)."""
-    lo, hi = p["refined_k"]
     step = p["step"]
-    parts = [f"k {lo}..{hi} by the exact DP on every {ordinal(step)} frame, each keyframe "
-             f"then refined within +-{p['refine_window']} frames at full resolution"]
+    parts = []
+    if "refined_k" in p:
+        lo, hi = p["refined_k"]
+        parts.append(f"k {lo}..{hi} by the exact DP on every {ordinal(step)} frame, each "
+                     f"keyframe then refined within +-{p['refine_window']} frames at full "
+                     "resolution")
+    if "subsample_k" in p:
+        lo, hi = p["subsample_k"]
+        dp = "that DP" if "refined_k" in p else f"the exact DP on every {ordinal(step)} frame"
+        parts.append(f"k {lo}..{hi} by {dp} alone")
     if "segmented_k" in p:
         a, b = p["segmented_k"]
         parts.append(f"k {a}..{b} also by the segmented method (--window {p['window']}), "

@@ -337,6 +337,21 @@ def _add_method_options(g):
         help="banded method: also give the band's optimum, unproven (status "
         "'approximate'), for the k its certificate cannot prove",
     )
+    g.add_argument(
+        "--refine-k",
+        type=int_at_least(0),
+        metavar="K",
+        help="refined method: refine k = 2..K at full resolution, each costing about 30 "
+        "passes over the frames; larger k keep the subsampled DP's sets (library default "
+        f"{_defaults.REFINE_K}; 0: none)",
+    )
+    g.add_argument(
+        "--certify",
+        action="store_true",
+        default=None,  # None when absent: batch stores only the settings given
+        help="refined method: also run the banded DP (--band) and mark the k it proves "
+        "optimal 'certified' (about as long again as the rest of the method)",
+    )
 
 
 def add_diagram_options(p, *, sigma=True):

@@ -114,6 +114,8 @@ class Settings:
     band: int | None = None
     threshold: float | None = None
     uncertified: bool = False
+    refine_k: int | None = None
+    certify: bool = False
     min_distance: tuple | None = None  # ("frames" or "seconds", value); None: the library's
 
     def label(self, *, sigma=True):
@@ -178,7 +180,9 @@ def _frame_indices(all_frames, settings, n_parts, console):
 
         settings.step = methods.auto_step(settings.method, inside.size,
                                           positions=bool(n_parts[0]), spheres=n_parts[1],
-                                          window=settings.window, band=settings.band)
+                                          window=settings.window, band=settings.band,
+                                          refine_k=settings.refine_k,
+                                          certify=settings.certify)
     # As curve_from_animation(start=, stop=, step=): range(first, last + 1, step).
     idx = inside[:: settings.step]
     if settings.fixed:
@@ -214,7 +218,8 @@ def _work(m, n_parts, settings):
     from keyposes import methods
 
     return methods.work(settings.method, m, positions=bool(n_parts[0]), spheres=n_parts[1],
-                        window=settings.window, band=settings.band)
+                        window=settings.window, band=settings.band,
+                        refine_k=settings.refine_k, certify=settings.certify)
 
 
 def _take(curve, idx):
@@ -352,6 +357,10 @@ def compute(source, anim, settings, curve, console, *, k_max=None):
         extra["threshold"] = settings.threshold
     if settings.uncertified:
         extra["uncertified"] = True
+    if settings.refine_k is not None:
+        extra["refine_k"] = settings.refine_k
+    if settings.certify:
+        extra["certify"] = True
     with console.phase(label, expected) as phase, phase.watch_compiling():
         if settings.method in ("segmented", "banded", "refined", "auto"):
             extra["progress"] = phase.hook
@@ -385,7 +394,8 @@ def settings_from(args):
 
         given = {name: getattr(args, name, None) for name in methods.METHOD_SETTINGS}
         for name, users in methods.unused_settings(method, **given):
-            raise UsageError(f"--{name} is an option of the {' and '.join(users)} methods; "
+            raise UsageError(f"--{name.replace('_', '-')} is an option of the "
+                             f"{' and '.join(users)} methods; "
                              f"--method {method} does not use it")
     unset = Settings()  # an option a command lacks takes the run's default (_defaults)
 
@@ -408,5 +418,7 @@ def settings_from(args):
         band=args.band,
         threshold=given("threshold"),
         uncertified=bool(given("uncertified")),
+        refine_k=given("refine_k"),
+        certify=bool(given("certify")),
         min_distance=given("min_distance"),
     )

@@ -28,7 +28,8 @@ from keyposes._defaults import AUTO_BUDGET, BAND, METHODS, REFINE_FRAMES, WINDOW
 from keyposes._validation import check_choice
 
 __all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "auto_step",
-           "available_memory", "cost", "exact_needs", "resolve", "unused_settings", "work"]
+           "available_memory", "cost", "exact_needs", "refine_cost", "resolve", "unused_settings",
+           "work"]
 
 # The table kernel's rate, seconds per (interval, in-between frame) evaluation of the
 # position part, measured on this project's 2-core machine: cost() gives the exact method's
@@ -37,6 +38,12 @@ __all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "auto_step",
 # units were about 0.7 s, 2752 frames of positions only ~2.5 s).
 SECONDS_PER_EVALUATION = 0.7e-9
 SPHERE_COST = 20.0
+# The refined method's refinement of one k-set at full resolution (refine_cost): about this
+# many passes over the take (bench_smallk's takes: 23-25 at 30,000 frames, 19-41 at
+# 100,000), each frame of a pass about this many table-kernel evaluations (a frame's error
+# over D = 93 coordinates in vector lanes, ~20 ns, against 0.7 ns).
+REFINE_SCANS = 32
+REFINE_PASS_COST = 30.0
 #: The exact method plans to use at most this share of the available memory (else
 #: method="exact" is refused and "auto" runs the refined method).
 MEMORY_SHARE = 0.9
@@ -99,11 +106,24 @@ def _banded_cost(n, band=BAND, **_):
     return n * b * b / 2.0
 
 
-def _refined_cost(n, window=WINDOW, band=BAND, **_):
-    # the subsampled exact DP, the refinement (about the segmented variant's work again) and
-    # the long-take parts for larger k
+def refine_cost(n: float, n_k: int) -> float:
+    """Estimated work of refining ``n_k`` k-sets of a take of n frames at full resolution
+    (the refined method), in the units of :func:`cost`.
+
+    >>> refine_cost(100_000, 49) > refine_cost(30_000, 49)
+    True
+    """
+    return float(n) * n_k * REFINE_SCANS * REFINE_PASS_COST
+
+
+def _refined_cost(n, window=WINDOW, band=BAND, refine_k=None, certify=None, **_):
+    # the subsampled exact DP, the refinement of k = 2..refine_k, the segmented variant for
+    # larger k and, when asked, the banded DP's certificate (its DP about twice its table)
+    refine_k = keyposes._defaults.REFINE_K if refine_k is None else refine_k
+    certify = keyposes._defaults.REFINE_CERTIFY if certify is None else certify
     sub = min(n, REFINE_FRAMES)
-    return _exact_cost(sub) + 2.0 * _segmented_cost(n, window) + _banded_cost(n, band)
+    work = _exact_cost(sub) + refine_cost(n, max(refine_k - 1, 0)) + _segmented_cost(n, window)
+    return work + (3.0 * _banded_cost(n, band) if certify else 0.0)
 
 
 _COMMON = ("k_max", "fixed", "progress")
@@ -114,17 +134,18 @@ REGISTRY: dict[str, Method] = {
     "banded": Method("banded", "keyposes.methods.banded", _COMMON + ("band", "uncertified"),
                      _banded_cost),
     "refined": Method("refined", "keyposes.methods.refined",
-                      _COMMON + ("window", "threshold", "sigma", "band"), _refined_cost),
+                      _COMMON + ("window", "threshold", "sigma", "band", "refine_k", "certify"),
+                      _refined_cost),
 }
 
 
 #: Settings that only some methods take (the others would ignore them).
-METHOD_SETTINGS = ("window", "threshold", "band", "uncertified")
+METHOD_SETTINGS = ("window", "threshold", "band", "uncertified", "refine_k", "certify")
 
 
 def unused_settings(method: str, **given) -> list[tuple[str, list[str]]]:
     """(name, the methods that take it) for each of ``given``'s METHOD_SETTINGS that has a
-    value (not None or False) and that ``method`` (a registered name) does not take.
+    value (not None or False; 0 is a value) and that ``method`` (a registered name) does not take.
 
     >>> unused_settings("exact", window=300, band=None)
     [('window', ['segmented', 'refined'])]
@@ -132,7 +153,8 @@ def unused_settings(method: str, **given) -> list[tuple[str, list[str]]]:
     params = REGISTRY[method].params
     return [(name, [m.name for m in REGISTRY.values() if name in m.params])
             for name in METHOD_SETTINGS
-            if given.get(name) not in (None, False) and name not in params]
+            if given.get(name) is not None and given.get(name) is not False
+            and name not in params]
 
 
 def resolve(method: str, n: int) -> str:
@@ -175,12 +197,14 @@ def cost(method: str, n: int, **params) -> float:
     """Estimated work of ``method`` (after :func:`resolve`) on n frames, in (interval,
     in-between frame) evaluations of the table kernel (0.7 ns each here): the long-take
     methods' table entries; for the exact method, its estimated seconds
-    (:func:`exact_needs`) in those units. ``window=``/``band=`` as given (None: default)."""
+    (:func:`exact_needs`) in those units. ``window=``/``band=`` (and the refined method's
+    ``refine_k=``, ``certify=``) as given (None: default)."""
     return REGISTRY[resolve(method, n)].estimate(n, **params)
 
 
 def work(method: str, n: float, *, positions: bool = True, spheres: int = 0,
-         window: int | None = None, band: int | None = None) -> float:
+         window: int | None = None, band: int | None = None, refine_k: int | None = None,
+         certify: bool | None = None) -> float:
     """Estimated work of analysing n frames of a curve with a position part (or not) and
     ``spheres`` sphere parts, in evaluations of the table kernel's position part
     (``SECONDS_PER_EVALUATION`` each): :func:`cost` times what one (interval, in-between
@@ -190,11 +214,13 @@ def work(method: str, n: float, *, positions: bool = True, spheres: int = 0,
     True
     """
     per_triple = max((1.0 if positions else 0.0) + SPHERE_COST * spheres, 1.0)
-    return cost(method, n, window=window, band=band) * per_triple
+    return cost(method, n, window=window, band=band, refine_k=refine_k,
+                certify=certify) * per_triple
 
 
 def auto_step(method: str, n: int, *, positions: bool = True, spheres: int = 0,
-              window: int | None = None, band: int | None = None) -> int:
+              window: int | None = None, band: int | None = None,
+              refine_k: int | None = None, certify: bool | None = None) -> int:
     """The automatic step: the smallest step s whose estimated :func:`work` on n / s frames
     stays below ``AUTO_BUDGET`` (``keyposes._defaults``), or the step leaving 3 frames. One
     rule for the command line's ``--step auto`` and the Blender extension.
@@ -204,6 +230,6 @@ def auto_step(method: str, n: int, *, positions: bool = True, spheres: int = 0,
     """
     step = 1
     while work(method, n / step, positions=positions, spheres=spheres, window=window,
-               band=band) > AUTO_BUDGET and n / step > 3:
+               band=band, refine_k=refine_k, certify=certify) > AUTO_BUDGET and n / step > 3:
         step += 1
     return step

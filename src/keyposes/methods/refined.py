@@ -12,7 +12,8 @@ its C_k is the largest interval error of the returned set at full resolution.
 
 from __future__ import annotations
 
-import math
+import threading
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 
@@ -22,25 +23,24 @@ import numpy as np
 from keyposes import _defaults
 from keyposes._defaults import BAND, SIGMA, THRESHOLD, WINDOW
 from keyposes._kernels.intervals import interval_errors
-from keyposes._kernels.refine import chain_sq, window_chain
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
     check_band,
+    check_bool,
+    check_int,
     check_pins,
     check_progress,
     check_sigma,
     check_threshold,
     check_window,
 )
+from keyposes.methods import REGISTRY, exact, refine_cost, segmented
 from keyposes.methods import banded as banded_method
-from keyposes.methods import exact, segmented
+from keyposes.methods.refinement import chain_value, refine, scan_arrays
 from keyposes.methods.result import Outcome, RefinedSelections
 
 __all__ = ["refined", "run", "subsample_step"]
 
-# Window DPs per level of the refinement at most (another while a keyframe ends on a
-# window's edge).
-PASSES = 4
 
 Progress = Callable[[int, int], object] | None
 
@@ -66,6 +66,8 @@ def run(
     threshold: float = THRESHOLD,
     sigma: float = SIGMA,
     band: int = BAND,
+    refine_k: int | None = None,
+    certify: bool | None = None,
     progress: Progress = None,
 ) -> Outcome:
     """The refined method on a prepared curve (parameters as in :func:`refined`)."""
@@ -74,33 +76,72 @@ def run(
     threshold = check_threshold(threshold)
     sigma = check_sigma(sigma)
     band = check_band(band)
+    refine_k = _defaults.REFINE_K if refine_k is None else check_int(refine_k, "refine_k", 0)
+    certify = _defaults.REFINE_CERTIFY if certify is None else check_bool(certify, "certify")
     progress = check_progress(progress)
     k_max, pins, anchors = check_pins(k_max, fixed, n)
+    if band != BAND and not certify:
+        warnings.warn(f"band={band} is a setting of the refined method's certificate "
+                      "(certify=True); it is ignored", UserWarning, stacklevel=3)
     need = anchors.size
     step = subsample_step(n)
     if step == 1:
         return exact.fallback(prepared, k_max, pins, f"the {n} frames fit the refined "
                               f"method's subsample of {_defaults.REFINE_FRAMES}")
     parts, params = {}, {"step": step, "refine_window": step}
-    k_top = min(k_max, _defaults.REFINE_K)
-    if k_max > _defaults.REFINE_K:
-        # every k of its own (its cuts need a number of keyframes not known before it runs)
-        seg = segmented.run(prepared, window=window, threshold=threshold, sigma=sigma,
-                            fixed=pins).selections
-        if seg.ks[0] <= k_max:
-            parts["segmented"] = seg
-            params.update(window=seg.window, threshold=threshold,
-                          segmented_k=[int(seg.ks[0]), min(int(seg.ks[-1]), k_max)])
-        k_top = min(k_max, max(_defaults.REFINE_K, int(seg.ks[0])))
-        bd = banded_method.certified(prepared, band=band, k_max=k_max, pins=pins)
-        if bd is not None and bd.certified.any():
-            parts["banded"] = bd
-            cert = np.flatnonzero(bd.certified)
-            params.update(band=band, certified_k=[int(cert[0]), int(cert[-1])])
-    sets, errors = _refined_sets(prepared, pins, step, need, k_top, progress)
-    params["refined_k"] = [need, k_top]
-    best = np.full(k_max + 1, np.nan)
-    best[: errors.size] = errors[: k_max + 1]
+    small = max(_defaults.REFINE_K, refine_k)
+    # the segmented variant gives no k below (the fewest windows that cover the take) + 1:
+    # without it, the subsampled DP gives every k
+    run_seg = k_max > small and k_max >= -(-(n - 1) // (window - 1)) + 1
+    run_band = run_seg and certify and prepared.bound_holds
+    idx, sub, sub_pins = _subsample(prepared, pins, step)
+    # the subsampled DP's largest k: up to the segmented variant's smallest, at most (its
+    # windows advance by at least half their length) the pieces between pins + 2 N / W
+    k_sub = min(k_max, max(small, (n - 1) // (window // 2) + need + 1) if run_seg else k_max)
+    k_sub = min(k_sub, idx.size)
+    stages = _Stages(progress, {
+        "segmented": REGISTRY["segmented"].estimate(n, window=window) if run_seg else 0.0,
+        "banded": 3.0 * REGISTRY["banded"].estimate(n, band=band) if run_band else 0.0,
+        "subsample": REGISTRY["exact"].estimate(idx.size, k_max=k_sub),
+        "refine": refine_cost(n, max(0, min(refine_k, k_max) - need + 1)),
+    })
+    threads = max(1, numba.get_num_threads())
+    scans = scan_arrays(prepared, step, True)
+    # The small k run on the pool's threads while the segmented variant (whose kernels
+    # leave a core idle much of the time) runs on this one.
+    with ThreadPoolExecutor(max_workers=threads + 1) as pool:
+        small_job = pool.submit(_small_sets, prepared, scans, pins, step, sub, sub_pins,
+                                idx, need, k_sub, min(refine_k, small), stages, pool)
+        k_top = k_max
+        if run_seg:
+            # every k of its own (its cuts need a number of keyframes not known before)
+            seg = segmented.run(prepared, window=window, threshold=threshold, sigma=sigma,
+                                fixed=pins, progress=stages.hook("segmented")).selections
+            if seg.ks[0] <= k_max:
+                parts["segmented"] = seg
+                params.update(window=seg.window, threshold=threshold,
+                              segmented_k=[int(seg.ks[0]), min(int(seg.ks[-1]), k_max)])
+            k_top = min(k_max, max(small, int(seg.ks[0])))
+        if run_band:
+            bd = banded_method.certified(prepared, band=band, k_max=k_max, pins=pins,
+                                         progress=stages.hook("banded"))
+            if bd is not None and bd.certified.any():
+                parts["banded"] = bd
+                cert = np.flatnonzero(bd.certified)
+                params.update(band=band, certified_k=[int(cert[0]), int(cert[-1])])
+        sel, sets, errors = small_job.result()
+        _more_sets(prepared, scans, pins, step, sel, idx, refine_k, sets, errors, k_top, pool)
+    del scans
+    top = min(refine_k, k_top)
+    if top >= need:
+        params["refined_k"] = [need, top]
+    if k_top > max(top, need - 1):
+        params["subsample_k"] = [max(top + 1, need), k_top]
+    ks = np.array(sorted(errors), dtype=np.int64)
+    errors_k = prepared.unscale(np.sqrt(np.array([errors[k] for k in ks])))
+    errors = np.full(k_max + 1, np.nan)
+    errors[ks] = errors_k
+    best = errors.copy()
     for name, sel in parts.items():
         theirs = np.full(k_max + 1, np.nan)
         m = min(k_max, sel.k_max) + 1
@@ -110,7 +151,52 @@ def run(
         better = np.isfinite(theirs) & ~(best <= theirs)
         best[better] = theirs[better]
     sets = {k: f for k, f in sets.items() if errors[k] == best[k]}
+    stages.finish()
     return Outcome(RefinedSelections(n, k_max, pins, sets, best, parts, params))
+
+
+class _Stages:
+    """One progress hook over the method's parts, which may run at the same time: each
+    part's share of the bar is set by its estimated cost, and ``hook(name)`` is that part's
+    own ``progress(done, total)``; the bar shows the sum of the parts' done shares."""
+
+    UNITS = 10_000
+
+    def __init__(self, progress, costs):
+        self.progress = progress
+        total = sum(costs.values()) or 1.0
+        self.share = {name: c / total for name, c in costs.items()}
+        self.done = dict.fromkeys(costs, 0.0)
+        self.last = 0
+        self.lock = threading.Lock()
+        if progress is not None:
+            progress(0, self.UNITS)
+
+    def hook(self, name):
+        if self.progress is None:
+            return None
+
+        def report(done, total):
+            if total:
+                self.report(name, min(done / total, 1.0))
+
+        return report
+
+    def report(self, name, fraction):
+        with self.lock:
+            self.done[name] = max(self.done[name], fraction)
+            units = int(self.UNITS * min(sum(self.share[p] * f for p, f in self.done.items()),
+                                         1.0))
+            if units <= self.last:  # the bar never goes back
+                return
+            self.last = units
+        self.progress(units, self.UNITS)
+
+    def finish(self):
+        if self.progress is not None:
+            with self.lock:
+                self.last = self.UNITS
+            self.progress(self.UNITS, self.UNITS)
 
 
 def refined(
@@ -126,33 +212,54 @@ def refined(
     threshold: float = THRESHOLD,
     sigma: float = SIGMA,
     band: int = BAND,
+    refine_k: int | None = None,
+    certify: bool | None = None,
     progress: Progress = None,
 ) -> RefinedSelections:
     """Keyframes of a long take for every k from 2 to k_max, small k close to the optimum.
 
-    For k up to 50 (and up to the segmented variant's smallest k): the exact DP on every
-    s-th frame, s the smallest step leaving at most 3,000 frames (pins kept), then every
-    keyframe of each set may move within +-s frames: an exact minimax DP over those windows
-    at full resolution picks the best chain, re-centred while a keyframe ends on a window's
-    edge. For larger k, the segmented variant (:func:`segmented`) and the banded DP's
-    certified results (:func:`banded`). Each k keeps the best of these; ``error(k)`` is the
-    true largest interval error of ``keyframes(k)``. A take of at most 3,000 frames runs
-    the exact method (with a warning).
+    Small k: the exact DP on every s-th frame, s the smallest step leaving at most 3,000
+    frames (pins kept). For k up to ``refine_k`` (50) every keyframe of its set may then
+    move within +-s frames: exact minimax DPs over those windows, coarse to fine (every
+    ceil(s / 4)-th frame within +-s, the interval errors measured on that grid, then finer
+    grids around the result, the last one on every frame, exact), each re-centred while a
+    keyframe ends on its window's edge. The k above ``refine_k``, up to the segmented
+    variant's smallest k, keep the subsampled DP's sets as they are. Larger k: the
+    segmented variant (:func:`segmented`) and, with ``certify=True``, the banded DP's
+    certified results (:func:`banded`). Each k keeps the best of these; ``error(k)`` is
+    the true largest interval error of ``keyframes(k)``. Linear in N. A take of at most
+    3,000 frames runs the exact method (with a warning).
 
     Parameters
     ----------
     positions, spheres, weights, error, time_weight
         The curve, as in :func:`~keyposes.error_table`.
     k_max : int, optional
-        Largest k, default N. Up to 50 only the subsampled DP and its refinement run.
+        Largest k, default N. Up to 50 (``refine_k`` if larger) only the subsampled DP and
+        its refinement run.
     fixed : sequence of int, optional
         Frames that must be keyframes (kept in the subsample and never moved).
     window, threshold, sigma
         The segmented variant's, as in :func:`segmented`.
     band : int
-        The banded DP's, as in :func:`banded` (certified results only).
+        The banded DP's, as in :func:`banded` (with ``certify=True``).
+    refine_k : int >= 0, optional
+        The k refined at full resolution: 2 .. refine_k (default 50,
+        ``_defaults.REFINE_K``; 0: none). Each refined k costs about 25 to 45 passes of
+        the take's frame errors (~0.1 s per 100,000 frames of D = 93 on this project's
+        machine), a k left unrefined one; refined, the small k of bench_smallk's 30,000-frame
+        takes are within 0.5% of the optimum at the median (worst 1.7%), unrefined within
+        about 1% (worst 3.5%), and the gap grows with s. Values above 50 refine more k (up
+        to the segmented variant's smallest), at that cost each.
+    certify : bool, optional
+        Also run the banded DP (``band``) and keep its certified results: those k are then
+        ``"certified"`` (proven optimal). Default False (``_defaults.REFINE_CERTIFY``): it
+        costs about as much as the rest of the method again (10 s at 100,000 frames) and
+        changes C_k for a few large k by a fraction of a percent at most.
     progress : callable(done, total), optional
-        Called after each refined k.
+        Called as the parts run (the segmented variant's windows, the banded DP, the
+        subsampled DP, each refined k), ``done`` of ``total`` units shared by their
+        estimated costs.
 
     Returns
     -------
@@ -178,7 +285,8 @@ def refined(
     """
     prepared = prepare(positions, spheres, weights, error, time_weight)
     return run(prepared, k_max=k_max, fixed=fixed, window=window, threshold=threshold,
-               sigma=sigma, band=band, progress=progress).selections
+               sigma=sigma, band=band, refine_k=refine_k, certify=certify,
+               progress=progress).selections
 
 
 def true_errors(parts: PreparedCurve, frames: np.ndarray) -> np.ndarray:
@@ -200,80 +308,47 @@ def _subsample(parts: PreparedCurve, pins: np.ndarray, step: int):
     return idx, sub, np.searchsorted(idx, pins)
 
 
-def _refined_sets(parts, pins, step, k_lo, k_hi, progress):
-    """{k: refined frames} and errors (k_hi + 1,) for k = k_lo..k_hi; the k are refined on
-    a few threads (the kernels are serial and release the GIL)."""
-    idx, sub, sub_pins = _subsample(parts, pins, step)
-    sel = exact.run(sub, k_max=min(k_hi, idx.size), fixed=sub_pins).selections
-    errors = np.full(k_hi + 1, np.nan)
-    sets = {}
-    top = min(k_hi, sel.k_max)
-    with ThreadPoolExecutor(max_workers=max(1, numba.get_num_threads())) as pool:
-        jobs = {k: pool.submit(refine, parts, idx[sel.keyframes(k)], pins, step)
-                for k in range(k_lo, top + 1)}
-        for done, k in enumerate(jobs, 1):
-            sets[k] = jobs[k].result()
-            if progress is not None:
-                progress(done, k_hi - k_lo + 1)
-    for k in range(top + 1, k_hi + 1):  # more keyframes than the subsample has frames
-        sets[k] = refine(parts, _spread(sets[k - 1]), pins, step)
-        if progress is not None:
-            progress(k - k_lo + 1, k_hi - k_lo + 1)
-    for k in range(k_lo, k_hi + 1):
-        errors[k] = true_errors(parts, sets[k]).max()
-    return sets, errors
+def _small_sets(parts, scans, pins, step, sub, sub_pins, idx, k_lo, k_sub, top, stages,
+                pool):
+    """(the subsampled DP's selections for k up to k_sub, {k: frames}, {k: squared true
+    error in kernel units}) with the DP's sets for k = k_lo..top refined on the pool's
+    threads (the kernels are serial and release the GIL)."""
+    sel = exact.run(sub, k_max=k_sub, fixed=sub_pins,
+                    progress=stages.hook("subsample")).selections
+    tick = stages.hook("refine")
+    jobs = {k: pool.submit(_one, parts, scans, idx[sel.keyframes(k)], pins, step, True)
+            for k in range(k_lo, min(top, sel.k_max) + 1)}
+    sets, errors = {}, {}
+    for done, (k, job) in enumerate(jobs.items(), 1):
+        sets[k], errors[k] = job.result()
+        if tick is not None:
+            tick(done, len(jobs))
+    return sel, sets, errors
+
+
+def _one(parts, scans, frames, pins, step, refine_it):
+    """(frames, refined if asked; their squared true error in kernel units)."""
+    if refine_it:
+        frames = refine(parts, frames, pins, step, scans=scans)[0]
+    return frames, chain_value(parts, scans, 1, frames)  # (the true error, from scratch)
+
+
+def _more_sets(parts, scans, pins, step, sel, idx, refine_k, sets, errors, k_top, pool):
+    """Fill ``sets`` and ``errors`` (as :func:`_small_sets`) up to k_top: the subsampled
+    DP's sets (refined up to ``refine_k``), and beyond the k it computed, one more keyframe
+    at a time in the middle of the longest interval."""
+    first = max(sets, default=int(sel.ks[0]) - 1) + 1
+    jobs = {k: pool.submit(_one, parts, scans, idx[sel.keyframes(k)], pins, step,
+                           k <= refine_k)
+            for k in range(first, min(k_top, sel.k_max) + 1)}
+    for k, job in jobs.items():
+        sets[k], errors[k] = job.result()
+    for k in range(max(sets) + 1, k_top + 1):  # more keyframes than the subsample has
+        sets[k], errors[k] = _one(parts, scans, _spread(sets[k - 1]), pins, step,
+                                  k <= refine_k)
 
 
 def _spread(frames):
     """One more keyframe: the middle of the longest interval (a seed for refine)."""
     g = int(np.argmax(np.diff(frames)))
     return np.insert(frames, g + 1, (frames[g] + frames[g + 1]) // 2)
-
-
-def refine(parts: PreparedCurve, frames: np.ndarray, pins: np.ndarray, radius: int,
-           passes: int = PASSES) -> np.ndarray:
-    """The best chain found with each keyframe within about +-radius of ``frames`` (ends
-    and pins stay): coarse to fine, every ``ceil(r / 4)``-th frame within +-r, then r = that
-    stride, down to every frame; each level re-centred up to ``passes`` times while a
-    keyframe ends on its window's edge."""
-    frames = np.asarray(frames, dtype=np.int64)
-    fixed = np.isin(frames, pins)
-    fixed[[0, -1]] = True
-    r = max(int(radius), 1)
-    while True:
-        stride = -(-r // 4)
-        J = -(-r // stride)
-        frames = _level(parts, frames, fixed, stride, J, passes)
-        if stride == 1:
-            return frames
-        r = stride
-
-
-def _level(parts, frames, fixed, stride, J, passes):
-    """Window DPs on the grid of ``stride`` frames, +-J steps around the keyframes."""
-    for _ in range(passes):
-        lo, hi = _windows(frames, fixed, stride * J)
-        now = math.sqrt(chain_sq(parts.X, parts.wp, parts.P, parts.wr, parts.line, frames))
-        cap = now * now * (1.0 + 1e-9) if math.isfinite(now) else math.inf
-        out = np.empty_like(frames)
-        v = window_chain(parts.X, parts.wp, parts.P, parts.wr, parts.line, lo, hi, frames,
-                          stride, J, cap, out)
-        if not math.isfinite(v) or np.array_equal(out, frames):
-            break
-        edge = np.abs(out - frames) == stride * J
-        frames = out
-        if not (edge & ~fixed).any():
-            break
-    return frames
-
-
-def _windows(c: np.ndarray, fixed: np.ndarray, r: int):
-    """Disjoint windows c -+ r around the keyframes c (split at the midpoints between
-    them), one frame for the fixed ones."""
-    lo, hi = c - r, c + r
-    mid = (c[:-1] + c[1:]) // 2
-    hi[:-1] = np.minimum(hi[:-1], mid)
-    lo[1:] = np.maximum(lo[1:], mid + 1)
-    lo[fixed] = c[fixed]
-    hi[fixed] = c[fixed]
-    return np.ascontiguousarray(lo), np.ascontiguousarray(hi)

@@ -164,10 +164,11 @@ class RefinedSelections(Selections):
     A :class:`~keyposes.Selections` (``keyframes(k)``, ``error(k)``, ``errors``, ``ks``,
     ``status(k)``, the saliency diagram's ``frame_weights``) that combines
 
-    * small k: sets of the exact DP on every ``step``-th frame, each keyframe then moved
-      within +-``step`` frames by an exact DP over those windows at full resolution;
-    * larger k: the segmented variant's sets and, where its certificate holds, the banded
-      DP's (``status(k) == "certified"``).
+    * small k: sets of the exact DP on every ``step``-th frame, those up to ``refine_k``
+      then refined, each keyframe moved within +-``step`` frames by exact DPs over those
+      windows at full resolution;
+    * larger k: the segmented variant's sets and, with ``certify=True`` where its
+      certificate holds, the banded DP's (``status(k) == "certified"``).
 
     Every ``errors[k]`` is the largest interval error of ``keyframes(k)`` at full resolution.
 
@@ -176,13 +177,15 @@ class RefinedSelections(Selections):
     method : str
         ``"refined"``.
     source : ndarray of str, shape (k_max + 1,)
-        Which part gave each k: ``"refined"``, ``"segmented"`` or ``"banded"`` ("" where
-        there is no result).
+        Which part gave each k: ``"refined"`` (the subsampled DP's set, refined or not),
+        ``"segmented"`` or ``"banded"`` ("" where there is no result).
     certified : ndarray of bool, shape (k_max + 1,)
         ``certified[k]``: the banded DP proved the result for k optimal.
     parameters : dict
-        What ran: ``step``, ``refined_k`` ([first, last]), and ``window`` / ``band`` with
-        the k ranges their parts gave (``segmented_k``, ``banded_k``), or None.
+        What ran: ``step``, ``refine_window``, ``refined_k`` ([first, last] refined at full
+        resolution), ``subsample_k`` (the subsampled DP's k left as they are), and
+        ``window`` / ``band`` with the k ranges their parts gave (``segmented_k``,
+        ``certified_k``), each only where it applies.
     """
 
     method = "refined"
