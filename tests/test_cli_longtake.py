@@ -185,3 +185,11 @@ def test_refine_k_and_certify_from_the_command_line(long_take, sample_file, tmp_
 def test_refine_k_must_be_a_whole_number(sample_file, capsys):
     code, _, err = run_main(["select", sample_file, "--refine-k", "-1", "-k", "3"], capsys)
     assert code == 2 and "--refine-k must be a whole number >= 0, got '-1'" in err
+
+
+def test_band_without_certify_is_said_in_options(long_take, sample_file, capsys):
+    code, _, err = run_main(["select", sample_file, "--step", "8", "-k", "3", "40",
+                             "--window", "60", "--band", "30"], capsys)
+    assert code == 0, err
+    assert ("keyposes: warning: --band 30 is a setting of the refined method's certificate "
+            "(--certify); it is ignored") in err

@@ -153,7 +153,8 @@ def out_of_memory(n, settings):
 
 # The library's parameters that the analysing commands offer as options.
 OPTIONS = {"band": "--band", "window": "--window", "threshold": "--threshold",
-           "sigma": "--sigma", "uncertified": "--uncertified"}
+           "sigma": "--sigma", "uncertified": "--uncertified", "refine_k": "--refine-k",
+           "certify": "--certify"}
 
 
 def option_words(*, k_option):

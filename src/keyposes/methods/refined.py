@@ -34,6 +34,7 @@ from keyposes._validation import (
     check_threshold,
     check_window,
 )
+from keyposes.exceptions import ParameterWarning
 from keyposes.methods import REGISTRY, exact, refine_cost, segmented
 from keyposes.methods import banded as banded_method
 from keyposes.methods.refinement import chain_value, refine, scan_arrays
@@ -81,8 +82,10 @@ def run(
     progress = check_progress(progress)
     k_max, pins, anchors = check_pins(k_max, fixed, n)
     if band != BAND and not certify:
-        warnings.warn(f"band={band} is a setting of the refined method's certificate "
-                      "(certify=True); it is ignored", UserWarning, stacklevel=3)
+        warnings.warn(ParameterWarning("{band} is a setting of the refined method's "
+                                       "certificate ({certify:set}); it is ignored",
+                                       kind="band_unused", band=band, certify=True),
+                      stacklevel=3)
     need = anchors.size
     step = subsample_step(n)
     if step == 1:
