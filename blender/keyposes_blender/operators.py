@@ -30,8 +30,8 @@ METHODS = (
     ("AUTO", "Auto", f"Exact up to {_defaults.AUTO_EXACT_MAX:,} analyzed frames (while the "
      "memory allows), refined beyond"),
     ("EXACT", "Exact", "The optimum for every k; memory grows with the square of the frames"),
-    ("REFINED", "Refined", "Long takes: small k from the exact method on a subsample, "
-     "refined at full resolution; larger k from the segmented and banded methods"),
+    ("REFINED", "Refined", "Long takes, linear in the frames: small k from the exact method "
+     "on a subsample, refined at full resolution; larger k from the segmented method"),
     ("SEGMENTED", "Segmented", "Long takes: a sliding window, linear in the frames"),
     ("BANDED", "Banded", f"Long takes: intervals up to {_defaults.BAND} frames, certified "
      "where exact"),
