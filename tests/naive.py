@@ -7,6 +7,8 @@ Contents
 --------
 error_table(positions, spheres=None, *, weights=None, error="interp", time_weight=0.0)
     E[i][j] = max over i < f < j of the frame error (zeros elsewhere).
+cubic_table(positions), cubic_fit(X, i, j)
+    The "cubic" error: the least-squares Hermite through each interval's ends.
 salient_poses_dp(E, k_max=None)
     The all-k minimax DP with the contract's tie rule (smallest predecessor wins).
 brute_force(E, fixed=(), return_sets=False)
@@ -120,9 +122,15 @@ def error_table(positions, spheres=None, *, weights=None, error="interp", time_w
 
     positions : (N, D) array or None.  spheres : sequence of (N, 3) arrays of constant norm.
     weights : one weight per part present, positions first (default all 1).
-    error : "interp" (lerp/slerp, combined root of weighted squares) or "line" (positions only;
-    time_weight * f is appended to frame f as an extra coordinate).
+    error : "interp" (lerp/slerp, combined root of weighted squares), "line" (positions only;
+    time_weight * f is appended to frame f as an extra coordinate) or "cubic" (positions only:
+    see :func:`cubic_table`).
     """
+    if error == "cubic":
+        if spheres or positions is None:
+            raise ValueError("cubic error takes position parts only")
+        w = 1.0 if weights is None else float(list(weights)[0])
+        return w * cubic_table(positions)
     spheres = [] if spheres is None else list(spheres)
     parts = []  # (kind, rows, radius)
     if positions is not None:
@@ -186,6 +194,46 @@ def mean_error_table(positions):
             d = [interp_position_error(rows[i], rows[j], rows[f], (f - i) / (j - i))
                  for f in range(i + 1, j)]
             E[i, j] = math.fsum(d) / len(d)
+    return E
+
+
+def hermite_basis(t):
+    """(H00, H01, H10, H11) of the cubic Hermite on [0, 1] at t: h(t) = H00 p0 + H01 p1 +
+    H10 m0 + H11 m1 for end values p0, p1 and end slopes m0, m1."""
+    return (2 * t**3 - 3 * t**2 + 1, -2 * t**3 + 3 * t**2, t**3 - 2 * t**2 + t, t**3 - t**2)
+
+
+def cubic_fit(X, i, j):
+    """The cubic of DESIGN.md's "cubic" error on interval (i, j): per coordinate the Hermite
+    with h(0) = X_i, h(1) = X_j and both end slopes chosen by least squares against the
+    in-between frames (one 2 x 2 system shared by all coordinates; numpy's lstsq, which takes
+    the minimum-norm solution when j - i = 2 leaves one frame for two slopes). Returns
+    (slopes (2, D), fitted values (j - i - 1, D) at the in-between frames)."""
+    X = np.asarray(X, dtype=np.float64)
+    f = np.arange(i + 1, j)
+    t = (f - i) / (j - i)
+    h00, h01, h10, h11 = hermite_basis(t)
+    rhs = X[f] - np.outer(h00, X[i]) - np.outer(h01, X[j])
+    A = np.column_stack([h10, h11])
+    slopes = np.linalg.lstsq(A, rhs, rcond=None)[0]
+    return slopes, np.outer(h00, X[i]) + np.outer(h01, X[j]) + A @ slopes
+
+
+def cubic_table(positions):
+    """E[i, j] = max over i < f < j of |X_f - h(t)|, h the least-squares Hermite of
+    :func:`cubic_fit` (Euclidean over the coordinates); zeros elsewhere."""
+    X = np.asarray(positions, dtype=np.float64)
+    if X.ndim == 1:
+        X = X[:, None]
+    n = X.shape[0]
+    E = np.zeros((n, n))
+    for i in range(n):
+        for j in range(i + 2, n):
+            _, fit = cubic_fit(X, i, j)
+            worst = 0.0
+            for q, f in enumerate(range(i + 1, j)):
+                worst = max(worst, _norm([float(v) for v in X[f] - fit[q]]))
+            E[i, j] = worst
     return E
 
 

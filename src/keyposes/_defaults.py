@@ -20,6 +20,11 @@ AUTO_EXACT_MAX = 20000
 #: smallest step whose estimated work (methods.work, in table-kernel evaluations of 0.7 ns
 #: each here) stays below this, about 3 s on this project's 2-core machine.
 AUTO_BUDGET = 4.0e9
+#: For a value function the table-free DP does not evaluate (error="cubic"), the exact
+#: method builds the table (O(N^2) memory, O(N^3) time): "auto" runs it up to this many
+#: frames (methods.exact.needs: about 10 s of table at 5,000 frames on this project's 2-core
+#: machine), the value function's long-take method beyond.
+AUTO_TABLE_MAX = 5000
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
 #: step leaving at most REFINE_FRAMES frames, for k up to REFINE_K (and up to the segmented
 #: variant's smallest k); the k up to REFINE_K (its refine_k) then refined within +-s frames
@@ -52,8 +57,8 @@ MIN_FRAMES = 3
 #: Rotation locators: radius as a fraction of the skeleton's size (its rest-pose height).
 RADIUS_FRACTION = 0.1
 
-#: Error measures of the error table.
-ERRORS = ("interp", "line")
+#: The error table's default value function (keyposes.values.REGISTRY lists them all).
+ERROR = "interp"
 #: What the selection minimises over a set's intervals (the first the default): the largest
 #: interval error (Salient Poses' minimax) or their sum (the additive objective).
 OBJECTIVES = ("max", "sum")

@@ -17,13 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from keyposes._defaults import ERRORS
 from keyposes._kernels.band import band_chunk_task, band_gram_cols, band_gram_rows
+from keyposes._kernels.intervals import interval_errors
 from keyposes._kernels.table import BLOCK, error_table_task
 from keyposes._tasks import counters, n_threads, run_tasks
 from keyposes._validation import as_float_array, as_positions, as_real, sphere_part
+from keyposes.values import REGISTRY as VALUES
+from keyposes.values import get as value_function
 
-__all__ = ["PreparedCurve", "prepare"]
+__all__ = ["PreparedCurve", "gram_intervals", "gram_table", "prepare"]
 
 # The common power-of-two factor of the weighted parts is applied to a finished table as a
 # float, so its exponent is kept within the float range; a larger factor stays in the kernel
@@ -53,15 +55,16 @@ class PreparedCurve:
     """A validated curve in the kernels' units; made by :func:`prepare`.
 
     ``E = scale * (the kernels' table of X, wp, P, wr)``. ``X`` is the position part scaled
-    by a power of two to a largest |component| in [0.5, 1) and detrended (interpolation
-    error) or centred (line error); ``wp`` and ``wr`` hold the rest of the true factors.
+    by a power of two to a largest |component| in [0.5, 1) and detrended (interpolation and
+    cubic error) or centred (line error); ``wp`` and ``wr`` hold the rest of the true
+    factors. ``error`` names the value function (:mod:`keyposes.values`).
     """
 
     X: np.ndarray  # (N, D) float64; D may be 0
     wp: float  # weight of the position part * its data scale / scale
     P: np.ndarray  # (S, N, 3) unit vectors of the sphere parts
     wr: np.ndarray  # (S,) weight * radius / scale of each sphere part
-    line: bool  # line error (positions only) rather than interpolation error
+    error: str  # the value function's name (keyposes.values.REGISTRY)
     scale: float  # a power of two multiplied into every finished table
     # e with every weighted part's largest |value| (position, before detrending, or
     # radius) below 2**e, in the table's units; None when every part weighs 0.
@@ -69,6 +72,11 @@ class PreparedCurve:
     # hold[i]: the last frame of the run of frames equal to frame i in every part, before
     # scaling and detrending (hold_ends); None: no frame equals the next
     hold: np.ndarray | None = None
+
+    @property
+    def line(self) -> bool:
+        """Line error (the Gram kernels' flag: line rather than interpolation error)."""
+        return self.error == "line"
 
     @property
     def n_frames(self) -> int:
@@ -97,15 +105,17 @@ class PreparedCurve:
 
     @property
     def bound_holds(self) -> bool:
-        """Whether the inclusion bound E[a, b] <= 2 E[i, j] (a <= i < j <= b) holds: for
-        interpolation error on position parts only (no sphere part of positive weight)."""
-        return not self.line and not (self.P.shape[0] and (self.wr > 0).any())
+        """Whether the inclusion bound E[a, b] <= 2 E[i, j] (a <= i < j <= b) holds: for a
+        value function whose registry entry says so (interpolation error) on position parts
+        only (no sphere part of positive weight)."""
+        return VALUES[self.error].bound and not (self.P.shape[0] and (self.wr > 0).any())
 
     def local_parts(self, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-        """Frames a..b-1 of the parts, detrended (interp) or centred (line) on their own."""
+        """Frames a..b-1 of the parts, detrended or centred (as the value function's entry
+        says) on their own."""
         X = self.X[a:b]
         if X.shape[1]:
-            X = X - X.mean(axis=0) if self.line else detrend(X)
+            X = X - X.mean(axis=0) if VALUES[self.error].centre == "centre" else detrend(X)
         return np.ascontiguousarray(X), np.ascontiguousarray(self.P[:, a:b])
 
     def holds(self, a: int = 0, b: int | None = None) -> np.ndarray:
@@ -178,19 +188,43 @@ class PreparedCurve:
                 raise ValueError(overflow_message())
         return E
 
+    def intervals(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``E[a[q], b[q]]`` for arrays of interval ends (a < b), computed directly (no
+        table), float64, in the table's units."""
+        a = np.ascontiguousarray(a, dtype=np.int64)
+        b = np.ascontiguousarray(b, dtype=np.int64)
+        return VALUES[self.error].entry("intervals")(self, a, b)
+
     def _table(self, X: np.ndarray, P: np.ndarray, hold: np.ndarray) -> np.ndarray:
-        n = X.shape[0]
-        has_pos = X.shape[1] and self.wp > 0
-        GE = gram(X) if has_pos else np.zeros((n, n))
-        gd = np.diagonal(GE).copy() if has_pos else np.zeros(n)
-        scale2 = float(gd.max(initial=0.0))
-        T = n_tasks(n, BLOCK)
-        counts = counters(T)
-        run_tasks(error_table_task, [(GE, X, self.wp, P, self.wr, self.line, gd, scale2, t,
-                                       T, counts[t], hold) for t in range(T)])
-        for i in range(n):  # only the strict upper triangle is the table; E[i, i+1] = 0
-            GE[i, : i + 2] = 0.0
-        return self.unscale(GE)
+        return self.unscale(VALUES[self.error].entry("table")(self, X, P, hold))
+
+
+def gram_table(parts: PreparedCurve, X: np.ndarray, P: np.ndarray,
+               hold: np.ndarray) -> np.ndarray:
+    """The table of position part X and sphere parts P (a prepared curve's or a
+    window's; ``hold`` their runs of equal frames, :meth:`PreparedCurve.holds`) by the Gram
+    kernels of ``_kernels/table.py`` (interpolation and line error), in the kernels'
+    units."""
+    n = X.shape[0]
+    has_pos = X.shape[1] and parts.wp > 0
+    GE = gram(X) if has_pos else np.zeros((n, n))
+    gd = np.diagonal(GE).copy() if has_pos else np.zeros(n)
+    scale2 = float(gd.max(initial=0.0))
+    T = n_tasks(n, BLOCK)
+    counts = counters(T)
+    run_tasks(error_table_task, [(GE, X, parts.wp, P, parts.wr, parts.line, gd, scale2, t,
+                                   T, counts[t], hold) for t in range(T)])
+    for i in range(n):  # only the strict upper triangle is the table; E[i, i+1] = 0
+        GE[i, : i + 2] = 0.0
+    return GE
+
+
+def gram_intervals(parts: PreparedCurve, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """E[a[q], b[q]] by the direct kernels of ``_kernels/intervals.py`` (interpolation and
+    line error), in the table's units."""
+    out = np.empty(a.shape[0])
+    interval_errors(parts.X, parts.wp, parts.P, parts.wr, parts.line, a, b, out)
+    return out * parts.scale
 
 
 def gram(X: np.ndarray) -> np.ndarray:
@@ -281,22 +315,21 @@ def prepare(positions, spheres=None, weights=None, error="interp",
     if isinstance(positions, PreparedCurve):
         return positions
     positions, spheres, weights = _unpack_curve(positions, spheres, weights)
-    if error not in ERRORS:
-        raise ValueError(f"error must be one of {ERRORS}, got {error!r}")
-    line = error == "line"
+    vf = value_function(error)
     time_weight = as_real(time_weight, "time_weight")
     if not np.isfinite(time_weight) or time_weight < 0:
         raise ValueError(f"time_weight must be a finite number >= 0, got {time_weight}")
-    if time_weight and not line:
-        raise ValueError("time_weight applies to error='line' only (interpolation error is "
-                         "unchanged by a time coordinate); drop it or use error='line'")
-    X, parts = _check_parts(positions, spheres, line)
+    if time_weight and not vf.time_weight:
+        takes = [v.name for v in VALUES.values() if v.time_weight]
+        raise ValueError(f"time_weight applies to error={takes[0]!r} only ({error} error is "
+                         f"unchanged by a time coordinate); drop it or use error={takes[0]!r}")
+    X, parts = _check_parts(positions, spheres, vf)
     n = X.shape[0] if X is not None else parts[0].shape[0]
     w = _check_weights(weights, X is not None, len(parts))
-    return _scaled(X, parts, w, line, time_weight, n)
+    return _scaled(X, parts, w, vf, time_weight, n)
 
 
-def _check_parts(positions, spheres, line):
+def _check_parts(positions, spheres, vf):
     if spheres is None:
         spheres = []
     elif isinstance(spheres, np.ndarray) and spheres.ndim == 2:
@@ -305,9 +338,9 @@ def _check_parts(positions, spheres, line):
     elif not isinstance(spheres, Sequence | np.ndarray):
         raise TypeError(f"spheres must be a sequence of (N, 3) arrays, got "
                         f"{type(spheres).__name__}")
-    if line and len(spheres):
-        raise ValueError("error='line' works on position parts only; sphere parts need "
-                         "error='interp'")
+    if not vf.spheres and len(spheres):
+        raise ValueError(f"error={vf.name!r} works on position parts only; sphere parts "
+                         "(rotation locators) need error='interp'")
     if positions is None and not len(spheres):
         raise ValueError("positions is None and no spheres were given: nothing to measure")
     X = None
@@ -347,7 +380,7 @@ def _check_weights(weights, has_positions: bool, n_spheres: int) -> np.ndarray:
     return w
 
 
-def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
+def _scaled(X, parts, w, vf, time_weight, n) -> PreparedCurve:
     # Every part is brought to unit scale by a power of two (exact: every rounding stays the
     # same) and its weight takes the factor: the weighted part is m * 2**e with m <= 1. The
     # largest e over the parts is factored out of all weights and multiplied back into the
@@ -365,7 +398,7 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
         biggest = max(float(np.abs(X).max()), time_weight)
         ex = _exponent(biggest)
         X = np.ldexp(X, -ex)
-        if line:
+        if vf.centre == "centre":
             if time_weight:
                 t = np.ldexp(time_weight, -ex) * np.arange(n, dtype=np.float64)
                 X = np.hstack([X, t[:, None]])
@@ -394,7 +427,7 @@ def _scaled(X, parts, w, line, time_weight, n) -> PreparedCurve:
     # A sphere part far below the others still counts (its weight must not become 0: the
     # long-take methods treat a zero-weight sphere part as absent).
     wr[(wr == 0) & (ws > 0)] = SMALLEST
-    return PreparedCurve(X, wp, P, wr, line, float(np.ldexp(1.0, top)),
+    return PreparedCurve(X, wp, P, wr, vf.name, float(np.ldexp(1.0, top)),
                          max(sizes) if sizes else None, hold)
 
 

@@ -207,7 +207,7 @@ def analyze(
     """
     prepared = prepare(positions, spheres, weights, error, time_weight)
     n = prepared.n_frames
-    chosen = resolve(method, n)
+    chosen = resolve(method, n, prepared.error)
     if method != "auto":  # (with auto, the long-take settings are for when a take is long)
         changed = {name: value for name, value, default in (
             ("window", window, WINDOW), ("threshold", threshold, THRESHOLD),

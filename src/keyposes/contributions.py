@@ -114,9 +114,9 @@ def joint_shares(selections, curve, frames, *, names: Sequence[str] | None = Non
     """
     check_type(selections, Selections, "selections", SELECTIONS, part="selections")
     parts = prepare(curve)
-    if parts.line:
+    if parts.error != "interp":
         raise ValueError("joint shares split interpolation error; the curve must use "
-                         "error='interp'")
+                         f"error='interp', got error={parts.error!r}")
     n = selections.n_frames
     if parts.n_frames != n:
         raise ValueError(f"curve must have the selections' {n} frames, got {parts.n_frames}")

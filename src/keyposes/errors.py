@@ -38,11 +38,15 @@ def error_table(
         interpolated by slerp and measured by geodesic arc length ``r * angle``.
     weights : array_like, optional
         One non-negative weight per part present, positions first. Default all 1.
-    error : {"interp", "line"}
+    error : {"interp", "line", "cubic"}
         ``"interp"``: distance to the linear (positions) or spherical (spheres) interpolation
         at the frame's time, combined as the root of the weighted sum of squares.
         ``"line"``: perpendicular distance to the straight line through the two frames
         (positions only), as in the original Salient Poses tool.
+        ``"cubic"``: distance to the cubic through the two frames whose end slopes are fitted
+        to the in-between frames by least squares, per coordinate (positions only): what a
+        keyframe reduction with broken tangents plays back. Intervals of 2 or 3 frames fit
+        exactly (0). See :mod:`keyposes.values` for the registry of value functions.
     time_weight : float
         With ``error="line"``, the frame number times this weight is appended as an extra
         coordinate, as Salient Poses' own tool does. 0 (default) appends nothing.
@@ -63,7 +67,9 @@ def error_table(
 
     Notes
     -----
-    Position parts use the Gram matrix of the detrended data, O(N^2 D + N^3) in float64;
+    Position parts use the Gram matrix of the detrended data, O(N^2 D + N^3) in float64
+    (the cubic error: its moments over each interval, about 8 times the interpolation's
+    work per frame);
     intervals whose residuals are tiny compared with the data are recomputed directly, so the
     table matches a direct computation to ~1e-9 of the data's extent. Sphere parts cost
     O(N^3) trigonometric evaluations each. Rows run in parallel (Numba threads).
@@ -86,5 +92,8 @@ def error_table(
     1.0
     >>> float(E[1, 2])                           # no frame in between
     0.0
+    >>> X = np.column_stack([t, t**3])          # a cubic in time: the cubic fits it
+    >>> float(keyposes.error_table(X, error="cubic").max()) < 1e-12
+    True
     """
     return prepare(positions, spheres, weights, error, time_weight).table()

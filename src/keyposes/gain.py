@@ -20,7 +20,6 @@ from __future__ import annotations
 import numpy as np
 
 from keyposes._defaults import GAIN_RTOL
-from keyposes._kernels.intervals import interval_errors as _interval_errors_kernel
 from keyposes._prepared import prepare
 from keyposes._validation import as_int, check_type
 from keyposes.selection import Selections
@@ -75,12 +74,9 @@ class IntervalSource:
 
 
 def interval_errors(parts, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """E[a[q], b[q]] for prepared curve parts, computed directly (no table), float64."""
-    a = np.ascontiguousarray(a, dtype=np.int64)
-    b = np.ascontiguousarray(b, dtype=np.int64)
-    out = np.empty(a.shape[0])
-    _interval_errors_kernel(parts.X, parts.wp, parts.P, parts.wr, parts.line, a, b, out)
-    return out * parts.scale
+    """E[a[q], b[q]] for prepared curve parts, computed directly (no table), float64, by
+    the curve's value function (:meth:`~keyposes._prepared.PreparedCurve.intervals`)."""
+    return parts.intervals(a, b)
 
 
 def _set_gains(source: IntervalSource, frames: np.ndarray, starts: np.ndarray,

@@ -7,6 +7,7 @@ import itertools
 import warnings
 from pathlib import Path
 
+from keyposes import values
 from keyposes._defaults import TAKES_AXIS, WEIGHTINGS
 from keyposes.cli.console import Console
 from keyposes.cli.errors import UsageError
@@ -70,7 +71,7 @@ def add_parser(sub):
     g.add_argument(
         "--modes", nargs="+", choices=("translation", "rotation", "both"), metavar="MODE"
     )
-    g.add_argument("--errors", nargs="+", choices=("interp", "line"), metavar="ERROR")
+    g.add_argument("--errors", nargs="+", choices=values.ERRORS, metavar="ERROR")
     g.add_argument("--sigmas", nargs="+", type=positive_float, metavar="SIGMA")
     g.add_argument("--weightings", nargs="+", choices=WEIGHTINGS, metavar="WEIGHTING",
                    help="uniform and/or gain (docs/paper.md)")
@@ -179,12 +180,13 @@ def _combinations(args):
             "(one comma-separated list per run)"
         )
     check_locator_joints(args.rotation_joints, modes)
-    if "line" in errors and set(modes) != {"translation"}:  # every combination is run
+    positional = [e for e in errors if not values.get(e).spheres]
+    if positional and set(modes) != {"translation"}:  # every combination is run
         what = "--errors" if args.errors else "--error"
-        raise UsageError(f"{what} line works on joint positions only, and compare runs every "
-                         "combination of its settings: use it with translation only (--modes "
-                         "translation, the default), or compare the line error in its own "
-                         "command")
+        raise UsageError(f"{what} {positional[0]} works on joint positions only, and compare "
+                         "runs every combination of its settings: use it with translation "
+                         "only (--modes translation, the default), or compare the "
+                         f"{positional[0]} error in its own command")
     if args.joint_sets:
         joint_sets = [[j for j in s.split(",") if j] or None for s in args.joint_sets]
     else:
@@ -234,8 +236,8 @@ def _analyse_all(source, anim, settings, step, curve_cache, console):
                 source = ({"table": first.result.table} if first.result.table is not None
                           else {"curve": curve})
                 if "curve" in source and s.error != "interp":
-                    raise UsageError("--weightings gain with --error line needs the exact "
-                                     "method (--method exact)")
+                    raise UsageError(f"--weightings gain with --error {s.error} needs the "
+                                     "exact method (--method exact)")
             try:
                 diag = saliency_diagram(first.result.selections, sigma=s.sigma,
                                         weighting=s.weighting, **source)

@@ -60,9 +60,9 @@ def add_parser(sub):
 
 
 def run(args, console):
-    if args.joints_table and args.error == "line":  # the library refuses it too
+    if args.joints_table and args.error != "interp":  # the library refuses it too
         raise UsageError("--joints-table splits the interpolation error of each key pose "
-                         "among the joints; it does not apply to --error line")
+                         f"among the joints; it does not apply to --error {args.error}")
     check_outputs(args, [args.file])
     anim = load(args.file, args.max_read)
     return report_diagram(args, anim, args.file, console)

@@ -11,7 +11,7 @@ def resolved_method(m, settings):
     """The method that runs on m frames (the library's one "auto" rule)."""
     from keyposes import methods
 
-    return methods.resolve(settings.method, m)
+    return methods.resolve(settings.method, m, settings.error)
 
 
 def ordinal(n):
@@ -48,7 +48,7 @@ def method_used(result, settings, n):
     if requested == "auto":
         from keyposes import methods
 
-        chosen, why = methods.auto_choice(n)
+        chosen, why = methods.auto_choice(n, settings.error)
         reason = f"auto: {why}"
     else:
         chosen = resolved_method(n, settings)
@@ -130,7 +130,7 @@ def check_exact_fits(n, settings, k_max=None, d=None):
 
     if resolved_method(n, settings) != "exact":
         return
-    nbytes, seconds = methods.exact_needs(n, k_max, d)
+    nbytes, seconds = methods.exact_needs(n, k_max, d, settings.error)
     avail = methods.available_memory()
     if avail is not None and nbytes > methods.MEMORY_SHARE * avail:
         asked = "--method exact" if settings.method == "exact" else "the exact method"
@@ -146,7 +146,7 @@ def out_of_memory(n, settings):
     if resolved_method(n, settings) == "exact":
         from keyposes import methods
 
-        nbytes, _ = methods.exact_needs(n)
+        nbytes, _ = methods.exact_needs(n, error=settings.error)
         what += f" (the exact method needs about {methods.gib(nbytes)})"
     return what + "; analyse fewer frames (--step, --frames) or use --method refined"
 

@@ -7,7 +7,7 @@ import math
 import re
 import shutil
 
-from keyposes import _defaults
+from keyposes import _defaults, values
 from keyposes.cli.errors import UsageError
 
 
@@ -263,10 +263,12 @@ def _add_joint_options(g, *, modes, batch):
         )
         g.add_argument(
             "--error",
-            choices=_defaults.ERRORS,
-            default=_defaults.ERRORS[0],
-            help="value function: distance to the time-matched interpolation, or to the "
-            "straight line through the two keyframes (translation only; default: interp)",
+            choices=values.ERRORS,
+            default=_defaults.ERROR,
+            help="value function: distance to the time-matched interpolation (interp), to "
+            "the straight line through the two keyframes (line), or to the cubic through "
+            "them with least-squares slopes, what a keyframe reduction plays back (cubic); "
+            f"line and cubic: translation only (default: {_defaults.ERROR})",
         )
 
 

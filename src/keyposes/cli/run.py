@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from keyposes import _defaults
+from keyposes import _defaults, values
 from keyposes._defaults import MIN_FRAMES
 from keyposes.cli.errors import InputError, UsageError, one_line
 from keyposes.cli.explain import (
@@ -101,7 +101,7 @@ class Settings:
     """Everything that decides one run (what the JSON's "settings" records)."""
 
     mode: str = _defaults.CURVE_MODE
-    error: str = _defaults.ERRORS[0]
+    error: str = _defaults.ERROR
     joints: list | None = None
     rotation_joints: list | None = None
     sigma: float = _defaults.SIGMA
@@ -182,7 +182,8 @@ def _frame_indices(all_frames, settings, n_parts, console):
                                           positions=bool(n_parts[0]), spheres=n_parts[1],
                                           window=settings.window, band=settings.band,
                                           refine_k=settings.refine_k,
-                                          certify=settings.certify)
+                                          certify=settings.certify,
+                                          error=settings.error)
     # As curve_from_animation(start=, stop=, step=): range(first, last + 1, step).
     idx = inside[:: settings.step]
     if settings.fixed:
@@ -219,7 +220,8 @@ def _work(m, n_parts, settings):
 
     return methods.work(settings.method, m, positions=bool(n_parts[0]), spheres=n_parts[1],
                         window=settings.window, band=settings.band,
-                        refine_k=settings.refine_k, certify=settings.certify)
+                        refine_k=settings.refine_k, certify=settings.certify,
+                        error=settings.error)
 
 
 def _take(curve, idx):
@@ -319,9 +321,10 @@ def prepare(anim, settings, console, *, curve_cache=None):
     settings.joints = _joint_names(anim, settings.joints)
     settings.rotation_joints = _joint_names(anim, settings.rotation_joints)
     check_locator_joints(settings.rotation_joints, [settings.mode])
-    if settings.error == "line" and settings.mode != "translation":
+    if not values.get(settings.error).spheres and settings.mode != "translation":
         raise UsageError(
-            "--error line works on joint positions only; use it with --mode translation"
+            f"--error {settings.error} works on joint positions only; use it with --mode "
+            "translation"
         )
     key = (settings.mode, tuple(settings.joints or ()), tuple(settings.rotation_joints or ()))
     if curve_cache is not None and key in curve_cache:

@@ -26,10 +26,11 @@ from dataclasses import dataclass
 import keyposes._defaults
 from keyposes._defaults import AUTO_BUDGET, BAND, METHODS, REFINE_FRAMES, WINDOW
 from keyposes._validation import check_choice
+from keyposes.values import get as value_function
 
 __all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "auto_step",
-           "available_memory", "cost", "exact_needs", "refine_cost", "resolve", "unused_settings",
-           "work"]
+           "available_memory", "check_runs", "cost", "exact_needs", "refine_cost", "resolve",
+           "unused_settings", "work"]
 
 # The table kernel's rate, seconds per (interval, in-between frame) evaluation of the
 # position part, measured on this project's 2-core machine: cost() gives the exact method's
@@ -64,15 +65,20 @@ class Method:
         return importlib.import_module(self.module).run
 
 
-def exact_needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float, float]:
+def exact_needs(n: int, k_max: int | None = None, d: int | None = None,
+                error: str = "interp") -> tuple[float, float]:
     """(bytes, seconds): what the exact method needs for n frames, k_max levels and d
-    position coordinates (:func:`keyposes.methods.exact.needs`; imported on first use).
+    position coordinates with value function ``error`` (:func:`keyposes.methods.exact.
+    needs`; imported on first use).
 
     >>> nbytes, seconds = exact_needs(10_000)
     >>> nbytes >= 8 * 10_000**2, seconds > 1.0
     (True, True)
+    >>> exact_needs(5_000, error="cubic")[1] > exact_needs(5_000)[1]  # the table path
+    True
     """
-    return importlib.import_module("keyposes.methods.exact").needs(n, k_max=k_max, d=d)
+    return importlib.import_module("keyposes.methods.exact").needs(n, k_max=k_max, d=d,
+                                                                   error=error)
 
 
 def available_memory() -> float | None:
@@ -91,9 +97,10 @@ def duration(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.0f} min"
 
 
-def _exact_cost(n, k_max=None, **_):
+def _exact_cost(n, k_max=None, error="interp", **_):
     n = max(math.ceil(n), 1)  # the command line's --step auto asks for n / step frames
-    return exact_needs(n, None if k_max is None else min(k_max, n))[1] / SECONDS_PER_EVALUATION
+    k = None if k_max is None else min(k_max, n)
+    return exact_needs(n, k, error=error)[1] / SECONDS_PER_EVALUATION
 
 
 def _segmented_cost(n, window=WINDOW, **_):
@@ -157,54 +164,85 @@ def unused_settings(method: str, **given) -> list[tuple[str, list[str]]]:
             and name not in params]
 
 
-def resolve(method: str, n: int) -> str:
-    """The method that runs for ``method`` on a take of ``n`` frames.
+def check_runs(method: str, error: str) -> None:
+    """A ValueError if ``method`` does not run value function ``error`` (the value
+    function's registry entry lists the methods that do).
+
+    >>> try:
+    ...     check_runs("banded", "cubic")
+    ... except ValueError as e:
+    ...     print(str(e)[:50])
+    method='banded' does not run error='cubic' (its ta
+    """
+    vf = value_function(error)
+    if method not in vf.methods:
+        raise ValueError(f"method={method!r} does not run error={error!r} (its table-free "
+                         f"bounds do not hold for it); use method='auto' or one of "
+                         f"{vf.methods}")
+
+
+def resolve(method: str, n: int, error: str = "interp") -> str:
+    """The method that runs for ``method`` on a take of ``n`` frames with value function
+    ``error``.
 
     ``"auto"``: see :func:`auto_choice`; any other registered name is itself. A ValueError
-    for an unknown name.
+    for an unknown name, or for a method that does not run the value function (its
+    registry entry lists the methods that do).
+
+    >>> resolve("auto", 1000, "cubic"), resolve("auto", 100_000, "cubic")
+    ('exact', 'segmented')
     """
     check_choice(method, "method", METHODS)
     if method == "auto":
-        return auto_choice(n)[0]
+        return auto_choice(n, error)[0]
+    check_runs(method, error)
     return method
 
 
-def auto_choice(n: int) -> tuple[str, str]:
-    """(method, reason): what ``method="auto"`` runs on n frames, and why.
+def auto_choice(n: int, error: str = "interp") -> tuple[str, str]:
+    """(method, reason): what ``method="auto"`` runs on n frames with value function
+    ``error``, and why.
 
-    The exact method up to ``AUTO_EXACT_MAX`` frames (20,000) while this machine has the
-    memory it needs (:func:`exact_needs` within ``MEMORY_SHARE`` of
-    :func:`available_memory`); the refined method otherwise (every k, small k close to the
-    optimum).
+    The exact method up to ``AUTO_EXACT_MAX`` frames (20,000; ``AUTO_TABLE_MAX``, 5,000,
+    for a value function that the table-free DP does not evaluate, whose exact method
+    builds the table) while this machine has the memory it needs (:func:`exact_needs`
+    within ``MEMORY_SHARE`` of :func:`available_memory`); otherwise the refined method
+    (every k, small k close to the optimum), or the value function's first long-take
+    method where the refined one does not run it.
 
     >>> auto_choice(100_000)
     ('refined', "100000 analysed frames > 20000, the exact method's limit")
     """
-    limit = keyposes._defaults.AUTO_EXACT_MAX
+    vf = value_function(error)
+    limit = (keyposes._defaults.AUTO_EXACT_MAX if vf.lazy
+             else keyposes._defaults.AUTO_TABLE_MAX)
+    longer = next(m for m in ("refined", "segmented", "banded") if m in vf.methods)
     if n > limit:
-        return "refined", f"{n} analysed frames > {limit}, the exact method's limit"
+        return longer, f"{n} analysed frames > {limit}, the exact method's limit"
     if n >= 1:
-        nbytes, _ = exact_needs(math.ceil(n))  # (cost() asks for n / step frames)
+        nbytes, _ = exact_needs(math.ceil(n), error=error)  # (cost() asks for n / step)
         avail = available_memory()
         if avail is not None and nbytes > MEMORY_SHARE * avail:
-            return "refined", (f"{n} analysed frames <= {limit}, but the exact method would "
-                               f"need about {gib(nbytes)} of memory and {gib(avail)} is "
-                               "available")
+            return longer, (f"{n} analysed frames <= {limit}, but the exact method would "
+                            f"need about {gib(nbytes)} of memory and {gib(avail)} is "
+                            "available")
     return "exact", f"{n} analysed frames <= {limit}"
 
 
-def cost(method: str, n: int, **params) -> float:
+def cost(method: str, n: int, error: str = "interp", **params) -> float:
     """Estimated work of ``method`` (after :func:`resolve`) on n frames, in (interval,
     in-between frame) evaluations of the table kernel (0.7 ns each here): the long-take
     methods' table entries; for the exact method, its estimated seconds
     (:func:`exact_needs`) in those units. ``window=``/``band=`` (and the refined method's
     ``refine_k=``, ``certify=``) as given (None: default)."""
-    return REGISTRY[resolve(method, n)].estimate(n, **params)
+    chosen = resolve(method, n, error)
+    extra = {"error": error} if chosen == "exact" else {}
+    return REGISTRY[chosen].estimate(n, **params, **extra)
 
 
 def work(method: str, n: float, *, positions: bool = True, spheres: int = 0,
          window: int | None = None, band: int | None = None, refine_k: int | None = None,
-         certify: bool | None = None) -> float:
+         certify: bool | None = None, error: str = "interp") -> float:
     """Estimated work of analysing n frames of a curve with a position part (or not) and
     ``spheres`` sphere parts, in evaluations of the table kernel's position part
     (``SECONDS_PER_EVALUATION`` each): :func:`cost` times what one (interval, in-between
@@ -214,13 +252,14 @@ def work(method: str, n: float, *, positions: bool = True, spheres: int = 0,
     True
     """
     per_triple = max((1.0 if positions else 0.0) + SPHERE_COST * spheres, 1.0)
-    return cost(method, n, window=window, band=band, refine_k=refine_k,
+    return cost(method, n, error, window=window, band=band, refine_k=refine_k,
                 certify=certify) * per_triple
 
 
 def auto_step(method: str, n: int, *, positions: bool = True, spheres: int = 0,
               window: int | None = None, band: int | None = None,
-              refine_k: int | None = None, certify: bool | None = None) -> int:
+              refine_k: int | None = None, certify: bool | None = None,
+              error: str = "interp") -> int:
     """The automatic step: the smallest step s whose estimated :func:`work` on n / s frames
     stays below ``AUTO_BUDGET`` (``keyposes._defaults``), or the step leaving 3 frames. One
     rule for the command line's ``--step auto`` and the Blender extension.
@@ -230,6 +269,7 @@ def auto_step(method: str, n: int, *, positions: bool = True, spheres: int = 0,
     """
     step = 1
     while work(method, n / step, positions=positions, spheres=spheres, window=window,
-               band=band, refine_k=refine_k, certify=certify) > AUTO_BUDGET and n / step > 3:
+               band=band, refine_k=refine_k, certify=certify,
+               error=error) > AUTO_BUDGET and n / step > 3:
         step += 1
     return step

@@ -23,6 +23,7 @@ from keyposes._kernels.band import (
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import check_band, check_bool, check_frames, check_k, check_progress
 from keyposes.exceptions import ParameterError
+from keyposes.methods import check_runs
 from keyposes.methods.exact import fallback, pieces
 from keyposes.methods.result import LongTakeSelections, Outcome
 from keyposes.selection import Segment
@@ -50,6 +51,7 @@ def run(
     progress: Progress = None,
 ) -> Outcome:
     """The banded DP on a prepared curve (parameters as in :func:`banded`)."""
+    check_runs("banded", prepared.error)
     n = prepared.n_frames
     band = check_band(band)
     progress = check_progress(progress)

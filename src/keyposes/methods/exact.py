@@ -8,6 +8,12 @@ O(N^2) memory: the Gram matrix (8 N^2 bytes) and the DP values of every level; a
 large for the machine's memory is refused up front, saying what it would need
 (:func:`needs`).
 
+A value function the lazy DP does not evaluate (its registry entry's ``lazy`` is False:
+``error="cubic"``, whose inclusion bound does not hold) runs the table path instead:
+``salient_poses(error_table(...))`` itself, O(N^2) memory (the table, 8 N^2 bytes, and the
+DP's packed copy and column bounds, 8 N^2 more) and O(N^3 / 6) frame evaluations for the
+table; the Outcome then keeps the table.
+
 Examples
 --------
 >>> from keyposes.methods.exact import needs
@@ -26,10 +32,13 @@ import numpy as np
 from keyposes._lazy import lazy_salient_poses
 from keyposes._memory import available_memory
 from keyposes._prepared import PreparedCurve
+from keyposes._tasks import n_threads
 from keyposes._validation import check_int, check_k, check_progress
 from keyposes.exceptions import ParameterWarning
 from keyposes.methods import MEMORY_SHARE, duration, gib
 from keyposes.methods.result import LongTakeSelections, Outcome
+from keyposes.selection import salient_poses
+from keyposes.values import get as value_function
 
 __all__ = ["check_fits", "fallback", "needs", "pieces", "run"]
 
@@ -58,7 +67,8 @@ def run(
     -------
     Outcome
         ``.selections`` (a :class:`~keyposes.Selections`, bitwise those of
-        ``salient_poses(error_table(...))``) and ``.table`` None.
+        ``salient_poses(error_table(...))``) and ``.table`` None; for a value function
+        without the table-free DP (``error="cubic"``), ``.table`` is that table.
 
     Raises
     ------
@@ -67,7 +77,17 @@ def run(
         memory the take needs (the message says how much, and how long it would take).
     """
     progress = check_progress(progress)
-    check_fits(prepared.n_frames, k_max, prepared.X.shape[1])
+    check_fits(prepared.n_frames, k_max, prepared.X.shape[1], error=prepared.error)
+    if not value_function(prepared.error).lazy:
+        if progress is not None:
+            progress(0, 2)
+        E = prepared.table()
+        if progress is not None:
+            progress(1, 2)
+        sel = salient_poses(E, k_max=k_max, fixed=fixed)
+        if progress is not None:
+            progress(2, 2)
+        return Outcome(sel, E)
     return Outcome(lazy_salient_poses(prepared, k_max=k_max, fixed=fixed, progress=progress),
                    None)
 
@@ -106,14 +126,21 @@ K_FLOOR = 0.4
 GRAM_SECONDS_PER_FLOP = 1.0e-10
 #: D assumed by needs() when not given: a 31-joint take's joint positions.
 DEFAULT_D = 93
+# The table path (a value function without the table-free DP, error="cubic"): the table
+# kernel's seconds per (interval, in-between frame) on one thread, and the all-k DP on the
+# table, seconds per packed table entry (a pruned scan; measured on smooth motion,
+# benchmarks/bench_core.py test_cubic_*, this project's 2-core machine).
+TABLE_SECONDS_PER_FRAME = 5.0e-9
+TABLE_DP_SECONDS_PER_ENTRY = 2.0e-8
 #: method="exact" warns (saying what it needs) when its estimate exceeds this many seconds.
 WARN_SECONDS = 60.0
 
 
-def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float, float]:
+def needs(n: int, k_max: int | None = None, d: int | None = None,
+          error: str = "interp") -> tuple[float, float]:
     """(bytes, seconds): the exact method's estimated peak memory and time on this kind of
-    machine, for n frames, optimal sets up to k_max keyframes (None: n) and d position
-    coordinates (None: 93, a 31-joint take).
+    machine, for n frames, optimal sets up to k_max keyframes (None: n), d position
+    coordinates (None: 93, a 31-joint take) and value function ``error``.
 
     Memory: the Gram matrix (8 n^2 bytes), the DP values of every level (8 bytes per level
     and frame, level m holding frames m - 1 .. n - 1), 2-byte back-pointers (4 from 65,536
@@ -123,12 +150,25 @@ def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float
     (``benchmarks/bench_lazy.py``; module constants), the Gram product and the DP on smooth
     motion; rough motion or many held poses may cost more. Both are estimates to decide up
     front whether a run is reasonable.
+
+    The table path (``error="cubic"``): the table and the Gram matrix it is computed over
+    (8 n^2 bytes, the same buffer), the DP's packed table and column bounds (8 n^2), the
+    back-pointers and the kernel's scratch; time n^3 / 6 frame evaluations
+    (``TABLE_SECONDS_PER_FRAME`` each, on the threads) and the DP over the table.
     """
     n = check_int(n, "n", 1)
     k = n if k_max is None else check_k(k_max, n, "k_max", lo=min(2, n))
     d = DEFAULT_D if d is None else check_int(d, "d", 0)
-    values = 8.0 * (k * n - k * (k - 1) / 2.0)
     back = 2.0 * (2.0 if n < 65536 else 4.0) * (k + 1) * n
+    if not value_function(error).lazy:
+        threads = min(n_threads(), 2)
+        scratch = 8.0 * 7 * 32 * n * threads
+        nbytes = 16.0 * n * n + back + scratch + 3 * 8.0 * n * d
+        seconds = (TABLE_SECONDS_PER_FRAME * n**3 / 6.0 / threads
+                   + TABLE_DP_SECONDS_PER_ENTRY * n * n / 2.0
+                   + GRAM_SECONDS_PER_FLOP * n * n * d)
+        return nbytes, seconds
+    values = 8.0 * (k * n - k * (k - 1) / 2.0)
     nbytes = 8.0 * n * n + values + back + 3 * 8.0 * n * d + 128.0 * n
     dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (
         K_FLOOR + (1.0 - K_FLOOR) * (k / n) ** 0.25)
@@ -136,18 +176,21 @@ def needs(n: int, k_max: int | None = None, d: int | None = None) -> tuple[float
 
 
 def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
-               stacklevel: int = 3) -> None:
+               error: str = "interp", stacklevel: int = 3) -> None:
     """Before the exact method starts: a ValueError saying what it needs (:func:`needs`) if
     this machine lacks the memory, a warning if it will take long."""
-    nbytes, seconds = needs(n, k_max, d)
+    nbytes, seconds = needs(n, k_max, d, error)
     avail = available_memory()
+    vf = value_function(error)
     if avail is not None and nbytes > MEMORY_SHARE * avail:
+        what = ("the Gram matrix, 8 N^2 bytes, and the DP values of every level" if vf.lazy
+                else f"error={error!r} builds the table: 16 N^2 bytes with the DP's copy")
+        others = "'banded' or 'segmented'" if vf.lazy else "'segmented'"
         raise ValueError(
-            f"method='exact' on {n} frames needs about {gib(nbytes)} of memory (the Gram "
-            f"matrix, 8 N^2 bytes, and the DP values of every level) and about "
-            f"{duration(seconds)}; {gib(avail)} is available. Use method='auto', "
-            "'banded' or 'segmented' (linear in N), or fewer frames (a step), or a smaller "
-            "k_max")
+            f"method='exact' on {n} frames needs about {gib(nbytes)} of memory ({what}) "
+            f"and about {duration(seconds)}; {gib(avail)} is available. Use method='auto', "
+            f"{others} (linear in N), or fewer frames (a step), or a smaller k_max")
     if seconds > WARN_SECONDS:
+        why = "" if vf.lazy else f" (error={error!r} builds the O(N^3) table)"
         warnings.warn(f"method='exact' on {n} frames: expect about {duration(seconds)} and "
-                      f"{gib(nbytes)} of memory", stacklevel=stacklevel)
+                      f"{gib(nbytes)} of memory{why}", stacklevel=stacklevel)

@@ -35,7 +35,7 @@ from keyposes._validation import (
     check_window,
 )
 from keyposes.exceptions import ParameterWarning
-from keyposes.methods import REGISTRY, exact, refine_cost, segmented
+from keyposes.methods import REGISTRY, check_runs, exact, refine_cost, segmented
 from keyposes.methods import banded as banded_method
 from keyposes.methods.refinement import chain_value, refine, scan_arrays
 from keyposes.methods.result import Outcome, RefinedSelections
@@ -72,6 +72,7 @@ def run(
     progress: Progress = None,
 ) -> Outcome:
     """The refined method on a prepared curve (parameters as in :func:`refined`)."""
+    check_runs("refined", prepared.error)
     n = prepared.n_frames
     window = check_window(window)
     threshold = check_threshold(threshold)
@@ -306,7 +307,7 @@ def _subsample(parts: PreparedCurve, pins: np.ndarray, step: int):
     n = parts.n_frames
     idx = np.union1d(np.union1d(np.arange(0, n, step), [n - 1]), pins).astype(np.int64)
     sub = PreparedCurve(np.ascontiguousarray(parts.X[idx]), parts.wp,
-                        np.ascontiguousarray(parts.P[:, idx]), parts.wr, parts.line,
+                        np.ascontiguousarray(parts.P[:, idx]), parts.wr, parts.error,
                         parts.scale, parts.size_exponent)
     return idx, sub, np.searchsorted(idx, pins)
 

@@ -1,0 +1,110 @@
+"""The value functions (the ``error=`` choices), by name: one registry, like the methods.
+
+``REGISTRY`` maps a value function's name to its :class:`ValueFunction`: what it measures,
+the prepared form of the curve it needs, the entries that compute its table and the errors
+of given intervals, and whether the assumptions of the table-free exact DP and of the banded
+certificate hold for it. :func:`keyposes._prepared.prepare`, the methods, the gain weighting
+and the command line's ``--error`` all read it, so a new value function is one module (its
+kernels and entries) plus one line here, and one independent function in ``tests/naive.py``.
+
+Importing this package is cheap (no numba): an entry's module is imported when it first runs.
+
+Examples
+--------
+>>> from keyposes import values
+>>> values.ERRORS
+('interp', 'line', 'cubic')
+>>> values.REGISTRY["cubic"].lazy, values.REGISTRY["interp"].lazy
+(False, True)
+>>> values.REGISTRY["cubic"].methods
+('exact', 'segmented')
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+__all__ = ["ERRORS", "REGISTRY", "ValueFunction", "get"]
+
+_ALL_METHODS = ("exact", "segmented", "banded", "refined")
+
+
+@dataclass(frozen=True)
+class ValueFunction:
+    """A registered value function (interval error E[i, j]).
+
+    Attributes
+    ----------
+    name, summary
+        Its ``error=`` name and one line on what it measures.
+    table : str
+        ``"module:function"``, called as ``function(prepared, X, P, hold)``: the full table
+        (N, N) of the position part X and sphere parts P (a prepared curve's, or a
+        window's; ``hold`` their runs of equal frames), in the kernels' units (the caller
+        applies the prepared curve's scale).
+    intervals : str
+        ``"module:function"``, called as ``function(prepared, a, b)``: ``E[a[q], b[q]]`` for
+        int64 arrays of frames, in the table's units.
+    centre : {"detrend", "centre"}
+        How :func:`~keyposes._prepared.prepare` brings the position part to the kernels:
+        minus its least-squares line in time (the error does not change) or its mean.
+    spheres : bool
+        Whether sphere parts (rotation locators) are measured; else they are refused.
+    time_weight : bool
+        Whether the ``time_weight`` coordinate applies.
+    lazy : bool
+        Whether the table-free exact DP (``_kernels/lazy.py``, its entries in
+        ``_kernels/entries.py``) evaluates it; else the exact method builds the table and
+        runs the DP on it (O(N^2) memory, O(N^3) time, said up front).
+    bound : bool
+        Whether the inclusion bound E[a, b] <= 2 E[i, j] (i <= a < b <= j) holds on position
+        parts: the table-free DP's pruning and the banded method's certificate rest on it.
+    methods : tuple of str
+        The methods that can run it ("exact" always).
+    """
+
+    name: str
+    summary: str
+    table: str
+    intervals: str
+    centre: str = "detrend"
+    spheres: bool = True
+    time_weight: bool = False
+    lazy: bool = True
+    bound: bool = True
+    methods: tuple[str, ...] = _ALL_METHODS
+
+    def entry(self, which: str):
+        """The function named by ``table`` or ``intervals`` (its module imported now)."""
+        module, name = getattr(self, which).split(":")
+        return getattr(importlib.import_module(module), name)
+
+
+_GRAM_TABLE = "keyposes._prepared:gram_table"
+_GRAM_INTERVALS = "keyposes._prepared:gram_intervals"
+
+REGISTRY: dict[str, ValueFunction] = {
+    "interp": ValueFunction(
+        "interp", "distance to the linear (positions) or spherical (spheres) interpolation "
+        "at the frame's time", _GRAM_TABLE, _GRAM_INTERVALS),
+    "line": ValueFunction(
+        "line", "perpendicular distance to the straight line through the two frames "
+        "(positions only), as in Salient Poses' own tool", _GRAM_TABLE, _GRAM_INTERVALS,
+        centre="centre", spheres=False, time_weight=True, bound=False),
+    "cubic": ValueFunction(
+        "cubic", "distance to the cubic through the two frames whose end slopes are fitted "
+        "to the in-between frames by least squares (positions only)",
+        "keyposes.values.cubic:table", "keyposes.values.cubic:intervals", spheres=False,
+        lazy=False, bound=False, methods=("exact", "segmented")),
+}
+
+#: The value functions' names, the default ("interp") first.
+ERRORS: tuple[str, ...] = tuple(REGISTRY)
+
+
+def get(error) -> ValueFunction:
+    """The registered value function ``error``; a ValueError naming the choices otherwise."""
+    if not isinstance(error, str) or error not in REGISTRY:
+        raise ValueError(f"error must be one of {ERRORS}, got {error!r}")
+    return REGISTRY[error]
