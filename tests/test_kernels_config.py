@@ -8,7 +8,7 @@ import pytest
 from numba.core.registry import CPUDispatcher
 
 import keyposes._kernels as kernels
-from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
+from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE, FASTMATH_REDUCE
 
 MODULES = [importlib.import_module(f"keyposes._kernels.{m.name}")
            for m in pkgutil.iter_modules(kernels.__path__) if not m.name.startswith("_")]
@@ -29,4 +29,7 @@ def test_kernel_is_cached_with_configured_flags(module, name, kernel):
     assert kernel.targetoptions.get("nogil") is True, f"{module}.{name}: nogil=True"
     fm = kernel.targetoptions.get("fastmath", set())
     assert fm is not True
-    assert fm in (set(), FASTMATH, FASTMATH_FINITE), f"{module}.{name}: fastmath={fm}"
+    assert fm in (set(), FASTMATH, FASTMATH_FINITE, FASTMATH_REDUCE), \
+        f"{module}.{name}: fastmath={fm}"
+    if fm == FASTMATH_REDUCE:  # only where no other kernel computes the same values
+        assert module.endswith(".cubic"), f"{module}.{name}: reassociation"

@@ -15,3 +15,9 @@ FASTMATH = {"nsz", "arcp", "contract", "afn"}
 # Kernels on validated finite data with no inf/NaN sentinels (the error tables) may also
 # assume no NaN/inf.
 FASTMATH_FINITE = FASTMATH | {"nnan", "ninf"}
+
+# A kernel whose values no other kernel computes (the cubic table, _kernels/cubic.py) may also
+# reassociate its sums: LLVM then vectorises them (measured 9x faster per element). Its
+# results are still deterministic; only another evaluation order would differ in the last
+# bits, and there is none.
+FASTMATH_REDUCE = FASTMATH_FINITE | {"reassoc"}

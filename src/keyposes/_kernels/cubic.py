@@ -30,11 +30,12 @@ Gram form. With a_f = <z_f, alpha>, b_f = <z_f, beta>:
 <X_f, S1> = (n W1(f) - W2(f)) / n^2 from the moments W_p(f) = sum over i < g < j of
 (g - i)^p G[f, g] (p = 1..3; phi2 likewise, with W3 and k2 = sum phi2 s, sum phi2 being 0).
 The parts of a_f, b_f that depend on the interval only are constants a0 + a1 s, b0 + b1 s
-(:func:`_lane_constants`), and |alpha|^2 = sum phi1 a / N1 etc. come from the same sums. Row
-i keeps the moments of every frame and adds the term of g = j as j grows, so an interval
-costs O(n) (about 40 flops per frame) and the table O(N^3 / 6) frames; LANES rows run
-together as vector lanes. Intervals whose largest squared residual is tiny next to the data
-(the Gram form has cancelled there) are recomputed directly from ``X``, O(n D).
+(:func:`cubic_block`), and |alpha|^2 = sum phi1 a / N1 etc. come from sums over the frames
+(:func:`_row_sums`). Row i keeps the moments of every frame and adds the term of g = j as j
+grows, so an interval costs two vectorised passes over its frames (about 60 flops per
+frame) and the table O(N^3 / 6) frames; LANES rows share each later row of G while it is in
+cache. Intervals whose largest squared residual is tiny next to the data (the Gram form has
+cancelled there) are recomputed directly from ``X``, O(n D).
 """
 
 import math
@@ -43,6 +44,7 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
+from keyposes._kernels._config import FASTMATH_REDUCE
 
 # An interval whose largest squared residual from the Gram form is below TINY * n * (the
 # largest squared norm of the detrended data) is recomputed directly (measured: the Gram
@@ -117,226 +119,202 @@ def cubic_direct(X, i, j, out, alpha, beta):
     return emax
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _max_range(a, lo, hi):
-    """max(0, a[lo:hi]) in four independent chains."""
-    e0 = e1 = e2 = e3 = 0.0
-    f = lo
-    while f + 3 < hi:
-        e0 = max(e0, a[f])
-        e1 = max(e1, a[f + 1])
-        e2 = max(e2, a[f + 2])
-        e3 = max(e3, a[f + 3])
-        f += 4
-    while f < hi:
-        e0 = max(e0, a[f])
-        f += 1
-    return max(max(e0, e1), max(e2, e3))
+# Rows of the table computed together: each later row of G is read from memory once per block
+# and reused from cache by its rows (each row keeps its own frame moments, 3 N floats).
+LANES = 8
 
 
-# Rows of the table computed together as vector lanes (as _kernels/table.py's BLOCK): each
-# later row of G is read once per block, and the lanes' sums are independent.
-LANES = 32
-# Slots of the per-lane constants (rows of ``k`` in cubic_block).
-(_INV, _FN, _K1, _K2, _IN1, _IN2, _SA1, _SA2, _SB2, _WJ1, _WJ2, _WJ3, _A0, _A1, _B0, _B1,
- _AA, _AB, _BB, _C1, _C2, _GII, _E, _N_K) = range(24)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE)
+def _row_sums(W, gi, gj, i, j, inv, fn, k1, k2):
+    """Pass 1 over the frames of interval (i, j): (sa1, sa2, sb2, wj1, wj2, wj3), the sums
+    over i < f < j of phi1_f a~_f, phi2_f a~_f, phi2_f b~_f (a~_f, b~_f: the parts of
+    N1 <z_f, alpha> and N2 <z_f, beta> that vary with f) and the moments
+    wj_p = sum (f - i)^p G[j, f] of row j.
 
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _lane_setup(k, j, i0, gd, wi, N1, N2, P1, K2):
-    """Per-lane constants of the intervals (i0 + b, j) that depend on n only, and zeroed sums."""
-    for b in range(LANES):
-        n = max(j - i0 - b, 0)
-        fn = float(max(n, 1))
-        k[_INV, b] = 1.0 / fn
-        k[_FN, b] = fn
-        k[_K1, b] = 0.5 * P1[n]
-        k[_K2, b] = K2[n]
-        k[_IN1, b] = 1.0 / N1[n] if N1[n] > 0.0 else 0.0
-        k[_IN2, b] = 1.0 / N2[n] if N2[n] > 0.0 else 0.0
-        k[_GII, b] = gd[i0 + b]
-        for q in (_SA1, _SA2, _SB2, _WJ1, _WJ2, _WJ3, _E):
-            k[q, b] = 0.0
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _lane_pass1(k, b, f, i0, gjf, wk):
-    """Frame f of lane b: the j-row moments, the frame's parts of <z_f, alpha> and
-    <z_f, beta> (into ea, eb) and their weighted sums."""
-    m = float(f - i0 - b)
-    s = m * k[_INV, b]
-    p1 = s * (1.0 - s)
-    p2 = p1 * (2.0 * s - 1.0)
-    v = m * gjf
-    k[_WJ1, b] += v
-    v *= m
-    k[_WJ2, b] += v
-    k[_WJ3, b] += v * m
-    fn = k[_FN, b]
-    inv2 = k[_INV, b] * k[_INV, b]
-    gif = wk[f, 5, b]
-    w1 = wk[f, 0, b]
-    w2 = wk[f, 1, b]
-    m1 = (fn * w1 - w2) * inv2
-    m2 = (3.0 * fn * w2 - fn * fn * w1 - 2.0 * wk[f, 2, b]) * (inv2 * k[_INV, b])
-    a = m1 - k[_K1, b] * (gif + gjf)
-    c = m2 + k[_K2, b] * (gif - gjf)
-    wk[f, 3, b] = a
-    wk[f, 4, b] = c
-    k[_SA1, b] += p1 * a
-    k[_SA2, b] += p2 * a
-    k[_SB2, b] += p2 * c
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _lane_pass2(k, b, f, i0, gjf, gdf, wk):
-    """Frame f of lane b: its squared residual into the lane's maximum, then g = j added to
-    its moments (for the longer intervals)."""
-    m = float(f - i0 - b)
-    s = m * k[_INV, b]
-    p1 = s * (1.0 - s)
-    p2 = p1 * (2.0 * s - 1.0)
-    gif = wk[f, 5, b]
-    a = (wk[f, 3, b] + k[_A0, b] + k[_A1, b] * s) * k[_IN1, b]
-    c = (wk[f, 4, b] + k[_B0, b] + k[_B1, b] * s) * k[_IN2, b]
-    gii = k[_GII, b]
-    pff = gdf - 2.0 * gif + gii
-    z2 = pff + s * (2.0 * gif - 2.0 * gjf + k[_C1, b] + s * k[_C2, b])
-    r2 = (z2 - 2.0 * (p1 * a + p2 * c)
-          + p1 * p1 * k[_AA, b] + p2 * p2 * k[_BB, b] + 2.0 * p1 * p2 * k[_AB, b])
-    k[_E, b] = max(k[_E, b], r2)
-    fn = k[_FN, b]
-    v = fn * gjf
-    wk[f, 0, b] += v
-    v *= fn
-    wk[f, 1, b] += v
-    wk[f, 2, b] += v * fn
+    Sums in any order (``FASTMATH_REDUCE``), in three loops of a few sums each: so LLVM
+    vectorises them (one loop of all six sums stayed 10x slower, measured). The loops run
+    over views from 0, so their indices are known non-negative (no wraparound checks)."""
+    W1 = W[0, i + 1 : j]
+    W2 = W[1, i + 1 : j]
+    W3 = W[2, i + 1 : j]
+    giv = gi[i + 1 : j]
+    gjv = gj[i + 1 : j]
+    nf = j - i - 1
+    inv2 = inv * inv
+    sa1 = 0.0
+    sa2 = 0.0
+    for q in range(nf):
+        s = (q + 1.0) * inv
+        p1 = s * (1.0 - s)
+        p2 = p1 * (2.0 * s - 1.0)
+        a = (fn * W1[q] - W2[q]) * inv2 - k1 * (giv[q] + gjv[q])
+        sa1 += p1 * a
+        sa2 += p2 * a
+    t1 = 0.0
+    t2 = 0.0
+    t3 = 0.0
+    t4 = 0.0
+    for q in range(nf):
+        s = (q + 1.0) * inv
+        p2 = s * (1.0 - s) * (2.0 * s - 1.0)
+        t1 += p2 * W1[q]
+        t2 += p2 * W2[q]
+        t3 += p2 * W3[q]
+        t4 += p2 * (giv[q] - gjv[q])
+    sb2 = (3.0 * fn * t2 - fn * fn * t1 - 2.0 * t3) * (inv2 * inv) + k2 * t4
+    wj1 = 0.0
+    wj2 = 0.0
+    wj3 = 0.0
+    for q in range(nf):
+        m = q + 1.0
+        v = m * gjv[q]
+        wj1 += v
+        v *= m
+        wj2 += v
+        wj3 += v * m
+    return sa1, sa2, sb2, wj1, wj2, wj3
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _lane_constants(k, j, gd, wk, wi):
-    """Per-lane constants of the residuals from the sums of pass 1 (module docstring)."""
-    gjj = gd[j]
-    for b in range(LANES):
-        fn = k[_FN, b]
-        inv2 = k[_INV, b] * k[_INV, b]
-        inv3 = inv2 * k[_INV, b]
-        gii = k[_GII, b]
-        gij = wk[j, 5, b]
-        k1 = k[_K1, b]
-        k2 = k[_K2, b]
-        mi1 = (fn * wi[0, b] - wi[1, b]) * inv2
-        mj1 = (fn * k[_WJ1, b] - k[_WJ2, b]) * inv2
-        mi2 = (3.0 * fn * wi[1, b] - fn * fn * wi[0, b] - 2.0 * wi[2, b]) * inv3
-        mj2 = (3.0 * fn * k[_WJ2, b] - fn * fn * k[_WJ1, b] - 2.0 * k[_WJ3, b]) * inv3
-        a0 = k1 * (gii + gij) - mi1
-        a1 = mi1 - mj1 + k1 * (gjj - gii)
-        b0 = -mi2 - k2 * (gii - gij)
-        b1 = mi2 - mj2 - k2 * (2.0 * gij - gii - gjj)
-        in1 = k[_IN1, b]
-        in2 = k[_IN2, b]
-        k[_A0, b] = a0
-        k[_A1, b] = a1
-        k[_B0, b] = b0
-        k[_B1, b] = b1
-        k[_AA, b] = (k[_SA1, b] + (a0 + 0.5 * a1) * 2.0 * k1) * in1 * in1
-        k[_AB, b] = (k[_SA2, b] + a1 * k2) * in1 * in2
-        k[_BB, b] = (k[_SB2, b] + b1 * k2) * in2 * in2
-        k[_C2, b] = gii + gjj - 2.0 * gij
-        k[_C1, b] = 2.0 * gij - 2.0 * gii
+def _row_frames(W, gi, gj, gd, out, i, j, inv, gii, aw1, aw2, ag, a0, a1, bw1, bw2, bw3, bg,
+                b0, b1, aa, ab, bb, c1, c2, fn, fn2, fn3):
+    """Pass 2: out[f] = max(0, squared residual of frame f of interval (i, j)) for
+    i < f < j, then g = j joins the frame moments W[p, f] of the longer intervals. No
+    reduction, so it vectorises (:func:`_bits_max` takes the maximum)."""
+    W1 = W[0, i + 1 : j]
+    W2 = W[1, i + 1 : j]
+    W3 = W[2, i + 1 : j]
+    giv = gi[i + 1 : j]
+    gjv = gj[i + 1 : j]
+    gdv = gd[i + 1 : j]
+    o = out[i + 1 : j]
+    for q in range(j - i - 1):
+        s = (q + 1.0) * inv
+        p1 = s * (1.0 - s)
+        p2 = p1 * (2.0 * s - 1.0)
+        gif = giv[q]
+        gjf = gjv[q]
+        w1 = W1[q]
+        w2 = W2[q]
+        w3 = W3[q]
+        a = aw1 * w1 + aw2 * w2 + ag * (gif + gjf) + a0 + a1 * s
+        c = bw1 * w1 + bw2 * w2 + bw3 * w3 + bg * (gif - gjf) + b0 + b1 * s
+        z2 = gdv[q] - 2.0 * gif + gii + s * (2.0 * gif - 2.0 * gjf + c1 + s * c2)
+        r2 = z2 + p1 * (p1 * aa + 2.0 * p2 * ab - 2.0 * a) + p2 * (p2 * bb - 2.0 * c)
+        o[q] = max(r2, 0.0)
+        W1[q] = w1 + fn * gjf
+        W2[q] = w2 + fn2 * gjf
+        W3[q] = w3 + fn3 * gjf
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def cubic_block(G, gd, X, i0, scale2, N1, N2, P1, K2, wk, k, wi, out, alpha, beta, E, w):
-    """Rows i0 .. i0 + LANES - 1 of the table (all < N) as vector lanes: ``E[i0 + b, j]`` for
-    j >= i0 + b + 4. Scratch: the lanes' moments ``W1..W3``, ``ea``, ``eb`` and their rows
-    of G ``gT[f, b] = G[i0 + b, f]``, all (N, LANES); ``k`` (_N_K, LANES), ``wi`` (3,
-    LANES), ``out`` (N,), ``alpha``, ``beta`` (D,). Returns the intervals recomputed
-    directly."""
+def _bits_max(bits, lo, hi):
+    """The largest of the non-negative floats whose int64 bit patterns are bits[lo:hi]
+    (ordered as the floats are), as bits: LLVM vectorises an integer maximum, not a float
+    one."""
+    v = bits[lo:hi]
+    e = 0
+    for q in range(hi - lo):
+        e = max(e, v[q])
+    return e
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, out, bits, one,
+                alpha, beta, E, w):
+    """Rows i0 .. i0 + nb - 1 (nb <= LANES) of the table: ``E[i0 + b, j]`` for
+    j >= i0 + b + 4. Scratch: the rows' frame moments ``W`` (LANES, 3, N), W[b, p - 1, f] =
+    sum over i < g < j of (g - i)^p G[f, g] (i = i0 + b, at step j), their rows of G ``gT``
+    (LANES, N) and row moments ``wi`` (LANES, 3); ``out`` (N,) with ``bits`` its int64 view,
+    ``one`` (1,) int64 with a float64 view; ``alpha``, ``beta`` (D,). ``E`` may be ``G``
+    itself: the block's rows are copied first and only the lower triangles of the later rows
+    are read. Returns the intervals recomputed directly."""
     N = G.shape[0]
-    B = LANES
     direct = 0
-    for f in range(i0, N):
-        for b in range(B):
-            wk[f, 0, b] = 0.0
-            wk[f, 1, b] = 0.0
-            wk[f, 2, b] = 0.0
-            wk[f, 5, b] = G[i0 + b, f]
-    for b in range(B):
-        wi[0, b] = 0.0
-        wi[1, b] = 0.0
-        wi[2, b] = 0.0
+    one_f = one.view(np.float64)
+    for b in range(nb):
+        for f in range(N):
+            W[b, 0, f] = 0.0
+            W[b, 1, f] = 0.0
+            W[b, 2, f] = 0.0
+            gT[b, f] = G[i0 + b, f]
+        wi[b, 0] = 0.0
+        wi[b, 1] = 0.0
+        wi[b, 2] = 0.0
     for j in range(i0 + 1, N):
         gj = G[j]
-        _lane_setup(k, j, i0, gd, wi, N1, N2, P1, K2)
-        top = min(i0 + B, j)
-        for f in range(i0 + 1, top):  # frames inside the block: lanes with i0 + b < f
-            gjf = gj[f]
-            for b in range(f - i0):
-                _lane_pass1(k, b, f, i0, gjf, wk)
-        for f in range(top, j):
-            gjf = gj[f]
-            for b in range(B):
-                _lane_pass1(k, b, f, i0, gjf, wk)
-        _lane_constants(k, j, gd, wk, wi)
-        for f in range(i0 + 1, top):
-            gjf = gj[f]
-            gdf = gd[f]
-            for b in range(f - i0):
-                _lane_pass2(k, b, f, i0, gjf, gdf, wk)
-        for f in range(top, j):
-            gjf = gj[f]
-            gdf = gd[f]
-            for b in range(B):
-                _lane_pass2(k, b, f, i0, gjf, gdf, wk)
         gjj = gd[j]
-        for b in range(min(B, j - i0)):  # frame j joins the moments of lane b (i0 + b < j)
-            fn = float(j - i0 - b)
-            wk[j, 0, b] = k[_WJ1, b] + fn * gjj
-            wk[j, 1, b] = k[_WJ2, b] + fn * fn * gjj
-            wk[j, 2, b] = k[_WJ3, b] + fn * fn * fn * gjj
-            v = wk[j, 5, b]
-            wi[0, b] += fn * v
-            wi[1, b] += fn * fn * v
-            wi[2, b] += fn * fn * fn * v
-            n = j - i0 - b
+        for b in range(min(nb, j - i0)):  # the rows i = i0 + b < j
+            i = i0 + b
+            n = j - i
+            fn = float(n)
+            inv = 1.0 / fn
+            inv2 = inv * inv
+            inv3 = inv2 * inv
+            in1 = 1.0 / N1[n] if N1[n] > 0.0 else 0.0
+            in2 = 1.0 / N2[n] if N2[n] > 0.0 else 0.0
+            k1 = 0.5 * P1[n]  # sum phi1 s = sum phi1 (1 - s)
+            k2 = K2[n]  # sum phi2 s = -sum phi2 (1 - s)  (sum phi2 = 0)
+            gi = gT[b]
+            gii = gd[i]
+            gij = gi[j]
+            sa1, sa2, sb2, wj1, wj2, wj3 = _row_sums(W[b], gi, gj, i, j, inv, fn, k1, k2)
+            mi1 = (fn * wi[b, 0] - wi[b, 1]) * inv2  # <X_i, S1>, S1 = sum phi1_g X_g
+            mj1 = (fn * wj1 - wj2) * inv2
+            mi2 = (3.0 * fn * wi[b, 1] - fn * fn * wi[b, 0] - 2.0 * wi[b, 2]) * inv3
+            mj2 = (3.0 * fn * wj2 - fn * fn * wj1 - 2.0 * wj3) * inv3
+            a0 = k1 * (gii + gij) - mi1
+            a1 = mi1 - mj1 + k1 * (gjj - gii)
+            b0 = -mi2 - k2 * (gii - gij)
+            b1 = mi2 - mj2 - k2 * (2.0 * gij - gii - gjj)
+            aa = (sa1 + (a0 + 0.5 * a1) * 2.0 * k1) * in1 * in1  # |alpha|^2
+            ab = (sa2 + a1 * k2) * in1 * in2  # <alpha, beta>
+            bb = (sb2 + b1 * k2) * in2 * in2  # |beta|^2
+            _row_frames(W[b], gi, gj, gd, out, i, j, inv, gii, fn * inv2 * in1,
+                        -inv2 * in1, -k1 * in1, a0 * in1, a1 * in1, -fn * fn * inv3 * in2,
+                        3.0 * fn * inv3 * in2, -2.0 * inv3 * in2, k2 * in2, b0 * in2,
+                        b1 * in2, aa, ab, bb, 2.0 * gij - 2.0 * gii, gii + gjj - 2.0 * gij,
+                        fn, fn * fn, fn * fn * fn)
+            W[b, 0, j] = wj1 + fn * gjj  # frame j joins row i's moments
+            W[b, 1, j] = wj2 + fn * fn * gjj
+            W[b, 2, j] = wj3 + fn * fn * fn * gjj
+            wi[b, 0] += fn * gij
+            wi[b, 1] += fn * fn * gij
+            wi[b, 2] += fn * fn * fn * gij
             if n >= MIN_SPAN:
-                emax = k[_E, b]
+                one[0] = _bits_max(bits, i + 1, j)
+                emax = one_f[0]
                 if emax <= TINY * n * scale2:
-                    emax = cubic_direct(X, i0 + b, j, out, alpha, beta)
+                    emax = cubic_direct(X, i, j, out, alpha, beta)
                     direct += 1
-                E[i0 + b, j] = w * math.sqrt(max(emax, 0.0))
+                E[i, j] = w * math.sqrt(emax)
     return direct
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
 def cubic_table_task(G, gd, X, scale2, sums, E, w, task, n_tasks, count):
     """Task ``task`` of ``n_tasks``: blocks ``task, task + n_tasks, ...`` of LANES rows
-    (dealt round-robin, a few per thread, they balance the triangle); the rows of a last
-    partial block (fewer than LANES intervals each) directly. ``count`` is ``[rows done,
-    rows]``. Returns the number of intervals recomputed directly."""
+    (dealt round-robin, a few per thread, they balance the triangle). ``count`` is
+    ``[rows done, rows]``. Returns the number of intervals recomputed directly."""
     N = G.shape[0]
+    D = X.shape[1]
     N1, N2, P1, K2 = sums
     B = LANES
-    wk = np.zeros((N, 6, B))
-    k = np.zeros((_N_K, B))
-    wi = np.zeros((3, B))
+    W = np.zeros((B, 3, N))
+    gT = np.zeros((B, N))
+    wi = np.zeros((B, 3))
     out = np.zeros(N)
-    alpha = np.zeros(X.shape[1])
-    beta = np.zeros(X.shape[1])
+    bits = out.view(np.int64)
+    one = np.zeros(1, dtype=np.int64)
+    alpha = np.zeros(D)
+    beta = np.zeros(D)
     n_blocks = (N + B - 1) // B
     count[1] = len(range(task, n_blocks, n_tasks)) * B
     direct = 0
     for blk in range(task, n_blocks, n_tasks):
         i0 = blk * B
-        if i0 + B <= N:
-            direct += cubic_block(G, gd, X, i0, scale2, N1, N2, P1, K2, wk, k, wi, out,
-                                  alpha, beta, E, w)
-        else:
-            for i in range(i0, N):
-                for j in range(i + MIN_SPAN, N):
-                    E[i, j] = w * math.sqrt(cubic_direct(X, i, j, out, alpha, beta))
-                    direct += 1
+        direct += cubic_block(G, gd, X, i0, min(B, N - i0), scale2, N1, N2, P1, K2, W, gT,
+                              wi, out, bits, one, alpha, beta, E, w)
         count[0] += B
     return direct
 

@@ -162,7 +162,7 @@ def needs(n: int, k_max: int | None = None, d: int | None = None,
     back = 2.0 * (2.0 if n < 65536 else 4.0) * (k + 1) * n
     if not value_function(error).lazy:
         threads = min(n_threads(), 2)
-        scratch = 8.0 * 7 * 32 * n * threads
+        scratch = 8.0 * 32 * n * threads  # the table kernel's per-task moments and rows
         nbytes = 16.0 * n * n + back + scratch + 3 * 8.0 * n * d
         seconds = (TABLE_SECONDS_PER_FRAME * n**3 / 6.0 / threads
                    + TABLE_DP_SECONDS_PER_ENTRY * n * n / 2.0

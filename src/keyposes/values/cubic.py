@@ -16,11 +16,13 @@ Decided here (docs/definitions.md):
   unknowns; the minimum-norm least-squares solution (any solution, in fact) passes through
   it, so E[i, i + 2] = 0; j - i = 3 has two frames for two unknowns, interpolated exactly,
   so E[i, i + 3] = 0 too. The shortest interval with an error is 4 frames long.
-* The table-free DP's pruning rests on the inclusion bound E[a, b] <= 2 E[i, j], which the
-  least-squares fit does not satisfy (its max residual is not controlled by a sub-interval's
-  max; see tests/test_cubic.py for a counterexample), so the exact method builds this table
-  (O(N^2) memory, O(N^3 / 6) frame evaluations) and runs the DP on it
-  (:func:`keyposes.methods.exact.needs` says what that takes, up front).
+* The table-free DP's pruning rests on the inclusion bound E[a, b] <= 2 E[i, j]. It is not
+  known to hold for the least-squares fit: the sub-interval's residual is the projection of
+  a through-the-ends residual of max norm <= 2 E[i, j] off the two slope directions, and that
+  projection is not a contraction in the max norm (searches found ratios up to 1.75, not 2;
+  no proof). So the exact method builds this table (O(N^2) memory, O(N^3 / 6) frame
+  evaluations) and runs the DP on it (:func:`keyposes.methods.exact.needs` says what that
+  takes, up front).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ def table(parts, X: np.ndarray, P: np.ndarray, hold=None) -> np.ndarray:
 
     The Gram matrix ``X @ X.T`` is computed into the result and overwritten by the table
     (the kernel reads only its lower triangle once a row's own copy is taken), so the table
-    costs 8 N^2 bytes besides the kernel's per-task scratch (7 N LANES floats each).
+    costs 8 N^2 bytes besides the kernel's per-task scratch (4 N LANES floats each).
     """
     # (deferred: _prepared imports this package's registry)
     from keyposes._prepared import gram, n_tasks
