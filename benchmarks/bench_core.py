@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -25,6 +26,7 @@ FULL = os.environ.get("KEYPOSES_BENCH_FULL") == "1"
 @pytest.fixture(scope="module", autouse=True)
 def warm_jit():
     keyposes.analyze(smooth_curve(60))
+    keyposes.analyze(smooth_curve(60), error="cubic")
     _error_table_direct(prepare(smooth_curve(60)).X, False)
 
 
@@ -65,6 +67,32 @@ def test_dp(benchmark, prune):
     sel = benchmark.pedantic(keyposes.salient_poses, args=(E,), kwargs={"prune": prune},
                              rounds=3, warmup_rounds=1)
     benchmark.extra_info["inner_iterations"] = sel.iterations
+
+
+def test_cubic_table(benchmark):
+    """error="cubic" at N = 2000: the least-squares cubic table (the exact method's table
+    path, O(N^3 / 6) frames); extra_info has its CPU seconds (all threads)."""
+    X = smooth_curve(2000)
+    cpu = []
+
+    def table():
+        c = time.process_time()
+        keyposes.error_table(X, error="cubic")
+        cpu.append(time.process_time() - c)
+
+    benchmark.pedantic(table, rounds=3, warmup_rounds=0)
+    benchmark.extra_info["cpu_seconds"] = sorted(cpu)[len(cpu) // 2]
+
+
+@pytest.mark.parametrize("error", ["interp", "cubic"])
+def test_analyze_2000(benchmark, error):
+    """analyze(X, error=...) at N = 2000, every k and the diagram: issue 22's target is the
+    cubic selection within 3x of the interpolation's (the table-free exact DP); compare the
+    two medians, run in the same session."""
+    X = smooth_curve(2000)
+    res = benchmark.pedantic(keyposes.analyze, args=(X,), kwargs={"error": error}, rounds=3,
+                             warmup_rounds=1)
+    assert res.method == "exact"
 
 
 def _run(code: str) -> str:

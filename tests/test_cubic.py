@@ -316,3 +316,32 @@ def test_registry_lists_every_value_function_once():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert prepare(np.ones((5, 2)), error="cubic").error == "cubic"
+
+
+# ----------------------------------------------------------------------------------------------
+# the command line's --error cubic
+# ----------------------------------------------------------------------------------------------
+
+
+def test_command_line_selects_with_the_cubic_error(tmp_path, capsys):
+    import json
+
+    from test_cli import run_main, tiny_bvh_text
+
+    path = tmp_path / "tiny.bvh"
+    path.write_text(tiny_bvh_text())
+    out_json = tmp_path / "s.json"
+    code, _, err = run_main(["select", path, "--error", "cubic", "--step", "1", "-k", "5",
+                             "--json", out_json, "-q"], capsys)
+    assert code == 0, err
+    data = json.loads(out_json.read_text())
+    anim = keyposes.load_bvh(path)
+    res = keyposes.analyze(keyposes.curve_from_animation(anim, mode="translation"),
+                           error="cubic", k_max=5)
+    frames = [kf["frame"] for kf in data["selections"][0]["keyframes"]]
+    assert frames == res.keyframes(5).tolist()
+    assert data["settings"]["error"] == "cubic"
+    # joint positions only: rotation modes are refused with the reason
+    code, _, err = run_main(["select", path, "--error", "cubic", "-m", "rotation", "-k", "5"],
+                            capsys)
+    assert code == 2 and "--error cubic works on joint positions only" in err

@@ -255,9 +255,10 @@ def _table(prepared, interval: str, method: str, objective: str) -> np.ndarray:
                          f"for it): analyze a shorter take, or windows with analyze_many")
     if interval == "max":
         return prepared.table()
-    if prepared.line or (prepared.P.shape[0] and (prepared.wr > 0).any()):
+    if prepared.error != "interp" or (prepared.P.shape[0] and (prepared.wr > 0).any()):
         raise ValueError("interval='mean' works on position parts with error='interp' only "
-                         "(no sphere parts, no line error)")
+                         f"(no sphere parts, no line or cubic error), got error="
+                         f"{prepared.error!r}")
     n = prepared.n_frames
     X = np.ascontiguousarray(prepared.X)
     E = X @ X.T
