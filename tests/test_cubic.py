@@ -270,6 +270,16 @@ def test_banded_and_refined_refuse_the_cubic():
             call()
 
 
+def test_objectives_take_the_cubic_table_and_the_mean_refuses_it():
+    X = _wavy(40)
+    E = keyposes.error_table(X, error="cubic")
+    res = keyposes.analyze(X, error="cubic", objective="sum")
+    ref = keyposes.salient_poses(E, objective="sum")
+    np.testing.assert_array_equal(res.selections.errors, ref.errors)
+    with pytest.raises(ValueError, match="got error='cubic'"):
+        keyposes.analyze(X, error="cubic", interval="mean")
+
+
 def test_auto_runs_the_table_path_then_segmented():
     assert resolve("auto", 1000, "cubic") == "exact"
     method, why = auto_choice(50_000, "cubic")
