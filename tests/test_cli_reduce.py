@@ -72,7 +72,9 @@ def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
     assert main(["reduce", str(walk), "-k", "7", "--out", str(out), "--keys", str(keys),
                  "-q"]) == 0
     summary = capsys.readouterr().out.strip()
-    assert summary.startswith("kept 7 of 60 frames") and f"wrote {out}" in summary
+    assert summary.startswith("kept 7 of 60 frames (C_k = ") and f"wrote {out}" in summary
+    assert re.search(r"\(C_k = [\d.e+-]+, interp error\), quaternion rotations, broken "
+                     r"tangents: max error", summary)
     obj = json.loads(keys.read_text())
     assert obj["keyframes"] == frames
     back = load_bvh(out)

@@ -164,7 +164,8 @@ def _summary(red, k, result, args):
     span = "" if red.frames.size == n else f" (frames {red.frames[0]}..{red.frames[-1]})"
     extra = f" + {red.breakdowns.size} breakdowns" if red.breakdowns.size else ""
     c_k = result.result.selections.error(k)
-    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}){extra}, {red.fitted_as}: "
+    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}, {args.error} error){extra}, "
+            f"{red.fitted_as}: "
             f"{red.error_text()}; wrote {args.out}{_glb_note(args, red)}")
 
 
