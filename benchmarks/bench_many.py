@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import ast
 import os
-import resource
 import sys
 import time
 
@@ -90,6 +89,78 @@ def skeleton_windows(rng, B: int, T: int = T_LONGMIB, J: int = J_LAFAN):
     return q, root, offsets
 
 
+def longmib_sets(e: np.ndarray, fixed: bool) -> tuple[np.ndarray, dict]:
+    """long-mib's DP transcribed to numpy in its arithmetic (float32 sums, first minimum
+    wins), for one table ``e`` in its layout: (scores, {k: its k-set}); ``compare`` checks
+    that the scores are its code's, bitwise, before reading the sets."""
+    T = e.shape[0]
+    E = np.zeros((T, T), np.float32)
+    low = np.tril_indices(T, -1)
+    E[low] = np.inf
+    if fixed:
+        E[np.arange(1, T), np.arange(1, T)] = np.inf
+    E[0] = e[0]
+    for m in range(1, T):
+        for j in range(m + 1, T):
+            E[m, j] = np.min(E[m - 1, 1:j] + e[1:j, j])
+    kf = {}
+    for m in range(T - 1):
+        for j in range(m + 1, T):
+            if m == 0:
+                kf[(m, j)] = [0, j]
+            else:
+                k = int(np.argmin(E[m - 1, m:j] + e[m:j, j])) + m
+                kf[(m, j)] = kf[(m - 1, k)] + [j]
+    counts = np.zeros(T)
+    sets = {}
+    for inner in range(1, T - 1):
+        sets[inner + 2] = kf[(inner, T - 1)]
+        counts[sets[inner + 2]] += 1
+    return counts / (T - 2), sets
+
+
+def near_ties(E: np.ndarray, e32: np.ndarray, theirs: np.ndarray, res, differ, fixed: bool):
+    """For the windows whose scores differ: whether the transcription gives long-mib's scores
+    (so its sets are long-mib's), and the largest relative excess of long-mib's k-set's sum
+    (float64, over the same float32 values) over our optimal C_k."""
+    worst, reproduced = 0.0, 0
+    for b in differ:
+        scores, sets = longmib_sets(e32[b], fixed)
+        reproduced += bool(np.array_equal(scores.astype(np.float32), theirs[b]))
+        for k, frames in sets.items():
+            total = sum(E[b, a, c] for a, c in zip(frames[:-1], frames[1:], strict=True))
+            worst = max(worst, (total - res.errors[b, k]) / res.errors[b, k])
+    return reproduced, worst
+
+
+_FK = []
+
+
+def fk_windows(q, root, offsets):
+    """Joint positions (B, T, 3 J) of skeleton windows by forward kinematics (the skeleton
+    kernel's), all windows in one compiled call."""
+    if not _FK:
+        from numba import njit
+
+        from keyposes._kernels.skeleton import global_positions
+
+        @njit(nogil=True)
+        def run(q, root, offsets, parents):
+            B, T, J = q.shape[0], q.shape[1], q.shape[2]
+            out = np.empty((B, T, 3 * J))
+            R = np.empty((J, 3, T))
+            for b in range(B):
+                global_positions(q[b], root[b], offsets, parents, R)
+                for f in range(T):
+                    for j in range(J):
+                        for c in range(3):
+                            out[b, f, 3 * j + c] = R[j, c, f]
+            return out
+
+        _FK.append(run)
+    return _FK[0](np.ascontiguousarray(q), np.ascontiguousarray(root), offsets, PARENTS_LAFAN)
+
+
 def ours_scores(res, T: int) -> np.ndarray:
     """long-mib's keyframe scores from a ManyAnalysis (k_range = 3..T): counts / (T - 2)."""
     return res.counts / (T - 2)
@@ -117,24 +188,46 @@ def compare(args) -> None:
         res = keyposes.salient_poses_many(E, objective="sum", k_range=range(3, T + 1))
         ours = ours_scores(res, T)
         same = np.all(np.abs(ours - theirs) < 1e-6, axis=1)
+        differ = np.flatnonzero(~same)
         print(f"random tables, long-mib {'with the fix' if fixed else 'as published'}: "
               f"{same.sum()} of {len(same)} windows give the same scores "
               f"(CPU {dt / len(same) * 1e3:.0f} ms per window)")
+        if differ.size:
+            seen = differ[:20]
+            n_rep, worst = near_ties(E, longmib_tables(E), theirs, res, seen, fixed)
+            print(f"  of the {differ.size} others ({seen.size} examined), the transcription "
+                  f"gives long-mib's scores on {n_rep}; long-mib's sets there cost up to "
+                  f"{worst:.2e} (relative) more "
+                  f"than our optimum C_k (float32 rounding of its sums is ~6e-8 per addition)")
 
     # 2. Speed, error tables included: ours from local quaternions, theirs the DP alone.
     q, root, off = skeleton_windows(rng, args.windows)
     kw = dict(error="skeleton", offsets=off, parents=PARENTS_LAFAN, objective="sum",
               interval="mean", joints="sum", k_range=range(3, T + 1))
     keyposes.analyze_many(q[:4], root_positions=root[:4], **kw)  # compile / load the cache
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     w0, c0 = time.perf_counter(), time.process_time()
     res = keyposes.analyze_many(q, root_positions=root, **kw)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(f"ours, {args.windows} windows of {T} frames x {J_LAFAN} joints, skeleton tables + "
-          f"additive DP + counts: {wall / args.windows * 1e3:.2f} ms wall, "
-          f"{cpu / args.windows * 1e3:.2f} ms CPU per window; peak RSS grew "
-          f"{(rss - rss0) / 1024:.0f} MB (inputs {q.nbytes / 2**20:.0f} MB)")
+    print(f"ours, {args.windows} windows of {T} frames x {J_LAFAN} joints, skeleton playback "
+          f"tables + additive DP + counts: {wall / args.windows * 1e3:.2f} ms wall, "
+          f"{cpu / args.windows * 1e3:.2f} ms CPU per window")
+    # The same windows by joint positions (forward kinematics once per frame, then the
+    # interpolation error of the 66 coordinates), forward kinematics timed with it.
+    fk_windows(q[:2], root[:2], off)
+    w0, c0 = time.perf_counter(), time.process_time()
+    X = fk_windows(q, root, off)
+    keyposes.analyze_many(X, objective="sum", interval="mean", k_range=range(3, T + 1))
+    p_wall = (time.perf_counter() - w0) / args.windows
+    p_cpu = (time.process_time() - c0) / args.windows
+    print(f"ours, the same windows by joint positions (forward kinematics + interpolation "
+          f"tables, mean interval error, + DP + counts): {p_wall * 1e3:.2f} ms wall, "
+          f"{p_cpu * 1e3:.2f} ms CPU per window")
+    J = J_LAFAN
+    table, offs = T * T * 8, (T + 1) * T * 2
+    work = J * T * 8 * (3 + 4 + 3 + 1 + 4) + J * (T + 1) * 8 + 33 * T * 8
+    print(f"per thread: one (T, T) table {table / 1024:.0f} KB, back-pointers {offs / 1024:.0f} "
+          f"KB, skeleton scratch {work / 1024:.0f} KB; never B x T x T "
+          f"({args.windows * table / 2**20:.0f} MB here)")
     tabs = keyposes.salient_poses_many  # the DP alone on the same tables, for the ratio
     Es = np.stack([keyposes.skeleton_error_table(q[b], root[b], off, PARENTS_LAFAN,
                                                  interval="mean", joints="sum")
@@ -144,19 +237,24 @@ def compare(args) -> None:
     dp_wall, dp_cpu = ((time.perf_counter() - w0) / args.theirs,
                        (time.process_time() - c0) / args.theirs)
     e = torch.from_numpy(longmib_tables(Es))
-    dist_f, score_f = longmib_functions(args.longmib)
-    w0, c0 = time.perf_counter(), time.process_time()
-    theirs = score_f(dist_f(e), e)[:, 9:, 0]
-    lm_wall, lm_cpu = ((time.perf_counter() - w0) / args.theirs,
-                       (time.process_time() - c0) / args.theirs)
-    same = np.all(np.abs(ours_scores(res, T)[: args.theirs] - theirs) < 1e-6, axis=1).sum()
-    print(f"long-mib's DP alone ({args.theirs} windows, batch 64): {lm_wall * 1e3:.1f} ms wall, "
-          f"{lm_cpu * 1e3:.1f} ms CPU per window; same scores on {same} of {args.theirs}")
+    for fixed in ((False, True) if args.fixed else (False,)):
+        dist_f, score_f = longmib_functions(args.longmib, fixed)
+        w0, c0 = time.perf_counter(), time.process_time()
+        theirs = score_f(dist_f(e), e)[:, 9:, 0]
+        if not fixed:
+            lm_wall, lm_cpu = ((time.perf_counter() - w0) / args.theirs,
+                               (time.process_time() - c0) / args.theirs)
+            print(f"long-mib's DP alone ({args.theirs} windows, batch 64): "
+                  f"{lm_wall * 1e3:.1f} ms wall, {lm_cpu * 1e3:.1f} ms CPU per window")
+        same = np.all(np.abs(ours_scores(res, T)[: args.theirs] - theirs) < 1e-6, axis=1)
+        print(f"  on these skeleton tables, long-mib {'with the fix' if fixed else 'as published'}"
+              f" gives our scores on {same.sum()} of {args.theirs} windows")
     per_wall, per_cpu = wall / args.windows, cpu / args.windows
-    print(f"ratio per window, ours with tables / theirs DP alone: wall "
-          f"{lm_wall / per_wall:.1f}x, CPU {lm_cpu / per_cpu:.1f}x; our DP alone "
-          f"{dp_wall * 1e6:.0f} us wall "
-          f"({lm_wall / dp_wall:.0f}x), {dp_cpu * 1e6:.0f} us CPU ({lm_cpu / dp_cpu:.0f}x)")
+    print(f"ratio per window, theirs DP alone / ours with skeleton tables: wall "
+          f"{lm_wall / per_wall:.1f}x, CPU {lm_cpu / per_cpu:.1f}x; / ours by joint positions: "
+          f"wall {lm_wall / p_wall:.0f}x, CPU {lm_cpu / p_cpu:.0f}x; / our DP alone "
+          f"({dp_wall * 1e6:.0f} us wall, {dp_cpu * 1e6:.0f} us CPU): wall "
+          f"{lm_wall / dp_wall:.0f}x, CPU {lm_cpu / dp_cpu:.0f}x")
 
 
 # ----------------------------------------------------------------------------------------------

@@ -198,6 +198,9 @@ def test_bad_input(rng):
         keyposes.analyze_many(X, offsets=np.zeros((6, 3)))
     with pytest.raises(ValueError, match="interval='mean' works on position parts"):
         keyposes.analyze(X[0], error="line", interval="mean")
+    with pytest.raises(ValueError, match="resolves to method='segmented'"):
+        keyposes.analyze(np.cumsum(rng.standard_normal((40, 2)), axis=0), method="segmented",
+                         window=10, objective="sum")
 
 
 def test_bad_skeleton_input(rng):
