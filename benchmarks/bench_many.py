@@ -129,7 +129,8 @@ def near_ties(E: np.ndarray, e32: np.ndarray, theirs: np.ndarray, res, differ, f
         reproduced += bool(np.array_equal(scores.astype(np.float32), theirs[b]))
         for k, frames in sets.items():
             total = sum(E[b, a, c] for a, c in zip(frames[:-1], frames[1:], strict=True))
-            worst = max(worst, (total - res.errors[b, k]) / res.errors[b, k])
+            if res.errors[b, k] > 0:
+                worst = max(worst, (total - res.errors[b, k]) / res.errors[b, k])
     return reproduced, worst
 
 
