@@ -54,3 +54,19 @@ def test_small_k_benchmark_helpers_run(tmp_path, monkeypatch):
     q = bench.quality("smooth", 400)
     assert q["step"] == 5 and 1.0 <= q["median"] <= q["worst"] and q["below"] == 0
     assert (tmp_path / "exact.json").exists()
+
+
+def test_many_benchmark_helpers_run():
+    """bench_many's long-mib transcription (with its fix) gives salient_poses_many's scores,
+    and its window makers run (toy sizes; the torch side is the benchmark's alone)."""
+    bench = _load("bench_many")
+    rng = np.random.default_rng(0)
+    E = bench.random_tables(rng, 3, 12)
+    res = keyposes.salient_poses_many(E, objective="sum", k_range=range(3, 13))
+    e = bench.longmib_tables(E)
+    for b in range(3):
+        scores, sets = bench.longmib_sets(e[b], fixed=True)
+        np.testing.assert_allclose(scores, bench.ours_scores(res, 12)[b], atol=1e-12)
+        assert sorted(sets) == list(range(3, 13))
+    q, root, off = bench.skeleton_windows(rng, 2, T=10)
+    assert bench.fk_windows(q, root, off).shape == (2, 10, 66)
