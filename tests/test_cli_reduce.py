@@ -66,14 +66,22 @@ def _select_frames(capsys, argv):
 
 
 def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
-    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q"])
+    # reduce scores keys by the cubic error on joint positions (REDUCE_ERROR): select
+    # prints the same frames with --error cubic, and reduce --error interp select's own.
+    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q", "--error",
+                                        "cubic"])
+    interp, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q"])
+    assert main(["reduce", str(walk), "-k", "7", "--out", str(tmp_path / "i.bvh"), "--keys",
+                 str(tmp_path / "i.json"), "-q", "--error", "interp"]) == 0
+    assert "interp error" in capsys.readouterr().out
+    assert json.loads((tmp_path / "i.json").read_text())["keyframes"] == interp
     out = tmp_path / "out.bvh"
     keys = tmp_path / "keys.json"
     assert main(["reduce", str(walk), "-k", "7", "--out", str(out), "--keys", str(keys),
                  "-q"]) == 0
     summary = capsys.readouterr().out.strip()
     assert summary.startswith("kept 7 of 60 frames (C_k = ") and f"wrote {out}" in summary
-    assert re.search(r"\(C_k = [\d.e+-]+, interp error\), quaternion rotations, broken "
+    assert re.search(r"\(C_k = [\d.e+-]+, cubic error\), quaternion rotations, broken "
                      r"tangents: max error", summary)
     obj = json.loads(keys.read_text())
     assert obj["keyframes"] == frames
@@ -85,7 +93,8 @@ def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
 
 def test_reduce_with_analysis_options_matches_select(walk, tmp_path, capsys):
     opts = ["--mode", "translation", "--step", "2", "--joints", "Hips", "Leg"]
-    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "5", "-q", *opts])
+    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "5", "-q", *opts,
+                                        "--error", "cubic"])
     keys = tmp_path / "keys.json"
     assert main(["reduce", str(walk), "-k", "5", "--out", str(tmp_path / "o.bvh"),
                  "--keys", str(keys), "-q", *opts]) == 0
@@ -193,3 +202,13 @@ def test_reduce_to_gltf_refuses_values_beyond_float32(walk, tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"--out {out}: joint 'Hips''s translation keys" in err and "float32" in err
     assert not out.exists()
+
+
+def test_reduce_scores_keys_by_the_cubic_error_on_positions_only(walk, tmp_path, capsys):
+    # The cubic error takes joint positions only: with rotation locators (--mode both) the
+    # analysis keeps its own default error.
+    assert main(["reduce", str(walk), "-k", "5", "--out", str(tmp_path / "o.bvh"), "-q",
+                 "--mode", "both"]) == 0
+    assert ", interp error)" in capsys.readouterr().out
+    assert main(["reduce", str(walk), "-k", "5", "--out", str(tmp_path / "o.bvh"), "-q"]) == 0
+    assert ", cubic error)" in capsys.readouterr().out

@@ -77,6 +77,13 @@ TANGENTS = ("continuous", "broken", "linear")
 #: 10, 20% of the frames on the four takes of benchmarks/bench_reduce.py, with any keys
 #: (optimal, uniform, Douglas-Peucker), e.g. 1.29 vs 1.78 on the bundled clip at 2%.
 REDUCE_TANGENTS = "broken"
+#: The selection error `keyposes reduce` chooses its keys by when the curve is joint positions
+#: (--mode translation; other modes keep ERROR): the cubic fitted to each interval, what the
+#: reduction plays between two keys. On the four takes of benchmarks/bench_reduce.py at
+#: k = 2, 5, 10, 20% its keys, fitted with broken tangents and quaternion rotations, had the
+#: smaller max joint error than the straight-line-optimal keys in 15 of 16 rows (e.g. the
+#: bundled clip at 5%: 0.181 against 0.291).
+REDUCE_ERROR = "cubic"
 #: How reduce fits rotations, the first the default: each joint's local rotation as a
 #: unit-quaternion curve (no gimbal lock; what glTF and Blender quaternion F-curves play), or
 #: the file's Euler channels one by one.

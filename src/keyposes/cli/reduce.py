@@ -7,8 +7,11 @@ import json
 from pathlib import Path
 
 from keyposes._defaults import (
+    CURVE_MODE,
+    ERROR,
     GLTF_INTERPOLATIONS,
     GLTF_ROTATION_KEYS,
+    REDUCE_ERROR,
     REDUCE_TANGENTS,
     ROTATION_FORMS,
     TANGENTS,
@@ -32,6 +35,7 @@ EPILOG = """\
 examples:
   keyposes reduce walk.bvh -k 40 --out walk_40.bvh
   keyposes reduce walk.bvh --max-error 2% --out walk.glb --keys walk_keys.json --plot walk.png
+  keyposes reduce walk.bvh -k 40 --error interp --out walk_40.bvh    # select's own keys
   keyposes reduce walk.bvh -k 40 --breakdowns 0.5 --tangents continuous --out walk_40.bvh
 """
 
@@ -44,7 +48,11 @@ def add_parser(sub):
             "Keep the keyframes 'keyposes select' chooses (the same analysis options give "
             "the same frames), fit a cubic through them on every channel of the file "
             "(tangents by least squares against the frames between), rebuild the motion "
-            "and report how far every joint strays from the original. --max-error VALUE "
+            "and report how far every joint strays from the original. With joint positions "
+            "(--mode translation) the keys are scored by --error cubic unless --error says "
+            "otherwise: the cubic fitted to each interval, what the reduction plays between "
+            "two keys ('keyposes select --error cubic' prints the same frames). "
+            "--max-error VALUE "
             "takes the fewest keyframes with C_k <= VALUE and then adds breakdown keys "
             "until the rebuilt motion is within VALUE too. VALUE is in the file's length "
             "unit, or with % in percent of the skeleton's height."),
@@ -54,6 +62,7 @@ def add_parser(sub):
     add_input(p)
     add_keys_choice(p, many=False)
     add_curve_options(p)
+    p.set_defaults(error=None)  # REDUCE_ERROR for joint positions, else the analysis default
     g = p.add_argument_group("reduction")
     g.add_argument("--tangents", choices=TANGENTS, default=REDUCE_TANGENTS,
                    help="one slope per key shared by both sides, or independent in/out "
@@ -107,6 +116,9 @@ def _check_paths(args):
 
 def run(args, console):
     _check_paths(args)
+    if args.error is None:
+        translation = getattr(args, "mode", CURVE_MODE) == "translation"
+        args.error = REDUCE_ERROR if translation else ERROR
     anim = load(args.file, args.max_read)
     settings = settings_from(args)
     result, k, keyframes, tol = chosen_keyframes(args, anim, settings, console)
