@@ -81,7 +81,7 @@ REDUCE_TANGENTS = "broken"
 #: (--mode translation; other modes keep ERROR): the cubic fitted to each interval, what the
 #: reduction plays between two keys. On the four takes of benchmarks/bench_reduce.py at
 #: k = 2, 5, 10, 20% its keys, fitted with broken tangents and quaternion rotations, had the
-#: smaller max joint error than the straight-line-optimal keys in 15 of 16 rows (e.g. the
+#: smaller max joint error than the straight-line-optimal keys in 16 of 16 rows (e.g. the
 #: bundled clip at 5%: 0.181 against 0.291).
 REDUCE_ERROR = "cubic"
 #: How reduce fits rotations, the first the default: each joint's local rotation as a
