@@ -195,7 +195,8 @@ def merge_revived(alive, na, revived, nr, merged):
     return k
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=FASTMATH, no_cpython_wrapper=True,
+      no_cfunc_wrapper=True)
 def held_candidate(V, vbuf, vb, flushed, runv, runs, m, hs, j):
     """(C, i): the least (C_{m-1}[i], i) over the frames i = max(hs, m - 2) .. j - 1 that
     equal frame j (their entries (i, j) are 0), level m's running minimum ``runv[m]``,
@@ -223,7 +224,8 @@ def held_candidate(V, vbuf, vb, flushed, runv, runs, m, hs, j):
     return pr, ir
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, nogil=True, fastmath=FASTMATH, no_cpython_wrapper=True,
+      no_cfunc_wrapper=True)
 def direct_scan(X, fa, fb, f0, f1, inv, mi, mf, i):
     """INTERP mode, below TINY: the direct values' partial maximum of entry (fa, fb) in the
     memo (mf[i, EV] at frame mi[i, ARGD], see ARGD) grown over frames f0..f1, each as
