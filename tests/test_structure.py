@@ -14,10 +14,9 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = SRC / "keyposes"
 # The house rule is "a module over ~450 lines must be mended in the same change".
 MAX_LINES = 450
-# Over the limit: the lazy DP's kernel is one closure of ~400 lines (its variants are
-# constants of the closure, so Numba prunes them), to be split into helper kernels; a module
-# here that falls under the limit fails the test, so the list only shrinks.
-PENDING = {"keyposes._kernels.lazy"}
+# Over the limit, to be split (none now: the lazy DP's kernel was the last, split 2026-12-24); a
+# module here that falls under the limit fails the test, so the list only shrinks.
+PENDING: set[str] = set()
 
 
 def _modules() -> dict[str, Path]:

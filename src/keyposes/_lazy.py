@@ -17,13 +17,8 @@ import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
 from keyposes._kernels.entries import RUN_START, SEED, SPHERE_ROUND, STAMP, entry_mode
-from keyposes._kernels.lazy import (
-    N_STATS,
-    PROG_FLUSHED,
-    PROG_STRIDE,
-    RING,
-    lazy_dp,
-)
+from keyposes._kernels.lazy import lazy_dp
+from keyposes._kernels.pipeline import N_STATS, PROG_FLUSHED, PROG_STRIDE, RING
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
 from keyposes._tasks import POLL, n_threads

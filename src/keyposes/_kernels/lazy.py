@@ -1,34 +1,10 @@
 """The exact all-k minimax DP without the error table ("lazy" evaluation of its entries).
 
-The DP needs an entry E[i, j] only to decide whether max(C_{m-1}[i], E[i, j]) beats the best
-predecessor so far, and most candidates lose on C_{m-1}[i] alone or on a partial maximum over
-a few frames. The columns j are swept once, all levels of column j in one go, and a per-column
-memo keeps each entry's partial maximum (a lower bound), the frames it has scanned (grown
-outward from a seed: where entry (i, j - 1) had its maximum) and, once complete, its exact
-value. No (i, j, f) triple is evaluated twice within a column.
-
-Results are bitwise those of ``error_table`` + ``salient_poses``: a completed entry is computed
-by the table's own expressions (``table.interp_term``; ``table.interval_error`` for line error and
-sphere parts) in the table's units, and every decision keeps the tie rule (smallest i wins
-among bitwise-equal values), whatever the order in which candidates are visited.
-
-Two threads (``nth = 2``, one kernel call each, ``tid`` 0 and 1) share the columns by parity,
-as a pipeline: level m of column j needs C_{m-1} of every earlier column, so it waits (an
-acquire load of ``prog``, spinning, then ``sched_yield``) until column j - 1 has done level
-m - 1; level 2 (the entry (0, j) in full) waits for nothing. Each thread keeps its own memo,
-so its seeds come from column j - 2 (about 20% more triples than one thread); the first
-candidate is at column j - 1's offset if that level is done, else column j - 2's. Which
-candidates are visited first changes the work, never the result.
-
-Layouts (one segment: frames ``a .. a + n - 1`` of the take, local index i <-> frame a + i):
-
-* ``G`` (N, N) float64: the Gram matrix ``X @ X.T`` of the prepared positions (not modified),
-  ``gd`` its diagonal, ``scale2`` its largest diagonal entry; (1, 1) when there are no
-  position parts. ``X`` (N, D), ``P`` (S, N, 3), ``wr`` (S,) as in ``table.py``.
-* ``V``: the DP values of every level, packed by level: level m holds local frames
-  m - 1 .. n - 1 at ``V[vo[m] + i - (m - 1)]`` (``level_offsets``); the latest columns are in
-  the ring ``vbuf`` until their block of VCOLS columns is in V (``prog[PROG_FLUSHED]``).
-* ``off`` (m_max + 1, n) uint16/uint32: back-pointers ``off[m, j] = j - i``, as ``dp.py``.
+The columns j are swept once, all levels of column j in one go, with a per-column memo of each
+entry's partial maximum, so that most candidates lose on C_{m-1}[i] or a partial maximum over a
+few frames; on two threads the columns are shared by parity, as a pipeline. Results are bitwise
+those of ``error_table`` + ``salient_poses`` (the table's own expressions, its tie rule).
+docs/lazy.md describes the algorithm, the pipeline and the layouts (``G``, ``V``, ``off``).
 """
 
 import math
@@ -37,16 +13,7 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH
-from keyposes._kernels.cells import (
-    CELL_DONE,
-    CELL_STOP,
-    acquire,
-    peek,
-    prefetch,
-    publish,
-    release,
-    yield_cpu,
-)
+from keyposes._kernels.cells import CELL_DONE, CELL_STOP, acquire, peek, prefetch, publish, release
 from keyposes._kernels.entries import (
     ARGD,
     ARGF,
@@ -76,6 +43,7 @@ from keyposes._kernels.entries import (
     sphere_scan,
 )
 from keyposes._kernels.lazy_ops import max2, min2
+from keyposes._kernels.pipeline import PROG_FLUSHED, PROG_STRIDE, RING, VCOLS, flush, wait_for
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
@@ -83,39 +51,17 @@ from keyposes._kernels.table import (
     interp_term,
 )
 
-# The DP values of the last columns stay in a ring, vbuf[j % RING, m] (written column by
-# column in one place), until a block of VCOLS columns goes to V together, a cache line of
-# each level at a time. The ring is longer than the block: with two threads, a column may
-# read the values of columns up to 2 VCOLS + 1 back from it before they are in V.
-VCOLS = 8  # a power of two
-RING = 64  # a power of two
-# Threads' progress cells (int64, see cells.release/acquire): prog[PROG_FLUSHED] the last column
-# in V, prog[PROG_STRIDE * (t + 1)] thread t's (column * (m_max + 2) + level), a cache line
-# apart.
-PROG_FLUSHED = 0
-PROG_STRIDE = 8
-# A thread waiting for the other gives way (sched_yield) after this many reads.
-SPINS = 200
 # Live candidates after one that passes whose seed's Gram line is prefetched.
 SEED_AHEAD = 2
 # Live candidates whose next-level DP values are prefetched at each level.
 PREFETCH = 16
-# stats: triples (frames evaluated), candidate visits, redos, entries completed, entries
-# touched, levels that waited for the other thread, times it gave way (sched_yield).
-N_STATS = 7
 
 
 def lazy_dp(mode, threads=1, full=False):
     """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`) run by up to
-    ``threads`` calls together (1, or more: the pipeline's waits, which a single call with
-    ``nth = 1`` passes at once), compiled (or loaded from the cache) on its first use: each
-    variant is its own kernel, which neither compiles nor runs the others' code.
-
-    ``full``: the kernel with the sweep's rare step, the redo of a level over its dropped
-    candidates (measured: none on smooth or random-walk curves, the bundled clip or noise;
-    they come with ties and rounded data). Without it (the default) the kernel stops at the
-    first column that needs one and returns that column, from which the full kernel goes on:
-    what most runs compile is the smaller kernel only."""
+    ``threads`` calls together, compiled (or loaded from the cache) on its first use, each
+    variant its own kernel. ``full``: with the rare step, the redo (docs/lazy.md); without it
+    (the default) the kernel stops at the first column that needs one and returns it."""
     key = (mode, threads > 1, full)
     kernel = _KERNELS.get(key)
     if kernel is None:
@@ -127,9 +73,8 @@ _KERNELS = {}
 
 
 def _make_lazy_dp(mode, par, full):
-    """``_lazy_dp`` for one entry mode, on one thread or several (``par``, then ``nth`` > 1),
-    with the rare steps or without (``full``; ``fast`` = not full): constants of the closure,
-    so Numba prunes the other branches before typing them (each variant caches on its own)."""
+    """``_lazy_dp`` for one entry mode, on one thread or several (``par``), with the rare steps
+    or without (``full``; ``fast`` = not full): constants Numba prunes by (docs/lazy.md)."""
     fast = not full
 
     @njit(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy", no_cfunc_wrapper=True)
@@ -138,35 +83,12 @@ def _make_lazy_dp(mode, par, full):
                  revived, merged, invt, sph_abs, hold, hstart, runv, runs, j0):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
         and the back-pointers ``offT``, exactly as ``dp.minimax_dp`` over the error table of
-        those frames (in the table's units: ``scale`` multiplies the kernels' values, as
-        ``errors._unscale`` does), for the columns j = 1 + tid, 1 + tid + nth, ... (see the
-        module docstring: ``nth`` calls together do every column) from column ``j0`` = 1 + tid
-        on, or from the column the kernel without the rare steps stopped at (its return value,
-        see :func:`lazy_dp`; 0 once the columns are done). C_k of the segment is then
-        ``V[vo[k] + n - k]``. The caller sets V[0] = vbuf[0, 1] = 0 (level 1), the rest of
-        ``V``, ``vbuf`` to inf, ``prog`` to 0 but ``prog[PROG_FLUSHED] = -1``, and ``done0`` to
-        ``cells[CELL_DONE]`` before the call; and gives the call its own workspace
-        (``_lazy.workspace``): the memo ``mi``, ``mf``, the scratch ``scr``, ``arc``, the candidate
-        lists, with ``vo = level_offsets(n, m_max)``, ``invt[d] = 1 / d`` and ``sph_abs`` =
-        SPHERE_ROUND * sum(wr^2).
-
-        Per column j, level 2 is the entry (0, j) in full. Level m first tries the predecessor
-        at the offset (j - i) column j - 1 chose at level m, then the column's live candidates
-        in ascending order:
-        a candidate whose C_{m-1}[i] cannot beat the best is passed over; the others have their
-        entry settled against the best (settle, below); one that loses on its entry is dropped
-        from the column's candidates, with its lower bound. C_m is not monotone in m: when a
-        later level's best reaches the smallest dropped bound, that level is redone over the
-        dropped candidates too (those that could win return to the live list), only when the
-        least (bound, frame) of the dropped beats (best, arg): ties by frame, as on a hold's
-        zeros, need none. Frames equal to frame j (a hold, ``hstart``; their
-        entries are 0, as ``hold`` gives the table) enter each level as one candidate, their
-        least (C_{m-1}[i], i) (entries.held_candidate), not one by one. Every
-        comparison orders by (value, index), so the smallest i wins among equal values in any
-        visiting order.
-        ``stats`` gains triples, visits, redos, completed entries and waits; ``cells``
-        (see CELL_DONE, CELL_TOTAL, CELL_STOP) gains the work done, column by column, and can
-        stop the run.
+        those frames (in the table's units), for the columns j = 1 + tid, 1 + tid + nth, ...
+        from column ``j0`` on: 0 once the columns are done, else (without the rare steps) the
+        column to go on from. C_k of the segment is then ``V[vo[k] + n - k]``. docs/lazy.md
+        says what the caller sets before the call and how a column is done. ``stats`` gains
+        triples, visits, redos, completed entries and waits; ``cells`` (CELL_DONE, CELL_TOTAL,
+        CELL_STOP) the work done, column by column, and can stop the run.
         """
         big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
         myslot = PROG_STRIDE * (tid + 1)
@@ -201,22 +123,7 @@ def _make_lazy_dp(mode, par, full):
             for m in range(2, last + 2):
                 if par and wait and m > 2:
                     need = (j - 1) * big + (m - 1 if m <= last else min2(j, m_max))
-                    spins = 0
-                    if seen < need:
-                        seen = acquire(prog, pslot)
-                        if seen < need:
-                            stats[5] += 1
-                    while seen < need:
-                        seen = acquire(prog, pslot)
-                        if seen < need:
-                            spins += 1
-                            if spins >= SPINS:
-                                stats[6] += 1
-                                if peek(cells, CELL_STOP) != 0:
-                                    stop = True
-                                    break
-                                yield_cpu()
-                                spins = 0
+                    seen, stop = wait_for(prog, pslot, need, seen, stats, cells)
                     if stop:
                         break
                 if m > last:
@@ -535,10 +442,7 @@ def _make_lazy_dp(mode, par, full):
             if (j % VCOLS == VCOLS - 1) | (j == n - 1):
                 # columns j - j % VCOLS .. j are complete (column j waited for column j - 1,
                 # which waited for j - 2, ...): to V, then say so
-                for m in range(1, last + 1):
-                    for c in range(max2(j - j % VCOLS, m - 1), j + 1):
-                        V[vo[m] + c - (m - 1)] = vbuf[c & (RING - 1), m]
-                release(prog, PROG_FLUSHED, j)
+                flush(V, vbuf, vo, prog, j, last)
         return 0
 
     return _lazy_dp
