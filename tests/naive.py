@@ -347,35 +347,17 @@ def set_sum(E, frames):
 def brute_force_sum(E, fixed=(), return_sets=False):
     """The additive objective by brute force: per k the least sum of interval errors over all
     subsets containing 0, N-1 and every frame in ``fixed``; as :func:`brute_force` returns."""
-    E = np.asarray(E, dtype=np.float64)
-    n = E.shape[0]
-    if n > 12:
-        raise ValueError("brute force is for tiny N")
-    required = sorted({0, n - 1, *map(int, fixed)})
-    free = [f for f in range(n) if f not in required]
-    C = np.full(n + 1, np.nan)
-    best_sets = {}
-    for r in range(len(free) + 1):
-        for extra in itertools.combinations(free, r):
-            frames = tuple(sorted(required + list(extra)))
-            k = len(frames)
-            c = set_sum(E, frames)
-            if np.isnan(C[k]) or c < C[k]:
-                C[k] = c
-                best_sets[k] = [frames]
-            elif c == C[k]:
-                best_sets[k].append(frames)
-    if return_sets:
-        return C, best_sets
-    return C
+    return brute_force(E, fixed, return_sets, cost=set_sum)
 
 
-def brute_force(E, fixed=(), return_sets=False):
-    """Minimax cost per k over all subsets containing 0, N-1 and every frame in ``fixed``.
+def brute_force(E, fixed=(), return_sets=False, cost=None):
+    """Minimax cost per k over all subsets containing 0, N-1 and every frame in ``fixed``
+    (or the least ``cost(E, frames)`` when given: :func:`set_sum` for the additive objective).
 
     Returns C (float64, length N + 1, indexed by k, NaN where no set of k frames exists), and
     with return_sets=True also a dict k -> list of every optimal set (sorted tuples).
     """
+    cost = set_cost if cost is None else cost
     E = np.asarray(E, dtype=np.float64)
     n = E.shape[0]
     if n > 12:
@@ -388,7 +370,7 @@ def brute_force(E, fixed=(), return_sets=False):
         for extra in itertools.combinations(free, r):
             frames = tuple(sorted(required + list(extra)))
             k = len(frames)
-            c = set_cost(E, frames)
+            c = cost(E, frames)
             if np.isnan(C[k]) or c < C[k]:
                 C[k] = c
                 best_sets[k] = [frames]
