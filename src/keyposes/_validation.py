@@ -20,9 +20,10 @@ from keyposes.exceptions import ParameterError
 SPHERE_RTOL = 1e-4
 
 
-def as_float_array(x, name: str, ndim: int | None = None, *, shape_hint: str = "") -> np.ndarray:
-    """``x`` as a C-contiguous float64 array, finite and non-empty, of ``ndim`` dimensions
-    (any when None).
+def as_float_array(x, name: str, ndim: int | None = None, *, shape_hint: str = "",
+                   finite: bool = True) -> np.ndarray:
+    """``x`` as a C-contiguous float64 array, finite (unless not ``finite``) and non-empty, of
+    ``ndim`` dimensions (any when None).
 
     Integer and unsigned input is converted; bool, complex, object and string input is refused
     with a TypeError, everything else that is wrong with a ValueError naming ``name`` (a
@@ -41,16 +42,15 @@ def as_float_array(x, name: str, ndim: int | None = None, *, shape_hint: str = "
     if arr.dtype.kind not in "iuf":
         what = {"b": "bool", "c": "complex", "O": "object", "U": "string", "S": "bytes"}
         got = what.get(arr.dtype.kind, str(arr.dtype))
-        raise TypeError(
-            f"{name} must hold real numbers (float or integer dtype), got {got} dtype {arr.dtype}"
-        )
+        raise TypeError(f"{name} must hold real numbers (float or integer dtype), got {got} "
+                        f"dtype {arr.dtype}")
     if ndim is not None and arr.ndim != ndim:
         raise ValueError(f"{name} must be a {ndim}-D array{hint}, got {arr.ndim}-D of shape "
                          f"{arr.shape}")
     if arr.size == 0:
         raise ValueError(f"{name} is empty (shape {arr.shape}); it needs at least one value")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
-    if not np.isfinite(arr).all():
+    if finite and not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise ValueError(f"{name} must be finite; found {arr[tuple(bad)]} at index "
                          f"{tuple(int(b) for b in bad)}")

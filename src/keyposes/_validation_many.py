@@ -6,30 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from keyposes._validation import as_int
+from keyposes._validation import as_float_array, as_int
 
 
 def as_real_array(x, name: str, *, shape_hint: str = "") -> np.ndarray:
     """``x`` (anything ``np.asarray`` takes: lists, arrays, objects with ``__array__`` such as
-    torch tensors) as a C-contiguous float64 array; NaN and inf are left for the caller (the
-    batch entry reports them per window). TypeError for non-real dtypes, ValueError for an
-    empty or ragged input."""
-    hint = f" {shape_hint}" if shape_hint else ""
-    if isinstance(x, np.ma.MaskedArray):
-        if np.ma.getmaskarray(x).any():
-            raise ValueError(f"{name} has masked values (a numpy masked array); masks are not "
-                             f"ignored: fill them (x.filled(...)) or drop those rows first")
-        x = x.data
-    try:
-        arr = np.asarray(x)
-    except Exception as exc:  # ragged sequences and the like
-        raise ValueError(f"{name} must be an array{hint}; could not convert it: {exc}") from None
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{name} must hold real numbers (float or integer dtype), got dtype "
-                        f"{arr.dtype}")
-    if arr.size == 0:
-        raise ValueError(f"{name} is empty (shape {arr.shape}); it needs at least one value")
-    return np.ascontiguousarray(arr, dtype=np.float64)
+    torch tensors) as :func:`~keyposes._validation.as_float_array` gives it, NaN and inf left
+    for the caller (the batch entry reports them per window)."""
+    return as_float_array(x, name, shape_hint=shape_hint, finite=False)
 
 
 def check_parents(parents, n_joints: int, names=None) -> np.ndarray:
