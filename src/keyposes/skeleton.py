@@ -217,7 +217,7 @@ def skeleton_error_table(rotations, root_positions=None, offsets=None, parents=N
     n, n_j = lq.shape[:2]
     E = np.zeros((n, n))
     skeleton_table(lq, root, skel.offsets, skel.parents, joint_mode, frame_mode, E,
-                   scratch(n, n_j))
+                   scratch(n, n_j), False)
     return E
 
 

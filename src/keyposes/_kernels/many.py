@@ -28,14 +28,7 @@ from numba import njit
 
 from keyposes._kernels._config import FASTMATH_FINITE
 from keyposes._kernels.dp import backtrack, minimax_dp
-from keyposes._kernels.skeleton import (
-    FRAME_MAX,
-    global_positions,
-    interval_distances,
-    interval_error,
-    interval_work,
-    scratch,
-)
+from keyposes._kernels.skeleton import FRAME_MAX, scratch, skeleton_table
 from keyposes._kernels.table import TINY, interp_sq_frame, interp_term
 
 POSITIONS = 0
@@ -124,22 +117,6 @@ def position_table(X, a, n, frame_mode):
     E = np.dot(Xw, Xw.T)
     interp_lower(Xw, E, n, scale, frame_mode)
     return E
-
-
-@njit(cache=True, nogil=True)
-def skeleton_lower(lq, root, offsets, parents, joint_mode, frame_mode, E, work):
-    """A skeleton window's playback table (see :mod:`keyposes._kernels.skeleton`), in the
-    lower triangle of E (n, n)."""
-    R, G, P, D, S = work
-    n = lq.shape[0]
-    J = lq.shape[1]
-    rot, sign, k2, dd = interval_work(parents, n)
-    global_positions(lq, root, offsets, parents, R)
-    for i in range(n - 2):
-        for j in range(i + 2, n):
-            interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd,
-                               i, j)
-            E[j, i] = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
 
 
 @njit(cache=True, nogil=True)
@@ -261,8 +238,8 @@ def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, scalar_
             if not unit_window(lq, root, a, n, scalar_first, qbuf, status[w]):
                 continue
             E = np.empty((n, n))
-            skeleton_lower(qbuf[:n], root[a : a + n], offsets, parents, joint_mode, frame_mode,
-                           E, work)
+            skeleton_table(qbuf[:n], root[a : a + n], offsets, parents, joint_mode, frame_mode,
+                           E, work, True)
         valid = lower_valid(E, n)
         k_max = min(n, k_cap)
         off = np.zeros((k_max + 1, n), dtype=np.uint16)

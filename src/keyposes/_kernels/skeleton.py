@@ -258,9 +258,10 @@ def interval_work(parents, T):
 
 
 @njit(cache=True, nogil=True)
-def skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, out, work):
-    """``out[i, j]`` (T, T) = the playback error of interval (i, j) for j - i >= 2; the
-    rest of ``out`` is left as it is. ``work`` = :func:`scratch` of at least T frames."""
+def skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, out, work, lower):
+    """``out[i, j]`` (T, T) = the playback error of interval (i, j) for j - i >= 2 (``out[j,
+    i]`` if ``lower``: the batch entry's DP reads the lower triangle); the rest of ``out`` is
+    left as it is. ``work`` = :func:`scratch` of at least T frames."""
     R, G, P, D, S = work
     T = lq.shape[0]
     J = lq.shape[1]
@@ -270,7 +271,11 @@ def skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, out, work
         for j in range(i + 2, T):
             interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd,
                                i, j)
-            out[i, j] = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
+            e = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
+            if lower:
+                out[j, i] = e
+            else:
+                out[i, j] = e
 
 
 @njit(cache=True, nogil=True)
