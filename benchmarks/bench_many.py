@@ -319,6 +319,9 @@ if __name__ == "__main__":
     parser.add_argument("--fixed", action="store_true", help="also run long-mib with the fix")
     parser.add_argument("--overhead", action="store_true")
     a = parser.parse_args()
+    if not (a.overhead or a.longmib):
+        parser.error("nothing to run: give --longmib PATH (the comparison with long-mib, torch "
+                     "needed) and/or --overhead; the pytest-benchmark cases run under pytest")
     if a.overhead:
         full, rest = overhead_per_window()
         print(f"analyze_many at T = 60, D = 66: {full:.1f} us CPU per window, of which "
