@@ -158,6 +158,19 @@ def test_transposed_array_warns():
         keyposes.analyze(X)
 
 
+def test_curve_with_frames_is_not_taken_for_transposed():
+    # A short take of many columns whose rows are known to be frames (a Curve given its
+    # frame numbers, as curve_from_animation and the Blender extension build it): no advice
+    # to transpose, neither when building the Curve nor when analysing it.
+    X = np.random.default_rng(0).normal(size=(4, 93))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", message=".*pass positions")
+        curve = keyposes.Curve(X, frames=np.arange(4))
+        keyposes.analyze(curve)
+    with pytest.warns(UserWarning, match=r"pass positions\.T"):
+        keyposes.Curve(X)  # no frames: the arrays alone, the guess as for analyze(X)
+
+
 def test_masked_values_are_refused():
     X = np.ma.masked_array(np.ones((10, 2)), mask=False)
     X.mask[3, 1] = True

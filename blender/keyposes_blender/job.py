@@ -21,10 +21,6 @@ from . import run, sampling
 
 #: Seconds of sampling per step (Blender redraws and reads Esc between two steps).
 SAMPLE_SECONDS = 0.05
-#: The library's warning that an array with far more columns than rows may be transposed:
-#: a sampled motion's rows are its frames, so it never is.
-TRANSPOSED = ".*if the frames are the columns"
-
 
 #: Seconds Blender takes to set a frame and read the pose back (``frame_set`` and the
 #: depsgraph; measured 1.6 ms for the bundled take's 31 bones), for the progress bar's split.
@@ -207,7 +203,6 @@ class AnalysisJob:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                warnings.filterwarnings("ignore", message=TRANSPOSED)
                 self.outcome = analyze(curve, error=s.error.lower(), sigma=s.sigma,
                                        method=s.method.lower(), progress=self._progress)
             self.warnings = [str(w.message) for w in caught]

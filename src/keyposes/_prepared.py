@@ -295,14 +295,18 @@ def overflow_message(top: int | None = None) -> str:
 
 
 def _unpack_curve(positions, spheres, weights):
-    """Accept a Curve-like object (``positions``, ``spheres``, ``weights`` attributes)."""
+    """Accept a Curve-like object (``positions``, ``spheres``, ``weights`` attributes).
+
+    Returns the parts and whether they came as arrays (a Curve's rows are its frames: no
+    transposition guess for it).
+    """
     if isinstance(positions, np.ndarray) or not hasattr(positions, "spheres"):
-        return positions, spheres, weights
+        return positions, spheres, weights, True
     if spheres is not None:
         raise ValueError("spheres must not be given together with a Curve; the Curve has them")
     if weights is None:
         weights = getattr(positions, "weights", None)
-    return positions.positions, positions.spheres, weights
+    return positions.positions, positions.spheres, weights, False
 
 
 def prepare(positions, spheres=None, weights=None, error="interp",
@@ -314,7 +318,7 @@ def prepare(positions, spheres=None, weights=None, error="interp",
     """
     if isinstance(positions, PreparedCurve):
         return positions
-    positions, spheres, weights = _unpack_curve(positions, spheres, weights)
+    positions, spheres, weights, guess = _unpack_curve(positions, spheres, weights)
     vf = value_function(error)
     time_weight = as_real(time_weight, "time_weight")
     if not np.isfinite(time_weight) or time_weight < 0:
@@ -323,13 +327,13 @@ def prepare(positions, spheres=None, weights=None, error="interp",
         takes = [v.name for v in VALUES.values() if v.time_weight]
         raise ValueError(f"time_weight applies to error={takes[0]!r} only ({error} error is "
                          f"unchanged by a time coordinate); drop it or use error={takes[0]!r}")
-    X, parts = _check_parts(positions, spheres, vf)
+    X, parts = _check_parts(positions, spheres, vf, guess)
     n = X.shape[0] if X is not None else parts[0].shape[0]
     w = _check_weights(weights, X is not None, len(parts))
     return _scaled(X, parts, w, vf, time_weight, n)
 
 
-def _check_parts(positions, spheres, vf):
+def _check_parts(positions, spheres, vf, guess=True):
     if spheres is None:
         spheres = []
     elif isinstance(spheres, np.ndarray) and spheres.ndim == 2:
@@ -349,7 +353,7 @@ def _check_parts(positions, spheres, vf):
         if len(shape) == 2 and shape[0] > 0 and shape[1] == 0 and len(spheres):
             raise ValueError(f"positions has no columns (shape {shape}); for a curve with "
                              "sphere parts only pass positions=None")
-        X = as_positions(positions)
+        X = as_positions(positions, guess=guess)
     parts = [as_float_array(u, f"spheres[{s}]", 2, shape_hint="of shape (N, 3)")
              for s, u in enumerate(spheres)]
     n = X.shape[0] if X is not None else parts[0].shape[0]

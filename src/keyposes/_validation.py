@@ -431,10 +431,10 @@ def _range_inside(r: range, computed: np.ndarray) -> np.ndarray:
     return np.asarray(r, dtype=np.int64)
 
 
-def as_positions(x, name: str = "positions") -> np.ndarray:
+def as_positions(x, name: str = "positions", guess: bool = True) -> np.ndarray:
     """A position part (N, D) as float64: a 1-D signal (N,) is one column (N, 1).
 
-    Warns (UserWarning) when it looks transposed: D > 10 N, as a (3, 300) array would.
+    ``guess``: warn (UserWarning) when it looks transposed, D > 10 N as a (3, 300) array.
     """
     arr = as_float_array(x, name, shape_hint="of shape (N, D)")
     if arr.ndim == 1:
@@ -443,7 +443,7 @@ def as_positions(x, name: str = "positions") -> np.ndarray:
         raise ValueError(f"{name} must be a 2-D array of shape (N, D) (or 1-D of shape (N,)), "
                          f"got {arr.ndim}-D of shape {arr.shape}")
     n, d = arr.shape
-    if d > 10 * n:
+    if guess and d > 10 * n:
         warnings.warn(f"{name} has {n} rows and {d} columns: rows are frames, so this is a "
                       f"take of {n} frames; if the frames are the columns, pass {name}.T",
                       UserWarning, stacklevel=4)

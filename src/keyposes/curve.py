@@ -54,6 +54,8 @@ class Curve:
         One non-negative weight per part present, the position part first. Default all ones.
     frames : array_like of int, shape (N,), optional
         The file frame number of each row (0-based, increasing). Default ``arange(N)``.
+        Given, they say the rows are frames, so a short take of many columns is not taken
+        for a transposed array (no warning).
     labels : sequence of str, shape (P,), optional
         A name for each part (for plots and reports).
 
@@ -74,8 +76,8 @@ class Curve:
     """
 
     def __init__(self, positions=None, spheres=(), *, weights=None, frames=None, labels=None):
-        if positions is not None:
-            positions = as_positions(positions)
+        if positions is not None:  # frames given say what the rows are: no transposition guess
+            positions = as_positions(positions, guess=frames is None)
         if spheres is None:
             spheres = ()
         if isinstance(spheres, np.ndarray) and spheres.ndim == 2:
