@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import keyposes
+from keyposes import _defaults
 from keyposes.cli import main
 from keyposes.io.bvh import load_bvh
 
@@ -66,19 +67,20 @@ def _select_frames(capsys, argv):
 
 
 def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
-    # reduce scores keys by the cubic error on joint positions (REDUCE_ERROR): select
-    # prints the same frames with --error cubic, and reduce --error interp select's own.
+    # reduce scores keys by the cubic error on joint positions (REDUCE_ERROR): with
+    # --refine 0 it keeps the frames select prints with --error cubic, and with --error
+    # interp select's own.
     frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q", "--error",
                                         "cubic"])
     interp, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q"])
     assert main(["reduce", str(walk), "-k", "7", "--out", str(tmp_path / "i.bvh"), "--keys",
-                 str(tmp_path / "i.json"), "-q", "--error", "interp"]) == 0
+                 str(tmp_path / "i.json"), "-q", "--error", "interp", "--refine", "0"]) == 0
     assert "interp error" in capsys.readouterr().out
     assert json.loads((tmp_path / "i.json").read_text())["keyframes"] == interp
     out = tmp_path / "out.bvh"
     keys = tmp_path / "keys.json"
     assert main(["reduce", str(walk), "-k", "7", "--out", str(out), "--keys", str(keys),
-                 "-q"]) == 0
+                 "-q", "--refine", "0"]) == 0
     summary = capsys.readouterr().out.strip()
     assert summary.startswith("kept 7 of 60 frames (C_k = ") and f"wrote {out}" in summary
     assert re.search(r"\(C_k = [\d.e+-]+, cubic error\), quaternion rotations, broken "
@@ -91,13 +93,41 @@ def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
     assert f"max error {red.max_error:.4g}" in summary
 
 
+def test_reduce_refines_selects_keys_by_default(walk, tmp_path, capsys):
+    # The default moves select's keys by up to REDUCE_REFINE frames where the reduction
+    # plays closer: the keys written are reduce(..., refine=REDUCE_REFINE)'s, the summary
+    # says how many moved, and the motion is no further off than with select's keys.
+    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q", "--error",
+                                        "cubic"])
+    out, keys = tmp_path / "out.bvh", tmp_path / "keys.json"
+    assert main(["reduce", str(walk), "-k", "7", "--out", str(out), "--keys", str(keys),
+                 "-q"]) == 0
+    summary = capsys.readouterr().out.strip()
+    anim = load_bvh(walk)
+    red = keyposes.reduce(anim, frames, refine=_defaults.REDUCE_REFINE)
+    seed = keyposes.reduce(anim, frames)
+    assert json.loads(keys.read_text())["keyframes"] == red.keyframes.tolist()
+    assert red.keyframes.tolist() != frames and red.max_error <= seed.max_error
+    assert red.mean_error < seed.mean_error
+    assert (f"broken tangents, {red.moved} of 7 keys moved by up to "
+            f"{_defaults.REDUCE_REFINE} frames") in summary
+    assert f"max error {red.max_error:.4g}" in summary
+    np.testing.assert_allclose(load_bvh(out).positions, red.reconstructed.positions,
+                               atol=1e-9)
+    # Other tangents: no refinement unless asked for, and asking is a usage error.
+    assert main(["reduce", str(walk), "-k", "7", "--out", str(out), "--keys", str(keys),
+                 "-q", "--tangents", "continuous"]) == 0
+    assert json.loads(keys.read_text())["keyframes"] == frames
+    assert "moved" not in capsys.readouterr().out
+
+
 def test_reduce_with_analysis_options_matches_select(walk, tmp_path, capsys):
     opts = ["--mode", "translation", "--step", "2", "--joints", "Hips", "Leg"]
     frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "5", "-q", *opts,
                                         "--error", "cubic"])
     keys = tmp_path / "keys.json"
     assert main(["reduce", str(walk), "-k", "5", "--out", str(tmp_path / "o.bvh"),
-                 "--keys", str(keys), "-q", *opts]) == 0
+                 "--keys", str(keys), "-q", "--refine", "0", *opts]) == 0
     assert json.loads(keys.read_text())["keyframes"] == frames
     assert "(frames 0..58)" in capsys.readouterr().out  # --step 2 stops at frame 58
 
@@ -160,6 +190,10 @@ def test_reduce_to_gltf_with_a_picture(walk, tmp_path, capsys):
     (["--max-error", "-1", "--out", "o.bvh"], 2, "a finite number >= 0"),
     (["--max-error", "abc%", "--out", "o.bvh"], 2, "a number of file units"),
     (["-k", "500", "--out", "o.bvh"], 1, "more than the 60 analysed frames"),
+    (["-k", "5", "--out", "o.bvh", "--refine", "-1"], 2, "whole number >= 0"),
+    (["-k", "5", "--out", "o.bvh", "--refine", "2.5"], 2, "must be a whole number"),
+    (["-k", "5", "--out", "o.bvh", "--refine", "3", "--tangents", "linear"], 2,
+     "--refine needs --tangents broken"),
 ])
 def test_reduce_usage_errors(walk, tmp_path, capsys, argv, code, message):
     os.chdir(tmp_path)

@@ -84,6 +84,14 @@ REDUCE_TANGENTS = "broken"
 #: smaller max joint error than the straight-line-optimal keys in 16 of 16 rows (e.g. the
 #: bundled clip at 5%: 0.181 against 0.291).
 REDUCE_ERROR = "cubic"
+#: Frames each key may move by in `keyposes reduce`'s key refinement (reduction/refine.py:
+#: a corridor DP on the reduction's own playback error, then on its mean under that max);
+#: 0 keeps the selection's keys (the library's reduce(refine=0) default: it keeps the keys it
+#: is given). On the four takes of benchmarks/bench_reduce.py at k = 2, 5, 10, 20% the
+#: refinement from the --error cubic keys lowered the max joint error in 16 of 16 rows
+#: (window 3: 0.181 -> 0.137 on the bundled clip at 5%; window 10: 0.117), at about 1 s of
+#: CPU on the clip (its selection takes ~20 s).
+REDUCE_REFINE = 10
 #: How reduce fits rotations, the first the default: each joint's local rotation as a
 #: unit-quaternion curve (no gimbal lock; what glTF and Blender quaternion F-curves play), or
 #: the file's Euler channels one by one.

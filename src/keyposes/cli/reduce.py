@@ -12,6 +12,7 @@ from keyposes._defaults import (
     GLTF_INTERPOLATIONS,
     GLTF_ROTATION_KEYS,
     REDUCE_ERROR,
+    REDUCE_REFINE,
     REDUCE_TANGENTS,
     ROTATION_FORMS,
     TANGENTS,
@@ -22,6 +23,7 @@ from keyposes.cli.options import (
     add_curve_options,
     add_input,
     add_keys_choice,
+    int_at_least,
     tolerance,
     wrap,
 )
@@ -70,6 +72,12 @@ def add_parser(sub):
     g.add_argument("--rotations", choices=ROTATION_FORMS, default=ROTATION_FORMS[0],
                    help="fit each joint's rotation as a quaternion curve (no gimbal lock), "
                         "or each Euler channel on its own (for rigs keyed in Euler angles)")
+    g.add_argument("--refine", type=int_at_least(0), metavar="FRAMES",
+                   help="move each key by up to FRAMES frames where that lowers the "
+                        "reduction's own error (its max, then its mean under that max; "
+                        "exact among those moves with broken tangents); 0 keeps the "
+                        f"selection's keys (default: {REDUCE_REFINE} with broken tangents, "
+                        "0 otherwise)")
     g.add_argument("--breakdowns", type=tolerance, metavar="VALUE[%]",
                    help="add keys where the rebuilt motion misses by more than VALUE "
                         "(file units, or %% of the skeleton's height)")
@@ -111,6 +119,9 @@ def _check_paths(args):
         except ModuleNotFoundError:
             raise UsageError('--out .glb needs pygltflib: pip install "keyposes[gltf]"') \
                 from None
+    if args.refine and args.tangents != "broken":
+        raise UsageError(f"--refine needs --tangents broken (an interval's curves then depend "
+                         f"on its two keys only), got --tangents {args.tangents}")
     check_outputs(args, [args.file])
 
 
@@ -122,6 +133,9 @@ def run(args, console):
     anim = load(args.file, args.max_read)
     settings = settings_from(args)
     result, k, keyframes, tol = chosen_keyframes(args, anim, settings, console)
+    refine = args.refine
+    if refine is None:
+        refine = REDUCE_REFINE if args.tangents == "broken" else 0
     breakdowns = None
     if args.breakdowns is not None:
         breakdowns = tolerance_in_units(args.breakdowns, anim, "--breakdowns")
@@ -132,7 +146,8 @@ def run(args, console):
     with console.phase(f"fitting {len(keyframes)} keys"):
         try:
             red = keyposes.reduce(anim, keyframes, tangents=args.tangents,
-                                  breakdowns=breakdowns, rotations=args.rotations)
+                                  breakdowns=breakdowns, rotations=args.rotations,
+                                  refine=refine)
         except (ValueError, TypeError) as e:
             raise InputError(one_line(e)) from e
     _write(args, red, console)

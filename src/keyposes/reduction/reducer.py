@@ -13,9 +13,10 @@ from keyposes._defaults import (
     REDUCE_TANGENTS,
     ROTATION_FORMS,
 )
-from keyposes._validation import check_choice, check_keyframes, check_tolerance
+from keyposes._validation import check_choice, check_int, check_keyframes, check_tolerance
 from keyposes.animation import Animation
 from keyposes.reduction.fit import KeyCurves, check_tangents, fit_keys
+from keyposes.reduction.refine import Playback, refine_rows
 from keyposes.reduction.result import BreakdownWarning, GimbalLockWarning, Reduction
 from keyposes.reduction.rotations import (
     continuous,
@@ -34,7 +35,8 @@ EULER_VIEW_STEP = 1e-4
 
 
 def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
-           breakdowns: float | None = None, rotations: str = ROTATION_FORMS[0]) -> Reduction:
+           breakdowns: float | None = None, rotations: str = ROTATION_FORMS[0],
+           refine: int = 0) -> Reduction:
     """Keep only the keyframes of an animation, fit cubic in-betweens, measure what is lost.
 
     Position channels (the root's) are fitted by :func:`fit_keys` through their values at
@@ -77,6 +79,16 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
         between keys has a frame further off than this, its worst frame becomes a key (a
         *breakdown*), until every frame is within it or every frame above it is a key (the
         pass ends: each round adds a frame). Default: no breakdowns.
+    refine : int
+        Frames each key may move by to lower the reduction's own error (broken tangents
+        only; the first and last key stay): the minimax DP over the key sets with key i
+        within `refine` frames of where it is, scored by this reduction's playback error on
+        each interval (exact there: with broken tangents an interval's curves depend on its
+        two keys alone), repeated around the new keys while the max error drops; then the
+        same with the summed error, the max held (see :mod:`keyposes.reduction.refine`).
+        Never worse than the keys given (they are one of the sets searched). Default 0:
+        the keys as given. ``keyposes reduce`` refines by default
+        (``_defaults.REDUCE_REFINE`` = 10 frames). Runs before the breakdowns.
 
     Returns
     -------
@@ -88,8 +100,9 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
     ------
     TypeError, ValueError
         For something that is not an Animation, bad keyframes (not frames of the take,
-        fewer than 2, out of order, repeated), an unknown `tangents` or `rotations`, or a
-        negative or non-finite tolerance.
+        fewer than 2, out of order, repeated), an unknown `tangents` or `rotations`, a
+        negative or non-finite tolerance, or `refine` not an integer >= 0 or given with
+        tangents other than ``"broken"``.
 
     Warns
     -----
@@ -129,6 +142,10 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
     check_tangents(tangents)
     check_choice(rotations, "rotations", ROTATION_FORMS)
     tol = None if breakdowns is None else check_tolerance(breakdowns, "breakdowns")
+    window = check_int(refine, "refine", low=0)
+    if window and tangents != "broken":
+        raise ValueError(f"refine needs tangents='broken' (an interval's curves then depend "
+                         f"on its two keys only), got tangents={tangents!r} with refine={window}")
     first, last = int(keys[0]), int(keys[-1])
     span = slice(first, last + 1)
     values = _filtered(animation, animation.motion[span])
@@ -136,6 +153,10 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
     dense = np.concatenate([q for _, _, _, q in quats], axis=1) if quats else None
     original = animation.positions[span]
     requested = keys - first
+    refined = None
+    if window:
+        refined = refine_rows(Playback(animation, values, quats, original), requested, window)
+        requested = refined.keys
     keys_now = requested
     every = np.arange(first, last + 1)
     while True:
@@ -180,6 +201,8 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
         gimbal=_gimbal(animation, values, motion, first, skip=fitted),
         rotations=rotations,
         quaternions=per_joint,
+        given=keys.copy(),
+        refined=window,
     )
 
 

@@ -79,6 +79,10 @@ class Reduction:
         Joints fitted as Euler curves whose channels come within ``GIMBAL_MARGIN`` degrees of
         gimbal lock: (name, the frames where, the largest channel misfit there in degrees).
         Joints fitted as quaternions do not lock.
+    given : ndarray of int64 or None
+        The keyframes :func:`reduce` was given (before any refinement and breakdowns).
+    refined : int
+        The refinement window (frames each key could move by; 0: the keys as given).
     """
 
     animation: Animation
@@ -93,6 +97,8 @@ class Reduction:
     gimbal: tuple = ()
     rotations: str = "euler"
     quaternions: dict = field(default_factory=dict)
+    given: np.ndarray | None = None
+    refined: int = 0
 
     @property
     def max_error(self) -> float:
@@ -152,9 +158,23 @@ class Reduction:
                 f"{self.linear_mean_error:.4g}")
 
     @property
+    def moved(self) -> int:
+        """How many of the given keys the refinement moved (0 without refinement)."""
+        if self.given is None or not self.refined:
+            return 0
+        kept = self.keyframes if not self.breakdowns.size else np.setdiff1d(
+            self.keyframes, self.breakdowns)
+        return int(np.count_nonzero(kept != self.given))
+
+    @property
     def fitted_as(self) -> str:
-        """How the curves were fitted, e.g. ``"quaternion rotations, continuous tangents"``."""
-        return f"{self.rotations} rotations, {self.curves.tangents} tangents"
+        """How the curves were fitted, e.g. ``"quaternion rotations, continuous tangents"``
+        (and, after a refinement, how many keys it moved)."""
+        text = f"{self.rotations} rotations, {self.curves.tangents} tangents"
+        if self.refined:
+            text += (f", {self.moved} of {self.given.size} keys moved by up to "
+                     f"{self.refined} frames to lower the playback error")
+        return text
 
     def error_text(self) -> str:
         """``"max error 0.19 (1.03% of height, Chest at frame 32), mean 0.058 (0.323%)"``

@@ -1,0 +1,187 @@
+"""Keys moved to where the reduction itself plays best: a corridor DP on its own error.
+
+The keys :func:`keyposes.reduce` is given are usually chosen by an error on joint positions
+(``analyze(..., error="cubic")``: a cubic through each interval's joint positions), but the
+reduction plays something else: each joint's local rotation as a normalised quaternion cubic
+(or Euler cubics), the root's position as a cubic, through forward kinematics. With broken
+tangents each interval's curves depend on its two keys only, so the reduced motion's error on
+the frames strictly between keys a < b is a function ``e(a, b)`` of the interval alone
+(:func:`keyposes._kernels.playback.interval_errors`), its max error is the largest ``e`` over
+its intervals (the keys themselves are played exactly, up to rounding) and its summed error
+the sum of the intervals' sums.
+
+:func:`refine_rows` (``keyposes.reduce(..., refine=W)``) therefore runs the minimax DP over key
+sets restricted to a *corridor*: key i may move to any frame within ``window`` frames of where
+it is (first and last key fixed, keys strictly increasing), with ``e`` computed for every
+interval the corridor allows (about K (2 window + 1)^2 of them). That is exact within the
+corridor, and the current keys are one of its sets, so the result is never worse than them; the
+corridor is re-centred on the new keys and the DP repeated while the max error strictly drops.
+Then, with the max held at that value C*, the same corridor DP with the additive objective (the
+sum of the intervals' summed errors, only intervals with ``e <= C*`` allowed) lowers the mean
+error, again repeated while it strictly drops. Ties go to the smallest predecessor frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from keyposes._kernels.playback import interval_errors
+from keyposes.animation import CHANNELS
+
+__all__ = ["Playback", "Refinement", "refine_rows"]
+
+#: Rounds of each phase at most (each round strictly improves; this only bounds the work).
+MAX_ROUNDS = 100
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """What :func:`refine_rows` did: the keys (rows), the max error before and after, the summed
+    error before and after, and the rounds of each phase."""
+
+    keys: np.ndarray
+    seed_max: float
+    max_error: float
+    seed_sum: float
+    sum_error: float
+    rounds: tuple[int, int]
+
+
+class Playback:
+    """The interval errors of one reduction setting, memoised: ``errors(a, b)`` for arrays of
+    rows (a < b) gives (emax, esum) arrays."""
+
+    def __init__(self, animation, values: np.ndarray, quats, original: np.ndarray):
+        cols, pcol, qcol, estart, ecol, eaxis = _layout(animation, values.shape[1], quats)
+        dense = [values[:, cols]] + [q for _, _, _, q in quats]
+        self.Y = np.ascontiguousarray(np.concatenate(dense, axis=1))
+        self.args = (pcol, qcol, estart, ecol, eaxis,
+                     np.asarray(animation.parents, dtype=np.int64),
+                     np.ascontiguousarray(animation.offsets, dtype=np.float64),
+                     np.ascontiguousarray(original, dtype=np.float64))
+        self.memo: dict[int, tuple[float, float]] = {}
+        self.m = values.shape[0]
+
+    def errors(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = a * self.m + b
+        new = np.unique(key[[k not in self.memo for k in key.tolist()]]) if key.size else key
+        if new.size:
+            emax, esum = np.empty(new.size), np.empty(new.size)
+            interval_errors(self.Y, *self.args[:-1], self.args[-1], new // self.m,
+                            new % self.m, emax, esum)
+            self.memo.update(zip(new.tolist(), zip(emax.tolist(), esum.tolist(), strict=True),
+                                 strict=True))
+        got = [self.memo[k] for k in key.tolist()]
+        return (np.array([g[0] for g in got], dtype=np.float64),
+                np.array([g[1] for g in got], dtype=np.float64))
+
+    def path(self, keys: np.ndarray) -> tuple[float, float]:
+        """(max, sum) of the intervals between consecutive keys, the sum added in order."""
+        emax, esum = self.errors(keys[:-1], keys[1:])
+        total = 0.0
+        for s in esum.tolist():
+            total += s
+        return float(emax.max()) if emax.size else 0.0, total
+
+
+def _layout(animation, n_columns: int, quats):
+    """The kernel's column layout: the file columns it fits (position channels, Euler joints'
+    rotation channels), then four columns per quaternion joint."""
+    quat_joints = {j: i for i, (j, _c, _a, _q) in enumerate(quats)}
+    n_j = len(animation.channels)
+    pcol = np.full((n_j, 3), -1, dtype=np.int64)
+    qcol = np.full(n_j, -1, dtype=np.int64)
+    estart = np.zeros(n_j + 1, dtype=np.int64)
+    ecol, eaxis, cols = [], [], []
+    col = 0
+    for j, chans in enumerate(animation.channels):
+        for c in chans:
+            kind, axis = CHANNELS[c.lower()]
+            if kind == "pos":
+                pcol[j, axis] = len(cols)
+                cols.append(col)
+            elif j not in quat_joints:
+                ecol.append(len(cols))
+                eaxis.append(axis)
+                cols.append(col)
+            col += 1
+        estart[j + 1] = len(ecol)
+    base = len(cols)
+    for j, i in quat_joints.items():
+        qcol[j] = base + 4 * i
+    assert col == n_columns
+    return (np.array(cols, dtype=np.int64), pcol, qcol, estart,
+            np.array(ecol, dtype=np.int64), np.array(eaxis, dtype=np.int64))
+
+
+def corridor(keys: np.ndarray, window: int, m: int) -> list[np.ndarray]:
+    """Candidate rows of each key: within `window` of it, inside (0, m - 1); the first and
+    last key fixed."""
+    out = [keys[:1].copy()]
+    for f in keys[1:-1].tolist():
+        out.append(np.arange(max(f - window, 1), min(f + window, m - 2) + 1, dtype=np.int64))
+    out.append(keys[-1:].copy())
+    return out
+
+
+def corridor_dp(play: Playback, cands: list[np.ndarray], objective: str,
+                cap: float = np.inf) -> tuple[np.ndarray, float]:
+    """The best key set with key i in ``cands[i]`` (strictly increasing): the smallest max of
+    the interval errors (``objective="max"``), or the smallest sum of the intervals' summed
+    errors among intervals with error <= cap (``"sum"``). Ties: the smallest predecessor."""
+    value = np.zeros(1)
+    back = []
+    for i in range(1, len(cands)):
+        lo, hi = cands[i - 1], cands[i]
+        a = np.repeat(lo, hi.size)
+        b = np.tile(hi, lo.size)
+        ok = a < b
+        emax = np.full(a.size, np.inf)
+        esum = np.full(a.size, np.inf)
+        if ok.any():
+            emax[ok], esum[ok] = play.errors(a[ok], b[ok])
+        emax = emax.reshape(lo.size, hi.size)
+        esum = esum.reshape(lo.size, hi.size)
+        if objective == "max":
+            cost = np.maximum(value[:, None], emax)
+        else:
+            cost = np.where(emax <= cap, value[:, None] + esum, np.inf)
+        best = np.argmin(cost, axis=0)  # first minimum: the smallest predecessor
+        back.append(best)
+        value = cost[best, np.arange(hi.size)]
+    keys = np.empty(len(cands), dtype=np.int64)
+    at = 0
+    keys[-1] = cands[-1][0]
+    for i in range(len(cands) - 1, 0, -1):
+        at = back[i - 1][at]
+        keys[i - 1] = cands[i - 1][at]
+    return keys, float(value[0])
+
+
+def refine_rows(play: Playback, keys: np.ndarray, window: int, mean: bool = True) -> Refinement:
+    """Corridor DP rounds on the max error, then (`mean`) on the summed error under the max
+    (see the module). `keys` are rows, first and last fixed."""
+    keys = np.asarray(keys, dtype=np.int64)
+    seed_max, seed_sum = play.path(keys)
+    best, best_sum = seed_max, seed_sum
+    rounds = [0, 0]
+    if window > 0 and keys.size > 2:
+        for _ in range(MAX_ROUNDS):
+            cands = corridor(keys, window, play.m)
+            _, value = corridor_dp(play, cands, "max")
+            if not value < best:
+                break
+            # of the sets with that max in this corridor, the smallest summed error
+            keys, _ = corridor_dp(play, cands, "sum", cap=value)
+            best, best_sum = play.path(keys)
+            rounds[0] += 1
+        for _ in range(MAX_ROUNDS if mean else 0):
+            new, _ = corridor_dp(play, corridor(keys, window, play.m), "sum", cap=best)
+            new_max, new_sum = play.path(new)
+            if not new_sum < best_sum:
+                break
+            keys, best_sum, rounds[1] = new, new_sum, rounds[1] + 1
+            best = new_max
+    return Refinement(keys, seed_max, best, seed_sum, best_sum, tuple(rounds))
