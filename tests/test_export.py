@@ -326,6 +326,11 @@ def test_gltf_plays_hinges_and_two_channel_joints(tmp_path, rng):
     counts = {ch.target.node: accessor(g, g.animations[0].samplers[ch.sampler].input).shape[0]
               for ch in g.animations[0].channels if ch.target.path == "rotation"}
     assert counts == {0: 4, 1: 4, 2: 80}  # the two-channel head: every frame
+    # Samplers with the same key times share one accessor (it was one copy per sampler:
+    # 36% of a small take's file), all in one buffer view.
+    inputs = {ch.target.node: g.animations[0].samplers[ch.sampler].input
+              for ch in g.animations[0].channels if ch.target.path == "rotation"}
+    assert inputs[0] == inputs[1] != inputs[2] and len(g.bufferViews) == 1
     pos = gltf_joint_positions(g, anim.n_joints, 80, anim.frame_time)
     assert np.abs(pos - red.reconstructed.positions).max() < 1e-4 * anim.size()
 

@@ -108,10 +108,13 @@ def _check_options(rotation_keys, scale, interpolation, reduction):
 
 
 class _Blob:
-    """The binary buffer and its float32 accessors, built up one array at a time."""
+    """The binary buffer and its float32 accessors, built up one array at a time: one buffer
+    view holds them all (each accessor at its own offset), and an array added again (the key
+    times every sampler of a reduction shares) is the same accessor, not a copy."""
 
     def __init__(self, gl, doc):
         self.gl, self.doc, self.parts, self.size = gl, doc, [], 0
+        self.seen: dict[tuple, int] = {}
 
     def add(self, array: np.ndarray, kind: str, what: str, *, minmax: bool = False) -> int:
         """Append `array` (count rows of the accessor type's width); its accessor index.
@@ -128,15 +131,17 @@ class _Blob:
                              f"{float(np.finfo(np.float32).max):.4g}), got {big:.4g}; "
                              "scale= shrinks lengths, or write BVH")
         raw = data.tobytes()
-        doc.bufferViews.append(gl.BufferView(buffer=0, byteOffset=self.size,
-                                             byteLength=len(raw)))
+        key = (kind, minmax, raw)
+        if key in self.seen:
+            return self.seen[key]
         extra = {"min": [float(data.min())], "max": [float(data.max())]} if minmax else {}
-        doc.accessors.append(gl.Accessor(bufferView=len(doc.bufferViews) - 1,
-                                         componentType=gl.FLOAT, count=int(data.shape[0]),
-                                         type=kind, **extra))
+        doc.accessors.append(gl.Accessor(bufferView=0, byteOffset=self.size or None,
+                                         normalized=None, componentType=gl.FLOAT,
+                                         count=int(data.shape[0]), type=kind, **extra))
         self.parts.append(raw + b"\0" * (-len(raw) % 4))
         self.size += len(self.parts[-1])
-        return len(doc.accessors) - 1
+        self.seen[key] = len(doc.accessors) - 1
+        return self.seen[key]
 
 
 def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0,
@@ -208,6 +213,7 @@ def gltf_bytes(reduction, *, rotation_keys: str = "keys", scale: float = 1.0,
             add_sampler(turns[j], ("VEC4", 4), j, "rotation", 1.0)
     doc.animations = [gl.Animation(name="reduced", samplers=samplers, channels=channels)]
     data = b"".join(blob.parts)
+    doc.bufferViews = [gl.BufferView(buffer=0, byteOffset=0, byteLength=len(data))]
     doc.buffers = [gl.Buffer(byteLength=len(data))]
     doc.set_binary_blob(data)
     chunks = doc.save_to_bytes()
