@@ -8,11 +8,14 @@ joint-position error (file units and % of the skeleton's height) of:
     distance, at the worst frame of the worst stretch until k keys), same fitter,
 (o) the straight-line-optimal keys (Salient Poses, ``error="interp"`` on all joint
     positions: the optimal C_k), same fitter,
+(c) the cubic-optimal keys (``error="cubic"`` on all joint positions, ``REDUCE_ERROR``: what
+    ``keyposes select --error cubic`` prints, and ``keyposes reduce --refine 0`` keeps), same
+    fitter,
 (s) straight lines between the default's own keys in joint positions (what C_k measures; not
     a playable animation: bones stretch),
-(D) keyposes' default: the keys ``keyposes reduce -k K`` keeps (its default selection error,
-    ``REDUCE_ERROR``) fitted by ``keyposes.reduce``'s defaults (``REDUCE_TANGENTS``,
-    ``ROTATION_FORMS[0]``);
+(D) keyposes' default: what ``keyposes reduce -k K`` keeps: the cubic-optimal keys refined
+    by ``keyposes.reduce(..., refine=REDUCE_REFINE)`` on the reduction's own error, fitted by
+    its defaults (``REDUCE_TANGENTS``, ``ROTATION_FORMS[0]``);
 
 on the bundled clip, a synthetic take (the clip's skeleton moved by smooth random Euler
 angles) and any BVH files given with ``--takes`` (benchmarks/README.md says which real takes
@@ -37,8 +40,8 @@ import keyposes
 from keyposes import _defaults
 
 FRACTIONS = (0.02, 0.05, 0.10, 0.20)
-COLUMNS = ("uniform", "Douglas-Peucker", "line-optimal", "straight lines (positions)",
-           "default")
+COLUMNS = ("uniform", "Douglas-Peucker", "line-optimal", "cubic-optimal",
+           "straight lines (positions)", "default")
 
 
 def synthetic_take(n_frames: int = 2000, seed: int = 0):
@@ -87,8 +90,15 @@ def default_selection(anim):
     """What ``keyposes reduce`` analyses by default: every joint's position, its default
     selection error, every frame, the exact method."""
     curve = keyposes.curve_from_animation(anim, mode=_defaults.CURVE_MODE)
-    error = getattr(_defaults, "REDUCE_ERROR", "interp")
+    error = _defaults.REDUCE_ERROR
     return keyposes.analyze(curve, error=error, method="exact"), error
+
+
+def default_reduction(anim, keys):
+    """What ``keyposes reduce`` makes of the selection's keys: refined, then fitted."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
+        return keyposes.reduce(anim, keys, refine=_defaults.REDUCE_REFINE)
 
 
 def rows_for(anim, name: str):
@@ -102,6 +112,7 @@ def rows_for(anim, name: str):
     default, error = default_selection(anim)
     t2 = time.perf_counter()
     rows = []
+    refine = 0.0
     for frac in FRACTIONS:
         k = max(2, round(frac * n))
         sets = [np.unique(np.linspace(0, n - 1, k).round().astype(np.int64)),
@@ -109,12 +120,14 @@ def rows_for(anim, name: str):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
             reds = [keyposes.reduce(anim, keys) for keys in sets]
-        own = reds[-1]
-        cells = [(r.max_error, r.mean_error) for r in reds[:3]]
+        t3 = time.process_time()
+        own = default_reduction(anim, default.keyframes(k))
+        refine += time.process_time() - t3
+        cells = [(r.max_error, r.mean_error) for r in reds]
         cells += [(own.linear_max_error, own.linear_mean_error),
                   (own.max_error, own.mean_error)]
         rows.append((name, n, k, frac, anim.size(), cells))
-    return rows, {"line": t1 - t0, error: t2 - t1}, default
+    return rows, {"line": t1 - t0, error: t2 - t1, "refinement CPU (4 k)": refine}, default
 
 
 def table(rows) -> str:
@@ -152,9 +165,7 @@ def decimate_rows(anim, name: str, npz: Path, selection):
     for i, keep in enumerate(data["ratios"]):
         err = np.linalg.norm(decimated[i] - original, axis=-1)
         k = max(2, round(int(data["keys"][i]) / anim.n_channels))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
-            red = keyposes.reduce(anim, selection.keyframes(k))
+        red = default_reduction(anim, selection.keyframes(k))
         rows.append((name, f"{mode} {keep:g}", int(data["keys"][i]), float(err.max()),
                      float(err.mean()), k * anim.n_channels, red.max_error, red.mean_error))
     return rows
@@ -186,8 +197,9 @@ def main(argv=None):
     takes += [(Path(path).stem, keyposes.load_bvh(path)) for path in args.takes]
     rows, peer = [], []
     print(f"load average {os.getloadavg()[0]:.1f}; defaults: keys by error "
-          f"{getattr(_defaults, 'REDUCE_ERROR', 'interp')!r}, {_defaults.REDUCE_TANGENTS} "
-          f"tangents, {_defaults.ROTATION_FORMS[0]} rotations; cells: max / mean "
+          f"{_defaults.REDUCE_ERROR!r} refined within {_defaults.REDUCE_REFINE} frames, "
+          f"{_defaults.REDUCE_TANGENTS} tangents, {_defaults.ROTATION_FORMS[0]} rotations; "
+          "cells: max / mean "
           "joint-position error, file units (max in % of skeleton height); bold: best")
     for name, anim in takes:
         r, seconds, selection = rows_for(anim, name)

@@ -9,8 +9,8 @@ interpolation="linear")`` of a reduction keeping every frame) is resampled with
 samplers, the usual way to shrink glTF animation); its keys (summed over samplers), bytes and
 the max / mean joint-position error of the resampled file's playback (glTF spec: lerp, slerp,
 Hermite for CUBICSPLINE; evaluated here, node tree forward kinematics) are set beside
-keyposes' default reduction written as a cubic glb with the same number of keys (k = keys /
-samplers) and with at most the same bytes.
+keyposes' default reduction (the keys ``keyposes reduce`` keeps: refined) written as a cubic
+glb with the same number of keys (k = keys / samplers) and with at most the same bytes.
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ import argparse
 import subprocess
 import sys
 import tempfile
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +27,7 @@ import keyposes
 from keyposes.io.gltf import write_gltf
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_reduce import default_selection  # noqa: E402
+from bench_reduce import default_reduction, default_selection  # noqa: E402
 
 TOLERANCES = (1e-4, 1e-3, 3e-3, 1e-2, 3e-2)
 
@@ -130,9 +129,7 @@ def rows_for(anim, name, cli, tmp):
         for how in ("keys", "bytes"):
             k = max(2, round(keys / (1 + sum(1 for c in anim.channels if c))))
             while True:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    red = keyposes.reduce(anim, selection.keyframes(min(k, anim.n_frames)))
+                red = default_reduction(anim, selection.keyframes(min(k, anim.n_frames)))
                 ours = write_gltf(red, tmp / f"{name}_kp.glb")
                 kpos, kkeys = glb_playback(ours, anim.names, anim.n_frames, anim.frame_time)
                 size = ours.stat().st_size
