@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._kernels.band import band_chunk_task, band_gram_cols, band_gram_rows
+from keyposes._kernels.gram import gram_one_thread
 from keyposes._kernels.intervals import interval_errors
 from keyposes._kernels.table import BLOCK, error_table_task
 from keyposes._tasks import counters, n_threads, run_tasks
@@ -46,6 +47,12 @@ CHUNK = 4096
 # threads; numpy issue #19685). Up to it, the one call (so small takes round as before).
 GRAM_BLOCK = 4096
 MIRROR_TILE = 128
+# From 2 up to this many rows the Gram matrix is computed in the calling thread
+# (``_kernels/gram.py``; bitwise OpenBLAS's product on every shape tried): OpenBLAS runs such a
+# product on every core and its threads spin on after it, and the segmented variant makes a
+# few hundred of them in a row (its windows): at 100,000 frames they cost 3-4 s of CPU in 7
+# and held a core against the refined method's other work.
+GRAM_ONE_THREAD = 2048
 
 Progress = Callable[[int, int], object] | None
 
@@ -228,9 +235,10 @@ def gram_intervals(parts: PreparedCurve, a: np.ndarray, b: np.ndarray) -> np.nda
 
 
 def gram(X: np.ndarray) -> np.ndarray:
-    """``X @ X.T``, bitwise symmetric: one product up to GRAM_BLOCK rows, beyond it the
-    upper triangle by row blocks (each ``X[a:b] @ X[a:].T``) mirrored into the lower one
-    (as fast as the one call, measured at 9,000 frames).
+    """``X @ X.T``, bitwise symmetric: in this thread up to GRAM_ONE_THREAD rows, one
+    product up to GRAM_BLOCK rows, beyond it the upper triangle by row blocks (each
+    ``X[a:b] @ X[a:].T``) mirrored into the lower one (as fast as the one call, measured at
+    9,000 frames).
 
     Examples
     --------
@@ -239,6 +247,8 @@ def gram(X: np.ndarray) -> np.ndarray:
     True
     """
     n = X.shape[0]
+    if 2 <= n <= GRAM_ONE_THREAD:
+        return gram_one_thread(X)
     if n <= GRAM_BLOCK:
         return X @ X.T
     G = np.empty((n, n))
