@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 import keyposes
+from keyposes.io.bvh import parse_bvh
 from keyposes.reduction.reducer import _filtered, _quaternion_joints
 from keyposes.reduction.refine import Playback, corridor, corridor_dp, refine_rows
-from test_reduce import chain, odd_chain, smooth_motion
+from test_reduce import CHAIN, chain, odd_chain, smooth_motion
 
 pytestmark = pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")
 
@@ -34,13 +35,32 @@ def jumps_part():
     return jumps.with_motion(jumps.motion[400:700])
 
 
+def moving_spine(n, rng):
+    """chain() whose spine has position channels too (a joint that slides), 15 columns."""
+    text = CHAIN.format(n=n, ft=1 / 30, root="Zrotation Xrotation Yrotation",
+                        spine="Zrotation Xrotation Yrotation")
+    text = text.replace("CHANNELS 3 Zrotation Xrotation Yrotation\n    JOINT Head",
+                        "CHANNELS 6 Yrotation Xposition Zrotation Yposition Xrotation "
+                        "Zposition\n    JOINT Head", 1)
+    motion = np.column_stack([smooth_motion(n, rng), 2 * np.sin(np.arange(n)[:, None] / 9
+                                                                 + [0.0, 1.0, 2.0])])
+    rows = np.column_stack([motion[:, :6], motion[:, 6], motion[:, 12], motion[:, 7],
+                            motion[:, 13], motion[:, 8], motion[:, 14], motion[:, 9:12]])
+    text += "\n".join(" ".join(repr(float(v)) for v in row) for row in rows) + "\n"
+    return parse_bvh(text.encode())
+
+
 @pytest.mark.parametrize("rotations", ["quaternion", "euler"])
-@pytest.mark.parametrize("take", ["chain", "odd", "jumps"])
+@pytest.mark.parametrize("take", ["chain", "odd", "sliding", "jumps"])
 def test_interval_errors_are_the_reductions_errors(take, rotations, rng, jumps_part):
-    # Hinge and two-channel joints (odd), three orders and root positions, a real skeleton.
+    # Hinge and two-channel joints (odd), three orders and root positions, position
+    # channels on a child joint mixed with its rotations (sliding), a real skeleton.
     anim = {"chain": lambda: chain(smooth_motion(90, rng)),
             "odd": lambda: odd_chain(smooth_motion(90, rng)),
+            "sliding": lambda: moving_spine(90, rng),
             "jumps": lambda: jumps_part}[take]()
+    if take == "sliding":
+        assert anim.channels[1][1] == "Xposition" and anim.n_channels == 15
     n = anim.n_frames
     play = playback(anim, rotations)
     for k in (2, 5, 12):

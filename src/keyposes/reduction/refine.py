@@ -54,7 +54,7 @@ class Playback:
     rows (a < b) gives (emax, esum) arrays."""
 
     def __init__(self, animation, values: np.ndarray, quats, original: np.ndarray):
-        cols, pcol, qcol, estart, ecol, eaxis = _layout(animation, values.shape[1], quats)
+        cols, pcol, qcol, estart, ecol, eaxis = _layout(animation, quats)
         dense = [values[:, cols]] + [q for _, _, _, q in quats]
         self.Y = np.ascontiguousarray(np.concatenate(dense, axis=1))
         self.args = (pcol, qcol, estart, ecol, eaxis,
@@ -86,7 +86,7 @@ class Playback:
         return float(emax.max()) if emax.size else 0.0, total
 
 
-def _layout(animation, n_columns: int, quats):
+def _layout(animation, quats):
     """The kernel's column layout: the file columns it fits (position channels, Euler joints'
     rotation channels), then four columns per quaternion joint."""
     quat_joints = {j: i for i, (j, _c, _a, _q) in enumerate(quats)}
@@ -111,7 +111,6 @@ def _layout(animation, n_columns: int, quats):
     base = len(cols)
     for j, i in quat_joints.items():
         qcol[j] = base + 4 * i
-    assert col == n_columns
     return (np.array(cols, dtype=np.int64), pcol, qcol, estart,
             np.array(ecol, dtype=np.int64), np.array(eaxis, dtype=np.int64))
 
