@@ -23,6 +23,8 @@ the table used and where they come from).
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py            # clip + synthetic
     NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --takes a.bvh b.bvh
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --take none --takes a.bvh \
+        --global-max 1100     # and the exact optimum of the reduction's own error (short takes)
 """
 
 from __future__ import annotations
@@ -130,6 +132,36 @@ def rows_for(anim, name: str):
     return rows, {"line": t1 - t0, error: t2 - t1, "refinement CPU (4 k)": refine}, default
 
 
+def global_rows(anim, name: str, selection) -> list[str]:
+    """The exact optimum of the reduction's own max error over all key sets, for each k of
+    the table: the error of every interval (broken tangents: it depends on the interval
+    alone; O(N^3 (C + J)), so for short takes only), the minimax DP on that table, against
+    the default's refined keys."""
+    from keyposes._kernels.playback import interval_errors
+    from keyposes.reduction.reducer import _filtered, _quaternion_joints
+    from keyposes.reduction.refine import Playback
+
+    n = anim.n_frames
+    values = _filtered(anim, anim.motion)
+    play = Playback(anim, values, _quaternion_joints(anim, values), anim.positions)
+    a, b = (x.astype(np.int64) for x in np.triu_indices(n, 1))
+    emax, esum = np.empty(a.size), np.empty(a.size)
+    t0 = time.process_time()
+    interval_errors(play.Y, *play.args, a, b, emax, esum)
+    seconds = time.process_time() - t0
+    E = np.zeros((n, n))
+    E[a, b] = emax
+    best = keyposes.salient_poses(E)
+    out = []
+    for frac in FRACTIONS:
+        k = max(2, round(frac * n))
+        own = default_reduction(anim, selection.keyframes(k))
+        out.append(f"| {name} (N = {n}) | {k} ({100 * frac:g}%) | {best.error(k):.4g} | "
+                   f"{own.max_error:.4g} | {own.max_error / best.error(k):.3f} | "
+                   f"{seconds:.1f} |")
+    return out
+
+
 def table(rows) -> str:
     head = ("| take | k (% of N) | " + " | ".join(COLUMNS) + " |\n|---|---|"
             + "---|" * len(COLUMNS))
@@ -186,6 +218,9 @@ def main(argv=None):
     p.add_argument("--frames", type=int, default=2000, help="synthetic take length")
     p.add_argument("--takes", nargs="*", default=[], metavar="BVH",
                    help="more takes (BVH files) to measure")
+    p.add_argument("--global-max", type=int, default=0, metavar="N",
+                   help="for takes of at most N frames, also the exact optimum of the "
+                        "reduction's own max error over all key sets (O(N^3))")
     p.add_argument("--decimate", metavar="DIR",
                    help="folder of peer_decimate.py results (dec_TAKE*.npz) to compare with")
     args = p.parse_args(argv)
@@ -195,7 +230,7 @@ def main(argv=None):
     if args.take in ("synthetic", "both"):
         takes.append(("synthetic", synthetic_take(args.frames)))
     takes += [(Path(path).stem, keyposes.load_bvh(path)) for path in args.takes]
-    rows, peer = [], []
+    rows, peer, best = [], [], []
     print(f"load average {os.getloadavg()[0]:.1f}; defaults: keys by error "
           f"{_defaults.REDUCE_ERROR!r} refined within {_defaults.REDUCE_REFINE} frames, "
           f"{_defaults.REDUCE_TANGENTS} tangents, {_defaults.ROTATION_FORMS[0]} rotations; "
@@ -207,12 +242,18 @@ def main(argv=None):
         for npz in sorted(Path(args.decimate or ".").glob(f"dec_{name}*.npz")):
             if args.decimate:
                 peer += decimate_rows(anim, name, npz, selection)
+        if anim.n_frames <= args.global_max:
+            best += global_rows(anim, name, selection)
         print(f"{name}: {anim.n_frames} frames; selection seconds "
               + ", ".join(f"{e} {s:.2f}" for e, s in seconds.items()), flush=True)
     print(table(rows))
     print(verdict(rows))
     if peer:
         print(decimate_table(peer))
+    if best:
+        print("| take | k (% of N) | exact optimum (max) | default (refined) max | ratio | "
+              "table CPU s |\n|---|---|---|---|---|---|")
+        print("\n".join(best))
 
 
 if __name__ == "__main__":

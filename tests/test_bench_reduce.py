@@ -54,3 +54,16 @@ def test_decimate_rows_compare_at_equal_total_keys(bench, tmp_path):
     assert row[:5] == ("toy", "RATIO 0.1", 10 * anim.n_channels, 5.0, 5.0 / pos[..., 0].size)
     assert row[5] == 10 * anim.n_channels and row[6] >= row[7] > 0
     assert "| toy | RATIO 0.1 |" in bench.decimate_table([row])
+
+
+def test_global_rows_bound_the_refined_keys_from_below(bench):
+    # The exact optimum over all key sets of the reduction's own max error is at most what
+    # the refined keys (a corridor optimum) reach, and both are positive.
+    anim = bench.synthetic_take(80)
+    _rows, _seconds, selection = bench.rows_for(anim, "toy")
+    lines = bench.global_rows(anim, "toy", selection)
+    assert len(lines) == len(bench.FRACTIONS)
+    for line in lines:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        best, refined, ratio = float(cells[2]), float(cells[3]), float(cells[4])
+        assert 0 < best <= refined * (1 + 1e-9) and ratio >= 1 - 1e-3

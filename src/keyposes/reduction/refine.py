@@ -69,8 +69,7 @@ class Playback:
         new = np.unique(key[[k not in self.memo for k in key.tolist()]]) if key.size else key
         if new.size:
             emax, esum = np.empty(new.size), np.empty(new.size)
-            interval_errors(self.Y, *self.args[:-1], self.args[-1], new // self.m,
-                            new % self.m, emax, esum)
+            interval_errors(self.Y, *self.args, new // self.m, new % self.m, emax, esum)
             self.memo.update(zip(new.tolist(), zip(emax.tolist(), esum.tolist(), strict=True),
                                  strict=True))
         got = [self.memo[k] for k in key.tolist()]
