@@ -132,6 +132,99 @@ def test_skeleton_windows_as_the_table_gives_them(rng):
     np.testing.assert_allclose(ragged.errors[1, 2:8], sel.errors[2:], rtol=1e-12)
 
 
+def _table_path(q, root, off, interval, joints, **kw):
+    """salient_poses_many on the windows' whole skeleton tables (the table path)."""
+    E = np.stack([keyposes.skeleton_error_table(q[b], root[b], off, PARENTS,
+                                                interval=interval, joints=joints)
+                  for b in range(q.shape[0])])
+    return E, keyposes.salient_poses_many(E, objective="sum", **kw)
+
+
+def _assert_same(a, b):
+    """The same results; C_k to rounding (the two paths normalise the quaternions apart)."""
+    np.testing.assert_allclose(a.errors, b.errors, rtol=1e-12, atol=1e-300)
+    np.testing.assert_array_equal(a.counts, b.counts)
+    for k in a.ks:
+        np.testing.assert_array_equal(a.keyframes(k), b.keyframes(k), err_msg=str(k))
+
+
+def _tie_windows(rng, b=3, n=24):
+    """Identity rotations and a still root rebuild every pose exactly: an interval spanning
+    no bump has error exactly 0, so most sets tie (window 0 has no bump at all)."""
+    q, root, off = _skeleton_windows(rng, b=b, n=n)
+    q[:] = [0, 0, 0, 1.0]
+    root[:] = 0.0
+    q[1, 9:12, 2] = [0, np.sin(0.4), 0, np.cos(0.4)]  # window 1: a bump at frames 9..11
+    q[2, 5, 1] = [np.sin(0.3), 0, 0, np.cos(0.3)]  # window 2: frames 5 and 17
+    q[2, 17, 3] = [0, 0, np.sin(0.2), np.cos(0.2)]
+    return q, root, off
+
+
+@pytest.mark.parametrize("joints", ["norm", "mean", "sum"])
+@pytest.mark.parametrize("k_max", [None, 6])
+@pytest.mark.parametrize("data", ["random", "ties"])
+def test_lazy_skeleton_dp_bitwise_as_the_table(rng, joints, k_max, data):
+    """The lazy DP (_kernels/skeleton_dp.py, interval="max") gives C_k and back-pointers
+    bitwise those of the additive DP on the whole skeleton table, evaluating fewer frames."""
+    from keyposes._kernels.dp import minimax_dp
+    from keyposes._kernels.skeleton import FRAME_MAX, scratch, skeleton_table
+    from keyposes._kernels.skeleton_dp import lazy_sum_dp
+    from keyposes.skeleton import JOINTS
+
+    q, root, off = (_skeleton_windows(rng, b=3, n=40) if data == "random"
+                    else _tie_windows(rng, n=40))
+    for b in range(q.shape[0]):
+        lq = q[b] / np.linalg.norm(q[b], axis=-1, keepdims=True)
+        n = lq.shape[0]
+        k = n if k_max is None else k_max
+        work = scratch(n, lq.shape[1])
+        off1 = np.zeros((k + 1, n), dtype=np.uint16)
+        C1, frames, _ = lazy_sum_dp(lq, root[b], off, PARENTS, JOINTS[joints], FRAME_MAX, k,
+                                    off1, work)
+        E = np.zeros((n, n))
+        skeleton_table(lq, root[b], off, PARENTS, JOINTS[joints], FRAME_MAX, E, work, True)
+        off2 = np.zeros((k + 1, n), dtype=np.uint16)
+        C2, _ = minimax_dp(E.reshape(-1), np.zeros(n, dtype=np.bool_), n, k, False, off2,
+                           True, n)
+        np.testing.assert_array_equal(C1, C2)
+        np.testing.assert_array_equal(off1, off2)
+        if data == "random":
+            assert frames < sum((g - 1) * (n - g) for g in range(2, n))  # some skipped
+
+
+@pytest.mark.parametrize("joints", ["norm", "sum"])
+def test_skeleton_sum_max_as_the_table_path(rng, joints):
+    """analyze_many(objective="sum", interval="max") on skeleton windows (the lazy DP) gives
+    the table path's and the brute force's results."""
+    q, root, off = _skeleton_windows(rng, b=5, n=31)
+    kw = dict(ks=[3, 6])
+    res = keyposes.analyze_many(q, error="skeleton", offsets=off, parents=PARENTS,
+                                root_positions=root, objective="sum", interval="max",
+                                joints=joints, **kw)
+    E, ref = _table_path(q, root, off, "max", joints, **kw)
+    _assert_same(res, ref)
+    C, sets = naive.salient_poses_dp(E[2], objective="sum")
+    np.testing.assert_allclose(res.errors[2, 2:], C[2:], rtol=1e-12)
+    assert res.keyframes(6)[2].tolist() == sets[6]
+
+
+def test_skeleton_sum_max_keeps_exact_ties(rng):
+    """On exact ties the smallest predecessor wins, as in the table path and the brute
+    force."""
+    q, root, off = _tie_windows(rng)
+    res = keyposes.analyze_many(q, error="skeleton", offsets=off, parents=PARENTS,
+                                root_positions=root, objective="sum", interval="max",
+                                ks=[4, 8])
+    E, ref = _table_path(q, root, off, "max", "norm", ks=[4, 8])
+    assert (E[0] == 0).all() and (E[1] == 0).sum() > 100
+    _assert_same(res, ref)
+    assert res.keyframes(4)[0].tolist() == [0, 1, 2, 23]  # all tie: smallest predecessors
+    for b in (1, 2):
+        C, sets = naive.salient_poses_dp(E[b], objective="sum")
+        assert res.keyframes(8)[b].tolist() == sets[8]
+        assert res.keyframes(4)[b].tolist() == sets[4]
+
+
 def test_counts_over_a_k_range(rng):
     """long-mib's scores: counts over k = 3..T (one to T - 2 inner keys) divided by T - 2."""
     X = _walks(rng, b=2, n=15)

@@ -2,7 +2,9 @@
 
 A task (one per thread, :mod:`keyposes._tasks`) takes the windows ``task, task + n_tasks,
 ...`` and, window by window, builds the window's error table in one (T, T) buffer, runs the
-all-k DP of :mod:`keyposes._kernels.dp` on it and writes the window's row of every result.
+all-k DP of :mod:`keyposes._kernels.dp` on it and writes the window's row of every result
+(skeleton windows with the additive objective and interval="max": the DP of
+:mod:`keyposes._kernels.skeleton_dp`, the same results without the whole table).
 No Python runs per window, and a thread holds one window's table at a time (never B x T x T).
 
 Layouts (trusted: the wrapper validates):
@@ -29,6 +31,7 @@ from numba import njit
 from keyposes._kernels._config import FASTMATH_FINITE
 from keyposes._kernels.dp import backtrack, minimax_dp
 from keyposes._kernels.skeleton import FRAME_MAX, scratch, skeleton_table
+from keyposes._kernels.skeleton_dp import lazy_sum_dp
 from keyposes._kernels.table import TINY, interp_sq_frame, interp_term
 
 POSITIONS = 0
@@ -234,16 +237,20 @@ def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, scalar_
             E = table_lower(tab, tstarts[w], n, status[w])
             if E is None:
                 continue
-        else:
-            if not unit_window(lq, root, a, n, scalar_first, qbuf, status[w]):
-                continue
-            E = np.empty((n, n))
-            skeleton_table(qbuf[:n], root[a : a + n], offsets, parents, joint_mode, frame_mode,
-                           E, work, True)
-        valid = lower_valid(E, n)
+        elif not unit_window(lq, root, a, n, scalar_first, qbuf, status[w]):
+            continue
         k_max = min(n, k_cap)
         off = np.zeros((k_max + 1, n), dtype=np.uint16)
-        C, _ = minimax_dp(E.reshape(n * n), valid, n, k_max, True, off, additive, n)
+        if kind == SKELETON and additive and frame_mode == FRAME_MAX:
+            C, _, _ = lazy_sum_dp(qbuf[:n], root[a : a + n], offsets, parents, joint_mode,
+                                  frame_mode, k_max, off, work)  # without the whole table
+        else:
+            if kind == SKELETON:
+                E = np.empty((n, n))
+                skeleton_table(qbuf[:n], root[a : a + n], offsets, parents, joint_mode,
+                               frame_mode, E, work, True)
+            valid = lower_valid(E, n)
+            C, _ = minimax_dp(E.reshape(n * n), valid, n, k_max, True, off, additive, n)
         for k in range(2, k_max + 1):
             errors[w, k] = C[k]
         pos = 0

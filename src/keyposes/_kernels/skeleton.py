@@ -55,13 +55,15 @@ FRAME_MEAN = 1
 
 @njit(cache=True, nogil=True)
 def scratch(T, J):
-    """(R, G, P, D, S): the kernels' scratch arrays for windows of up to T frames, J joints."""
+    """(R, G, P, D, S, F): the kernels' scratch arrays for windows of up to T frames, J
+    joints."""
     R = np.zeros((J, 3, T))
     G = np.zeros((J, 4, T))
     P = np.zeros((J, 3, T))
     D = np.zeros((J, T))
     S = np.zeros((J, T + 1))
-    return R, G, P, D, S
+    F = np.zeros(T)
+    return R, G, P, D, S, F
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
@@ -95,7 +97,7 @@ def global_positions(lq, root, offsets, parents, R):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _slerp_sines(lq, i, j, rot, S, sign, k2, d):
+def interval_sines(lq, i, j, rot, S, sign, k2, d):
     """For each slerped joint b = rot[r]: S[b, n] = sin(n theta / g) / sin(theta / g) ... up
     to a common factor (n = 0..g; n itself for a lerp), theta the angle between q_i and
     q_j taken in q_i's hemisphere, whose sign goes to ``sign[b]``. The recurrence runs over
@@ -134,10 +136,10 @@ def _slerp_sines(lq, i, j, rot, S, sign, k2, d):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _place(gq, gp, out, real, f0, d, ox, oy, oz, n):
+def _place(gq, gp, out, real, f0, d, ox, oy, oz, k0, k1):
     """out[:, k] = gp[:, k] + gq[:, k] applied to the offset; d[k] = |out[:, k] -
-    real[:, f0 + k]|."""
-    for k in range(n):
+    real[:, f0 + k]| (k0 <= k < k1)."""
+    for k in range(k0, k1):
         qx, qy, qz, qw = gq[0, k], gq[1, k], gq[2, k], gq[3, k]
         tx = 2.0 * (qy * oz - qz * oy)
         ty = 2.0 * (qz * ox - qx * oz)
@@ -155,9 +157,9 @@ def _place(gq, gp, out, real, f0, d, ox, oy, oz, n):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def _turn(gq, out, Sb, g, inv, ax, ay, az, aw, bx, by, bz, bw, n):
+def _turn(gq, out, Sb, g, inv, ax, ay, az, aw, bx, by, bz, bw, k0, k1):
     """out[:, k] = gq[:, k] * slerp(a, b) at in-between k (weights from the sines Sb)."""
-    for k in range(n):
+    for k in range(k0, k1):
         wa = Sb[g - 1 - k] * inv
         wb = Sb[k + 1] * inv
         lx = wa * ax + wb * bx
@@ -172,29 +174,29 @@ def _turn(gq, out, Sb, g, inv, ax, ay, az, aw, bx, by, bz, bw, n):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd, i, j):
-    """D[b, k] = distance of joint b at in-between frame i + 1 + k (k < j - i - 1) between
-    its rebuilt position (keys i and j interpolated, forward kinematics) and ``R``.
+def frame_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, i, j, k0, k1):
+    """D[b, k] = distance of joint b at in-between frame i + 1 + k (k0 <= k < k1) between
+    its rebuilt position (keys i and j interpolated, forward kinematics) and ``R``, from the
+    interval's sines (:func:`interval_sines`). A frame's value does not depend on which
+    others are computed with it, so frames may be computed in any order and groups.
 
     ``rot``: the joints whose rotations are interpolated (the root and every joint with
-    children, ascending); ``k2``, ``dd`` scratch of their length.
+    children, ascending).
     """
     J = lq.shape[1]
     g = j - i
-    n = g - 1
     inv_g = 1.0 / g
-    _slerp_sines(lq, i, j, rot, S, sign, k2, dd)
     for c in range(3):  # the root: lerped; G[0] starts as the identity
         r0 = root[i, c]
         r1 = root[j, c]
-        for k in range(n):
+        for k in range(k0, k1):
             t = (k + 1) * inv_g
             P[0, c, k] = r0 + t * (r1 - r0)
-        for k in range(n):
+        for k in range(k0, k1):
             G[0, c, k] = 0.0
-    for k in range(n):
+    for k in range(k0, k1):
         G[0, 3, k] = 1.0
-    for k in range(n):
+    for k in range(k0, k1):
         dx = P[0, 0, k] - R[0, 0, i + 1 + k]
         dy = P[0, 1, k] - R[0, 1, i + 1 + k]
         dz = P[0, 2, k] - R[0, 2, i + 1 + k]
@@ -204,21 +206,29 @@ def interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2,
         if b > 0:
             p = parents[b]
             _place(G[p], P[p], P[b], R[b], i + 1, D[b], offsets[b, 0], offsets[b, 1],
-                   offsets[b, 2], n)
+                   offsets[b, 2], k0, k1)
         if r < rot.shape[0] and rot[r] == b:
             r += 1
             sg = sign[b]
             gq = G[parents[b]] if b > 0 else G[0]
             _turn(gq, G[b], S[b], g, 1.0 / S[b, g], lq[i, b, 0], lq[i, b, 1], lq[i, b, 2],
                   lq[i, b, 3], sg * lq[j, b, 0], sg * lq[j, b, 1], sg * lq[j, b, 2],
-                  sg * lq[j, b, 3], n)
+                  sg * lq[j, b, 3], k0, k1)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def interval_error(D, n, J, joint_mode, frame_mode):
-    """An interval's error from its distances ``D[:, :n]`` (see the module's modes)."""
-    e = 0.0
-    for k in range(n):
+def interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd, i, j):
+    """:func:`frame_distances` of every in-between frame of (i, j) (k < j - i - 1), sines
+    included; ``k2``, ``dd`` scratch of rot's length."""
+    interval_sines(lq, i, j, rot, S, sign, k2, dd)
+    frame_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, i, j, 0, j - i - 1)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def frame_errors(D, k0, k1, J, joint_mode, F):
+    """F[k] = the error of in-between frame k (k0 <= k < k1) from its joints' distances
+    ``D[:, k]`` (see the module's modes)."""
+    for k in range(k0, k1):
         s = 0.0
         if joint_mode == JOINT_NORM:
             for b in range(J):
@@ -229,10 +239,19 @@ def interval_error(D, n, J, joint_mode, frame_mode):
                 s += D[b, k]
             if joint_mode == JOINT_MEAN:
                 s /= J
+        F[k] = s
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
+def interval_error(F, n, frame_mode):
+    """An interval's error from its frame errors ``F[:n]``, in frame order (see the module's
+    modes)."""
+    e = 0.0
+    for k in range(n):
         if frame_mode == FRAME_MAX:
-            e = max(e, s)
+            e = max(e, F[k])
         else:
-            e += s
+            e += F[k]
     if frame_mode == FRAME_MEAN and n > 0:
         e /= n
     return e
@@ -262,7 +281,7 @@ def skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, out, work
     """``out[i, j]`` (T, T) = the playback error of interval (i, j) for j - i >= 2 (``out[j,
     i]`` if ``lower``: the batch entry's DP reads the lower triangle); the rest of ``out`` is
     left as it is. ``work`` = :func:`scratch` of at least T frames."""
-    R, G, P, D, S = work
+    R, G, P, D, S, F = work
     T = lq.shape[0]
     J = lq.shape[1]
     rot, sign, k2, dd = interval_work(parents, T)
@@ -271,7 +290,8 @@ def skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, out, work
         for j in range(i + 2, T):
             interval_distances(lq, root, offsets, parents, rot, R, G, P, D, S, sign, k2, dd,
                                i, j)
-            e = interval_error(D, j - i - 1, J, joint_mode, frame_mode)
+            frame_errors(D, 0, j - i - 1, J, joint_mode, F)
+            e = interval_error(F, j - i - 1, frame_mode)
             if lower:
                 out[j, i] = e
             else:
@@ -285,7 +305,7 @@ def playback_errors(lq, root, offsets, parents, keys, out):
     0 at the keys."""
     T = lq.shape[0]
     J = lq.shape[1]
-    R, G, P, D, S = scratch(T, J)
+    R, G, P, D, S, _ = scratch(T, J)
     rot, sign, k2, dd = interval_work(parents, T)
     global_positions(lq, root, offsets, parents, R)
     out[:] = 0.0
