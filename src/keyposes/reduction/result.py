@@ -61,7 +61,8 @@ class Reduction:
         ``tangents="linear"`` the slopes are the chords and the joint plays the **slerp**
         between its keys (glTF ``LINEAR``), not the normalised chord.
     keyframes : ndarray of int64
-        All keys, in time order: the requested ones plus any breakdowns.
+        All keys, in time order: the requested ones (where the refinement moved them, with
+        ``refine=``; `given` holds them as requested) plus any breakdowns.
     breakdowns : ndarray of int64
         The keys the breakdown pass added (empty without a tolerance).
     frames : ndarray of int64, shape (M,)
