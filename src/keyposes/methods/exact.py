@@ -9,7 +9,8 @@ large for the machine's memory is refused up front, saying what it would need
 (:func:`needs`).
 
 A value function the lazy DP does not evaluate (its registry entry's ``lazy`` is False:
-``error="cubic"``, whose inclusion bound does not hold) runs the table path instead:
+``error="cubic"``, one of whose frame values needs its interval's whole fit, so a partial
+maximum saves nothing; values/cubic.py) runs the table path instead:
 ``salient_poses(error_table(...))`` itself, O(N^2) memory (the table, 8 N^2 bytes, and the
 DP's packed copy and column bounds, 8 N^2 more) and O(N^3 / 6) frame evaluations for the
 table; the Outcome then keeps the table.

@@ -56,10 +56,13 @@ class ValueFunction:
     lazy : bool
         Whether the table-free exact DP (``_kernels/lazy.py``, its entries in
         ``_kernels/entries.py``) evaluates it; else the exact method builds the table and
-        runs the DP on it (O(N^2) memory, O(N^3) time, said up front).
+        runs the DP on it (O(N^2) memory, O(N^3) time, said up front). The lazy DP's lower
+        bounds are partial maxima of an entry's frame values, so it needs no inclusion
+        bound, but it needs frame values that cost O(1) each (not so for "cubic").
     bound : bool
         Whether the inclusion bound E[a, b] <= 2 E[i, j] (i <= a < b <= j) holds on position
-        parts: the table-free DP's pruning and the banded method's certificate rest on it.
+        parts: the banded and refined methods' certificates rest on it (for "cubic" it fails;
+        a factor up to 2.633 holds instead, values/cubic.py).
     methods : tuple of str
         The methods that can run it ("exact" always).
     """

@@ -16,13 +16,32 @@ Decided here (docs/definitions.md):
   unknowns; the minimum-norm least-squares solution (any solution, in fact) passes through
   it, so E[i, i + 2] = 0; j - i = 3 has two frames for two unknowns, interpolated exactly,
   so E[i, i + 3] = 0 too. The shortest interval with an error is 4 frames long.
-* The table-free DP's pruning rests on the inclusion bound E[a, b] <= 2 E[i, j]. It is not
-  known to hold for the least-squares fit: the sub-interval's residual is the projection of
-  a through-the-ends residual of max norm <= 2 E[i, j] off the two slope directions, and that
-  projection is not a contraction in the max norm (searches found ratios up to 1.75, not 2;
-  no proof). So the exact method builds this table (O(N^2) memory, O(N^3 / 6) frame
-  evaluations) and runs the DP on it (:func:`keyposes.methods.exact.needs` says what that
-  takes, up front).
+* Inclusion (docs/definitions.md, Exactness notes): for i <= a < b <= j, E[a, b] <=
+  kappa_m E[i, j], m = b - a, proven; the factor 2 of interpolation error does not hold. The
+  fit of (a, b) leaves the residual (I - P)(X - c) for any cubic c through X_a and X_b (P the
+  least-squares projection onto the two slope directions at its frames); take c = the fit h
+  of (i, j) plus the line through its misses rho_a, rho_b at a and b, so X_f - c_f = rho_f -
+  (1 - s) rho_a - s rho_b with every |rho| <= E[i, j], and by the triangle inequality (any D)
+  |r_f| <= E[i, j] (sum_g |R_fg| + |u_f| + |v_f|), R = I - P, u = R (1 - s), v = R s; kappa_m
+  is the largest over f. Computed exactly per span (benchmarks/cubic_bound.py): 1.41 at
+  m = 4, 2.13 at 8, 2.54 at 50, 2.628 at 1,000, below 2.6325 for every span up to 20,000
+  (2.6324 there, still growing by 2e-4 a doubling); 2.5512 without u or v, when (a, b)
+  shares an end with (i, j). It is the best constant: a linear programme over 1-D data
+  reaches kappa_m (span 8 inside 14 frames: 2.1338; tests/test_cubic_bound.py).
+* Why the table: the table-free DP (``_kernels/lazy.py``) does not rest on the bound (its
+  lower bounds are partial maxima of the table's own frame values), but one frame's cubic
+  residual needs the interval's whole fit, which the table gets from frame moments updated
+  row by row (O(n) per interval); a partial maximum saves nothing. Pruning at the proven
+  factor saves no table either (benchmarks/cubic_reach.py, N = 2,000 smooth and the bundled
+  clip): the minimax DP's column scans stopped at kappa reach 97-98% of each column, and the
+  rows they read cost 94-100% of the table; a DP that evaluated only the entries whose value
+  decides something would need 11% / 15% of the table's row work with exact lower bounds,
+  16% / 30% with bounds within 1%, 62% with bounds within 10% (smooth). So the exact method
+  builds this table (O(N^2) memory, O(N^3 / 6) frame evaluations;
+  :func:`keyposes.methods.exact.needs` says what that takes, up front) and runs the DP on
+  it, whose column check (``dp.pack_columns``: the factor 2 checked on the table) prunes
+  each column where 2 happens to hold (every column of the smooth N = 2,000 curve's table and
+  of the bundled clip's).
 """
 
 from __future__ import annotations

@@ -1,0 +1,176 @@
+"""error="cubic": its inclusion factors, and what a pruned DP would leave of its table.
+
+A script (not a pytest-benchmark case), for the numbers in values/cubic.py and the cubic rows
+of benchmarks/README.md::
+
+    PYTHONPATH=src python benchmarks/cubic_bound.py --kappa 20000
+    PYTHONPATH=src python benchmarks/cubic_bound.py --reach smooth --n 2000
+    PYTHONPATH=src python benchmarks/cubic_bound.py --reach clip
+
+``--kappa M``: the proven factor kappa_m (E[a, b] <= kappa_m E[i, j], m = b - a; values/
+cubic.py) for every span m = 4..M, in O(m) each: w_fg = a_f a_g / N1 + b_f b_g / N2 (the
+slope directions a = s (1 - s), b = a (2 s - 1) are orthogonal over the frames) changes sign
+once in g, so sum_g |w_fg| is two prefix sums; sum_g |R_fg| = 1 - 2 w_ff + sum_g |w_fg|.
+
+``--reach``: on the cubic table of a curve, (1) the minimax DP's column scans (as
+``dp.minimax_dp``: i from j - 1 down, stopping once the largest E[i', j] / kappa'_{j - i'}
+seen exceeds the best value; kappa' the factor of a sub-interval sharing the end j) at every
+level but 2 (which needs E[0, j] only): how deep they reach, and the cost of the rows of the
+table they read (row i from i + 1 to its last column read, the table kernel's row-by-row
+work, against the full table's N^3 / 6); (2) an oracle: the entries (i, j) some level m
+cannot dismiss without their value (C_{m-1}[i] <= C_m[j] and E[i, j] / gamma <= C_m[j],
+gamma the looseness of a lower bound), and the cost of the rows that reach them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+from numba import njit
+
+import keyposes
+
+sys.path.insert(0, os.path.dirname(__file__))
+from _curves import smooth_curve  # noqa: E402
+
+
+@njit(cache=True)
+def kappa(m):
+    """(kappa_m, kappa'_m): the factor of span m, and without v (a sub-interval that shares
+    its end with the interval's)."""
+    k = m - 1
+    s = np.arange(1, m) / m
+    a = s * (1.0 - s)
+    b = a * (2.0 * s - 1.0)
+    n1 = (a * a).sum()
+    n2 = (b * b).sum()
+    pa = np.zeros(k + 1)
+    pb = np.zeros(k + 1)
+    for q in range(k):
+        pa[q + 1] = pa[q] + a[q]
+        pb[q + 1] = pb[q] + b[q]
+    ua = (a * (1.0 - s)).sum() / n1
+    ub = (b * (1.0 - s)).sum() / n2
+    va = (a * s).sum() / n1
+    vb = (b * s).sum() / n2
+    two = 0.0
+    one = 0.0
+    for f in range(k):
+        A = a[f] / n1
+        B = b[f] / n2
+        if B == 0.0:
+            tot = abs(A * pa[k])
+        else:  # w_fg = a_g (A + B (2 s_g - 1)): one sign change, at s0
+            c = np.searchsorted(s, 0.5 * (1.0 - A / B))
+            tot = abs(A * pa[c] + B * pb[c]) + abs(A * (pa[k] - pa[c]) + B * (pb[k] - pb[c]))
+        r = 1.0 - 2.0 * (A * a[f] + B * b[f]) + tot
+        u = abs((1.0 - s[f]) - (a[f] * ua + b[f] * ub))
+        v = abs(s[f] - (a[f] * va + b[f] * vb))
+        two = max(two, r + u + v)
+        one = max(one, r + u)
+    return two, one
+
+
+@njit(cache=True)
+def all_levels(E, n):
+    """V[m, j] = C_m[j] for every level (the DP of docs/definitions.md on the table)."""
+    V = np.full((n + 1, n), np.inf)
+    V[1, 0] = 0.0
+    for m in range(2, n + 1):
+        for j in range(m - 1, n):
+            best = np.inf
+            for i in range(j - 1, m - 3, -1):
+                v = max(V[m - 1, i], E[i, j])
+                if v <= best:
+                    best = v
+            V[m, j] = best
+    return V
+
+
+@njit(cache=True)
+def scan_reach(E, V, n, kap1):
+    """lo[j]: the lowest row the pruned column scans of levels >= 3 read."""
+    lo = np.full(n, n, np.int64)
+    for m in range(3, n + 1):
+        for j in range(m - 1, n):
+            best = V[m, j]  # (the scan's best only falls to it: stopping on it is the latest)
+            run = 0.0
+            for i in range(j - 1, m - 3, -1):
+                if run > best:
+                    break
+                if V[m - 1, i] <= best:  # else passed over on C_{m-1}[i] alone
+                    lo[j] = min(lo[j], i)
+                    run = max(run, E[i, j] / kap1[j - i])
+    return lo
+
+
+@njit(cache=True)
+def oracle_reach(E, V, n, gamma):
+    """last[i]: the last column whose entry (i, j) some level m >= 3 needs; and their count."""
+    last = np.zeros(n, np.int64)
+    count = 0
+    for j in range(2, n):
+        for i in range(1, j - 1):
+            e = E[i, j] / gamma
+            for m in range(3, j + 2):
+                C = V[m, j]
+                if V[m - 1, i] <= C and e <= C:
+                    last[i] = j
+                    count += 1
+                    break
+    return last, count
+
+
+def row_work(last, n):
+    """The rows' frame work (row i up to column last[i]; row 0 whole) / the table's."""
+    work = sum(max(int(last[i]) - i, 0) ** 2 / 2.0 for i in range(1, n)) + (n - 1) ** 2 / 2.0
+    return work / (n**3 / 6.0)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--kappa", type=int, default=0, metavar="M")
+    ap.add_argument("--reach", choices=["smooth", "clip"])
+    ap.add_argument("--n", type=int, default=2000)
+    ap.add_argument("--gamma", default="1,1.01,1.03,1.1")
+    args = ap.parse_args(argv)
+    if args.kappa:
+        t = time.perf_counter()
+        K = np.array([kappa(m) for m in range(4, args.kappa + 1)])
+        print(f"spans 4..{args.kappa} ({time.perf_counter() - t:.1f} s)")
+        for m in (4, 5, 8, 13, 50, 100, 1000, 5000, 10000, 20000):
+            if m <= args.kappa:
+                print(f"  m = {m:6d}: kappa {K[m - 4, 0]:.6f}, sharing an end {K[m - 4, 1]:.6f}")
+        print(f"  largest: kappa {K[:, 0].max():.6f} (m = {4 + K[:, 0].argmax()}), sharing an "
+              f"end {K[:, 1].max():.6f} (m = {4 + K[:, 1].argmax()})")
+    if args.reach:
+        if args.reach == "smooth":
+            X = smooth_curve(args.n)
+        else:
+            X = keyposes.curve_from_animation(keyposes.sample("jumps")).positions
+        n = X.shape[0]
+        E = keyposes.error_table(X, error="cubic")
+        V = all_levels(E, n)
+        kap1 = np.ones(n)
+        for m in range(4, n):
+            kap1[m] = kappa(m)[1]
+        lo = scan_reach(E, V, n, kap1)
+        last = np.zeros(n, np.int64)
+        for j in range(n):
+            if lo[j] < j:
+                last[lo[j]:j] = np.maximum(last[lo[j]:j], j)
+        depth = np.mean([(j - lo[j]) / j for j in range(2, n) if lo[j] < n])
+        print(f"{args.reach}, N = {n}: column scans pruned at kappa' reach {depth:.1%} of each "
+              f"column (mean); their rows cost {row_work(last, n):.1%} of the table")
+        for g in (float(v) for v in args.gamma.split(",")):
+            last, count = oracle_reach(E, V, n, g)
+            print(f"  oracle, lower bounds within {g:g}x: {count / (n * n / 2):.1%} of the "
+                  f"entries, their rows {row_work(last, n):.1%} of the table")
+
+
+if __name__ == "__main__":
+    main()
