@@ -172,13 +172,13 @@ def check_runs(method: str, error: str) -> None:
     ...     check_runs("banded", "cubic")
     ... except ValueError as e:
     ...     print(str(e)[:50])
-    method='banded' does not run error='cubic' (its ta
+    method='banded' does not run error='cubic' (the fa
     """
     vf = value_function(error)
     if method not in vf.methods:
-        raise ValueError(f"method={method!r} does not run error={error!r} (its table-free "
-                         f"bounds do not hold for it); use method='auto' or one of "
-                         f"{vf.methods}")
+        raise ValueError(f"method={method!r} does not run error={error!r} (the factor-2 "
+                         f"inclusion bound behind its certificate fails for it); use "
+                         f"method='auto' or one of {vf.methods}")
 
 
 def resolve(method: str, n: int, error: str = "interp") -> str:
