@@ -138,12 +138,12 @@ def global_rows(anim, name: str, selection) -> list[str]:
     alone; O(N^3 (C + J)), so for short takes only), the minimax DP on that table, against
     the default's refined keys."""
     from keyposes._kernels.playback import interval_errors
-    from keyposes.reduction.reducer import _filtered, _quaternion_joints
     from keyposes.reduction.refine import Playback
+    from keyposes.reduction.rotations import filtered_channels, quaternion_joints
 
     n = anim.n_frames
-    values = _filtered(anim, anim.motion)
-    play = Playback(anim, values, _quaternion_joints(anim, values), anim.positions)
+    values = filtered_channels(anim, anim.motion)
+    play = Playback(anim, values, quaternion_joints(anim, values), anim.positions)
     a, b = (x.astype(np.int64) for x in np.triu_indices(n, 1))
     emax, esum = np.empty(a.size), np.empty(a.size)
     t0 = time.process_time()

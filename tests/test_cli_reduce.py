@@ -148,6 +148,29 @@ def test_select_max_error_is_the_smallest_k_within_it(walk, capsys):
     assert frames_pct == frames and "of the skeleton's height" in line
 
 
+def test_reduce_max_error_takes_fewer_keys_when_refined_ones_play_within_it(walk, tmp_path,
+                                                                           capsys):
+    # C_k <= 1% of the height needs 5 keys (what --refine 0 keeps); refined, 4 of the
+    # selection's keys play within it, and the rebuilt motion keeps the promise.
+    anim = load_bvh(walk)
+    tol = 0.01 * anim.size()
+    keys = tmp_path / "keys.json"
+    assert main(["reduce", str(walk), "--max-error", "1%", "--out", str(tmp_path / "a.bvh"),
+                 "--keys", str(keys), "-q", "--refine", "0"]) == 0
+    assert "kept 5 of 60 frames" in capsys.readouterr().out
+    assert main(["reduce", str(walk), "--max-error", "1%", "--out", str(tmp_path / "b.bvh"),
+                 "--keys", str(keys), "-q"]) == 0
+    summary = capsys.readouterr().out
+    assert "kept 4 of 60 frames" in summary
+    assert "fewer than the 5 with C_k within --max-error" in summary
+    frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "4", "-q", "--error",
+                                        "cubic"])
+    red = keyposes.reduce(anim, frames, refine=_defaults.REDUCE_REFINE)
+    assert json.loads(keys.read_text())["keyframes"] == red.keyframes.tolist()
+    err = np.linalg.norm(load_bvh(tmp_path / "b.bvh").positions - anim.positions, axis=-1)
+    assert err.max() <= tol + 1e-12 and red.breakdowns.size == 0
+
+
 def test_reduce_max_error_holds_for_the_rebuilt_motion(walk, tmp_path, capsys):
     out = tmp_path / "o.bvh"
     assert main(["reduce", str(walk), "--max-error", "1%", "--out", str(out), "-q"]) == 0

@@ -9,16 +9,16 @@ import pytest
 
 import keyposes
 from keyposes.io.bvh import parse_bvh
-from keyposes.reduction.reducer import _filtered, _quaternion_joints
-from keyposes.reduction.refine import Playback, corridor, corridor_dp, refine_rows
+from keyposes.reduction.refine import Playback, corridor, corridor_dp, fewest_within, refine_rows
+from keyposes.reduction.rotations import filtered_channels, quaternion_joints
 from test_reduce import CHAIN, chain, odd_chain, smooth_motion
 
 pytestmark = pytest.mark.filterwarnings("ignore::keyposes.GimbalLockWarning")
 
 
 def playback(anim, rotations="quaternion"):
-    values = _filtered(anim, anim.motion)
-    quats = _quaternion_joints(anim, values) if rotations == "quaternion" else []
+    values = filtered_channels(anim, anim.motion)
+    quats = quaternion_joints(anim, values) if rotations == "quaternion" else []
     return Playback(anim, values, quats, anim.positions)
 
 
@@ -185,3 +185,24 @@ def test_bad_refine(rng):
         keyposes.reduce(anim, [0, 10, 19], refine=2, tangents="continuous")
     red = keyposes.reduce(anim, [0, 19], refine=3)  # two keys: nothing to move
     assert red.keyframes.tolist() == [0, 19] and red.moved == 0
+
+
+def test_fewest_within_finds_a_k_whose_refined_keys_play_within_the_tolerance(jumps_part):
+    n = jumps_part.n_frames
+
+    def uniform(k):
+        return np.unique(np.linspace(0, n - 1, k).round().astype(np.int64))
+
+    play = Playback.of(jumps_part, 0, n - 1)
+    # one round of the corridor DP at k = 12 reaches tol, so a k <= 12 does (the refined max
+    # need not fall with k: the bisection may stop above the fewest)
+    tol = refine_rows(play, uniform(12), 4, mean=False, rounds=1).max_error
+    ks = list(range(2, 21))
+    k = fewest_within(play, uniform, ks, tol, 4)
+    assert k is not None and k <= 12
+    assert keyposes.reduce(jumps_part, uniform(k), refine=4).max_error <= tol * (1 + 1e-12)
+    # the bisection's answer: the next smaller k of the search misses (one round scores it)
+    below = refine_rows(play, uniform(k - 1), 4, mean=False, rounds=1).max_error
+    assert k == 2 or below > tol or k - 1 not in ks
+    assert fewest_within(play, uniform, ks, 0.0, 4) is None
+    assert fewest_within(play, uniform, [], tol, 4) is None

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from keyposes._defaults import (
     CURVE_MODE,
     ERROR,
@@ -54,8 +56,10 @@ def add_parser(sub):
             "(--mode translation) the keys are scored by --error cubic unless --error says "
             "otherwise: the cubic fitted to each interval, what the reduction plays between "
             "two keys ('keyposes select --error cubic' prints the same frames). "
+            "Then each key moves by up to --refine frames where the reduction plays closer. "
             "--max-error VALUE "
-            "takes the fewest keyframes with C_k <= VALUE and then adds breakdown keys "
+            "takes the fewest keyframes with C_k <= VALUE, or, refined, fewer whose refined "
+            "keys play within VALUE (a bisection over k), and then adds breakdown keys "
             "until the rebuilt motion is within VALUE too. VALUE is in the file's length "
             "unit, or with % in percent of the skeleton's height."),
         epilog=EPILOG,
@@ -143,6 +147,9 @@ def run(args, console):
         breakdowns = tol  # --max-error holds for the rebuilt motion too
     import keyposes
 
+    k_tol = k
+    if tol is not None and refine and args.breakdowns is None:
+        k, keyframes = _fewer_keys(result, anim, k, keyframes, tol, refine, args, console)
     with console.phase(f"fitting {len(keyframes)} keys"):
         try:
             red = keyposes.reduce(anim, keyframes, tangents=args.tangents,
@@ -157,8 +164,30 @@ def run(args, console):
         with console.phase("drawing the picture", expected=1.5):
             fig = plot_reduction(red, title=Path(args.file).name)
         save_figures([(fig, Path(args.plot))], console)
-    emit(_summary(red, k, result, args))
+    emit(_summary(red, k, result, args, k_tol))
     return 0
+
+
+def _fewer_keys(result, anim, k, keyframes, tol, refine, args, console):
+    """(k, keyframes): with --max-error and the refinement, fewer keys than the k with
+    C_k <= tol may play within tol once refined; a bisection over the selection's k <= k
+    (refine.fewest_within) finds such a k, or keeps k."""
+    from keyposes.reduction.refine import Playback, fewest_within
+
+    sel = result.result.selections
+    first, last = int(keyframes[0]), int(keyframes[-1])
+
+    def frames(kk):
+        return np.asarray(result.frames[np.asarray(sel.keyframes(kk), dtype=np.int64)])
+
+    ks = [int(kk) for kk in sel.ks if 2 <= kk <= k and np.isfinite(sel.error(kk))]
+    ks = [kk for kk in ks if frames(kk)[0] == first and frames(kk)[-1] == last]
+    with console.phase(f"looking for fewer than {k} keys within the tolerance"):
+        play = Playback.of(anim, first, last, args.rotations)
+        best = fewest_within(play, lambda kk: frames(kk) - first, ks, tol, refine)
+    if best is None or best >= k:
+        return k, keyframes
+    return best, frames(best)
 
 
 def _write(args, red, console):
@@ -186,12 +215,15 @@ def _write(args, red, console):
         console.note(f"wrote {args.keys}")
 
 
-def _summary(red, k, result, args):
+def _summary(red, k, result, args, k_tol=None):
     n = red.animation.n_frames
     span = "" if red.frames.size == n else f" (frames {red.frames[0]}..{red.frames[-1]})"
     extra = f" + {red.breakdowns.size} breakdowns" if red.breakdowns.size else ""
     c_k = result.result.selections.error(k)
-    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}, {args.error} error){extra}, "
+    fewer = ("" if k_tol is None or k_tol == k else
+             f"; fewer than the {k_tol} with C_k within --max-error: refined, these play "
+             "within it")
+    return (f"kept {k} of {n} frames{span} (C_k = {c_k:.4g}, {args.error} error{fewer}){extra}, "
             f"{red.fitted_as}: "
             f"{red.error_text()}; wrote {args.out}{_glb_note(args, red)}")
 

@@ -19,11 +19,9 @@ from keyposes.reduction.fit import KeyCurves, check_tangents, fit_keys
 from keyposes.reduction.refine import Playback, refine_rows
 from keyposes.reduction.result import BreakdownWarning, GimbalLockWarning, Reduction
 from keyposes.reduction.rotations import (
-    continuous,
-    euler_filter,
     euler_near,
-    euler_quaternions,
-    fits_quaternion,
+    filtered_channels,
+    quaternion_joints,
     rotation_columns,
 )
 
@@ -148,8 +146,8 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
                          f"on its two keys only), got tangents={tangents!r} with refine={window}")
     first, last = int(keys[0]), int(keys[-1])
     span = slice(first, last + 1)
-    values = _filtered(animation, animation.motion[span])
-    quats = _quaternion_joints(animation, values) if rotations == "quaternion" else []
+    values = filtered_channels(animation, animation.motion[span])
+    quats = quaternion_joints(animation, values) if rotations == "quaternion" else []
     dense = np.concatenate([q for _, _, _, q in quats], axis=1) if quats else None
     original = animation.positions[span]
     requested = keys - first
@@ -204,22 +202,6 @@ def reduce(animation: Animation, keyframes, *, tangents: str = REDUCE_TANGENTS,
         given=keys.copy(),
         refined=window,
     )
-
-
-def _filtered(animation, motion: np.ndarray) -> np.ndarray:
-    """Channel values with every joint's rotation channels Euler-filtered (unwrapped, and
-    three-axis joints kept on one Euler solution); positions as they are."""
-    values = motion.copy()
-    for _j, cols, axes in rotation_columns(animation):
-        values[:, cols] = euler_filter(axes, motion[:, cols])
-    return values
-
-
-def _quaternion_joints(animation, values: np.ndarray):
-    """(joint, rotation columns, axes, hemisphere-continuous local quaternions (M, 4)) of the
-    joints fitted as quaternion curves."""
-    return [(j, cols, axes, continuous(euler_quaternions(axes, values[:, cols])))
-            for j, cols, axes in rotation_columns(animation) if fits_quaternion(axes)]
 
 
 def _normalised(q: np.ndarray) -> np.ndarray:

@@ -29,8 +29,9 @@ import numpy as np
 
 from keyposes._kernels.playback import interval_errors
 from keyposes.animation import CHANNELS
+from keyposes.reduction.rotations import filtered_channels, quaternion_joints
 
-__all__ = ["Playback", "Refinement", "refine_rows"]
+__all__ = ["Playback", "Refinement", "fewest_within", "refine_rows"]
 
 #: Rounds of each phase at most (each round strictly improves; this only bounds the work).
 MAX_ROUNDS = 100
@@ -63,6 +64,14 @@ class Playback:
                      np.ascontiguousarray(original, dtype=np.float64))
         self.memo: dict[int, tuple[float, float]] = {}
         self.m = values.shape[0]
+
+    @classmethod
+    def of(cls, animation, first: int, last: int, rotations: str = "quaternion") -> Playback:
+        """The playback of `animation`'s frames `first..last` as :func:`keyposes.reduce`
+        fits them (rows 0 .. last - first)."""
+        values = filtered_channels(animation, animation.motion[first:last + 1])
+        quats = quaternion_joints(animation, values) if rotations == "quaternion" else []
+        return cls(animation, values, quats, animation.positions[first:last + 1])
 
     def errors(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = a * self.m + b
@@ -158,15 +167,16 @@ def corridor_dp(play: Playback, cands: list[np.ndarray], objective: str,
     return keys, float(value[0])
 
 
-def refine_rows(play: Playback, keys: np.ndarray, window: int, mean: bool = True) -> Refinement:
+def refine_rows(play: Playback, keys: np.ndarray, window: int, mean: bool = True,
+                rounds: int = MAX_ROUNDS) -> Refinement:
     """Corridor DP rounds on the max error, then (`mean`) on the summed error under the max
-    (see the module). `keys` are rows, first and last fixed."""
+    (see the module), at most `rounds` rounds each. `keys` are rows, first and last fixed."""
     keys = np.asarray(keys, dtype=np.int64)
     seed_max, seed_sum = play.path(keys)
     best, best_sum = seed_max, seed_sum
-    rounds = [0, 0]
+    limit, rounds = rounds, [0, 0]
     if window > 0 and keys.size > 2:
-        for _ in range(MAX_ROUNDS):
+        for _ in range(limit):
             cands = corridor(keys, window, play.m)
             _, value = corridor_dp(play, cands, "max")
             if not value < best:
@@ -175,7 +185,7 @@ def refine_rows(play: Playback, keys: np.ndarray, window: int, mean: bool = True
             keys, _ = corridor_dp(play, cands, "sum", cap=value)
             best, best_sum = play.path(keys)
             rounds[0] += 1
-        for _ in range(MAX_ROUNDS if mean else 0):
+        for _ in range(limit if mean else 0):
             new, _ = corridor_dp(play, corridor(keys, window, play.m), "sum", cap=best)
             new_max, new_sum = play.path(new)
             if not new_sum < best_sum:
@@ -183,3 +193,31 @@ def refine_rows(play: Playback, keys: np.ndarray, window: int, mean: bool = True
             keys, best_sum, rounds[1] = new, new_sum, rounds[1] + 1
             best = new_max
     return Refinement(keys, seed_max, best, seed_sum, best_sum, tuple(rounds))
+
+
+def fewest_within(play: Playback, keysets, ks, tol: float, window: int) -> int | None:
+    """A small k of the increasing `ks` whose keys ``keysets(k)`` (rows of `play`, the same
+    first and last row for every k), refined on the max (:func:`refine_rows`), play within
+    `tol`: a bisection between the smallest and the largest k (the refined max need not fall
+    with k, so this is a k within `tol`, not always the fewest). Each k is scored by one
+    round of the corridor DP on the max: the full refinement starts with that round and only
+    lowers the max after it, so the k found plays within `tol` refined. None when the
+    largest k's one round misses `tol`."""
+    ks = [int(k) for k in ks]
+
+    def within(k):
+        play.memo.clear()  # each k its own intervals: bound the memo
+        return refine_rows(play, keysets(k), window, mean=False, rounds=1).max_error <= tol
+
+    if not ks or not within(ks[-1]):
+        return None
+    lo, hi = 0, len(ks) - 1  # ks[hi] is within tol
+    if within(ks[lo]):
+        return ks[lo]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if within(ks[mid]):
+            hi = mid
+        else:
+            lo = mid
+    return ks[hi]

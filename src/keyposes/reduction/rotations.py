@@ -26,8 +26,8 @@ import warnings
 
 import numpy as np
 
-__all__ = ["continuous", "euler_filter", "euler_near", "euler_quaternions", "fits_quaternion",
-           "rotation_columns"]
+__all__ = ["continuous", "euler_filter", "euler_near", "euler_quaternions",
+           "filtered_channels", "fits_quaternion", "quaternion_joints", "rotation_columns"]
 
 
 def rotation_columns(animation) -> list[tuple[int, list[int], str]]:
@@ -134,3 +134,19 @@ def euler_near(axes: str, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
     two = _shifted_near(_other_solution(axes, e), reference)
     nearer = ((two - reference) ** 2).sum(axis=1) < ((one - reference) ** 2).sum(axis=1)
     return np.where(nearer[:, None], two, one)
+
+
+def filtered_channels(animation, motion: np.ndarray) -> np.ndarray:
+    """Channel values with every joint's rotation channels Euler-filtered (unwrapped, and
+    three-axis joints kept on one Euler solution); positions as they are."""
+    values = motion.copy()
+    for _j, cols, axes in rotation_columns(animation):
+        values[:, cols] = euler_filter(axes, motion[:, cols])
+    return values
+
+
+def quaternion_joints(animation, values: np.ndarray):
+    """(joint, rotation columns, axes, hemisphere-continuous local quaternions (M, 4)) of the
+    joints fitted as quaternion curves."""
+    return [(j, cols, axes, continuous(euler_quaternions(axes, values[:, cols])))
+            for j, cols, axes in rotation_columns(animation) if fits_quaternion(axes)]
