@@ -6,6 +6,7 @@ of benchmarks/README.md::
     PYTHONPATH=src python benchmarks/cubic_bound.py --kappa 20000
     PYTHONPATH=src python benchmarks/cubic_bound.py --reach smooth --n 2000
     PYTHONPATH=src python benchmarks/cubic_bound.py --reach clip
+    PYTHONPATH=src python benchmarks/cubic_bound.py --probes 20000
 
 ``--kappa M``: the proven factor kappa_m (E[a, b] <= kappa_m E[i, j], m = b - a; values/
 cubic.py) for every span m = 4..M, in O(m) each: w_fg = a_f a_g / N1 + b_f b_g / N2 (the
@@ -20,11 +21,16 @@ table they read (row i from i + 1 to its last column read, the table kernel's ro
 work, against the full table's N^3 / 6); (2) an oracle: the entries (i, j) some level m
 cannot dismiss without their value (C_{m-1}[i] <= C_m[j] and E[i, j] / gamma <= C_m[j],
 gamma the looseness of a lower bound), and the cost of the rows that reach them.
+
+``--probes P``: how tight a seeded lower bound is, on P random intervals (i, j) of each curve
+(smooth N = 2,000, the clip): the residuals of the fit of (i, j) at the frame where (i, j - 1)
+has its largest and at its two neighbours, against E[i, j] (all computed directly).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -33,6 +39,8 @@ import numpy as np
 from numba import njit
 
 import keyposes
+from keyposes._kernels.cubic import cubic_direct
+from keyposes._prepared import prepare
 
 sys.path.insert(0, os.path.dirname(__file__))
 from _curves import smooth_curve  # noqa: E402
@@ -125,6 +133,26 @@ def oracle_reach(E, V, n, gamma):
     return last, count
 
 
+@njit(cache=True)
+def seeded_ratios(X, pairs):
+    """E[i, j] / (its largest residual over the seed frame of (i, j - 1) and its neighbours)."""
+    out = np.zeros(X.shape[0])
+    alpha = np.zeros(X.shape[1])
+    beta = np.zeros(X.shape[1])
+    ratio = np.empty(pairs.shape[0])
+    for q in range(pairs.shape[0]):
+        i, j = pairs[q]
+        cubic_direct(X, i, j - 1, out, alpha, beta)
+        seed = i + 1
+        for f in range(i + 1, j - 1):
+            if out[f] > out[seed]:
+                seed = f
+        e = cubic_direct(X, i, j, out, alpha, beta)
+        lb = max(out[seed], out[max(seed - 1, i + 1)], out[min(seed + 1, j - 1)])
+        ratio[q] = math.sqrt(e / lb) if lb > 0 else np.inf
+    return ratio
+
+
 def row_work(last, n):
     """The rows' frame work (row i up to column last[i]; row 0 whole) / the table's."""
     work = sum(max(int(last[i]) - i, 0) ** 2 / 2.0 for i in range(1, n)) + (n - 1) ** 2 / 2.0
@@ -137,6 +165,7 @@ def main(argv=None):
     ap.add_argument("--reach", choices=["smooth", "clip"])
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--gamma", default="1,1.01,1.03,1.1")
+    ap.add_argument("--probes", type=int, default=0, metavar="P")
     args = ap.parse_args(argv)
     if args.kappa:
         t = time.perf_counter()
@@ -170,6 +199,21 @@ def main(argv=None):
             last, count = oracle_reach(E, V, n, g)
             print(f"  oracle, lower bounds within {g:g}x: {count / (n * n / 2):.1%} of the "
                   f"entries, their rows {row_work(last, n):.1%} of the table")
+
+    if args.probes:
+        rng = np.random.default_rng(0)
+        for name in ("smooth", "clip"):
+            X = (smooth_curve(args.n) if name == "smooth" else
+                 keyposes.curve_from_animation(keyposes.sample("jumps")).positions)
+            X = prepare(X, error="cubic").X
+            n = X.shape[0]
+            i = rng.integers(0, n - 6, args.probes)
+            j = np.minimum(i + rng.integers(6, n, args.probes), n - 1)
+            keep = j - i >= 6
+            r = seeded_ratios(X, np.stack([i[keep], j[keep]], 1).astype(np.int64))
+            print(f"{name}, N = {n}, {keep.sum()} intervals: seeded bound exact in "
+                  f"{np.mean(r <= 1.0):.1%}, within 1.001x {np.mean(r <= 1.001):.1%}, 1.01x "
+                  f"{np.mean(r <= 1.01):.1%}, 1.1x {np.mean(r <= 1.1):.1%}")
 
 
 if __name__ == "__main__":
