@@ -17,12 +17,13 @@ scheme must still evaluate, knowing the exact results in advance (an oracle, so 
 * ``fb needed`` / ``fb frames``: the same with the forward-backward threshold
   ``max over m <= k of C_k - V[m - 1, i] - W[k - m, j]`` (W the best cost from j to the last
   frame with k - m more intervals): only entries on some optimal k-set survive;
-* ``lazy``: the bitwise-exact lazy DP the issue proposes (column by column, every level:
-  each level's best predecessor of the previous column, one frame on, evaluated first and
-  exactly, then every other entry against its slack with the bests so far, in chunks of 8
-  frames from the middle out, abandoned once its bound exceeds the slack), checked against
-  the table's DP (C_k and back-pointers equal bitwise), its frames evaluated and its CPU
-  time against the table path's;
+* ``lazy``: the bitwise-exact lazy DP the issue proposes (keyposes._kernels.skeleton_dp:
+  column by column, every level; each level's best predecessor of the previous column, one
+  frame on, evaluated first and exactly, then every other entry against its slack with the
+  bests so far, in chunks of 8 frames from the middle out, abandoned once its bound exceeds
+  the slack), for the additive and the minimax objective, checked against the table path's
+  DP (C_k and back-pointers equal bitwise): the entries it touches, the frames it evaluates
+  and its CPU time against the table path's;
 * ``sines``: the CPU time of the slerp angles alone (an atan2 and a sine per interval and
   slerped joint: what any evaluation of an entry needs first).
 
@@ -43,6 +44,7 @@ from numba import njit
 
 from bench_many import PARENTS_LAFAN, skeleton_windows
 from keyposes._kernels.dp import minimax_dp
+from keyposes._kernels.many import lower_valid
 from keyposes._kernels.skeleton import (
     FRAME_MAX,
     FRAME_MEAN,
@@ -56,7 +58,7 @@ from keyposes._kernels.skeleton import (
     scratch,
     skeleton_table,
 )
-from keyposes._kernels.skeleton_dp import MARGIN, lazy_sum_dp
+from keyposes._kernels.skeleton_dp import MARGIN, lazy_dp
 
 
 @njit(cache=True)
@@ -87,8 +89,9 @@ def _entry(E, i, j):
 
 @njit(cache=True)
 def oracle(F, E, maxmode):
-    """(argmin, fwd needed, fwd frames, fb needed, fb frames), fractions of the entries /
-    of the table's frames (see the module)."""
+    """(argmin, fwd needed, fwd frames, fb needed, fb frames, the median over entries of
+    the entry over its forward threshold): fractions of the entries / of the table's frames
+    (see the module)."""
     T = E.shape[0]
     V = np.full((T + 1, T), np.inf)
     V[1, 0] = 0.0
@@ -111,6 +114,7 @@ def oracle(F, E, maxmode):
     frames = 0
     need = np.zeros(2)
     work = np.zeros(2)
+    ratio = np.zeros(T * T)
     for j in range(2, T):
         for i in range(j - 1):
             n = j - i - 1
@@ -131,6 +135,7 @@ def oracle(F, E, maxmode):
                         continue
                     fb = max(fb, V[k, T - 1] - V[m - 1, i] - W[s, j])
             n_arg += arg
+            ratio[n_ent - 1] = e / fwd if fwd > 0 else np.inf
             for q, tau in enumerate((fwd, fb)):
                 if e <= tau + MARGIN * abs(tau):
                     need[q] += 1
@@ -146,17 +151,18 @@ def oracle(F, E, maxmode):
                         c += 1
                 work[q] += c
     return (n_arg / n_ent, need[0] / n_ent, work[0] / frames, need[1] / n_ent,
-            work[1] / frames)
+            work[1] / frames, np.median(ratio[:n_ent]))
 
 
 @njit(cache=True)
-def table_dp(lq, root, offsets, parents, joint_mode, frame_mode, k_max, off, work):
-    """The batch entry's path: the whole table (lower triangle), then the additive DP."""
+def table_dp(lq, root, offsets, parents, joint_mode, frame_mode, k_max, off, work,
+             additive):
+    """The batch entry's table path: the whole table (lower triangle), then the DP."""
     n = lq.shape[0]
     E = np.zeros((n, n))
     skeleton_table(lq, root, offsets, parents, joint_mode, frame_mode, E, work, True)
-    valid = np.zeros(n, dtype=np.bool_)  # no early stop: the plain scan
-    C, _ = minimax_dp(E.reshape(n * n), valid, n, k_max, False, off, True, n)
+    valid = lower_valid(E, n)
+    C, _ = minimax_dp(E.reshape(n * n), valid, n, k_max, True, off, additive, n)
     return C
 
 
@@ -192,32 +198,40 @@ def main() -> None:
     q, root, off = skeleton_windows(np.random.default_rng(0), a.windows)
     work = scratch(T, q.shape[2])
     print(f"load average {os.getloadavg()}; {a.windows} windows of {T} frames x {q.shape[2]} "
-          f"joints, frame error = sum over joints (the benchmark's), objective sum")
-    rows = {"mean": [], "max": []}
+          f"joints, frame error = sum over joints (the benchmark's)")
+    total = sum((g - 1) * (T - g) for g in range(2, T))
+    rows = {(i, o): [] for i in ("mean", "max") for o in ("sum", "max")}
+    stats = {"mean": [], "max": []}
     for b in range(a.windows):
         F, Emean, Emax = frame_table(q[b], root[b], off, PARENTS_LAFAN, JOINT_SUM)
         for name, E, mode in (("mean", Emean, FRAME_MEAN), ("max", Emax, FRAME_MAX)):
-            stats = oracle(F, E, mode == FRAME_MAX)
-            o1 = np.zeros((T + 1, T), dtype=np.uint16)
-            o2 = np.zeros((T + 1, T), dtype=np.uint16)
-            (C1, frames, touched), t_lazy = cpu(lazy_sum_dp, q[b], root[b], off, PARENTS_LAFAN,
-                                       JOINT_SUM, mode, T, o1, work)
-            C2, t_table = cpu(table_dp, q[b], root[b], off, PARENTS_LAFAN, JOINT_SUM, mode,
-                              T, o2, work)
-            same = np.array_equal(C1[2:], C2[2:]) and np.array_equal(o1, o2)
-            total = sum((g - 1) * (T - g) for g in range(2, T))
-            rows[name].append((*stats, frames / total, same, t_lazy, t_table,
-                               touched / ((T - 1) * (T - 2) // 2)))
-    _, t_sines = cpu(all_sines, q[0], PARENTS_LAFAN, work)
-    for name, r in rows.items():
+            stats[name].append(oracle(F, E, mode == FRAME_MAX))
+            for objective in ("sum", "max"):
+                add = objective == "sum"
+                o1 = np.zeros((T + 1, T), dtype=np.uint16)
+                o2 = np.zeros((T + 1, T), dtype=np.uint16)
+                (C1, frames, touched), t_lazy = cpu(lazy_dp, q[b], root[b], off,
+                                                    PARENTS_LAFAN, JOINT_SUM, mode, T, o1,
+                                                    work, add)
+                C2, t_table = cpu(table_dp, q[b], root[b], off, PARENTS_LAFAN, JOINT_SUM,
+                                  mode, T, o2, work, add)
+                same = np.array_equal(C1[2:], C2[2:]) and np.array_equal(o1, o2)
+                rows[name, objective].append((touched / ((T - 1) * (T - 2) // 2),
+                                              frames / total, same, t_lazy, t_table))
+    for name, r in stats.items():
+        med = np.median(np.array(r), axis=0)
+        print(f"interval={name}, objective sum, oracle (fractions of entries / of frames): "
+              f"argmin entries {med[0]:.3f}; fwd needed {med[1]:.3f}, fwd frames "
+              f"{med[2]:.3f}; fb needed {med[3]:.4f}, fb frames {med[4]:.3f}; entry / fwd "
+              f"threshold {med[5]:.2f} (median)")
+    for (name, objective), r in rows.items():
         r = np.array(r, dtype=float)
         med = np.median(r, axis=0)
-        print(f"interval={name}: medians over windows (fractions of entries / of frames)\n"
-              f"  argmin entries {med[0]:.3f}; fwd needed {med[1]:.3f}, fwd frames "
-              f"{med[2]:.3f}; fb needed {med[3]:.4f}, fb frames {med[4]:.3f}\n"
-              f"  lazy DP: entries touched {med[9]:.3f}, frames {med[5]:.3f}, bitwise as the "
-              f"table's DP on {int(r[:, 6].sum())} of {len(r)} windows, CPU "
-              f"{med[7] * 1e3:.1f} ms against {med[8] * 1e3:.1f} ms for table + DP")
+        print(f"interval={name}, objective {objective}: lazy DP touches {med[0]:.3f} of the "
+              f"entries, evaluates {med[1]:.3f} of the frames, bitwise the table path's on "
+              f"{int(r[:, 2].sum())} of {len(r)} windows; CPU {med[3] * 1e3:.1f} ms against "
+              f"{med[4] * 1e3:.1f} ms for table + DP (median per window)")
+    _, t_sines = cpu(all_sines, q[0], PARENTS_LAFAN, work)
     print(f"slerp angles and sines of all 4,095 intervals alone: {t_sines * 1e3:.2f} ms CPU "
           f"per window")
 

@@ -163,12 +163,14 @@ def _tie_windows(rng, b=3, n=24):
 @pytest.mark.parametrize("joints", ["norm", "mean", "sum"])
 @pytest.mark.parametrize("k_max", [None, 6])
 @pytest.mark.parametrize("data", ["random", "ties"])
-def test_lazy_skeleton_dp_bitwise_as_the_table(rng, joints, k_max, data):
+@pytest.mark.parametrize("additive", [True, False])
+def test_lazy_skeleton_dp_bitwise_as_the_table(rng, joints, k_max, data, additive):
     """The lazy DP (_kernels/skeleton_dp.py, interval="max") gives C_k and back-pointers
-    bitwise those of the additive DP on the whole skeleton table, evaluating fewer frames."""
+    bitwise those of the DP (additive or minimax) on the whole skeleton table, evaluating
+    fewer frames."""
     from keyposes._kernels.dp import minimax_dp
     from keyposes._kernels.skeleton import FRAME_MAX, scratch, skeleton_table
-    from keyposes._kernels.skeleton_dp import lazy_sum_dp
+    from keyposes._kernels.skeleton_dp import lazy_dp
     from keyposes.skeleton import JOINTS
 
     q, root, off = (_skeleton_windows(rng, b=3, n=40) if data == "random"
@@ -179,16 +181,16 @@ def test_lazy_skeleton_dp_bitwise_as_the_table(rng, joints, k_max, data):
         k = n if k_max is None else k_max
         work = scratch(n, lq.shape[1])
         off1 = np.zeros((k + 1, n), dtype=np.uint16)
-        C1, frames, _ = lazy_sum_dp(lq, root[b], off, PARENTS, JOINTS[joints], FRAME_MAX, k,
-                                    off1, work)
+        C1, frames, _ = lazy_dp(lq, root[b], off, PARENTS, JOINTS[joints], FRAME_MAX, k,
+                                off1, work, additive)
         E = np.zeros((n, n))
         skeleton_table(lq, root[b], off, PARENTS, JOINTS[joints], FRAME_MAX, E, work, True)
         off2 = np.zeros((k + 1, n), dtype=np.uint16)
         C2, _ = minimax_dp(E.reshape(-1), np.zeros(n, dtype=np.bool_), n, k, False, off2,
-                           True, n)
+                           additive, n)
         np.testing.assert_array_equal(C1, C2)
         np.testing.assert_array_equal(off1, off2)
-        if data == "random":
+        if data == "random" and additive:  # (minimax: most entries can matter)
             assert frames < sum((g - 1) * (n - g) for g in range(2, n))  # some skipped
 
 

@@ -31,7 +31,7 @@ from numba import njit
 from keyposes._kernels._config import FASTMATH_FINITE
 from keyposes._kernels.dp import backtrack, minimax_dp
 from keyposes._kernels.skeleton import FRAME_MAX, scratch, skeleton_table
-from keyposes._kernels.skeleton_dp import lazy_sum_dp
+from keyposes._kernels.skeleton_dp import lazy_dp
 from keyposes._kernels.table import TINY, interp_sq_frame, interp_term
 
 POSITIONS = 0
@@ -242,8 +242,8 @@ def many_task(kind, X, lq, root, offsets, parents, tab, tstarts, starts, scalar_
         k_max = min(n, k_cap)
         off = np.zeros((k_max + 1, n), dtype=np.uint16)
         if kind == SKELETON and additive and frame_mode == FRAME_MAX:
-            C, _, _ = lazy_sum_dp(qbuf[:n], root[a : a + n], offsets, parents, joint_mode,
-                                  frame_mode, k_max, off, work)  # without the whole table
+            C, _, _ = lazy_dp(qbuf[:n], root[a : a + n], offsets, parents, joint_mode,
+                              frame_mode, k_max, off, work, additive)  # without the table
         else:
             if kind == SKELETON:
                 E = np.empty((n, n))

@@ -1,29 +1,31 @@
-"""The additive all-k DP of one skeleton window without its whole table, for
+"""The all-k DP of one skeleton window (additive or minimax) without its whole table, for
 interval="max": entries evaluated only as far as they can matter.
 
-:func:`lazy_sum_dp` gives what ``dp.minimax_dp(E, ..., additive=True)`` gives on the window's
-skeleton playback table ``E`` (:func:`skeleton.skeleton_table`), bitwise: C_m and the
-back-pointers, ties to the smallest predecessor. Column by column, every level at once:
-level m's best B_m at column j starts from the predecessor j - 1 (an interval without
-in-betweens, error 0); each level's best predecessor of the previous column, one frame on,
-is evaluated first (exactly), then every other entry e(i, j), which can change level m only
-if ``V[m - 1, i] + e(i, j) <= B_m``, i.e. only if e(i, j) is at most its slack
-``max_m B_m - V[m - 1, i]``. An entry with negative slack is skipped; the others are
-evaluated a chunk of in-between frames at a time, the middle chunk first (the frames
-furthest from both keys stray furthest), and abandoned once a lower bound from their frames
-so far exceeds the slack, strictly, with a margin for rounding: their largest error
-(interval="max"; exact), or their sum over the number of in-betweens shrunk by the sum's
-rounding bound (interval="mean"). An abandoned entry would neither win nor tie at any level,
-so the result is the full table's. An entry evaluated to the end is the table's value
-bitwise: each frame by the same code (:func:`skeleton.frame_distances`,
-:func:`skeleton.frame_errors`; a frame's value does not depend on the others computed with
-it), combined in frame order by :func:`skeleton.interval_error`.
+:func:`lazy_dp` gives what ``dp.minimax_dp(E, ..., additive)`` gives on the window's skeleton
+playback table ``E`` (:func:`skeleton.skeleton_table`), bitwise: C_m and the back-pointers,
+ties to the smallest predecessor. Column by column, every level at once: level m's best B_m
+at column j starts from the predecessor j - 1 (an interval without in-betweens, error 0);
+each level's best predecessor of the previous column, one frame on, is evaluated first
+(exactly), then every other entry e(i, j). It can change level m only if ``V[m - 1, i] +
+e(i, j) <= B_m`` (additive), or ``V[m - 1, i] <= B_m`` and ``e(i, j) <= B_m`` (minimax): only if
+e(i, j) is at most its slack, ``max_m B_m - V[m - 1, i]``, or the largest such B_m. An entry
+with no slack is skipped; the others are evaluated a chunk of in-between frames at a time,
+the middle chunk first (the frames furthest from both keys stray furthest), and abandoned
+once a lower bound from their frames so far exceeds the slack strictly (additive: by a
+margin for the rounding of the sums): their largest error (interval="max"; exact), or their
+sum over the number of in-betweens shrunk by the sum's rounding bound (interval="mean"). An
+abandoned entry would neither win nor tie at any level, so the result is the full table's.
+An entry evaluated to the end is the table's value bitwise: each frame by the same code
+(:func:`skeleton.frame_distances`, :func:`skeleton.frame_errors`; a frame's value does not
+depend on the others computed with it), combined in frame order by
+:func:`skeleton.interval_error`.
 
-Measured (benchmarks/study_lazy_skeleton.py, 92 frames x 22 joints): with interval="max" it
-evaluates ~45% of the table's frames and takes ~0.7x the table path's CPU time; with
-interval="mean" ~85% and ~1.1x (a partial sum bounds a mean weakly: even knowing every
-level's final best, 70% of the frames would be needed), so the batch entry uses it for
-interval="max" only.
+Measured (benchmarks/study_lazy_skeleton.py, 92 frames x 22 joints, medians of 8 windows):
+with objective="sum" and interval="max" it evaluates 44% of the table's frames in ~0.7x the
+table path's CPU time; with interval="mean" 85% in ~1.1x (a partial sum bounds a mean
+weakly: even knowing every level's final best, 71% of the frames would be needed); with the
+minimax objective every frame (the few-key levels' bests exceed nearly every entry). The
+batch entry uses it for objective="sum", interval="max" only.
 """
 
 import numpy as np
@@ -84,9 +86,9 @@ def lazy_entry(lq, root, offsets, parents, rot, work, sign, k2, dd, i, j, joint_
 
 
 @njit(cache=True, nogil=True)
-def lazy_sum_dp(lq, root, offsets, parents, joint_mode, frame_mode, k_max, off, work):
-    """(C, frames evaluated, entries touched): the additive all-k DP of the window's
-    skeleton table, as ``minimax_dp(..., additive=True)`` gives it, each entry evaluated
+def lazy_dp(lq, root, offsets, parents, joint_mode, frame_mode, k_max, off, work, additive):
+    """(C, frames evaluated, entries touched): the all-k DP of the window's skeleton table,
+    as ``minimax_dp(..., additive)`` gives it, each entry evaluated
     only while it can still reach some level's best so far (see the module): first,
     exactly, each level's best predecessor of the previous column (one frame on: level m's
     best rarely moves far), then every other entry against its slack."""
@@ -119,23 +121,27 @@ def lazy_sum_dp(lq, root, offsets, parents, joint_mode, frame_mode, k_max, off, 
                                     joint_mode, frame_mode, np.inf)
             frames += used
             touched += 1
-            _update(V, B, A, i, min(top, i + 2), e)
+            _update(V, B, A, i, min(top, i + 2), e, additive)
         for i in range(j - 2, -1, -1):
             if stamp[i] == j:
                 continue
             levels = min(top, i + 2)  # V[m - 1, i] is finite for m <= i + 2
             slack = -np.inf
             for m in range(2, levels + 1):
-                slack = max(slack, B[m] - V[m - 1, i])
+                if additive:
+                    slack = max(slack, B[m] - V[m - 1, i])
+                elif V[m - 1, i] <= B[m]:
+                    slack = max(slack, B[m])
             if slack < 0.0:  # worse than every level's best before adding e >= 0
                 continue
+            # max(V, e) compares exactly: the bound alone must exceed the slack.
+            limit = slack + MARGIN * largest if additive else slack
             e, exact, used = lazy_entry(lq, root, offsets, parents, rot, work, sign, k2, dd,
-                                        i, j, joint_mode, frame_mode,
-                                        slack + MARGIN * largest)
+                                        i, j, joint_mode, frame_mode, limit)
             frames += used
             touched += 1
             if exact:
-                _update(V, B, A, i, levels, e)
+                _update(V, B, A, i, levels, e, additive)
         for m in range(2, top + 1):
             V[m, j] = B[m]
             off[m, j] = j - A[m]
@@ -146,11 +152,16 @@ def lazy_sum_dp(lq, root, offsets, parents, joint_mode, frame_mode, k_max, off, 
 
 
 @njit(cache=True, nogil=True)
-def _update(V, B, A, i, levels, e):
-    """Predecessor i with entry e at levels 2..levels: the smaller value wins, of equal ones
-    the smaller predecessor (the DP's tie rule, in whatever order entries come)."""
+def _update(V, B, A, i, levels, e, additive):
+    """Predecessor i with entry e at levels 2..levels: the smaller value (V + e, or the
+    larger of the two) wins, of equal ones the smaller predecessor (the DP's tie rule, in
+    whatever order entries come)."""
     for m in range(2, levels + 1):
-        v = V[m - 1, i] + e
+        p = V[m - 1, i]
+        if additive:
+            v = p + e
+        else:
+            v = p if p > e else e
         if v < B[m] or (v == B[m] and i < A[m]):
             B[m] = v
             A[m] = i
