@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._kernels.playback import interval_errors
+from keyposes._tasks import n_threads, run_tasks
 from keyposes.animation import CHANNELS
 from keyposes.reduction.rotations import filtered_channels, quaternion_joints
 
@@ -35,6 +36,8 @@ __all__ = ["Playback", "Refinement", "fewest_within", "refine_rows"]
 
 #: Rounds of each phase at most (each round strictly improves; this only bounds the work).
 MAX_ROUNDS = 100
+#: Intervals per thread at least (fewer run in the calling thread).
+PER_TASK = 2000
 
 
 @dataclass(frozen=True)
@@ -55,8 +58,8 @@ class Playback:
     rows (a < b) gives (emax, esum) arrays."""
 
     def __init__(self, animation, values: np.ndarray, quats, original: np.ndarray):
-        cols, pcol, qcol, estart, ecol, eaxis = _layout(animation, quats)
-        dense = [values[:, cols]] + [q for _, _, _, q in quats]
+        cols, kept, pcol, qcol, estart, ecol, eaxis = _layout(animation, quats)
+        dense = [values[:, cols]] + [quats[i][3] for i in kept]
         self.Y = np.ascontiguousarray(np.concatenate(dense, axis=1))
         self.args = (pcol, qcol, estart, ecol, eaxis,
                      np.asarray(animation.parents, dtype=np.int64),
@@ -78,7 +81,13 @@ class Playback:
         new = np.unique(key[[k not in self.memo for k in key.tolist()]]) if key.size else key
         if new.size:
             emax, esum = np.empty(new.size), np.empty(new.size)
-            interval_errors(self.Y, *self.args, new // self.m, new % self.m, emax, esum)
+            a_rows, b_rows = new // self.m, new % self.m
+            # the intervals split in contiguous runs, one per thread (each writes its own)
+            cuts = np.linspace(0, new.size, min(n_threads(), 1 + new.size // PER_TASK) + 1)
+            cuts = cuts.astype(np.int64)
+            run_tasks(interval_errors, [(self.Y, *self.args, a_rows[c0:c1], b_rows[c0:c1],
+                                         emax[c0:c1], esum[c0:c1])
+                                        for c0, c1 in zip(cuts[:-1], cuts[1:], strict=True)])
             self.memo.update(zip(new.tolist(), zip(emax.tolist(), esum.tolist(), strict=True),
                                  strict=True))
         got = [self.memo[k] for k in key.tolist()]
@@ -96,9 +105,14 @@ class Playback:
 
 def _layout(animation, quats):
     """The kernel's column layout: the file columns it fits (position channels, Euler joints'
-    rotation channels), then four columns per quaternion joint."""
-    quat_joints = {j: i for i, (j, _c, _a, _q) in enumerate(quats)}
+    rotation channels), then four columns per quaternion joint. A joint without child joints
+    keeps the identity: its rotation moves no joint position (only end sites, which are not
+    measured), so its channels are not fitted."""
     n_j = len(animation.channels)
+    parents = np.asarray(animation.parents)
+    leaf = np.ones(n_j, dtype=bool)
+    leaf[parents[parents >= 0]] = False
+    quat_joints = {j: i for i, (j, _c, _a, _q) in enumerate(quats)}
     pcol = np.full((n_j, 3), -1, dtype=np.int64)
     qcol = np.full(n_j, -1, dtype=np.int64)
     estart = np.zeros(n_j + 1, dtype=np.int64)
@@ -110,16 +124,16 @@ def _layout(animation, quats):
             if kind == "pos":
                 pcol[j, axis] = len(cols)
                 cols.append(col)
-            elif j not in quat_joints:
+            elif j not in quat_joints and not leaf[j]:
                 ecol.append(len(cols))
                 eaxis.append(axis)
                 cols.append(col)
             col += 1
         estart[j + 1] = len(ecol)
-    base = len(cols)
-    for j, i in quat_joints.items():
-        qcol[j] = base + 4 * i
-    return (np.array(cols, dtype=np.int64), pcol, qcol, estart,
+    kept = [i for i, (j, _c, _a, _q) in enumerate(quats) if not leaf[j]]
+    for slot, i in enumerate(kept):
+        qcol[quats[i][0]] = len(cols) + 4 * slot
+    return (np.array(cols, dtype=np.int64), kept, pcol, qcol, estart,
             np.array(ecol, dtype=np.int64), np.array(eaxis, dtype=np.int64))
 
 
