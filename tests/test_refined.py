@@ -295,8 +295,46 @@ def test_window_chain_is_the_best_chain_in_its_windows():
         got = float(parts.unscale(np.sqrt(np.array([v])))[0])
         assert got == pytest.approx(best, rel=1e-9)
         assert naive.curve_set_cost(X, out) == pytest.approx(best, rel=1e-9)
-        sq = chain_sq(parts.X, XT, 1, parts.wp, parts.P, parts.wr, parts.line, out)
+        sq = chain_sq(parts.X, XT, 1, parts.wp, parts.P, parts.wr, parts.line, out, np.inf)
         assert sq == pytest.approx(v, rel=1e-12)
+
+
+@pytest.mark.parametrize(("seed", "bump", "spike"),
+                         [(0, 0.0, 0.0), (1, 0.5, 0.0), (2, 1.0, 0.0), (3, 2.0, 0.0),
+                          (4, 40.0, 0.0), (5, 1.0, 1.0), (6, 2.0, 3.0), (7, 3.0, 2.0)])
+def test_window_chain_free_predecessors_keep_the_windows_optimum(seed, bump, spike):
+    """An error early in the chain as large as the later ones, or larger, makes later
+    intervals provably smaller than the chain's value so far (the kernel then takes them
+    without a scan), some only just (the bound's own slack decides); spikes one frame off
+    the keyframes put window positions far from the outer chord (the bound's end terms).
+    The value is still the windows' minimax optimum (a DP over the error table) and the
+    scalar path's (no transposed positions: nothing is taken unscanned)."""
+    from keyposes._kernels.refine import window_chain
+    from keyposes._prepared import prepare
+
+    rng = np.random.default_rng(seed)
+    n = 260
+    X = smooth(n=n, d=5, seed=seed) + rng.normal(scale=0.05, size=(n, 5))
+    X[8:14] += bump * rng.normal(size=5)  # the first interval's error
+    ctr = np.linspace(0, n - 1, 14).round().astype(np.int64)
+    X[ctr[1:-1] + 1] += spike * rng.normal(size=(12, 5))
+    E = keyposes.error_table(X)
+    parts = prepare(X)
+    stride, J = 1, 2
+    lo, hi = refinement.windows(ctr, np.isin(np.arange(14), [0, 13]), stride * J)
+    vals = []
+    for XT in (refinement.transposed(parts), np.empty((0, 0))):
+        out = np.empty_like(ctr)
+        v = window_chain(parts.X, XT, 1, parts.wp, parts.P, parts.wr, parts.line, lo, hi,
+                         ctr, stride, J, np.inf, out)
+        vals.append(float(parts.unscale(np.sqrt(np.array([v])))[0]))
+        assert naive.curve_set_cost(X, out) == pytest.approx(vals[-1], rel=1e-9)
+    best = {int(ctr[0]): 0.0}  # the windowed DP on the table
+    for i in range(1, ctr.size):
+        best = {b: min(max(c, E[a, b]) for a, c in best.items())
+                for b in range(int(lo[i]), int(hi[i]) + 1)}
+    assert vals[0] == pytest.approx(best[int(ctr[-1])], rel=1e-9)
+    assert vals[0] == pytest.approx(vals[1], rel=1e-12)
 
 
 def test_band_without_certify_is_said_to_be_ignored(limits, take):

@@ -19,6 +19,14 @@ from keyposes._kernels.table import sphere_arcs
 
 # Frames sampled before the full scan of an interval (a lower bound that drops most pairs).
 SAMPLES = 24
+# A predecessor a of a keyframe position b is free (its value v stands for max(v, E[a, b]),
+# no scan) when (sqrt(E[a0, b1]) + max(d_a, d_b))^2 (1 + FREE_REL) + FREE_ABS wp^2 D <= v:
+# (a0, b1) the outer interval of the two windows, d the distance of a and b to its chord. The
+# residual of a frame against the chord (a, b) differs from its residual against (a0, b1)
+# by an affine function of the frame, largest at a or b. Interpolation error on positions
+# at full resolution only; the margins cover the scans' rounding.
+FREE_REL = 1e-9
+FREE_ABS = 1e-13
 # Frames per block of a full scan on the transposed positions (vector lanes over frames; the
 # cap is tested after each block).
 SCAN_BLOCK = 128
@@ -149,6 +157,40 @@ def _capped_sq(X, XT, res, wp, P, wr, line, i, j, cap, arc, buf):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
+def _outer(X, XT, res, wp, P, wr, line, lo, hi, ctr, stride, J, prev, cap, i, da, db, arc,
+           buf):
+    """sqrt of the error of the outer interval (a0, b1) of keyframe window i (a0 the first
+    live position of keyframe i - 1, b1 the last of keyframe i), and in ``da`` / ``db`` the
+    distance of each position of either window to that interval's chord (sqrt of its frame
+    error against it); -1 where this bound does not apply (see :data:`FREE_REL`)."""
+    if XT.shape[1] == 0 or res != 1:
+        return -1.0
+    W = 2 * J + 1
+    a0 = -1
+    for qa in range(W):
+        a = ctr[i - 1] + stride * (qa - J)
+        if prev[qa] <= cap and a >= lo[i - 1] and a <= hi[i - 1]:
+            a0 = a
+            break
+    b1 = -1
+    for qb in range(W - 1, -1, -1):
+        b = ctr[i] + stride * (qb - J)
+        if b >= lo[i] and b <= hi[i]:
+            b1 = b
+            break
+    if a0 < 0 or b1 <= a0:
+        return -1.0
+    e, f = _sampled(X, wp, P, wr, line, a0, b1, -1, arc)
+    e, f = _scan_from(X, XT, res, wp, P, wr, line, a0, b1, math.inf, e, f, arc, buf)
+    for q in range(W):
+        a = min(max(ctr[i - 1] + stride * (q - J), a0), b1)
+        da[q] = math.sqrt(frame_sq(X, wp, P, wr, line, a0, b1, a, 0.0, arc))
+        b = min(max(ctr[i] + stride * (q - J), a0), b1)
+        db[q] = math.sqrt(frame_sq(X, wp, P, wr, line, a0, b1, b, 0.0, arc))
+    return math.sqrt(e)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def window_chain(X, XT, res, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frames):
     """The best chain with keyframe i at a frame ``ctr[i] + stride * (q - J)``, q = 0..2J,
     inside ``lo[i]..hi[i]`` (i = 0..K-1; the windows are disjoint and ascending).
@@ -171,17 +213,35 @@ def window_chain(X, XT, res, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frame
     bound = np.empty(W)
     part = np.empty(W)
     tops = np.empty(W, dtype=np.int64)
+    da = np.zeros(W)
+    db = np.zeros(W)
+    w2 = wp * wp
+    slack = FREE_ABS * w2 * X.shape[1]
     for i in range(1, K):
         hint = -1
+        so = _outer(X, XT, res, wp, P, wr, line, lo, hi, ctr, stride, J, val[i - 1], cap, i,
+                    da, db, arc, buf)
         for qb in range(W):
             b = ctr[i] + stride * (qb - J)
             if b < lo[i] or b > hi[i]:
                 continue
+            best = cap
+            arg = -1
+            if so >= 0.0:  # predecessors whose interval provably stays within their value
+                for qa in range(W):
+                    v = val[i - 1, qa]
+                    if not v <= cap:
+                        continue
+                    u = so + max(da[qa], db[qb])
+                    if u * u * (1.0 + FREE_REL) + slack <= v and (
+                            v < best or (arg < 0 and v <= best)):
+                        best = v
+                        arg = qa
             n_live = 0
             for qa in range(W):
                 v = val[i - 1, qa]
-                if not v <= cap:
-                    continue
+                if not (v < best or (arg < 0 and v <= best)):
+                    continue  # max(v, E) cannot beat the best so far
                 a = ctr[i - 1] + stride * (qa - J)
                 e, f = _sampled(X, wp, P, wr, line, a, b, hint, arc)
                 part[qa] = e
@@ -193,8 +253,6 @@ def window_chain(X, XT, res, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frame
                     p -= 1
                 order[p] = qa
                 n_live += 1
-            best = cap
-            arg = -1
             for r in range(n_live):
                 qa = order[r]
                 if not (bound[qa] < best or (arg < 0 and bound[qa] <= best)):
@@ -222,13 +280,16 @@ def window_chain(X, XT, res, wp, P, wr, line, lo, hi, ctr, stride, J, cap, frame
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
-def chain_sq(X, XT, res, wp, P, wr, line, frames):
+def chain_sq(X, XT, res, wp, P, wr, line, frames, cap):
     """The largest squared interval error of the chain ``frames`` (kernel units), serial
-    (with ``res`` > 1 and ``XT`` every res-th frame: over those frames and a few samples)."""
+    (with ``res`` > 1 and ``XT`` every res-th frame: over those frames and a few samples),
+    exactly when it is below ``cap``; else some partial maximum >= cap (it stops there)."""
     arc = np.empty((P.shape[0], 3))
     buf = np.empty((3, SCAN_BLOCK))
     worst = 0.0
     for i in range(frames.shape[0] - 1):
         worst = max(worst, _capped_sq(X, XT, res, wp, P, wr, line, frames[i], frames[i + 1],
-                                      np.inf, arc, buf))
+                                      cap, arc, buf))
+        if worst >= cap:
+            return worst
     return worst

@@ -333,8 +333,8 @@ def _small_sets(parts, scans, pins, step, sub, sub_pins, idx, k_lo, k_sub, top, 
 def _one(parts, scans, frames, pins, step, refine_it):
     """(frames, refined if asked; their squared true error in kernel units)."""
     if refine_it:
-        frames = refine(parts, frames, pins, step, scans=scans)[0]
-    return frames, chain_value(parts, scans, 1, frames)  # (the true error, from scratch)
+        return refine(parts, frames, pins, step, scans=scans)
+    return frames, chain_value(parts, scans, 1, frames)
 
 
 def _more_sets(parts, scans, pins, step, sel, idx, refine_k, sets, errors, k_top, pool):

@@ -15,8 +15,11 @@ from keyposes._prepared import PreparedCurve
 __all__ = ["FINE_J", "PASSES", "chain_value", "levels", "refine", "scan_arrays", "transposed"]
 
 # Window DPs per level of the refinement at most (another while a keyframe ends on a
-# window's edge).
-PASSES = 2
+# window's edge). One: a second costs about 1.6x the time (measured at 100,000 frames, k =
+# 2..50, one thread: 5.6 s against 3.5 s) for 0.01% of C_k at the median (bench_smallk's
+# takes at 30,000 frames: median 1.0056 against 1.0045 of the exact C_k, worst 1.022
+# against 1.017).
+PASSES = 1
 # The last level (every frame) moves each keyframe by at most this many frames: the level
 # before it has left each within half its stride (at most 3) of the best on its grid.
 FINE_J = 2
@@ -61,7 +64,8 @@ def refine(parts: PreparedCurve, frames: np.ndarray, pins: np.ndarray, radius: i
     ends on its window's edge. ``coarse``: a level of stride s > 1 measures interval errors
     on every s-th frame only (lower bounds, as the subsample's DP does); the last level, on
     every frame, is exact. A coarse level's chain is kept only if its true error is no
-    larger."""
+    larger. The value returned is exact (that of the last level's chain, or of
+    ``frames``)."""
     frames = np.asarray(frames, dtype=np.int64)
     scans = scan_arrays(parts, radius, coarse) if scans is None else scans
     fixed = np.isin(frames, pins)
@@ -78,16 +82,18 @@ def refine(parts: PreparedCurve, frames: np.ndarray, pins: np.ndarray, radius: i
             frames, now = out, v
             continue
         if out is not frames:
-            true = chain_value(parts, scans, 1, out)
+            # exact when no larger than now (else it stops once beyond)
+            true = chain_value(parts, scans, 1, out, np.nextafter(now, math.inf))
             if true <= now:
                 frames, now = out, true
     return frames, now
 
 
-def chain_value(parts, scans, res, frames):
-    """The chain's largest squared interval error (kernel units), on every res-th frame."""
+def chain_value(parts, scans, res, frames, cap=math.inf):
+    """The chain's largest squared interval error (kernel units), on every res-th frame:
+    exactly when it is below ``cap``, else some partial maximum >= cap."""
     return chain_sq(parts.X, scans[res], res, parts.wp, parts.P, parts.wr, parts.line,
-                    frames)
+                    frames, cap)
 
 
 def level(parts, scans, res, frames, fixed, stride, J, passes, now=None):
