@@ -421,14 +421,22 @@ def test_bad_parameters_direct():
         keyposes.banded(X, band=10, k_max=101)
 
 
-def test_prefix_segment_equalssegment_dp():
-    X = smooth(250, seed=9)
-    E = keyposes.error_table(np.round(X))  # integer data: ties
-    win = keyposes.salient_poses(E).segments[0]
+@pytest.mark.parametrize("error", ["interp", "line", "cubic"])
+def test_prefix_segment_equalssegment_dp(error):
+    """A window's prefix segment (its C curve from the lazy DP's values, or from the
+    window's table for a value function without the lazy DP: cubic) is bitwise the DP of
+    the prefix on the window's table."""
+    X = np.round(smooth(250, seed=9))  # integer data: ties
+    X[100:130] = X[100]  # a hold
+    parts = prepare(X, error=error)
+    E = parts.window_table(0, 250)
+    sel, prefix = seg_method._window_dp(parts, 0, 250)
+    win = sel.segments[0]
+    np.testing.assert_array_equal(win.errors, keyposes.salient_poses(E).errors)
     for cut in (1, 2, 57, 180, 249):
         for k_max in (2, 40, 250):
             ref = segment_dp(E, 0, cut, min(cut + 1, k_max), True)
-            seg = seg_method._prefix_segment(win, E, cut, k_max, 0)
+            seg = seg_method._prefix_segment(win, prefix, cut, k_max, 0)
             np.testing.assert_array_equal(seg.errors, ref.errors)
             np.testing.assert_array_equal(seg.offsets[2:], ref.offsets[2:])
 

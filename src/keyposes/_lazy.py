@@ -65,7 +65,8 @@ def gram(parts: PreparedCurve):
 
 def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
                        progress: Callable[[int, int], object] | None = None,
-                       parallel_min: int | None = None, full: bool = False):
+                       parallel_min: int | None = None, full: bool = False,
+                       keep_values: bool = False):
     """``salient_poses(error_table(parts), k_max=k_max, fixed=fixed)`` without the table:
     the same Selections, bitwise, and (``.stats``) the work the lazy DP did.
 
@@ -74,7 +75,9 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     ``parallel_min`` frames or more (default PARALLEL_MIN) run the kernel built for the
     machine's threads (``keyposes warmup`` passes 0 to compile it on a short take).
     ``full``: run the kernel with the rare steps from the first column (the same result;
-    ``keyposes warmup`` passes True to compile it, see :func:`sweep`)."""
+    ``keyposes warmup`` passes True to compile it, see :func:`sweep`). ``keep_values``: the
+    Selections also get ``.values``, for each segment its DP values by level and frame
+    (see :func:`column_values`), e.g. for the C curve of a prefix."""
     if parallel_min is None:
         parallel_min = PARALLEL_MIN
     n = parts.n_frames
@@ -96,7 +99,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     cells = np.zeros(3, dtype=np.int64)
     span = np.diff(anchors)
     cells[CELL_TOTAL] = int((span * (span + 1) // 2).sum())  # the kernels' work units
-    segments = []
+    segments, kept = [], []
     for a, b in zip(anchors[:-1], anchors[1:], strict=True):
         a, b = int(a), int(b)
         m = b - a + 1
@@ -128,6 +131,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
             run_polled(kernel, tasks, cells, progress)
         C = np.full(m_max + 1, np.nan)
         C[2:] = V[vo[2:m_max + 1] + m - np.arange(2, m_max + 1)]  # C_k: the last frame's
+        if keep_values:
+            kept.append((V, vo))
         del V, vbuf, tasks  # (the tasks hold V too)
         seg_stats = seg_stats.sum(axis=0)
         off = np.ascontiguousarray(offT.T)
@@ -137,9 +142,23 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         stats += seg_stats
         segments.append(Segment(a, b, C, off, int(seg_stats[1])))
     sel = Selections(segments, n, k_max, pins)
+    if keep_values:
+        sel.values = kept
     names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields")
     sel.stats = dict(zip(names, map(int, stats), strict=True))
     return sel
+
+
+def column_values(values, column: int, m_max: int) -> np.ndarray:
+    """C[m] for m = 2..m_max (NaN below): the DP's value of the best m keyframes from the
+    segment's first frame to local frame ``column`` (``values``: one segment's ``(V, vo)``
+    of ``keep_values``), bitwise the C curve of that prefix's own DP; m_max <= column + 1
+    and at most the segment's own."""
+    V, vo = values
+    m = np.arange(2, m_max + 1)
+    C = np.full(m_max + 1, np.nan)
+    C[2:] = V[vo[m] + column - m + 1]
+    return C
 
 
 def level_offsets(n, m_max):

@@ -17,6 +17,7 @@ import numpy as np
 from keyposes._defaults import SIGMA, THRESHOLD, WINDOW
 from keyposes._kernels.band import path_costs
 from keyposes._kernels.dp import cut_inclusion
+from keyposes._lazy import column_values, lazy_salient_poses
 from keyposes._prepared import PreparedCurve, prepare
 from keyposes._validation import (
     check_pins,
@@ -29,7 +30,8 @@ from keyposes.diagram import saliency_diagram
 from keyposes.exceptions import ParameterError
 from keyposes.methods.exact import fallback, pieces
 from keyposes.methods.result import LongTakeSelections, Outcome
-from keyposes.selection import Segment, salient_poses, segment_dp
+from keyposes.selection import Segment, salient_poses
+from keyposes.values import get as value_function
 
 __all__ = ["run", "segmented"]
 
@@ -128,8 +130,9 @@ def segmented(
 
     Notes
     -----
-    Time O(N W^2) for the windows' tables and DPs, O(N W) memory for the segments'
-    back-pointers, plus the allocation: for each segment a scan over the totals
+    Time O(N W^2) for the windows' DPs (the exact method's table-free DP on each window;
+    the window's table for a value function without it, ``error="cubic"``), O(N W) memory
+    for the segments' back-pointers, plus the allocation: for each segment a scan over the totals
     1..k_max - 1 that walks outward from the previous total's choice and stops by
     prefix-minimum bounds (exact), in practice O(k_max) per segment.
 
@@ -159,18 +162,17 @@ def _segmented(parts: PreparedCurve, pins, window, threshold, sigma, k_max, prog
         a, b = int(a), int(b)
         start = a
         while b - start + 1 > window:
-            E = parts.window_table(start, start + window)
-            sel = salient_poses(E)
+            sel, prefix = _window_dp(parts, start, start + window)
             cut = _choose_cut(saliency_diagram(sel, sigma=sigma).values, threshold)
             win = sel.segments[0]
-            segments.append(_prefix_segment(win, E, cut, k_max, start))
+            segments.append(_prefix_segment(win, prefix, cut, k_max, start))
             inclusion[len(segments) - 1] = cut_inclusion(win.offsets, win.n - 1, cut, win.m_max)
             start += cut
             if progress is not None:
                 progress(start, n - 1)
-        E = parts.window_table(start, b + 1)
         m = b - start + 1
-        segments.append(_shift(segment_dp(E, 0, m - 1, min(m, k_max), True), start))
+        sel, _ = _window_dp(parts, start, b + 1, min(m, k_max))
+        segments.append(_shift(sel.segments[0], start))
         if progress is not None:
             progress(b, n - 1)
     if k_max < len(segments) + 1:
@@ -185,14 +187,32 @@ def _shift(seg: Segment, start: int) -> Segment:
     return replace(seg, start=seg.start + start, stop=seg.stop + start)
 
 
-def _prefix_segment(win: Segment, E: np.ndarray, cut: int, k_max: int, start: int):
-    """The segment of window frames 0..cut from the window's own all-k DP (the DP runs
-    forward from frame 0, so its columns up to ``cut`` are the prefix's DP; identical to
-    ``segment_dp(E, 0, cut, ...)``)."""
+def _prefix_segment(win: Segment, prefix, cut: int, k_max: int, start: int) -> Segment:
+    """The segment of window frames 0..cut (from ``start`` in the take) from the window's
+    own all-k DP ``win`` and its ``prefix`` C curves (see :func:`_window_dp`)."""
     m_max = min(cut + 1, k_max)
-    C = path_costs(win.offsets, E, cut, m_max)
     off = win.offsets[: m_max + 1, : cut + 1].copy()
-    return Segment(start, start + cut, C, off, 0)
+    return Segment(start, start + cut, prefix(cut, m_max), off, 0)
+
+
+def _window_dp(parts: PreparedCurve, a: int, b: int, k_max: int | None = None):
+    """(the all-k DP of frames a..b-1 detrended on their own, as Selections; prefix(cut,
+    m_max): the C curve of the window's frames 0..cut, m = 2..m_max). The DP runs forward
+    from frame 0, so its values and back-pointers up to ``cut`` are the prefix's own DP:
+    identical to ``segment_dp`` on the prefix. The lazy exact DP on the window's own
+    prepared curve (bitwise the DP on its table, in about 2/3 of the time at 600 frames;
+    the table is never built), or the DP on the window's table for a value function without
+    the lazy DP."""
+    if not value_function(parts.error).lazy:
+        E = parts.window_table(a, b)
+        sel = salient_poses(E, k_max=k_max)
+        return sel, lambda cut, m_max: path_costs(sel.segments[0].offsets, E, cut, m_max)
+    X, P = parts.local_parts(a, b)
+    hold = None if parts.hold is None else parts.holds(a, b)
+    local = PreparedCurve(X, parts.wp, P, parts.wr, parts.error, parts.scale,
+                          parts.size_exponent, hold)
+    sel = lazy_salient_poses(local, k_max=k_max, keep_values=True)
+    return sel, lambda cut, m_max: column_values(sel.values[0], cut, m_max)
 
 
 def _choose_cut(values: np.ndarray, threshold: float) -> int:
