@@ -240,6 +240,11 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
     tangents: EnumProperty(name="Tangents", items=TANGENTS,
                            default=_defaults.REDUCE_TANGENTS.upper())  # keyposes.reduce's
     rotations: EnumProperty(name="Rotations", items=ROTATIONS, default="QUATERNION")
+    refine: IntProperty(
+        name="Refine", default=_defaults.REDUCE_REFINE, min=0,
+        description="Move each inner key up to this many frames to where the bones play "
+                    "closest (broken tangents, quaternion bones; as keyposes reduce); 0 keeps "
+                    "the selected frames")
 
     def execute(self, context):
         from . import reduction
@@ -255,7 +260,7 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
                 warnings.simplefilter("always")
                 new, _, red = reduction.reduce_action(
                     obj, frames, tangents=self.tangents, rotations=self.rotations,
-                    source=state.action, fps=render.fps / render.fps_base)
+                    source=state.action, fps=render.fps / render.fps_base, refine=self.refine)
         except Exception as e:
             return _failed(self, e)
         for w in caught:
@@ -266,6 +271,9 @@ class KEYPOSES_OT_reduce(bpy.types.Operator):
             share = red.percent_text(red.max_error)
             played = (f"; bones as quaternion curves, largest joint error {red.max_error:.4g}"
                       + (f" ({share} of the figure's height)" if share else ""))
+            if red.moved:
+                played += (f"; {red.moved} of {len(frames)} keys moved by up to {red.refined} "
+                           "frames to lower it")
         self.report({"INFO"}, f"keyposes: {obj.name!r} now plays {new.name!r}: {source} "
                     f"keyed at {len(frames)} frames{played} (the original is kept)")
         return {"FINISHED"}

@@ -54,7 +54,7 @@ def sample_fcurves(fcurves, first: int, last: int) -> np.ndarray:
 
 
 def reduce_action(obj, keyframes, *, tangents="BROKEN", rotations="QUATERNION",
-                  source=None, fps=24.0):
+                  source=None, fps=24.0, refine=0):
     """Give `obj` a new action keyed at `keyframes` (scene frames, increasing): `source` (the
     analyzed action; default the object's own) fitted at them. Returns (new action, the
     KeyCurves of its F-curves, the keyposes Reduction or None). The source and the action
@@ -65,6 +65,10 @@ def reduce_action(obj, keyframes, *, tangents="BROKEN", rotations="QUATERNION",
     to QUATERNION mode and get rotation_quaternion F-curves in place of their Euler ones;
     every other F-curve is fitted on its own. ``"EULER"``: every F-curve on its own, the
     bones' rotation modes as they were.
+
+    ``refine`` > 0 (quaternion bones, broken tangents; ``keyposes.reduce``'s ``refine``):
+    each inner key may move up to that many frames to where the bones play closest, as
+    ``keyposes reduce`` does by default; every F-curve is then keyed at the moved frames.
     """
     import keyposes
 
@@ -79,9 +83,6 @@ def reduce_action(obj, keyframes, *, tangents="BROKEN", rotations="QUATERNION",
     action, slot, fcurves = object_fcurves(obj, source)
     first, last = int(keyframes[0]), int(keyframes[-1])
     values = sample_fcurves(fcurves, first, last)
-    fit = keyposes.fit_keys(values, keyframes - first, tangents=tangents.lower(),
-                            first_frame=first)
-    curves = {(fc.data_path, fc.array_index): _channel(fit, c) for c, fc in enumerate(fcurves)}
     reduction, rig = None, None
     if rotations == "QUATERNION" and obj.type == "ARMATURE":
         from . import skeleton
@@ -89,10 +90,16 @@ def reduce_action(obj, keyframes, *, tangents="BROKEN", rotations="QUATERNION",
         rig = skeleton.Rig(obj, fcurves)
         if rig.turned:
             reduction = keyposes.reduce(rig.animation(values, fps), keyframes - first,
-                                        tangents=tangents.lower(), rotations="quaternion")
-            for path in rig.replaced_paths():
-                curves.pop(path, None)
-            curves.update(rig.keyed_curves(reduction, first))
+                                        tangents=tangents.lower(), rotations="quaternion",
+                                        refine=refine if tangents == "BROKEN" else 0)
+            keyframes = reduction.keyframes + first  # where the refinement moved them
+    fit = keyposes.fit_keys(values, keyframes - first, tangents=tangents.lower(),
+                            first_frame=first)
+    curves = {(fc.data_path, fc.array_index): _channel(fit, c) for c, fc in enumerate(fcurves)}
+    if reduction is not None:
+        for path in rig.replaced_paths():
+            curves.pop(path, None)
+        curves.update(rig.keyed_curves(reduction, first))
     new = _write(obj, action, slot, curves, tangents)
     if reduction is not None:
         for j in rig.turned:

@@ -132,6 +132,7 @@ def _reduce_to_quaternions(obj, scene, bag, k):
     from keyposes_blender import reduction, skeleton
 
     import keyposes
+    from keyposes import _defaults
 
     bpy.ops.keyposes.select_keyframes(k=k)
     keys = np.array([item.frame for item in scene.keyposes.keyframes])
@@ -145,9 +146,10 @@ def _reduce_to_quaternions(obj, scene, bag, k):
     obj.animation_data.action = scene.keyposes.action  # the original, for a moment
     original = _heads(obj, scene, frames)[:, order]
     obj.animation_data.action = playing
-    bpy.ops.keyposes.reduce(rotations="QUATERNION")
+    bpy.ops.keyposes.reduce(rotations="QUATERNION")  # refines by default, as the CLI
     played = _heads(obj, scene, frames)[:, order]
-    red = keyposes.reduce(anim, keys - first, rotations="quaternion")
+    red = keyposes.reduce(anim, keys - first, rotations="quaternion",
+                          refine=_defaults.REDUCE_REFINE)
     new = obj.animation_data.action
     new_bag = anim_utils.action_get_channelbag_for_slot(new, obj.animation_data.action_slot)
     size = anim.size()
@@ -162,6 +164,9 @@ def _reduce_to_quaternions(obj, scene, bag, k):
         "euler_left": sorted(n for n in turned if (n, "rotation_euler") in paths),
         "quaternion_keys": sorted({len(fc.keyframe_points) for fc in new_bag.fcurves
                                    if fc.data_path.endswith("rotation_quaternion")}),
+        "refined_keyframes": (red.keyframes + first).tolist(), "moved": red.moved,
+        "third_key_frames": sorted({round(p.co[0]) for fc in new_bag.fcurves
+                                    for p in fc.keyframe_points}),
         "n_quaternion_curves": sum(fc.data_path.endswith("rotation_quaternion")
                                    for fc in new_bag.fcurves),
         # relative to the figure's height

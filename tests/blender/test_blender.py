@@ -114,6 +114,10 @@ def test_select_and_reduce_to_a_new_action(jumps_bvh, tmp_path):
     assert got["n_turned"] == got["n_bones"] == 31
     assert got["modes"] == ["QUATERNION"] and got["euler_left"] == []
     assert got["n_quaternion_curves"] == 4 * 31 and got["quaternion_keys"] == [k + 6]
+    # The keys moved as keyposes reduce moves them (its default refinement), every F-curve
+    # keyed at the moved frames, not at the selected ones.
+    assert got["moved"] > 0 and got["refined_keyframes"] != got["third_keyframes"]
+    assert got["third_key_frames"] == got["refined_keyframes"]
     # The armature as a keyposes Animation has Blender's heads (float32: 1e-6 of the
     # height); Blender plays the Reduction's motion (float32 keys and handles); which is a
     # real reduction (k + 2 keys do not reproduce mocap).
