@@ -225,6 +225,14 @@ def analyze_many(
         Windows holding NaN or inf: they are named and left out (``.failures``), the others
         computed.
 
+    Notes
+    -----
+    With ``error="skeleton"`` a window's table is O(T^3 J / 6) joint placements (forward
+    kinematics of every in-between frame of every interval), most of the cost. With
+    ``objective="sum"`` and ``interval="max"`` only the entries that can still change some
+    k's optimum are evaluated, and those only as far as needed (the same results, bitwise;
+    ~0.7x the CPU time on 92-frame windows of 22 joints, benchmarks/README.md).
+
     Examples
     --------
     >>> import numpy as np, keyposes
