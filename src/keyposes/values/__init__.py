@@ -62,7 +62,7 @@ class ValueFunction:
     bound : bool
         Whether the inclusion bound E[a, b] <= 2 E[i, j] (i <= a < b <= j) holds on position
         parts: the banded and refined methods' certificates rest on it (for "cubic" it fails;
-        a factor up to 2.633 holds instead, values/cubic.py).
+        a factor below 2.6325 holds instead for spans up to 20,000, values/cubic.py).
     methods : tuple of str
         The methods that can run it ("exact" always).
     """
