@@ -343,3 +343,32 @@ def test_band_without_certify_is_said_to_be_ignored(limits, take):
                       r"certificate \(certify=True\); it is ignored"):
         sel = keyposes.analyze(X, window=80, band=40).selections
     assert "band" not in sel.parameters
+
+
+def test_workers_hold_at_most_their_cores():
+    """The refined method's pool: jobs compute in at most ``cores`` slots at once (the
+    caller may hold one: the segmented variant's own core), a job that only waits takes
+    none."""
+    import threading
+
+    lock = threading.Lock()
+    state = {"now": 0, "most": 0}
+    release = threading.Event()
+
+    def job():
+        with lock:
+            state["now"] += 1
+            state["most"] = max(state["most"], state["now"])
+        release.wait(0.3)  # the others start meanwhile, if they may
+        with lock:
+            state["now"] -= 1
+
+    with refined_method._Workers(2) as pool:
+        with pool.slot:  # this thread computes: one slot left for the jobs
+            jobs = [pool.submit(job) for _ in range(3)]
+            waiter = pool.submit(lambda: [j.result() for j in jobs], slot=False)
+            release.wait(0.5)
+            assert state["most"] == 1
+        release.set()
+        waiter.result()
+    assert state["most"] <= 2

@@ -28,8 +28,8 @@ AUTO_TABLE_MAX = 5000
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
 #: step leaving at most REFINE_FRAMES frames, for k up to REFINE_K (and up to the segmented
 #: variant's smallest k); the k up to REFINE_K (its refine_k) then refined within +-s frames
-#: at full resolution: each refined k costs O(N) (about 30 passes over the frames, ~0.1 s
-#: per 100,000 frames of 31 joints), so refining a fixed number of them keeps the method
+#: at full resolution: each refined k costs O(N) (about 10-15 passes over the frames,
+#: ~0.06 s per 100,000 frames of 31 joints), so refining a fixed number of them keeps the method
 #: linear in N (refining every k up to the segmented variant's smallest, about N / 500,
 #: made it quadratic: 75 s at 100,000 frames). REFINE_CERTIFY: whether it also runs the
 #: banded DP to certify larger k (as long again as the rest at 100,000 frames; off).

@@ -40,10 +40,11 @@ __all__ = ["METHOD_SETTINGS", "REGISTRY", "Method", "auto_choice", "auto_step",
 SECONDS_PER_EVALUATION = 0.7e-9
 SPHERE_COST = 20.0
 # The refined method's refinement of one k-set at full resolution (refine_cost): about this
-# many passes over the take (bench_smallk's takes: 23-25 at 30,000 frames, 19-41 at
-# 100,000), each frame of a pass about this many table-kernel evaluations (a frame's error
-# over D = 93 coordinates in vector lanes, ~20 ns, against 0.7 ns).
-REFINE_SCANS = 32
+# many passes over the take's frame errors (CPU per k over bench_smallk's takes: 9-11 passes
+# at 30,000 frames, 11-15 at 100,000, each ~5 ms there; 2026-12-24, load 5), each frame of a
+# pass about this many table-kernel evaluations (a frame's error over D = 93 coordinates in
+# vector lanes, ~20 ns, against 0.7 ns).
+REFINE_SCANS = 15
 REFINE_PASS_COST = 30.0
 #: The exact method plans to use at most this share of the available memory (else
 #: method="exact" is refused and "auto" runs the refined method).
@@ -104,8 +105,11 @@ def _exact_cost(n, k_max=None, error="interp", **_):
 
 
 def _segmented_cost(n, window=WINDOW, **_):
+    # windows advance by 1/2 to 7/8 of their length, and the lazy DP on each evaluates a
+    # share of its table's W^3 / 6 triples: about N W^2 / 6 in all (measured 4.2-4.4 s of
+    # CPU at 100,000 frames, W = 600, D = 93; 2026-12-24, load 5-6)
     w = min(window or WINDOW, n)
-    return n * w * w / 3.0  # windows advance by about half their length
+    return n * w * w / 6.0
 
 
 def _banded_cost(n, band=BAND, **_):

@@ -4,8 +4,8 @@ Small k (up to ``REFINE_K``, and up to the segmented variant's smallest k): the 
 all-k DP on every s-th frame (s the smallest step leaving at most ``REFINE_FRAMES`` frames;
 pins are kept), then each k-set is refined at full resolution: every keyframe may move
 within +-s frames of its place, and an exact minimax DP over those windows (interval errors
-evaluated from the curve itself) picks the best chain; windows are re-centred and the DP
-repeated while a keyframe ends on a window's edge. Larger k: the segmented variant and,
+evaluated from the curve itself) picks the best chain, coarse to fine. Larger k: the
+segmented variant and,
 where its certificate holds, the banded DP. For each k the best of the parts is kept, and
 its C_k is the largest interval error of the returned set at full resolution.
 """
@@ -109,30 +109,34 @@ def run(
         "subsample": REGISTRY["exact"].estimate(idx.size, k_max=k_sub),
         "refine": refine_cost(n, max(0, min(refine_k, k_max) - need + 1)),
     })
-    threads = max(1, numba.get_num_threads())
     scans = scan_arrays(prepared, step, True)
-    # The small k run on the pool's threads while the segmented variant (whose kernels
-    # leave a core idle much of the time) runs on this one.
-    with ThreadPoolExecutor(max_workers=threads + 1) as pool:
+    # The small k run on the pool's threads while the segmented variant runs on this one;
+    # each part holds one of the cores' slots while it computes, so that the segmented
+    # variant (the longest serial part) keeps a core of its own and the refinement gets
+    # the rest (on 2 cores: one k at a time beside it, two once it is done).
+    with _Workers(max(1, numba.get_num_threads())) as pool:
         small_job = pool.submit(_small_sets, prepared, scans, pins, step, sub, sub_pins,
-                                idx, need, k_sub, min(refine_k, small), stages, pool)
+                                idx, need, k_sub, min(refine_k, small), stages, pool,
+                                slot=False)
         k_top = k_max
-        if run_seg:
-            # every k of its own (its cuts need a number of keyframes not known before)
-            seg = segmented.run(prepared, window=window, threshold=threshold, sigma=sigma,
-                                fixed=pins, progress=stages.hook("segmented")).selections
-            if seg.ks[0] <= k_max:
-                parts["segmented"] = seg
-                params.update(window=seg.window, threshold=threshold,
-                              segmented_k=[int(seg.ks[0]), min(int(seg.ks[-1]), k_max)])
-            k_top = min(k_max, max(small, int(seg.ks[0])))
-        if run_band:
-            bd = banded_method.certified(prepared, band=band, k_max=k_max, pins=pins,
-                                         progress=stages.hook("banded"))
-            if bd is not None and bd.certified.any():
-                parts["banded"] = bd
-                cert = np.flatnonzero(bd.certified)
-                params.update(band=band, certified_k=[int(cert[0]), int(cert[-1])])
+        with pool.slot:
+            if run_seg:
+                # every k of its own (its cuts need a number of keyframes not known before)
+                seg = segmented.run(prepared, window=window, threshold=threshold,
+                                    sigma=sigma, fixed=pins,
+                                    progress=stages.hook("segmented")).selections
+                if seg.ks[0] <= k_max:
+                    parts["segmented"] = seg
+                    params.update(window=seg.window, threshold=threshold,
+                                  segmented_k=[int(seg.ks[0]), min(int(seg.ks[-1]), k_max)])
+                k_top = min(k_max, max(small, int(seg.ks[0])))
+            if run_band:
+                bd = banded_method.certified(prepared, band=band, k_max=k_max, pins=pins,
+                                             progress=stages.hook("banded"))
+                if bd is not None and bd.certified.any():
+                    parts["banded"] = bd
+                    cert = np.flatnonzero(bd.certified)
+                    params.update(band=band, certified_k=[int(cert[0]), int(cert[-1])])
         sel, sets, errors = small_job.result()
         _more_sets(prepared, scans, pins, step, sel, idx, refine_k, sets, errors, k_top, pool)
     del scans
@@ -157,6 +161,26 @@ def run(
     sets = {k: f for k, f in sets.items() if errors[k] == best[k]}
     stages.finish()
     return Outcome(RefinedSelections(n, k_max, pins, sets, best, parts, params))
+
+
+class _Workers(ThreadPoolExecutor):
+    """A thread pool whose jobs each hold one of ``cores`` slots while they run (``slot``,
+    a semaphore the caller may hold too): at most ``cores`` parts compute at once, however
+    many wait. ``submit(..., slot=False)`` for a job that only waits on others."""
+
+    def __init__(self, cores: int):
+        super().__init__(max_workers=cores + 1)
+        self.slot = threading.BoundedSemaphore(cores)
+
+    def submit(self, fn, /, *args, slot: bool = True, **kwargs):
+        if not slot:
+            return super().submit(fn, *args, **kwargs)
+
+        def held():
+            with self.slot:
+                return fn(*args, **kwargs)
+
+        return super().submit(held)
 
 
 class _Stages:
@@ -226,8 +250,8 @@ def refined(
     frames (pins kept). For k up to ``refine_k`` (50) every keyframe of its set may then
     move within +-s frames: exact minimax DPs over those windows, coarse to fine (every
     ceil(s / 4)-th frame within +-s, the interval errors measured on that grid, then finer
-    grids around the result, the last one on every frame, exact), each re-centred while a
-    keyframe ends on its window's edge. The k above ``refine_k``, up to the segmented
+    grids around the result, the last one on every frame, exact). The k above
+    ``refine_k``, up to the segmented
     variant's smallest k, keep the subsampled DP's sets as they are. Larger k: the
     segmented variant (:func:`segmented`) and, with ``certify=True``, the banded DP's
     certified results (:func:`banded`). Each k keeps the best of these; ``error(k)`` is
@@ -249,12 +273,13 @@ def refined(
         The banded DP's, as in :func:`banded` (with ``certify=True``).
     refine_k : int >= 0, optional
         The k refined at full resolution: 2 .. refine_k (default 50,
-        ``_defaults.REFINE_K``; 0: none). Each refined k costs about 25 to 45 passes of
-        the take's frame errors (~0.1 s per 100,000 frames of D = 93 on this project's
+        ``_defaults.REFINE_K``; 0: none). Each refined k costs about 10 to 15 passes of
+        the take's frame errors (~0.06 s per 100,000 frames of D = 93 on this project's
         machine), a k left unrefined one; refined, the small k of bench_smallk's 30,000-frame
-        takes are within 0.5% of the optimum at the median (worst 1.7%), unrefined within
-        about 1% (worst 3.5%), and the gap grows with s. Values above 50 refine more k (up
-        to the segmented variant's smallest), at that cost each.
+        takes are within 0.6% of the optimum at the median (worst 2.2%), unrefined within
+        about 1% (worst 3.5%), and the gap grows with s (about 1.7% more at the median at
+        100,000 frames). Values above 50 refine more k (up to the segmented variant's
+        smallest), at that cost each.
     certify : bool, optional
         Also run the banded DP (``band``) and keep its certified results: those k are then
         ``"certified"`` (proven optimal). Default False (``_defaults.REFINE_CERTIFY``): it
@@ -317,8 +342,9 @@ def _small_sets(parts, scans, pins, step, sub, sub_pins, idx, k_lo, k_sub, top, 
     """(the subsampled DP's selections for k up to k_sub, {k: frames}, {k: squared true
     error in kernel units}) with the DP's sets for k = k_lo..top refined on the pool's
     threads (the kernels are serial and release the GIL)."""
-    sel = exact.run(sub, k_max=k_sub, fixed=sub_pins,
-                    progress=stages.hook("subsample")).selections
+    with pool.slot:
+        sel = exact.run(sub, k_max=k_sub, fixed=sub_pins,
+                        progress=stages.hook("subsample")).selections
     tick = stages.hook("refine")
     jobs = {k: pool.submit(_one, parts, scans, idx[sel.keyframes(k)], pins, step, True)
             for k in range(k_lo, min(top, sel.k_max) + 1)}
