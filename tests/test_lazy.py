@@ -126,8 +126,8 @@ def test_rough_curves_exercise_the_redo(rng, monkeypatch):
     import keyposes._lazy as lazy
 
     calls = []
-    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False: calls.append(full)
-                        or kernels.lazy_dp(mode, threads, full))
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False, **kw:
+                        calls.append(full) or kernels.lazy_dp(mode, threads, full, **kw))
     redos = redos_two = 0
     for n in range(8, 60):  # (a redo is only needed where a dropped candidate can win,
         # ties by frame included: a few of these sizes on two threads)

@@ -145,8 +145,8 @@ def test_warmup_runs_the_full_kernel_of_each_mode(monkeypatch):
     from keyposes._kernels.entries import INTERP, LINE, SPHERES
 
     ran = set()
-    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False: ran.add(
-        (mode, threads, full)) or kernels.lazy_dp(mode, threads, full))
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False, **kw: ran.add(
+        (mode, threads, full)) or kernels.lazy_dp(mode, threads, full, **kw))
     assert main(["warmup", "-q", "--all"]) == 0
     for mode in (INTERP, LINE, SPHERES):  # positions, line error, rotation locators
         assert (mode, 1, True) in ran and (mode, 1, False) in ran, mode

@@ -16,11 +16,12 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
-from keyposes._kernels.entries import RUN_START, SEED, SPHERE_ROUND, STAMP, entry_mode
+from keyposes._kernels.entries import INTERP, RUN_START, SEED, SPHERE_ROUND, STAMP, entry_mode
 from keyposes._kernels.lazy import lazy_dp
 from keyposes._kernels.pipeline import N_STATS, PROG_FLUSHED, PROG_STRIDE, RING
 from keyposes._prepared import PreparedCurve, overflow_message
 from keyposes._prepared import gram as gram_matrix
+from keyposes._quiet import no_runs, quiet_runs
 from keyposes._tasks import POLL, n_threads
 from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
@@ -90,6 +91,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
+    quiet = quiet_runs(parts.X, scale2, hold) if mode == INTERP else no_runs(n)
     sph_abs = SPHERE_ROUND * float((parts.wr * parts.wr).sum())
     # Long segments: the kernel built for the threads Numba may use, whatever the load: the
     # busy-machine fallback to one thread runs the same compiled kernel (nth = 1), not
@@ -108,7 +110,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         offT = np.zeros((m, m_max + 1), dtype=np.uint16 if m < 65536 else np.uint32)
         nth = threads if m >= parallel_min else 1
         kernel = functools.partial(sweep, mode, built_for if m >= parallel_min else 1,
-                                   full=full)
+                                   full=full, quiet=quiet[0].shape[0] > 0)
         seg_stats = np.zeros((nth, N_STATS), dtype=np.int64)
         vo = level_offsets(m, m_max)
         V = np.full(vo[m_max + 1], np.inf)  # the DP values (see _kernels/lazy.py)
@@ -123,7 +125,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                   has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
                   done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs, hold, hstart,
-                  *run_workspace(m), 1 + t)
+                  *run_workspace(m), *quiet, 1 + t)
                  for t in range(nth)]
         if progress is None and nth == 1:
             kernel(*tasks[0])
@@ -144,7 +146,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     sel = Selections(segments, n, k_max, pins)
     if keep_values:
         sel.values = kept
-    names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields")
+    names = ("triples", "visits", "redos", "entries", "touched", "waits", "yields", "direct")
     sel.stats = dict(zip(names, map(int, stats), strict=True))
     return sel
 
@@ -169,17 +171,17 @@ def level_offsets(n, m_max):
     return vo
 
 
-def sweep(mode, threads, *args, full=False):
+def sweep(mode, threads, *args, full=False, quiet=False):
     """One call of the lazy DP kernel (:func:`keyposes._kernels.lazy.lazy_dp`) for ``mode``
-    built for ``threads``, with the kernel's arguments ``args``: the kernel without the rare
-    steps, then, if it stopped at a column that needs one, the full kernel from there
-    (``full``: the full kernel from the start)."""
+    built for ``threads`` (and for quiet runs: ``quiet``), with the kernel's arguments
+    ``args``: the kernel without the rare steps, then, if it stopped at a column that needs
+    one, the full kernel from there (``full``: the full kernel from the start)."""
     if full:
-        lazy_dp(mode, threads, full=True)(*args)
+        lazy_dp(mode, threads, full=True, quiet=quiet)(*args)
         return
-    j = lazy_dp(mode, threads)(*args)
+    j = lazy_dp(mode, threads, quiet=quiet)(*args)
     if j:
-        lazy_dp(mode, threads, full=True)(*args[:-1], j)
+        lazy_dp(mode, threads, full=True, quiet=quiet)(*args[:-1], j)
 
 
 def hold_starts(hold: np.ndarray) -> np.ndarray:
@@ -208,7 +210,7 @@ def workspace(n, N, S):
     mi[:, STAMP] = -1
     mi[:, SEED] = -1
     lists = np.empty((4, n), dtype=np.int64)
-    return (mi, np.zeros((n, 4)), np.zeros((4, N)), np.zeros((S, 3)), lists[0], lists[1],
+    return (mi, np.zeros((n, 4)), np.zeros((5, N)), np.zeros((S, 3)), lists[0], lists[1],
             lists[2], lists[3])
 
 

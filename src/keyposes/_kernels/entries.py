@@ -46,13 +46,14 @@ SPHERE_ROUND = 64.0 * 2.220446049250313e-16
 # INTERP mode, while the partial maximum is at most TINY times the data's (where the table
 # recomputes the entry directly): mf[i, EV] holds the partial maximum of the direct values
 # (table.interp_sq_frame) over the same frames, at frame mi[i, ARGD], until complete.
-STAMP, STATE, LO, HI, ARGF, SEED, ARGD = 0, 1, 2, 3, 4, 5, 6
+STAMP, STATE, LO, HI, ARGF, SEED, ARGD, QRUN = 0, 1, 2, 3, 4, 5, 6, 7
 LB, EV, GIJ, C2 = 0, 1, 2, 3
 UNTOUCHED, PARTIAL, DONE = 0, 1, 2
 # Rows of the running minima over held frames (runs[row, m], see held_candidate).
 RUN_START, RUN_UPTO, RUN_ARG = 0, 1, 2
-# Scratch rows of the table kernels (scr[OUT], ...), length N.
-OUT, PF, SLO, SHI = 0, 1, 2, 3
+# Scratch rows of the table kernels (scr[OUT], ...), length N; scr[Q2, i]: a quiet run's
+# entry (i, j), a bound on its Gram values but the largest (see quiet.quiet_scan).
+OUT, PF, SLO, SHI, Q2 = 0, 1, 2, 3, 4
 
 
 def entry_mode(n_spheres, has_pos, line):
@@ -89,6 +90,38 @@ def memo_bound(mode, mi, mf, i, j, sph_abs, w2, scale, tiny):
     if mi[i, STATE] == DONE:
         return mf[i, EV]
     return lower_bound(mode, mf[i, LB], mf[i, EV], sph_abs * (j - i + 4), w2, scale, tiny)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def interp_scan(G, gd, fa, fb, f0, f1, gii, c1, c2, inv, pm, fm):
+    """INTERP mode: the Gram partial maximum ``pm`` of entry (fa, fb) (at frame ``fm``) grown
+    over frames f0..f1, as the table computes them, in two chains; (pm, fm)."""
+    pm1 = pm
+    fm1 = fm
+    fs = f0
+    while fs < f1:
+        g0 = G[fa, fs]
+        v0 = interp_term(gd[fs] - 2.0 * g0 + gii, g0, G[fb, fs], c1, c2, (fs - fa) * inv)
+        g1 = G[fa, fs + 1]
+        v1 = interp_term(gd[fs + 1] - 2.0 * g1 + gii, g1, G[fb, fs + 1], c1, c2,
+                         (fs + 1 - fa) * inv)
+        if v0 > pm:
+            pm = v0
+            fm = fs
+        if v1 > pm1:
+            pm1 = v1
+            fm1 = fs + 1
+        fs += 2
+    if fs == f1:
+        gt = G[fa, fs]
+        vt = interp_term(gd[fs] - 2.0 * gt + gii, gt, G[fb, fs], c1, c2, (fs - fa) * inv)
+        if vt > pm:
+            pm = vt
+            fm = fs
+    if pm1 > pm:
+        pm = pm1
+        fm = fm1
+    return pm, fm
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")

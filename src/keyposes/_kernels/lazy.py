@@ -27,6 +27,7 @@ from keyposes._kernels.entries import (
     LINE,
     LO,
     PARTIAL,
+    QRUN,
     SEED,
     SPHERES,
     STAMP,
@@ -36,6 +37,7 @@ from keyposes._kernels.entries import (
     complete_entry,
     direct_scan,
     held_candidate,
+    interp_scan,
     line_scan,
     lower_bound,
     memo_bound,
@@ -44,6 +46,7 @@ from keyposes._kernels.entries import (
 )
 from keyposes._kernels.lazy_ops import max2, min2
 from keyposes._kernels.pipeline import PROG_FLUSHED, PROG_STRIDE, RING, VCOLS, flush, wait_for
+from keyposes._kernels.quiet import quiet_exact, quiet_grow, quiet_start
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
@@ -57,12 +60,13 @@ SEED_AHEAD = 2
 PREFETCH = 16
 
 
-def lazy_dp(mode, threads=1, full=False):
+def lazy_dp(mode, threads=1, full=False, quiet=False):
     """The lazy DP kernel for entry mode ``mode`` (see :func:`entry_mode`) run by up to
     ``threads`` calls together, compiled (or loaded from the cache) on its first use, each
     variant its own kernel. ``full``: with the rare step, the redo (docs/lazy.md); without it
-    (the default) the kernel stops at the first column that needs one and returns it."""
-    key = (mode, threads > 1, full)
+    (the default) the kernel stops at the first column that needs one and returns it.
+    ``quiet``: with quiet runs (INTERP only, ``quiet.py``)."""
+    key = (mode, threads > 1, full, quiet and mode == INTERP)
     kernel = _KERNELS.get(key)
     if kernel is None:
         kernel = _KERNELS[key] = _make_lazy_dp(*key)
@@ -72,15 +76,20 @@ def lazy_dp(mode, threads=1, full=False):
 _KERNELS = {}
 
 
-def _make_lazy_dp(mode, par, full):
+def _make_lazy_dp(mode, par, full, quiet):
     """``_lazy_dp`` for one entry mode, on one thread or several (``par``), with the rare steps
-    or without (``full``; ``fast`` = not full): constants Numba prunes by (docs/lazy.md)."""
+    or without (``full``; ``fast`` = not full), with quiet runs or without (``quiet``):
+    constants Numba prunes by (docs/lazy.md)."""
     fast = not full
 
-    @njit(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy", no_cfunc_wrapper=True)
+    # _nrt=False: no reference counts (the kernel allocates nothing; its arrays are the
+    # caller's), so an inlined helper's array arguments cost no atomic increment (docs/lazy.md)
+    @njit(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy", no_cfunc_wrapper=True,
+          _nrt=False)
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
-                 revived, merged, invt, sph_abs, hold, hstart, runv, runs, j0):
+                 revived, merged, invt, sph_abs, hold, hstart, runv, runs, qid, qrow, qc, GQ,
+                 gq, j0):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
         and the back-pointers ``offT``, exactly as ``dp.minimax_dp`` over the error table of
         those frames (in the table's units), for the columns j = 1 + tid, 1 + tid + nth, ...
@@ -259,13 +268,17 @@ def _make_lazy_dp(mode, par, full):
                                             gj0 = G[fb, fa] if sym else G[fa, fb]
                                             mf[i, GIJ] = gj0
                                             mf[i, C2] = gi0 + gd[fb] - 2.0 * gj0  # |X_j - X_i|^2
+                                        q = np.int64(-1)
+                                        if quiet:  # a quiet run's entry: its own Gram
+                                            q = quiet_start(qid, GQ, gq, qrow, fa, fb, mi, mf, scr,
+                                                            i)
                                         mi[i, LO] = s  # an empty range at the seed
                                         mi[i, HI] = s - 1
                                         mf[i, LB] = 0.0
                                         mi[i, ARGF] = s
                                         mf[i, EV] = 0.0  # (the direct values', see ARGD)
                                         mi[i, ARGD] = s
-                                        if mode == INTERP and thr < inf:
+                                        if mode == INTERP and thr < inf and q < 0:
                                             # the seed alone, its Gram entry G[fa, s] read as
                                             # G[s, fa] when G is symmetric: the seeds of
                                             # neighbouring rows are often the same frame, so
@@ -280,6 +293,7 @@ def _make_lazy_dp(mode, par, full):
                                             mi[i, HI] = s
                                             mf[i, LB] = max2(vs0, 0.0)
                                             if mf[i, LB] <= tiny:
+                                                stats[7] += 1
                                                 mf[i, EV] = interp_sq_frame(
                                                     X, fa, fb, s, (s - fa) * invt[fb - fa])
                                 while not complete:
@@ -292,6 +306,10 @@ def _make_lazy_dp(mode, par, full):
                                         lb = mf[i, LB]  # (complete: the entry's maximum)
                                         if mode == INTERP:
                                             if lb <= tiny:  # as the table: directly
+                                                if quiet and mi[i, QRUN] >= 0:
+                                                    quiet_exact(X, GQ, gq, qrow, qc, fa, fb,
+                                                                invt[fb - fa], mi, mf, scr, i,
+                                                                stats)
                                                 # the maximum of table.interp_sq_direct's
                                                 # values (>= 0: in any order), every frame
                                                 # scanned (the Gram maximum never exceeded
@@ -343,42 +361,20 @@ def _make_lazy_dp(mode, par, full):
                                         c1 = 2.0 * gij - 2.0 * gii
                                         c2 = mf[i, C2]
                                         inv = invt[fb - fa]
-                                        if mode == INTERP:  # one loop per mode: in two chains
-                                            pm1 = pm
-                                            fm1 = fm
-                                            fs = f0
-                                            while fs < f1:
-                                                g0 = G[fa, fs]
-                                                v0 = interp_term(gd[fs] - 2.0 * g0 + gii, g0,
-                                                                  G[fb, fs], c1, c2,
-                                                                  (fs - fa) * inv)
-                                                g1 = G[fa, fs + 1]
-                                                v1 = interp_term(gd[fs + 1] - 2.0 * g1 + gii,
-                                                                  g1, G[fb, fs + 1], c1, c2,
-                                                                  (fs + 1 - fa) * inv)
-                                                if v0 > pm:
-                                                    pm = v0
-                                                    fm = fs
-                                                if v1 > pm1:
-                                                    pm1 = v1
-                                                    fm1 = fs + 1
-                                                fs += 2
-                                            if fs == f1:
-                                                gt = G[fa, fs]
-                                                vt = interp_term(gd[fs] - 2.0 * gt + gii, gt,
-                                                                  G[fb, fs], c1, c2,
-                                                                  (fs - fa) * inv)
-                                                if vt > pm:
-                                                    pm = vt
-                                                    fm = fs
-                                            if pm1 > pm:
-                                                pm = pm1
-                                                fm = fm1
+                                        q = np.int64(-1)
+                                        if quiet:
+                                            q = mi[i, QRUN]
+                                        if q >= 0:  # (see quiet.py)
+                                            pm, fm = quiet_grow(GQ, gq, qrow, qc, q, fa, fb, f0,
+                                                                f1, inv, pm, fm, mi, mf, scr, i)
+                                        elif mode == INTERP:  # one loop per mode
+                                            pm, fm = interp_scan(G, gd, fa, fb, f0, f1, gii, c1,
+                                                                 c2, inv, pm, fm)
                                             if pm <= tiny:
                                                 # the Gram form has cancelled (a hold, a
                                                 # steady drift): the direct values too, a
                                                 # lower bound the Gram values are not
-                                                stats[0] += f1 - f0 + 1
+                                                stats[7] += f1 - f0 + 1
                                                 direct_scan(X, fa, fb, f0, f1, inv, mi, mf, i)
                                         elif mode == LINE:
                                             pm, fm = line_scan(G, gd, X, fa, fb, f0, f1, gii,

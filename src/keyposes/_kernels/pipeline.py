@@ -27,8 +27,9 @@ PROG_STRIDE = 8
 # A thread waiting for the other gives way (sched_yield) after this many reads.
 SPINS = 200
 # stats: triples (frames evaluated), candidate visits, redos, entries completed, entries
-# touched, levels that waited for the other thread, times it gave way (sched_yield).
-N_STATS = 7
+# touched, levels that waited for the other thread, times it gave way (sched_yield), frames
+# evaluated directly from X (O(D) each).
+N_STATS = 8
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
