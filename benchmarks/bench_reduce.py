@@ -11,11 +11,14 @@ joint-position error (file units and % of the skeleton's height) of:
 (c) the cubic-optimal keys (``error="cubic"`` on all joint positions, ``REDUCE_ERROR``: what
     ``keyposes select --error cubic`` prints, and ``keyposes reduce --refine 0`` keeps), same
     fitter,
-(s) straight lines between the default's own keys in joint positions (what C_k measures; not
-    a playable animation: bones stretch),
-(D) keyposes' default: what ``keyposes reduce -k K`` keeps: the cubic-optimal keys refined
-    by ``keyposes.reduce(..., refine=REDUCE_REFINE)`` on the reduction's own error, fitted by
-    its defaults (``REDUCE_TANGENTS``, ``ROTATION_FORMS[0]``);
+and for each seed error of ``--seeds`` (default: ``REDUCE_ERROR`` and the others of
+``SEEDS``), the keys that error selects on all joint positions:
+
+(s) straight lines between those keys in joint positions (what C_k measures; not a playable
+    animation: bones stretch),
+(r) those keys refined by ``keyposes.reduce(..., refine=REDUCE_REFINE)`` on the reduction's own
+    error, fitted by its defaults (``REDUCE_TANGENTS``, ``ROTATION_FORMS[0]``); the seed
+    ``REDUCE_ERROR``'s is keyposes' default, what ``keyposes reduce -k K`` keeps;
 
 on the bundled clip, a synthetic take (the clip's skeleton moved by smooth random Euler
 angles) and any BVH files given with ``--takes`` (benchmarks/README.md says which real takes
@@ -25,6 +28,12 @@ the table used and where they come from).
     NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --takes a.bvh b.bvh
     NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --take none --takes a.bvh \
         --global-max 1100     # and the exact optimum of the reduction's own error (short takes)
+    NUMBA_NUM_THREADS=2 python benchmarks/bench_reduce.py --seeds interp cubic --timing 3
+
+Each take's line gives the CPU seconds (and wall) of each seed's selection (the exact DP on
+every k) and of its refinement at each k; ``--timing R`` adds the medians of R runs of
+``analyze(smooth_curve(2000))`` (bench_core's take, the issue's reference) and of each
+seed's selection + one refinement on the synthetic take (N = 2,000) and the clip.
 """
 
 from __future__ import annotations
@@ -42,8 +51,26 @@ import keyposes
 from keyposes import _defaults
 
 FRACTIONS = (0.02, 0.05, 0.10, 0.20)
-COLUMNS = ("uniform", "Douglas-Peucker", "line-optimal", "cubic-optimal",
-           "straight lines (positions)", "default")
+PLAIN = ("uniform", "Douglas-Peucker", "line-optimal", "cubic-optimal")
+#: The selection errors the refinement can start from (the table's --seeds default).
+SEEDS = ("cubic", "interp", "line")
+
+
+def seed_order(seeds) -> list[str]:
+    """The seeds with REDUCE_ERROR (the default's) first."""
+    seeds = list(dict.fromkeys(seeds))
+    if _defaults.REDUCE_ERROR in seeds:
+        seeds.remove(_defaults.REDUCE_ERROR)
+        seeds.insert(0, _defaults.REDUCE_ERROR)
+    return seeds
+
+
+def columns(seeds) -> list[str]:
+    out = list(PLAIN)
+    for e in seeds:
+        tag = "default: " if e == _defaults.REDUCE_ERROR else ""
+        out += [f"straight lines ({e} keys)", f"{tag}{e} keys refined"]
+    return out
 
 
 def synthetic_take(n_frames: int = 2000, seed: int = 0):
@@ -88,11 +115,11 @@ def douglas_peucker(X: np.ndarray, k: int) -> np.ndarray:
     return np.array(sorted(keys), dtype=np.int64)
 
 
-def default_selection(anim):
+def default_selection(anim, error: str | None = None):
     """What ``keyposes reduce`` analyses by default: every joint's position, its default
-    selection error, every frame, the exact method."""
+    selection error (or `error`), every frame, the exact method."""
     curve = keyposes.curve_from_animation(anim, mode=_defaults.CURVE_MODE)
-    error = _defaults.REDUCE_ERROR
+    error = _defaults.REDUCE_ERROR if error is None else error
     return keyposes.analyze(curve, error=error, method="exact"), error
 
 
@@ -103,33 +130,36 @@ def default_reduction(anim, keys):
         return keyposes.reduce(anim, keys, refine=_defaults.REDUCE_REFINE)
 
 
-def rows_for(anim, name: str):
-    """The table rows of one take, the seconds the two selections took, and the default
-    selection."""
+def rows_for(anim, name: str, seeds):
+    """The table rows of one take, the seconds its selections and refinements took (CPU, and
+    wall in brackets), and each seed's selection."""
     n = anim.n_frames
     X = anim.positions.reshape(n, -1)
-    t0 = time.perf_counter()
     line = keyposes.analyze(X, method="exact")
-    t1 = time.perf_counter()
-    default, error = default_selection(anim)
-    t2 = time.perf_counter()
+    selections, seconds = {}, {}
+    for e in seeds:
+        c0, w0 = time.process_time(), time.perf_counter()
+        selections[e], _ = default_selection(anim, e)
+        seconds[f"{e} selection"] = (time.process_time() - c0, time.perf_counter() - w0)
+    cubic = selections.get("cubic") or keyposes.analyze(X, error="cubic", method="exact")
     rows = []
-    refine = 0.0
     for frac in FRACTIONS:
         k = max(2, round(frac * n))
         sets = [np.unique(np.linspace(0, n - 1, k).round().astype(np.int64)),
-                douglas_peucker(X, k), line.keyframes(k), default.keyframes(k)]
+                douglas_peucker(X, k), line.keyframes(k), cubic.keyframes(k)]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
             reds = [keyposes.reduce(anim, keys) for keys in sets]
-        t3 = time.process_time()
-        own = default_reduction(anim, default.keyframes(k))
-        refine += time.process_time() - t3
         cells = [(r.max_error, r.mean_error) for r in reds]
-        cells += [(own.linear_max_error, own.linear_mean_error),
-                  (own.max_error, own.mean_error)]
+        for e in seeds:
+            c0, w0 = time.process_time(), time.perf_counter()
+            own = default_reduction(anim, selections[e].keyframes(k))
+            seconds[f"{e} refine k={k}"] = (time.process_time() - c0,
+                                            time.perf_counter() - w0)
+            cells += [(own.linear_max_error, own.linear_mean_error),
+                      (own.max_error, own.mean_error)]
         rows.append((name, n, k, frac, anim.size(), cells))
-    return rows, {"line": t1 - t0, error: t2 - t1, "refinement CPU (4 k)": refine}, default
+    return rows, seconds, selections
 
 
 def global_rows(anim, name: str, selection) -> list[str]:
@@ -162,9 +192,10 @@ def global_rows(anim, name: str, selection) -> list[str]:
     return out
 
 
-def table(rows) -> str:
-    head = ("| take | k (% of N) | " + " | ".join(COLUMNS) + " |\n|---|---|"
-            + "---|" * len(COLUMNS))
+def table(rows, seeds) -> str:
+    cols = columns(seeds)
+    head = ("| take | k (% of N) | " + " | ".join(cols) + " |\n|---|---|"
+            + "---|" * len(cols))
     out = [head]
     for name, n, k, frac, size, cells in rows:
         best_max = min(mx for mx, _ in cells)
@@ -178,18 +209,39 @@ def table(rows) -> str:
     return "\n".join(out)
 
 
-def verdict(rows) -> str:
-    """How often the default has the smallest max, and its mean against the best column."""
-    wins = sum(cells[-1][0] <= min(mx for mx, _ in cells) for *_, cells in rows)
-    ratio = [cells[-1][1] / min(mean for _, mean in cells) for *_, cells in rows]
-    return (f"default has the smallest max error in {wins} of {len(rows)} rows; its mean is "
-            f"within {max(ratio):.2f}x of the best column's (worst row)")
+def verdict(rows, seeds) -> str:
+    """For each seed's refined keys: in how many rows they have the smallest max of the
+    issue's columns (uniform, Douglas-Peucker, line-optimal, straight lines between their own
+    keys), and of every column (the cubic-optimal keys and the other seeds' refined keys
+    too); their mean against the best of those columns' (worst row)."""
+    out = []
+    plain = len(PLAIN)
+    for i, e in enumerate(seeds):
+        col = plain + 2 * i + 1
+        own = [0, 1, 2, col - 1, col]
+        wins = sum(cells[col][0] <= min(cells[j][0] for j in own) for *_, cells in rows)
+        every = sum(cells[col][0] <= min(mx for mx, _ in cells) for *_, cells in rows)
+        ratio = max(cells[col][1] / min(cells[j][1] for j in own) for *_, cells in rows)
+        ratio_all = max(cells[col][1] / min(mean for _, mean in cells) for *_, cells in rows)
+        tag = " (the default)" if e == _defaults.REDUCE_ERROR else ""
+        out.append(f"{e} keys refined{tag}: the smallest max of the issue's columns in {wins} "
+                   f"of {len(rows)} rows, of every column in {every}; its mean within "
+                   f"{ratio:.3f}x of the best of the issue's columns (worst row), "
+                   f"{ratio_all:.3f}x of every column's")
+    for i, e in enumerate(seeds[1:], 1):
+        a, b = plain + 1, plain + 2 * i + 1
+        lower = sum(cells[b][0] < cells[a][0] for *_, cells in rows)
+        higher = sum(cells[b][0] > cells[a][0] for *_, cells in rows)
+        worst = max(cells[b][0] / cells[a][0] for *_, cells in rows)
+        out.append(f"{e} keys refined against {seeds[0]} keys refined: a smaller max in "
+                   f"{lower} rows, a larger one in {higher} (up to {worst:.2f}x)")
+    return "\n".join(out)
 
 
-def decimate_rows(anim, name: str, npz: Path, selection):
-    """Blender Decimate (RATIO) against keyposes' default at equal total keys (keys summed
-    over channels; keyposes keys every channel at its k frames): rows of (name, keep,
-    decimate keys, its max, mean, keyposes keys, its max, mean)."""
+def decimate_rows(anim, name: str, npz: Path, selections):
+    """Blender Decimate (RATIO or ERROR) against each seed's refined keys at equal total keys
+    (keys summed over channels; keyposes keys every channel at its k frames): rows of (name,
+    setting, decimate keys, its max, mean, keyposes keys, [(max, mean) per seed])."""
     data = np.load(npz)
     original, decimated = data["original"], data["decimated"]
     mode = str(data["mode"]) if "mode" in data else "RATIO"
@@ -197,19 +249,80 @@ def decimate_rows(anim, name: str, npz: Path, selection):
     for i, keep in enumerate(data["ratios"]):
         err = np.linalg.norm(decimated[i] - original, axis=-1)
         k = max(2, round(int(data["keys"][i]) / anim.n_channels))
-        red = default_reduction(anim, selection.keyframes(k))
+        cells = []
+        for sel in selections.values():
+            red = default_reduction(anim, sel.keyframes(k))
+            cells.append((red.max_error, red.mean_error))
         rows.append((name, f"{mode} {keep:g}", int(data["keys"][i]), float(err.max()),
-                     float(err.mean()), k * anim.n_channels, red.max_error, red.mean_error))
+                     float(err.mean()), k * anim.n_channels, cells))
     return rows
 
 
-def decimate_table(rows) -> str:
+def decimate_table(rows, seeds) -> str:
+    seeds_head = " | ".join(f"keyposes max / mean ({e} keys refined)" for e in seeds)
     out = ["| take | Decimate setting | Decimate keys | Decimate max / mean | keyposes keys | "
-           "keyposes max / mean |", "|---|---|---|---|---|---|"]
-    for name, keep, dk, dmax, dmean, kk, kmax, kmean in rows:
+           + seeds_head + " |", "|---|---|---|---|---|" + "---|" * len(seeds)]
+    won = [0] * len(seeds)
+    for name, keep, dk, dmax, dmean, kk, cells in rows:
         out.append(f"| {name} | {keep} | {dk} | {dmax:.3g} / {dmean:.3g} | {kk} | "
-                   f"{kmax:.3g} / {kmean:.3g} |")
+                   + " | ".join(f"{mx:.3g} / {mean:.3g}" for mx, mean in cells) + " |")
+        for i, (mx, mean) in enumerate(cells):
+            won[i] += mx < dmax and mean < dmean
+    out += [f"{e} keys refined: smaller max and mean than Decimate in {w} of {len(rows)} rows"
+            for e, w in zip(seeds, won, strict=True)]
     return "\n".join(out)
+
+
+def _plain(anim, keys):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", keyposes.GimbalLockWarning)
+        return keyposes.reduce(anim, keys)
+
+
+def _median_seconds(fn, runs: int) -> tuple[float, float]:
+    """(CPU, wall) seconds of fn(), medians of `runs` runs after one warm-up."""
+    fn()
+    cpu, wall = [], []
+    for _ in range(runs):
+        c0, w0 = time.process_time(), time.perf_counter()
+        fn()
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
+    return float(np.median(cpu)), float(np.median(wall))
+
+
+def timing(takes, seeds, runs: int, n_ref: int = 2000) -> list[str]:
+    """The issue's time target: each seed's selection (the exact DP, every k) + one
+    refinement (at 5% of the frames) against ``analyze(smooth_curve(2000))``, bench_core's
+    take and reference; medians of `runs`, CPU (wall), the reference run between the seeds'
+    runs."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from _curves import smooth_curve
+
+    X = smooth_curve(n_ref)
+    out = ["| take | what | CPU s | wall s | CPU / reference | wall / reference |",
+           "|---|---|---|---|---|---|"]
+    for name, anim in takes:
+        k = max(2, round(0.05 * anim.n_frames))
+        for e in seeds:
+            ref = _median_seconds(lambda: keyposes.analyze(X), runs)
+            sel = _median_seconds(lambda e=e, a=anim: default_selection(a, e), runs)
+            keys = default_selection(anim, e)[0].keyframes(k)
+            ref2 = _median_seconds(lambda: keyposes.analyze(X), runs)
+            ref = ((ref[0] + ref2[0]) / 2, (ref[1] + ref2[1]) / 2)
+            fit = _median_seconds(lambda keys=keys, a=anim: _plain(a, keys), runs)
+            red = _median_seconds(lambda keys=keys, a=anim: default_reduction(a, keys), runs)
+            refine = (red[0] - fit[0], red[1] - fit[1])
+            rows = [(f"analyze(smooth_curve({n_ref})) (reference)", ref),
+                    (f"{e} selection (exact, every k)", sel),
+                    (f"{e} refinement at k = {k} (reduce with refine - without)", refine),
+                    (f"{e} selection + refinement", (sel[0] + refine[0], sel[1] + refine[1]))]
+            for what, (c, w) in rows:
+                out.append(f"| {name} (N = {anim.n_frames}) | {what} | {c:.3f} | {w:.3f} | "
+                           f"{c / ref[0]:.2f} | {w / ref[1]:.2f} |")
+    return out
 
 
 def main(argv=None):
@@ -218,12 +331,21 @@ def main(argv=None):
     p.add_argument("--frames", type=int, default=2000, help="synthetic take length")
     p.add_argument("--takes", nargs="*", default=[], metavar="BVH",
                    help="more takes (BVH files) to measure")
+    p.add_argument("--seeds", nargs="+", choices=SEEDS, default=list(SEEDS[:2]),
+                   metavar="ERROR", help=f"selection errors whose keys the refinement starts "
+                   f"from, one pair of columns each (of {', '.join(SEEDS)}; default: "
+                   f"{' '.join(SEEDS[:2])}; REDUCE_ERROR's is the default's)")
     p.add_argument("--global-max", type=int, default=0, metavar="N",
                    help="for takes of at most N frames, also the exact optimum of the "
                         "reduction's own max error over all key sets (O(N^3))")
     p.add_argument("--decimate", metavar="DIR",
                    help="folder of peer_decimate.py results (dec_TAKE*.npz) to compare with")
+    p.add_argument("--timing", type=int, default=0, metavar="RUNS",
+                   help="also time each seed's selection + refinement against "
+                        "analyze(smooth_curve(2000)) on the clip and the synthetic take, "
+                        "medians of RUNS")
     args = p.parse_args(argv)
+    seeds = seed_order(args.seeds)
     takes = []
     if args.take in ("jumps", "both"):
         takes.append(("jumps", keyposes.sample("jumps")))
@@ -234,26 +356,31 @@ def main(argv=None):
     print(f"load average {os.getloadavg()[0]:.1f}; defaults: keys by error "
           f"{_defaults.REDUCE_ERROR!r} refined within {_defaults.REDUCE_REFINE} frames, "
           f"{_defaults.REDUCE_TANGENTS} tangents, {_defaults.ROTATION_FORMS[0]} rotations; "
-          "cells: max / mean "
+          f"seeds {' '.join(seeds)}; cells: max / mean "
           "joint-position error, file units (max in % of skeleton height); bold: best")
     for name, anim in takes:
-        r, seconds, selection = rows_for(anim, name)
+        r, seconds, selections = rows_for(anim, name, seeds)
         rows += r
         for npz in sorted(Path(args.decimate or ".").glob(f"dec_{name}*.npz")):
             if args.decimate:
-                peer += decimate_rows(anim, name, npz, selection)
+                peer += decimate_rows(anim, name, npz, selections)
         if anim.n_frames <= args.global_max:
-            best += global_rows(anim, name, selection)
-        print(f"{name}: {anim.n_frames} frames; selection seconds "
-              + ", ".join(f"{e} {s:.2f}" for e, s in seconds.items()), flush=True)
-    print(table(rows))
-    print(verdict(rows))
+            best += global_rows(anim, name, selections[seeds[0]])
+        print(f"{name}: {anim.n_frames} frames; seconds CPU (wall) "
+              + ", ".join(f"{e} {c:.2f} ({w:.2f})" for e, (c, w) in seconds.items()),
+              flush=True)
+    print(table(rows, seeds))
+    print(verdict(rows, seeds))
     if peer:
-        print(decimate_table(peer))
+        print(decimate_table(peer, seeds))
     if best:
         print("| take | k (% of N) | exact optimum (max) | default (refined) max | ratio | "
               "table CPU s |\n|---|---|---|---|---|---|")
         print("\n".join(best))
+    if args.timing:
+        timed = [(n, a) for n, a in takes if n in ("jumps", "synthetic")]
+        print(f"load average {os.getloadavg()[0]:.1f}")
+        print("\n".join(timing(timed, seeds, args.timing)))
 
 
 if __name__ == "__main__":
