@@ -73,6 +73,7 @@ def test_reduce_keeps_exactly_the_frames_select_prints(walk, tmp_path, capsys):
     frames, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q", "--error",
                                         "cubic"])
     interp, _ = _select_frames(capsys, ["select", str(walk), "-k", "7", "-q"])
+    assert frames != interp  # so the keys below tell the default seed (cubic) from interp
     assert main(["reduce", str(walk), "-k", "7", "--out", str(tmp_path / "i.bvh"), "--keys",
                  str(tmp_path / "i.json"), "-q", "--error", "interp", "--refine", "0"]) == 0
     assert "interp error" in capsys.readouterr().out

@@ -82,7 +82,10 @@ REDUCE_TANGENTS = "broken"
 #: reduction plays between two keys. On the four takes of benchmarks/bench_reduce.py at
 #: k = 2, 5, 10, 20% its keys, fitted with broken tangents and quaternion rotations, had the
 #: smaller max joint error than the straight-line-optimal keys in 16 of 16 rows (e.g. the
-#: bundled clip at 5%: 0.181 against 0.291).
+#: bundled clip at 5%: 0.181 against 0.291). It also seeds the refinement (REDUCE_REFINE)
+#: best: refined from the interp keys (the table-free DP, 7-11x less selection time) the max
+#: was larger in 8 of the 16 rows (up to 2.7x, the clip at 10%: 0.111 against 0.0415), smaller
+#: in 1 (bench_reduce.py --seeds cubic interp line, 2026-12-24 19:31).
 REDUCE_ERROR = "cubic"
 #: Frames each key may move by in `keyposes reduce`'s key refinement (reduction/refine.py:
 #: a corridor DP on the reduction's own playback error, then on its mean under that max);
