@@ -507,6 +507,24 @@ def test_progress_only_on_a_terminal(tiny, monkeypatch, capsys):
     assert "analysing" not in capsys.readouterr().err
 
 
+def test_reading_a_long_take_shows_a_line_from_the_start(tiny, monkeypatch):
+    """A file the reader is expected to take a second or more on (its size over
+    run.READ_BYTES_PER_SECOND) says it is being read from the start; a quick one nothing."""
+    from keyposes.cli import run
+
+    fake = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", fake)
+    assert main(["diagram", str(tiny)]) == 0
+    assert "reading" not in fake.getvalue()
+    monkeypatch.setattr(run, "READ_BYTES_PER_SECOND", tiny.stat().st_size / 2.0)  # 2 s
+    fake = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", fake)
+    assert main(["diagram", str(tiny)]) == 0
+    shown = fake.getvalue()
+    assert f"reading {tiny.name}" in shown
+    assert shown.index("reading") < shown.find("analysing") or "analysing" not in shown
+
+
 def test_importing_keyposes_loads_neither_cli_nor_matplotlib():
     code = (
         "import sys, keyposes; "

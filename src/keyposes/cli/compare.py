@@ -108,7 +108,7 @@ def run(args, console):
     args.file = args.files[0]
     base, combos, joint_sets = _combinations(args)
     check_outputs(args, [args.file])
-    anim = load(args.file, args.max_read)
+    anim = load(args.file, args.max_read, console)
     for js in joint_sets:
         for j in js or ():
             check_joint(anim, j)
@@ -308,7 +308,7 @@ def run_takes(args, console):
         # What the library says of one take (a still take, a header's frame count) names it.
         with warnings.catch_warnings(record=True) as said:
             warnings.simplefilter("always")
-            anim = load(path, args.max_read)
+            anim = load(path, args.max_read, console)
             settings = settings_from(args)
             runs.append(compute(path, anim, settings, prepare(anim, settings, console),
                                 console))

@@ -64,7 +64,7 @@ def run(args, console):
         raise UsageError("--joints-table splits the interpolation error of each key pose "
                          f"among the joints; it does not apply to --error {args.error}")
     check_outputs(args, [args.file])
-    anim = load(args.file, args.max_read)
+    anim = load(args.file, args.max_read, console)
     return report_diagram(args, anim, args.file, console)
 
 

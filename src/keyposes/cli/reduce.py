@@ -134,7 +134,7 @@ def run(args, console):
     if args.error is None:
         translation = getattr(args, "mode", CURVE_MODE) == "translation"
         args.error = REDUCE_ERROR if translation else ERROR
-    anim = load(args.file, args.max_read)
+    anim = load(args.file, args.max_read, console)
     settings = settings_from(args)
     result, k, keyframes, tol = chosen_keyframes(args, anim, settings, console)
     refine = args.refine

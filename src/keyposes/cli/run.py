@@ -21,10 +21,17 @@ from keyposes.cli.explain import (
     out_of_memory,
 )
 
+# The reader's rate for the reading line's estimate (bytes per second; measured 9-13 MB/s on a
+# 67 MB take of 100,000 frames, this project's 2-core machine): a file expected to take at
+# least a second shows the line from the start, others once they take that long.
+READ_BYTES_PER_SECOND = 10e6
 
-def load(path, max_bytes=_defaults.MAX_BVH_BYTES):
+
+def load(path, max_bytes=_defaults.MAX_BVH_BYTES, console=None):
     """The animation in the file at ``path``, reading at most ``max_bytes`` (--max-read);
-    every failure is an InputError of one line."""
+    every failure is an InputError of one line. With a ``console``, a progress line says
+    the file is being read (a long take takes seconds)."""
+    import contextlib
     import stat
 
     from keyposes.exceptions import BVHError, BVHSizeError
@@ -42,8 +49,11 @@ def load(path, max_bytes=_defaults.MAX_BVH_BYTES):
     if not stat.S_ISREG(mode):  # a FIFO would block in open() forever, a device never end
         raise InputError(f"{path} is not a regular file (a pipe, device or socket); "
                          "expected a .bvh or .bvh.gz file")
+    line = contextlib.nullcontext() if console is None else console.phase(
+        f"reading {p.name}", expected=p.stat().st_size / READ_BYTES_PER_SECOND)
     try:
-        return load_bvh(p, max_bytes=max_bytes)
+        with line:
+            return load_bvh(p, max_bytes=max_bytes)
     except BVHSizeError as e:
         raise InputError(
             f"{path}: larger than --max-read {_size(e.max_bytes)} (or inflates past it); give "

@@ -57,7 +57,7 @@ def add_parser(sub):
 
 def run(args, console):
     check_outputs(args, [args.file])
-    anim = load(args.file, args.max_read)
+    anim = load(args.file, args.max_read, console)
     settings = settings_from(args)
     result, ks, tol = analyze_for_keys(args, anim, settings, console)
     out = [_selection(result, k) for k in ks]
