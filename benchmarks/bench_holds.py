@@ -34,7 +34,8 @@ def _hold(X, n, at, noise=0.0):
 
 
 def cases():
-    """{name: (N, D) positions}: the issue's rows, and a hold at the end."""
+    """{name: (N, D) positions}: the issue's rows, a hold at the end, and holds with 1e-6
+    noise in the middle and at the end."""
     X = _real()
     return {
         "real3000": X[:3000],
@@ -44,6 +45,10 @@ def cases():
         "real1000+hold1000+real1000": np.concatenate([X[:1000], _hold(X, 1000, 999),
                                                       X[1000:2000]]),
         "real1500+hold1500": np.concatenate([X[:1500], _hold(X, 1500, 1499)]),
+        "real1000+hold1000(1e-6)+real1000": np.concatenate([X[:1000],
+                                                            _hold(X, 1000, 999, 1e-6),
+                                                            X[1000:2000]]),
+        "real1500+hold1500(1e-6)": np.concatenate([X[:1500], _hold(X, 1500, 1499, 1e-6)]),
         "still2000": _hold(X, 2000, 0),
         "real2000": X[:2000],
     }
