@@ -109,13 +109,12 @@ def run(
         "subsample": REGISTRY["exact"].estimate(idx.size, k_max=k_sub),
         "refine": refine_cost(n, max(0, min(refine_k, k_max) - need + 1)),
     })
-    scans = scan_arrays(prepared, step, True)
     # The small k run on the pool's threads while the segmented variant runs on this one;
     # each part holds one of the cores' slots while it computes, so that the segmented
     # variant (the longest serial part) keeps a core of its own and the refinement gets
     # the rest (on 2 cores: one k at a time beside it, two once it is done).
     with _Workers(max(1, numba.get_num_threads())) as pool:
-        small_job = pool.submit(_small_sets, prepared, scans, pins, step, sub, sub_pins,
+        small_job = pool.submit(_small_sets, prepared, pins, step, sub, sub_pins,
                                 idx, need, k_sub, min(refine_k, small), stages, pool,
                                 slot=False)
         k_top = k_max
@@ -137,7 +136,7 @@ def run(
                     parts["banded"] = bd
                     cert = np.flatnonzero(bd.certified)
                     params.update(band=band, certified_k=[int(cert[0]), int(cert[-1])])
-        sel, sets, errors = small_job.result()
+        sel, scans, sets, errors = small_job.result()
         _more_sets(prepared, scans, pins, step, sel, idx, refine_k, sets, errors, k_top, pool)
     del scans
     top = min(refine_k, k_top)
@@ -337,12 +336,13 @@ def _subsample(parts: PreparedCurve, pins: np.ndarray, step: int):
     return idx, sub, np.searchsorted(idx, pins)
 
 
-def _small_sets(parts, scans, pins, step, sub, sub_pins, idx, k_lo, k_sub, top, stages,
-                pool):
-    """(the subsampled DP's selections for k up to k_sub, {k: frames}, {k: squared true
-    error in kernel units}) with the DP's sets for k = k_lo..top refined on the pool's
-    threads (the kernels are serial and release the GIL)."""
+def _small_sets(parts, pins, step, sub, sub_pins, idx, k_lo, k_sub, top, stages, pool):
+    """(the subsampled DP's selections for k up to k_sub, the refinement's scan arrays,
+    {k: frames}, {k: squared true error in kernel units}) with the DP's sets for k =
+    k_lo..top refined on the pool's threads (the kernels are serial and release the
+    GIL)."""
     with pool.slot:
+        scans = scan_arrays(parts, step, True)
         sel = exact.run(sub, k_max=k_sub, fixed=sub_pins,
                         progress=stages.hook("subsample")).selections
     tick = stages.hook("refine")
@@ -353,7 +353,7 @@ def _small_sets(parts, scans, pins, step, sub, sub_pins, idx, k_lo, k_sub, top, 
         sets[k], errors[k] = job.result()
         if tick is not None:
             tick(done, len(jobs))
-    return sel, sets, errors
+    return sel, scans, sets, errors
 
 
 def _one(parts, scans, frames, pins, step, refine_it):
