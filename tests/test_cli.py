@@ -490,18 +490,21 @@ def test_progress_only_on_a_terminal(tiny, monkeypatch, capsys):
 
     fake = _FakeTTY()
     monkeypatch.setattr(sys, "stderr", fake)
+    assert main(["diagram", str(tiny), "-q"]) == 0  # quiet: nothing, even while compiling
+    assert fake.getvalue() == ""
+    fake = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", fake)
+    # kernels compiled above; quicker than PROGRESS_MIN_SECONDS (an hour here, so that a
+    # busy machine cannot push the run over it): no line
+    monkeypatch.setattr(console, "PROGRESS_MIN_SECONDS", 3600.0)
     assert main(["diagram", str(tiny)]) == 0
-    assert "analysing" not in fake.getvalue()  # too quick to need a progress line
+    assert "analysing" not in fake.getvalue()
     monkeypatch.setattr(console, "PROGRESS_MIN_SECONDS", 0.0)
     fake = _FakeTTY()
     monkeypatch.setattr(sys, "stderr", fake)
     assert main(["diagram", str(tiny)]) == 0
     shown = fake.getvalue()
     assert "analysing 40 frames" in shown and "[####" in shown and shown.endswith("\n")
-    fake = _FakeTTY()
-    monkeypatch.setattr(sys, "stderr", fake)
-    assert main(["diagram", str(tiny), "-q"]) == 0
-    assert fake.getvalue() == ""
     capsys.readouterr()
     assert main(["diagram", str(tiny)]) == 0  # capsys' stderr is no terminal
     assert "analysing" not in capsys.readouterr().err
