@@ -106,3 +106,17 @@ def test_the_bounds_hold_for_every_frame(rng, noise, offset):
                 assert g >= quiet_cut(out[f], dv, dg, gam), (i, j, f)
                 checked += 1
     assert checked == L * (L - 1) * (L - 2) // 6
+
+
+def test_a_noisy_hold_after_motion_is_one_candidate():
+    # 200 moving frames, then 300 held with noise: the hold's DP values are nearly equal
+    # (the motion's error dominates them), and main's code visited each of its frames as a
+    # candidate at every level of every column (9.6e6 visits against 9.9e5 for 500 moving
+    # frames); now the run enters a level as one candidate while its least DP value is above
+    # every entry inside it (6.6e5)
+    rng = np.random.default_rng(4)
+    base = _walk(rng, 200) * 10.0
+    X = np.concatenate([base, base[-1] + 1e-7 * rng.normal(size=(300, 6))])
+    held = _assert_same({"positions": X}).stats
+    moving = lazy_salient_poses(prepare(_walk(np.random.default_rng(1), 500) * 10.0)).stats
+    assert held["visits"] <= 1.25 * moving["visits"]

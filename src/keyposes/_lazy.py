@@ -91,7 +91,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
     mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
-    quiet = quiet_runs(parts.X, scale2, hold) if mode == INTERP else no_runs(n)
+    quiet = (quiet_runs(parts.X, scale2, hold, parts.wp * parts.wp, parts.scale)
+             if mode == INTERP else no_runs(n))
     sph_abs = SPHERE_ROUND * float((parts.wr * parts.wr).sum())
     # Long segments: the kernel built for the threads Numba may use, whatever the load: the
     # busy-machine fallback to one thread runs the same compiled kernel (nth = 1), not
@@ -125,7 +126,7 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                   has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
                   done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs, hold, hstart,
-                  *run_workspace(m), *quiet, 1 + t)
+                  *run_workspace(m), *quiet, *run_workspace(m), 1 + t)
                  for t in range(nth)]
         if progress is None and nth == 1:
             kernel(*tasks[0])

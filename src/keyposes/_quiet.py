@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from keyposes._kernels.quiet import DG, DV, GAM
+from keyposes._kernels.quiet import DG, DV, EBAR, GAM, QSTART
 from keyposes._kernels.table import TINY
 from keyposes._memory import available_memory
 from keyposes._prepared import gram
@@ -52,14 +52,16 @@ QUIET_FREE = 0.5
 
 def no_runs(n: int):
     """The kernel arrays of a take without quiet runs (see :func:`quiet_runs`): no ``qid``."""
-    return (np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((1, 4)),
+    return (np.zeros(0, dtype=np.int64), np.zeros(1, dtype=np.int64), np.zeros((1, 8)),
             np.zeros(1), np.zeros(1))
 
 
-def quiet_runs(X: np.ndarray, scale2: float, hold: np.ndarray | None = None):
+def quiet_runs(X: np.ndarray, scale2: float, hold: np.ndarray | None = None, w2: float = 1.0,
+               scale: float = 1.0):
     """(qid, qrow, qc, GQ, gq): the quiet runs of the detrended positions X (N, D) and their
     Gram matrices in ``_kernels/quiet.py``'s layouts; ``hold`` (N,) the last frame of each
-    frame's run of equal frames (a run inside one is left out: its entries are 0 already)."""
+    frame's run of equal frames (a run inside one is left out: its entries are 0 already);
+    ``w2``, ``scale``: the squared position weight and the table's scale (for EBAR)."""
     n, D = X.shape
     tiny = TINY * scale2
     if n < QUIET_MIN or D == 0 or not tiny > 0.0 or \
@@ -99,7 +101,7 @@ def quiet_runs(X: np.ndarray, scale2: float, hold: np.ndarray | None = None):
     kept.sort()
     qid = np.full(n, -1, dtype=np.int64)
     qrow = np.zeros(n, dtype=np.int64)
-    qc = np.zeros((len(kept), 4))
+    qc = np.zeros((len(kept), 8))
     GQ = np.empty(size)
     gq = np.zeros(n)
     base = 0
@@ -115,6 +117,9 @@ def quiet_runs(X: np.ndarray, scale2: float, hold: np.ndarray | None = None):
         r = float(np.sqrt(np.einsum("ij,ij->i", Y, Y).max())) * (1 + 1e-6)
         qc[q, [DV, DG, GAM]] = 64 * EPS * (mx + r), 64 * (D + 10) * EPS * r * r, \
             2 * (D + 2) * EPS
+        # every entry inside: its residuals at most 2 r long (1 + 1e-6: the kernel's roundings)
+        qc[q, EBAR] = np.sqrt(w2 * (1 + qc[q, GAM])) * (2 * r + qc[q, DV]) * scale * (1 + 1e-6)
+        qc[q, QSTART] = s
         base += L * L
     return qid, qrow, qc, GQ, gq
 

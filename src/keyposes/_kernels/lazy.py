@@ -46,7 +46,13 @@ from keyposes._kernels.entries import (
 )
 from keyposes._kernels.lazy_ops import max2, min2
 from keyposes._kernels.pipeline import PROG_FLUSHED, PROG_STRIDE, RING, VCOLS, flush, wait_for
-from keyposes._kernels.quiet import quiet_exact, quiet_grow, quiet_start
+from keyposes._kernels.quiet import (
+    quiet_candidate,
+    quiet_column,
+    quiet_exact,
+    quiet_grow,
+    quiet_start,
+)
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
@@ -89,16 +95,12 @@ def _make_lazy_dp(mode, par, full, quiet):
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
                  revived, merged, invt, sph_abs, hold, hstart, runv, runs, qid, qrow, qc, GQ,
-                 gq, j0):
+                 gq, qrunv, qruns, j0):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
-        and the back-pointers ``offT``, exactly as ``dp.minimax_dp`` over the error table of
-        those frames (in the table's units), for the columns j = 1 + tid, 1 + tid + nth, ...
-        from column ``j0`` on: 0 once the columns are done, else (without the rare steps) the
-        column to go on from. C_k of the segment is then ``V[vo[k] + n - k]``. docs/lazy.md
-        says what the caller sets before the call and how a column is done. ``stats`` gains
-        triples, visits, redos, completed entries and waits; ``cells`` (CELL_DONE, CELL_TOTAL,
-        CELL_STOP) the work done, column by column, and can stop the run.
-        """
+        and the back-pointers ``offT``, as ``dp.minimax_dp`` over their error table, for the
+        columns j = 1 + tid, 1 + tid + nth, ... from ``j0`` on: 0 once done, else (without the
+        rare steps) the column to go on from. docs/lazy.md says what the caller sets, ``stats``
+        (pipeline.N_STATS) and ``cells`` (CELL_DONE, CELL_TOTAL, CELL_STOP: stops the run)."""
         big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
         myslot = PROG_STRIDE * (tid + 1)
         seen = np.int64(-1)  # the last progress read of the other thread
@@ -120,6 +122,7 @@ def _make_lazy_dp(mode, par, full, quiet):
             hs = max2(np.int64(hstart[a + j]), a) - a
             if hs >= j:
                 hs = j  # (no earlier frame equals frame j)
+            qsl = quiet_column(qid, qc, a, j) if quiet else j  # its quiet run: qsl .. j - 1
             slot = j & (RING - 1)
             vbuf[slot, 1] = inf  # level 1: only the first frame
             # column j - 1 (another thread's when nth > 1): level m > 2 here needs its level
@@ -137,8 +140,8 @@ def _make_lazy_dp(mode, par, full, quiet):
                         break
                 if m > last:
                     break
-                if m == 3:
-                    for i1 in range(1, max2(hs, 1)):
+                if m == 3:  # (the column's quiet run as one candidate: from qsl on)
+                    for i1 in range(1, max2(min2(hs, qsl), 1)):
                         alive[na] = i1
                         na += 1
                 lo_i = m - 2
@@ -181,6 +184,10 @@ def _make_lazy_dp(mode, par, full, quiet):
                     vc = pr if pr > 0.0 else 0.0  # max(C_{m-1}[i], E[i, j] = 0), as settle
                     best = vc
                     arg = ir
+                if quiet and (m >= 3) & (qsl < j):  # the quiet run as one candidate (or not)
+                    best, arg, na, qsl = quiet_candidate(V, vbuf, vb, flushed, qrunv, qruns, m,
+                                                         qsl, hs, j, qc, qid[a + j], best, arg,
+                                                         alive, na, stats)
                 # pass 0: the live candidates; pass 1, only when the best reached the smallest
                 # dropped bound: the dropped ones (one loop, so its steps are compiled once; the
                 # kernel without the rare steps stops at this column instead)
@@ -361,9 +368,7 @@ def _make_lazy_dp(mode, par, full, quiet):
                                         c1 = 2.0 * gij - 2.0 * gii
                                         c2 = mf[i, C2]
                                         inv = invt[fb - fa]
-                                        q = np.int64(-1)
-                                        if quiet:
-                                            q = mi[i, QRUN]
+                                        q = mi[i, QRUN] if quiet else np.int64(-1)
                                         if q >= 0:  # (see quiet.py)
                                             pm, fm = quiet_grow(GQ, gq, qrow, qc, q, fa, fb, f0,
                                                                 f1, inv, pm, fm, mi, mf, scr, i)

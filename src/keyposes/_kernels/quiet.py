@@ -27,14 +27,28 @@ constants (DV, DG, GAM).
 
 import math
 
+import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH
-from keyposes._kernels.entries import ARGD, ARGF, C2, EV, GIJ, LB, Q2, QRUN, direct_scan
+from keyposes._kernels.entries import (
+    ARGD,
+    ARGF,
+    C2,
+    EV,
+    GIJ,
+    LB,
+    Q2,
+    QRUN,
+    direct_scan,
+    held_candidate,
+)
 from keyposes._kernels.lazy_ops import max2, min2
 from keyposes._kernels.table import interp_term
 
-DV, DG, GAM = 0, 1, 2
+# qc[q]: the bounds' constants, an upper bound on every entry inside the run (table units) and
+# its first frame
+DV, DG, GAM, EBAR, QSTART = 0, 1, 2, 3, 4
 # The bounds' own rounding (a few operations, each off by at most eps / 2 relative), by far.
 SLACK = 1e-12
 
@@ -59,6 +73,36 @@ def quiet_cut(low, dv, dg, gam):
     if z <= 0.0:
         return -math.inf
     return z * z * (1.0 - SLACK) - dg * (1.0 + SLACK)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def quiet_column(qid, qc, a, j):
+    """qsl: column j's quiet run is its local frames qsl .. j - 1 (j: none; segment from
+    frame a)."""
+    q = qid[a + j]
+    return max2(np.int64(qc[q, QSTART]) - a, 0) if q >= 0 else np.int64(j)
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def quiet_candidate(V, vbuf, vb, flushed, runv, runs, m, qsl, hs, j, qc, q, best, arg, alive,
+                    na, stats):
+    """The frames i = max(qsl, m - 2) .. j - 1 of column j's quiet run as one candidate at
+    level m, as ``entries.held_candidate`` the held frames: their least (C_{m-1}[i], i) (the
+    running minimum in ``runv``, ``runs``), whose value max(C_{m-1}[i], E[i, j]) is
+    C_{m-1}[i] bitwise when it is at least qc[q, EBAR] (at least every entry of the run q);
+    (best, arg, na, qsl) with it. If not, the run's frames (below the held ones, from
+    ``hs``) join the live candidates ``alive[:na]`` (all below qsl), from this level on
+    (qsl = j)."""
+    pq, iq = held_candidate(V, vbuf, vb, flushed, runv, runs, m, qsl, j)
+    stats[1] += 1
+    if (iq < 0) | (pq < qc[q, EBAR]):
+        for i1 in range(max2(qsl, m - 2), min2(hs, j)):
+            alive[na] = i1
+            na += 1
+        return best, arg, na, j
+    if (pq < best) | ((pq == best) & (iq < arg)):
+        return pq, iq, na, qsl
+    return best, arg, na, qsl
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
