@@ -152,6 +152,28 @@ def test_warmup_runs_the_full_kernel_of_each_mode(monkeypatch):
         assert (mode, 1, True) in ran and (mode, 1, False) in ran, mode
 
 
+def test_warmup_builds_the_quiet_run_kernels(monkeypatch):
+    # a hold with noise far below the motion's size runs the kernel's quiet variant (its own
+    # Gram matrix): warmup compiles it, with and without the rare steps, on every thread count
+    import keyposes._kernels.lazy as kernels
+    import keyposes._lazy as lazy
+    from keyposes._kernels.entries import INTERP
+    from keyposes._lazy import MAX_THREADS
+    from keyposes._quiet import QUIET_MIN
+    from keyposes._tasks import n_threads
+    from keyposes.cli.warmup import QUIET_FRAMES
+
+    ran = set()
+    monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False, **kw: ran.add(
+        (mode, threads, full, kw.get("quiet", False))) or kernels.lazy_dp(
+        mode, threads, full, **kw))
+    assert main(["warmup", "-q"]) == 0
+    assert QUIET_FRAMES >= QUIET_MIN
+    for threads in {1, min(n_threads(), MAX_THREADS)}:
+        for full in (False, True):
+            assert (INTERP, threads, full, True) in ran, (threads, full)
+
+
 def _bvh(X):
     """A one-joint BVH whose root moves along X (N, 2) in the x-y plane."""
     rows = "".join(f"{x:.6f} {y:.6f} 0 0 0 0\n" for x, y in X)

@@ -6,7 +6,8 @@ command runs the default pipeline once on a short piece of the bundled clip: the
 (what ``keyposes diagram`` runs up to the automatic limit: its one-thread kernel, and on a
 machine with more threads the kernel that takes of ``_lazy.PARALLEL_MIN`` frames or more run)
 and the segmented method (beyond it); for the exact method also the lazy DP's kernel with its
-rare steps (see ``_lazy.sweep``: the redo that ties and rounded data can need); ``--all`` adds
+rare steps (see ``_lazy.sweep``: the redo that ties and rounded data can need) and its variant
+for quiet runs (a hold with noise far below the motion's size, ``_quiet.py``); ``--all`` adds
 the banded method, the line error and rotation locators.
 """
 
@@ -22,6 +23,7 @@ examples:
   keyposes warmup --all    every kernel (banded method, line error, rotation locators too)
 """
 FRAMES = 80  # enough for every method's small-window settings below
+QUIET_FRAMES = 40  # the held start of the quiet-run piece (at least _quiet.QUIET_MIN)
 
 
 def add_parser(sub):
@@ -59,6 +61,17 @@ def pipelines(everything=False):
     return runs
 
 
+def quiet_take(X):
+    """X (N, D) whose first QUIET_FRAMES frames hold frame 0 with noise 1e-9 of the motion's
+    size: a quiet run, whose entries the exact method bounds by their own Gram matrix."""
+    import numpy as np
+
+    held = X.copy()
+    noise = np.random.default_rng(0).standard_normal((QUIET_FRAMES, X.shape[1]))
+    held[:QUIET_FRAMES] = X[0] + 1e-9 * np.ptp(X) * noise
+    return held
+
+
 def run(args, console):
     import warnings
 
@@ -81,12 +94,16 @@ def run(args, console):
                                    full=True)
         compiled += phase.compiled
         seconds += phase.compile_seconds
-    if n_threads() > 1:  # the long takes' kernel (the pipelines above run short ones)
-        with console.phase("warming up: exact method, long takes") as phase, \
+    moving = curve_from_animation(anim, stop=FRAMES, mode="translation").positions
+    held = quiet_take(moving)
+    more = [("held poses", held, None)]
+    if n_threads() > 1:  # the long takes' kernels (the pipelines above run short ones)
+        more += [("long takes", moving, 0), ("long takes, held poses", held, 0)]
+    for name, X, parallel_min in more:
+        with console.phase(f"warming up: exact method, {name}") as phase, \
                 phase.watch_compiling():
-            curve = curve_from_animation(anim, stop=FRAMES, mode="translation")
             for full in (False, True):
-                lazy_salient_poses(prepare(curve), parallel_min=0, full=full)
+                lazy_salient_poses(prepare(X), parallel_min=parallel_min, full=full)
         compiled += phase.compiled
         seconds += phase.compile_seconds
     total = time.perf_counter() - start
