@@ -343,7 +343,7 @@ def _add_method_options(g):
         "--refine-k",
         type=int_at_least(0),
         metavar="K",
-        help="refined method: refine k = 2..K at full resolution, each costing about 30 "
+        help="refined method: refine k = 2..K at full resolution, each costing about 10-15 "
         "passes over the frames; larger k keep the subsampled DP's sets (library default "
         f"{_defaults.REFINE_K}; 0: none)",
     )
