@@ -7,6 +7,8 @@ of benchmarks/README.md::
     PYTHONPATH=src python benchmarks/cubic_bound.py --reach smooth --n 2000
     PYTHONPATH=src python benchmarks/cubic_bound.py --reach clip
     PYTHONPATH=src python benchmarks/cubic_bound.py --probes 20000
+    PYTHONPATH=src python benchmarks/cubic_bound.py --skip smooth
+    PYTHONPATH=src python benchmarks/cubic_bound.py --skip clip
 
 ``--kappa M``: the proven factor kappa_m (E[a, b] <= kappa_m E[i, j], m = b - a; values/
 cubic.py) for every span m = 4..M, in O(m) each: w_fg = a_f a_g / N1 + b_f b_g / N2 (the
@@ -25,6 +27,18 @@ gamma the looseness of a lower bound), and the cost of the rows that reach them.
 ``--probes P``: how tight a seeded lower bound is, on P random intervals (i, j) of each curve
 (smooth N = 2,000, the clip): the residuals of the fit of (i, j) at the frame where (i, j - 1)
 has its largest and at its two neighbours, against E[i, j] (all computed directly).
+
+``--skip``: what a table kernel that skips frames could leave out (issue 22's time target).
+Row by row (every N/12-th row), as the table kernel walks j, the in-between frames in blocks of
+B frames keep an upper bound on their residual norms: exact when a block is evaluated, and
+raised at each later step by a bound on how far the fitted curve moved inside the block
+(h_j - h_{j-1} is a cubic d(s) = c1 s + c2 s^2 + c3 s^3 through 0 at the interval's start:
+max(|d(s_lo)|, |d(s_hi)|) + w^2 / 8 max |d''|, w = s_hi - s_lo, from the Gram of c1..c3).
+A block is evaluated when its bound reaches the interval's maximum (an oracle order: the
+maximum's block first) or when it holds a new frame; the rest keep their bound. Prints the
+fraction of the table's frames evaluated and, with ``--floors``, what the parts of such a
+kernel cost per frame on this machine (the moment update alone, a column at a time and four
+at once; the residual pass).
 """
 
 from __future__ import annotations
@@ -159,6 +173,155 @@ def row_work(last, n):
     return work / (n**3 / 6.0)
 
 
+@njit(cache=True)
+def _fit_residuals(X, i, j, rv, al, be):
+    """rv[f] = the residual vector of the cubic fit of (i, j) at frame f, directly; al, be its
+    two slope coefficients (D,)."""
+    n = j - i
+    inv = 1.0 / n
+    n1 = 0.0
+    n2 = 0.0
+    al[:] = 0.0
+    be[:] = 0.0
+    for f in range(i + 1, j):
+        s = (f - i) * inv
+        p1 = s * (1 - s)
+        p2 = p1 * (2 * s - 1)
+        n1 += p1 * p1
+        n2 += p2 * p2
+        z = X[f] - (1 - s) * X[i] - s * X[j]
+        al += p1 * z
+        be += p2 * z
+    al /= n1
+    be /= n2
+    for f in range(i + 1, j):
+        s = (f - i) * inv
+        p1 = s * (1 - s)
+        p2 = p1 * (2 * s - 1)
+        rv[f] = X[f] - (1 - s) * X[i] - s * X[j] - p1 * al - p2 * be
+
+
+@njit(cache=True)
+def skip_row(X, i, B):
+    """(frames evaluated, frames) along row i with blocks of B frames (``--skip``)."""
+    N, D = X.shape
+    rv = np.zeros((N, D))
+    al = np.zeros(D)
+    be = np.zeros(D)
+    al0 = np.zeros(D)
+    be0 = np.zeros(D)
+    nb = N // B + 2
+    bub = np.zeros(nb)
+    acc = np.zeros(nb)
+    seen = np.zeros(nb, np.bool_)
+    r = np.zeros(N)
+    ev = 0
+    tot = 0
+    for j in range(i + 5, N):
+        n = j - i
+        _fit_residuals(X, i, j, rv, al, be)
+        for f in range(i + 1, j):
+            r[f] = np.sqrt((rv[f] ** 2).sum())
+        E = r[i + 1 : j].max()
+        lam = n / (n - 1.0)
+        v1 = (X[j] - X[i] + al - be) - lam * (X[j - 1] - X[i] + al0 - be0)
+        v2 = (3 * be - al) - lam * lam * (3 * be0 - al0)
+        v3 = 2 * (lam ** 3 * be0 - be)
+        g = np.array([(v1 * v1).sum(), (v1 * v2).sum(), (v1 * v3).sum(), (v2 * v2).sum(),
+                      (v2 * v3).sum(), (v3 * v3).sum()])
+        margin = 1e-9 * (1.0 + E)
+        for b in range((i + 1) // B, (j - 1) // B + 1):
+            lo = max(b * B, i + 1)
+            hi = min(b * B + B, j)
+            tot += hi - lo
+            full = hi == b * B + B
+            if seen[b] and full:  # the block's bound, raised by the curve's move in it
+                sl = (lo - i) / n
+                sh = (hi - 1 - i) / n
+                qa = sl * sl * (g[0] + sl * (2 * g[1] + sl * (2 * g[2] + g[3] + sl * (
+                    2 * g[4] + sl * g[5]))))
+                qb = sh * sh * (g[0] + sh * (2 * g[1] + sh * (2 * g[2] + g[3] + sh * (
+                    2 * g[4] + sh * g[5]))))
+                w = sh - sl
+                acc[b] += (np.sqrt(max(qa, qb, 0.0)) + w * w / 8 * (
+                    2 * np.sqrt(g[3]) + 6 * sh * np.sqrt(g[5])) + margin)
+            if not (seen[b] and full) or bub[b] + acc[b] >= E:
+                bub[b] = r[lo:hi].max()
+                acc[b] = 0.0
+                seen[b] = full
+                ev += hi - lo
+        al0[:] = al
+        be0[:] = be
+    return ev, tot
+
+
+@njit(cache=True, fastmath=True)
+def _update1(W, g, a):
+    for q in range(W.shape[1]):
+        x = g[q]
+        W[0, q] += a * x
+        W[1, q] += a * x
+        W[2, q] += a * x
+
+
+@njit(cache=True, fastmath=True)
+def _update4(W, G, a):
+    for q in range(W.shape[1]):
+        x0 = G[0, q]
+        x1 = G[1, q]
+        x2 = G[2, q]
+        x3 = G[3, q]
+        for p in range(3):
+            W[p, q] = (((W[p, q] + a * x0) + a * x1) + a * x2) + a * x3
+
+
+@njit(cache=True)
+def _floors(W, G, reps):
+    for _ in range(reps):
+        _update1(W, G[0], 1e-9)
+    for _ in range(reps // 4):
+        _update4(W, G, 1e-9)
+
+
+def floors(n=1000, lanes=8, reps=2000):
+    """ns per frame of the moment update (one column at a time, four at once) on ``lanes``
+    rows' moments of ``n`` frames, and of the table kernel itself (per interval-frame)."""
+    rng = np.random.default_rng(0)
+    Ws = [rng.random((3, n)) for _ in range(lanes)]
+    G = rng.random((4, n))
+    _floors(Ws[0], G, 8)
+    out = []
+    for k, fn in ((1, _update1), (4, _update4)):
+        t = time.perf_counter()
+        for W in Ws:
+            for _ in range(reps // k):
+                fn(W, G[0] if k == 1 else G, 1e-9)
+        out.append((time.perf_counter() - t) / (lanes * reps * n) * 1e9)
+    X = prepare(smooth_curve(2000), error="cubic").X
+    keyposes.error_table(X[:50], error="cubic")
+    t = time.process_time()
+    with numba_threads(1):
+        keyposes.error_table(X, error="cubic")
+    table = (time.process_time() - t) / (2000 ** 3 / 6) * 1e9
+    return out[0], out[1], table
+
+
+def numba_threads(k):
+    import contextlib
+
+    import numba
+
+    @contextlib.contextmanager
+    def cm():
+        old = numba.get_num_threads()
+        numba.set_num_threads(k)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(old)
+    return cm()
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--kappa", type=int, default=0, metavar="M")
@@ -166,6 +329,9 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=2000)
     ap.add_argument("--gamma", default="1,1.01,1.03,1.1")
     ap.add_argument("--probes", type=int, default=0, metavar="P")
+    ap.add_argument("--skip", choices=["smooth", "clip"])
+    ap.add_argument("--blocks", default="16,32,64")
+    ap.add_argument("--floors", action="store_true")
     args = ap.parse_args(argv)
     if args.kappa:
         t = time.perf_counter()
@@ -214,6 +380,24 @@ def main(argv=None):
             print(f"{name}, N = {n}, {keep.sum()} intervals: seeded bound exact in "
                   f"{np.mean(r <= 1.0):.1%}, within 1.001x {np.mean(r <= 1.001):.1%}, 1.01x "
                   f"{np.mean(r <= 1.01):.1%}, 1.1x {np.mean(r <= 1.1):.1%}")
+
+    if args.skip:
+        X = (smooth_curve(args.n) if args.skip == "smooth" else
+             keyposes.curve_from_animation(keyposes.sample("jumps")).positions)
+        X = prepare(X, error="cubic").X
+        n = X.shape[0]
+        for B in (int(v) for v in args.blocks.split(",")):
+            ev = tot = 0
+            for i in range(0, n - 10, n // 12):
+                e, t = skip_row(X, i, B)
+                ev += e
+                tot += t
+            print(f"{args.skip}, N = {n}, blocks of {B}: {ev / tot:.1%} of the frames "
+                  f"evaluated (rows every {n // 12})")
+    if args.floors:
+        one, four, table = floors()
+        print(f"moment update: {one:.3f} ns a frame a column one column at a time, {four:.3f} "
+              f"four at once; the table kernel: {table:.3f} ns an interval-frame (one thread)")
 
 
 if __name__ == "__main__":
