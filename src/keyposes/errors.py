@@ -68,8 +68,8 @@ def error_table(
     Notes
     -----
     Position parts use the Gram matrix of the detrended data, O(N^2 D + N^3) in float64
-    (the cubic error: its moments over each interval, about 8 times the interpolation's
-    work per frame);
+    (the cubic error: its moments over each interval, about 2.5 times the interpolation
+    table's time);
     intervals whose residuals are tiny compared with the data are recomputed directly, so the
     table matches a direct computation to ~1e-9 of the data's extent. Sphere parts cost
     O(N^3) trigonometric evaluations each. Rows run in parallel (Numba threads).

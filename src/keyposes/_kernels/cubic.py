@@ -30,12 +30,26 @@ Gram form. With a_f = <z_f, alpha>, b_f = <z_f, beta>:
 <X_f, S1> = (n W1(f) - W2(f)) / n^2 from the moments W_p(f) = sum over i < g < j of
 (g - i)^p G[f, g] (p = 1..3; phi2 likewise, with W3 and k2 = sum phi2 s, sum phi2 being 0).
 The parts of a_f, b_f that depend on the interval only are constants a0 + a1 s, b0 + b1 s
-(:func:`cubic_block`), and |alpha|^2 = sum phi1 a / N1 etc. come from sums over the frames
-(:func:`_row_sums`). Row i keeps the moments of every frame and adds the term of g = j as j
-grows, so an interval costs two vectorised passes over its frames (about 60 flops per
-frame) and the table O(N^3 / 6) frames; LANES rows share each later row of G while it is in
-cache. Intervals whose largest squared residual is tiny next to the data (the Gram form has
-cancelled there) are recomputed directly from ``X``, O(n D).
+(:func:`cubic_block`). Row i keeps the moments of every frame and adds the term of g = j as j
+grows, so an interval costs one vectorised pass over its frames (about 35 flops per frame;
+:func:`_row_frames`, then :func:`_bits_max`) and the table O(N^3 / 6) frames; LANES rows
+share each later row of G while it is in cache. Intervals whose largest squared residual is
+tiny next to the data (the Gram form has cancelled there) are recomputed directly from ``X``,
+O(n D).
+
+The fit's norms |alpha|^2, <alpha, beta>, |beta|^2 cost O(D) an interval, not a pass over
+its frames: relative to the interval's first frame (Y_g = X_g - X_i, so z_g = Y_g - s Y_j),
+N1 alpha = S1 - k1 Y_j and N2 beta = S2 - k2 Y_j with S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3,
+V_p = U_p / n^p and U_p = sum over i < g < j of (g - i)^p Y_g. Each row keeps U_1..3 (D each)
+and their Gram matrix Q, both grown by frame j's term as j grows (:func:`_grow`; Q from the
+dots <U_p, Y_j>, |Y_j|^2 of :func:`_dots`), so the norms are quadratic forms in Q and three
+dots. Relative to X_i their terms are of the interval's own size, not the take's: measured
+against the direct fit, the table's largest error is about that of the earlier frame sums
+(2.4e-10 against 1.2e-10 on the smooth N = 800 curve, of a largest entry 3.2; with the take's
+own origin, U's Gram form lost 2.3e-9). The same dots give row j's moments against the
+frames, sum (g - i)^p G[j, g] = <U_p, X_j> + sigma_p G[i, j] (sigma_p = sum of (g - i)^p),
+which the earlier kernel summed over the frames. 1.4x faster than those two extra passes
+(one thread, N = 2,000, D = 93: 1.33 s against 1.87 s, benchmarks/README.md).
 """
 
 import math
@@ -124,63 +138,54 @@ def cubic_direct(X, i, j, out, alpha, beta):
 LANES = 8
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE)
-def _row_sums(W, gi, gj, i, j, inv, fn, k1, k2):
-    """Pass 1 over the frames of interval (i, j): (sa1, sa2, sb2, wj1, wj2, wj3), the sums
-    over i < f < j of phi1_f a~_f, phi2_f a~_f, phi2_f b~_f (a~_f, b~_f: the parts of
-    N1 <z_f, alpha> and N2 <z_f, beta> that vary with f) and the moments
-    wj_p = sum (f - i)^p G[j, f] of row j.
+@njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE, _nrt=False)
+def _dots(xi, xj, U1, U2, U3):
+    """(<U_1, X_j>, <U_2, X_j>, <U_3, X_j>, <U_1, Y>, <U_2, Y>, <U_3, Y>, |Y|^2) for the
+    interval's moments U_p = sum over i < g < j of (g - i)^p (X_g - X_i) and Y = X_j - X_i.
 
-    Sums in any order (``FASTMATH_REDUCE``), in three loops of a few sums each: so LLVM
-    vectorises them (one loop of all six sums stayed 10x slower, measured). The loops run
-    over views from 0, so their indices are known non-negative (no wraparound checks)."""
-    W1 = W[0, i + 1 : j]
-    W2 = W[1, i + 1 : j]
-    W3 = W[2, i + 1 : j]
-    giv = gi[i + 1 : j]
-    gjv = gj[i + 1 : j]
-    nf = j - i - 1
-    inv2 = inv * inv
-    sa1 = 0.0
-    sa2 = 0.0
-    for q in range(nf):
-        s = (q + 1.0) * inv
-        p1 = s * (1.0 - s)
-        p2 = p1 * (2.0 * s - 1.0)
-        a = (fn * W1[q] - W2[q]) * inv2 - k1 * (giv[q] + gjv[q])
-        sa1 += p1 * a
-        sa2 += p2 * a
-    t1 = 0.0
-    t2 = 0.0
-    t3 = 0.0
-    t4 = 0.0
-    for q in range(nf):
-        s = (q + 1.0) * inv
-        p2 = s * (1.0 - s) * (2.0 * s - 1.0)
-        t1 += p2 * W1[q]
-        t2 += p2 * W2[q]
-        t3 += p2 * W3[q]
-        t4 += p2 * (giv[q] - gjv[q])
-    sb2 = (3.0 * fn * t2 - fn * fn * t1 - 2.0 * t3) * (inv2 * inv) + k2 * t4
-    wj1 = 0.0
-    wj2 = 0.0
-    wj3 = 0.0
-    for q in range(nf):
-        m = q + 1.0
-        v = m * gjv[q]
-        wj1 += v
-        v *= m
-        wj2 += v
-        wj3 += v * m
-    return sa1, sa2, sb2, wj1, wj2, wj3
+    The index is unsigned: with a signed one LLVM kept Numba's negative-index wraparound and
+    vectorised these sums by gathers (15x slower, measured)."""
+    x1 = 0.0
+    x2 = 0.0
+    x3 = 0.0
+    y1 = 0.0
+    y2 = 0.0
+    y3 = 0.0
+    yy = 0.0
+    for d in range(np.uint64(xi.shape[0])):
+        u1 = U1[d]
+        u2 = U2[d]
+        u3 = U3[d]
+        x = xj[d]
+        y = x - xi[d]
+        x1 += u1 * x
+        x2 += u2 * x
+        x3 += u3 * x
+        y1 += u1 * y
+        y2 += u2 * y
+        y3 += u3 * y
+        yy += y * y
+    return x1, x2, x3, y1, y2, y3, yy
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
+def _grow(xi, xj, U1, U2, U3, fn):
+    """Frame j joins the moments: U_p += n^p (X_j - X_i), n = j - i."""
+    f2 = fn * fn
+    f3 = f2 * fn
+    for d in range(np.uint64(xi.shape[0])):
+        y = xj[d] - xi[d]
+        U1[d] += fn * y
+        U2[d] += f2 * y
+        U3[d] += f3 * y
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
 def _row_frames(W, gi, gj, gd, out, i, j, inv, gii, aw1, aw2, ag, a0, a1, bw1, bw2, bw3, bg,
                 b0, b1, aa, ab, bb, c1, c2, fn, fn2, fn3):
-    """Pass 2: out[f] = max(0, squared residual of frame f of interval (i, j)) for
-    i < f < j, then g = j joins the frame moments W[p, f] of the longer intervals. No
-    reduction, so it vectorises (:func:`_bits_max` takes the maximum)."""
+    """The pass over the frames: out[f] = max(0, squared residual of frame f of interval
+    (i, j)) for i < f < j, then g = j joins the frame moments W[p, f] of the longer
+    intervals. No reduction, so it vectorises (:func:`_bits_max` takes the maximum)."""
     W1 = W[0, i + 1 : j]
     W2 = W[1, i + 1 : j]
     W3 = W[2, i + 1 : j]
@@ -219,16 +224,20 @@ def _bits_max(bits, lo, hi):
     return e
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, out, bits, one,
+# _nrt=False: no reference counts (the block allocates nothing; its arrays are the task's), so
+# the views it takes per interval cost no atomic increments (as the lazy DP, docs/lazy.md)
+@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
+def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, bits, one,
                 alpha, beta, E, w):
     """Rows i0 .. i0 + nb - 1 (nb <= LANES) of the table: ``E[i0 + b, j]`` for
     j >= i0 + b + 4. Scratch: the rows' frame moments ``W`` (LANES, 3, N), W[b, p - 1, f] =
     sum over i < g < j of (g - i)^p G[f, g] (i = i0 + b, at step j), their rows of G ``gT``
-    (LANES, N) and row moments ``wi`` (LANES, 3); ``out`` (N,) with ``bits`` its int64 view,
-    ``one`` (1,) int64 with a float64 view; ``alpha``, ``beta`` (D,). ``E`` may be ``G``
-    itself: the block's rows are copied first and only the lower triangles of the later rows
-    are read. Returns the intervals recomputed directly."""
+    (LANES, N) and row moments ``wi`` (LANES, 3); the fit's moments ``U`` (LANES, 3, D),
+    U[b, p - 1] = sum over i < g < j of (g - i)^p (X_g - X_i), and their Gram matrix ``Q``
+    (LANES, 6: <U_p, U_q> for pq = 11, 12, 13, 22, 23, 33); ``out`` (N,) with ``bits`` its
+    int64 view, ``one`` (1,) int64 with a float64 view; ``alpha``, ``beta`` (D,). ``E`` may be
+    ``G`` itself: the block's rows are copied first and only the lower triangles of the later
+    rows are read. Returns the intervals recomputed directly."""
     N = G.shape[0]
     direct = 0
     one_f = one.view(np.float64)
@@ -241,6 +250,8 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, out, bits, 
         wi[b, 0] = 0.0
         wi[b, 1] = 0.0
         wi[b, 2] = 0.0
+        U[b] = 0.0
+        Q[b] = 0.0
     for j in range(i0 + 1, N):
         gj = G[j]
         gjj = gd[j]
@@ -258,7 +269,39 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, out, bits, 
             gi = gT[b]
             gii = gd[i]
             gij = gi[j]
-            sa1, sa2, sb2, wj1, wj2, wj3 = _row_sums(W[b], gi, gj, i, j, inv, fn, k1, k2)
+            f2 = fn * fn
+            f3 = f2 * fn
+            # the fit's moments: with Y_g = X_g - X_i, N1 alpha = S1 - k1 Y_j and N2 beta =
+            # S2 - k2 Y_j, S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3, V_p = U_p / n^p; their norms
+            # from U's Gram matrix (kept as frames join) and three dots with Y_j
+            x1, x2, x3, y1, y2, y3, yy = _dots(X[i], X[j], U[b, 0], U[b, 1], U[b, 2])
+            q = Q[b]
+            q11 = q[0] * inv2
+            q12 = q[1] * inv3
+            q13 = q[2] * inv2 * inv2
+            q22 = q[3] * inv2 * inv2
+            q23 = q[4] * inv2 * inv3
+            q33 = q[5] * inv3 * inv3
+            t1 = y1 * inv - y2 * inv2  # <S1, Y_j>
+            t2 = -y1 * inv + 3.0 * y2 * inv2 - 2.0 * y3 * inv3  # <S2, Y_j>
+            saa = q11 - 2.0 * q12 + q22 - 2.0 * k1 * t1 + k1 * k1 * yy  # |N1 alpha|^2
+            sab = (-q11 + 4.0 * q12 - 2.0 * q13 - 3.0 * q22 + 2.0 * q23 - k2 * t1 - k1 * t2
+                   + k1 * k2 * yy)
+            sbb = (q11 + 9.0 * q22 + 4.0 * q33 - 6.0 * q12 + 4.0 * q13 - 12.0 * q23
+                   - 2.0 * k2 * t2 + k2 * k2 * yy)
+            q[0] += 2.0 * fn * y1 + f2 * yy  # frame j joins: U_p += n^p Y_j
+            q[1] += f2 * y1 + fn * y2 + f3 * yy
+            q[2] += f3 * y1 + fn * y3 + f2 * f2 * yy
+            q[3] += 2.0 * f2 * y2 + f2 * f2 * yy
+            q[4] += f3 * y2 + f2 * y3 + f2 * f3 * yy
+            q[5] += 2.0 * f3 * y3 + f3 * f3 * yy
+            _grow(X[i], X[j], U[b, 0], U[b, 1], U[b, 2], fn)
+            sg1 = 0.5 * fn * (fn - 1.0)  # sum of (g - i)^p over i < g < j
+            sg2 = sg1 * (2.0 * fn - 1.0) / 3.0
+            sg3 = sg1 * sg1
+            wj1 = x1 + sg1 * gij  # row j's moments sum (g - i)^p G[j, g]
+            wj2 = x2 + sg2 * gij
+            wj3 = x3 + sg3 * gij
             mi1 = (fn * wi[b, 0] - wi[b, 1]) * inv2  # <X_i, S1>, S1 = sum phi1_g X_g
             mj1 = (fn * wj1 - wj2) * inv2
             mi2 = (3.0 * fn * wi[b, 1] - fn * fn * wi[b, 0] - 2.0 * wi[b, 2]) * inv3
@@ -267,20 +310,20 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, out, bits, 
             a1 = mi1 - mj1 + k1 * (gjj - gii)
             b0 = -mi2 - k2 * (gii - gij)
             b1 = mi2 - mj2 - k2 * (2.0 * gij - gii - gjj)
-            aa = (sa1 + (a0 + 0.5 * a1) * 2.0 * k1) * in1 * in1  # |alpha|^2
-            ab = (sa2 + a1 * k2) * in1 * in2  # <alpha, beta>
-            bb = (sb2 + b1 * k2) * in2 * in2  # |beta|^2
+            aa = saa * in1 * in1  # |alpha|^2
+            ab = sab * in1 * in2  # <alpha, beta>
+            bb = sbb * in2 * in2  # |beta|^2
             _row_frames(W[b], gi, gj, gd, out, i, j, inv, gii, fn * inv2 * in1,
                         -inv2 * in1, -k1 * in1, a0 * in1, a1 * in1, -fn * fn * inv3 * in2,
                         3.0 * fn * inv3 * in2, -2.0 * inv3 * in2, k2 * in2, b0 * in2,
                         b1 * in2, aa, ab, bb, 2.0 * gij - 2.0 * gii, gii + gjj - 2.0 * gij,
                         fn, fn * fn, fn * fn * fn)
             W[b, 0, j] = wj1 + fn * gjj  # frame j joins row i's moments
-            W[b, 1, j] = wj2 + fn * fn * gjj
-            W[b, 2, j] = wj3 + fn * fn * fn * gjj
+            W[b, 1, j] = wj2 + f2 * gjj
+            W[b, 2, j] = wj3 + f3 * gjj
             wi[b, 0] += fn * gij
-            wi[b, 1] += fn * fn * gij
-            wi[b, 2] += fn * fn * fn * gij
+            wi[b, 1] += f2 * gij
+            wi[b, 2] += f3 * gij
             if n >= MIN_SPAN:
                 one[0] = _bits_max(bits, i + 1, j)
                 emax = one_f[0]
@@ -303,6 +346,8 @@ def cubic_table_task(G, gd, X, scale2, sums, E, w, task, n_tasks, count):
     W = np.zeros((B, 3, N))
     gT = np.zeros((B, N))
     wi = np.zeros((B, 3))
+    U = np.zeros((B, 3, D))
+    Q = np.zeros((B, 6))
     out = np.zeros(N)
     bits = out.view(np.int64)
     one = np.zeros(1, dtype=np.int64)
@@ -314,7 +359,7 @@ def cubic_table_task(G, gd, X, scale2, sums, E, w, task, n_tasks, count):
     for blk in range(task, n_blocks, n_tasks):
         i0 = blk * B
         direct += cubic_block(G, gd, X, i0, min(B, N - i0), scale2, N1, N2, P1, K2, W, gT,
-                              wi, out, bits, one, alpha, beta, E, w)
+                              wi, U, Q, out, bits, one, alpha, beta, E, w)
         count[0] += B
     return direct
 

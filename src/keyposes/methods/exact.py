@@ -132,8 +132,10 @@ DEFAULT_D = 93
 # table, seconds per packed table entry (a pruned scan; measured on smooth motion,
 # benchmarks/bench_core.py test_cubic_*, this project's 2-core machine).
 # Measured 2026-12-24 at N = 2,000 (load average 3): 2.07 s of CPU for the table's 1.33e9
-# frames (1.6 ns each, Gram and direct recomputes included), 0.10 s for the DP.
-TABLE_SECONDS_PER_FRAME = 2.0e-9
+# frames (1.6 ns each, Gram and direct recomputes included), 0.10 s for the DP; the kernel
+# without its two sums over the frames (the fit's norms from U's Gram matrix, 21:40, load
+# about 1): 1.33-1.52 s (1.0-1.15 ns), so 1.4e-9 keeps the same margin.
+TABLE_SECONDS_PER_FRAME = 1.4e-9
 TABLE_DP_SECONDS_PER_ENTRY = 5.0e-8
 #: method="exact" warns (saying what it needs) when its estimate exceeds this many seconds.
 WARN_SECONDS = 60.0
