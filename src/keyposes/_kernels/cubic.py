@@ -41,10 +41,10 @@ The fit's norms |alpha|^2, <alpha, beta>, |beta|^2 cost O(D) an interval, not a 
 its frames: relative to the interval's first frame (Y_g = X_g - X_i, so z_g = Y_g - s Y_j),
 N1 alpha = S1 - k1 Y_j and N2 beta = S2 - k2 Y_j with S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3,
 V_p = U_p / n^p and U_p = sum over i < g < j of (g - i)^p Y_g. Each row keeps U_1..3 (D each)
-and their Gram matrix Q, both grown by frame j's term as j grows (:func:`_grow`; Q from the
-dots <U_p, Y_j>, |Y_j|^2 of :func:`_dots`), so the norms are quadratic forms in Q and three
-dots. Relative to X_i their terms are of the interval's own size, not the take's: measured
-against the direct fit, the table's largest error is about that of the earlier frame sums
+and their Gram matrix Q, both grown by frame j's term as j grows (:func:`_dots`, which
+also gives the dots <U_p, Y_j>, |Y_j|^2 that grow Q), so the norms are quadratic forms in Q
+and three dots. Relative to X_i their terms are of the interval's own size, not the take's:
+measured against the direct fit, the table's largest error is about that of the earlier frame sums
 (2.4e-10 against 1.2e-10 on the smooth N = 800 curve, of a largest entry 3.2; with the take's
 own origin, U's Gram form lost 2.3e-9). The same dots give row j's moments against the
 frames, sum (g - i)^p G[j, g] = <U_p, X_j> + sigma_p G[i, j] (sigma_p = sum of (g - i)^p),
@@ -139,12 +139,15 @@ LANES = 8
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE, _nrt=False)
-def _dots(xi, xj, U1, U2, U3):
+def _dots(xi, xj, U1, U2, U3, fn):
     """(<U_1, X_j>, <U_2, X_j>, <U_3, X_j>, <U_1, Y>, <U_2, Y>, <U_3, Y>, |Y|^2) for the
-    interval's moments U_p = sum over i < g < j of (g - i)^p (X_g - X_i) and Y = X_j - X_i.
+    interval's moments U_p = sum over i < g < j of (g - i)^p (X_g - X_i) and Y = X_j - X_i;
+    then frame j joins them (U_p += n^p Y, n = ``fn``).
 
     The index is unsigned: with a signed one LLVM kept Numba's negative-index wraparound and
     vectorised these sums by gathers (15x slower, measured)."""
+    f2 = fn * fn
+    f3 = f2 * fn
     x1 = 0.0
     x2 = 0.0
     x3 = 0.0
@@ -165,27 +168,28 @@ def _dots(xi, xj, U1, U2, U3):
         y2 += u2 * y
         y3 += u3 * y
         yy += y * y
+        U1[d] = u1 + fn * y  # then frame j joins: U_p += n^p Y_j
+        U2[d] = u2 + f2 * y
+        U3[d] = u3 + f3 * y
     return x1, x2, x3, y1, y2, y3, yy
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
-def _grow(xi, xj, U1, U2, U3, fn):
-    """Frame j joins the moments: U_p += n^p (X_j - X_i), n = j - i."""
-    f2 = fn * fn
-    f3 = f2 * fn
-    for d in range(np.uint64(xi.shape[0])):
-        y = xj[d] - xi[d]
-        U1[d] += fn * y
-        U2[d] += f2 * y
-        U3[d] += f3 * y
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
-def _row_frames(W, gi, gj, gd, out, i, j, inv, gii, aw1, aw2, ag, a0, a1, bw1, bw2, bw3, bg,
-                b0, b1, aa, ab, bb, c1, c2, fn, fn2, fn3):
+def _row_frames(W, gi, gj, gd, out, i, j, dt, t0, aw1, aw2, ag, bw1, bw2, bw3, bg, K0, Kt, K1,
+                K2, K11, K1t, K111, fn, fn2, fn3):
     """The pass over the frames: out[f] = max(0, squared residual of frame f of interval
     (i, j)) for i < f < j, then g = j joins the frame moments W[p, f] of the longer
-    intervals. No reduction, so it vectorises (:func:`_bits_max` takes the maximum)."""
+    intervals. No reduction, so it vectorises (:func:`_bits_max` takes the maximum).
+
+    In t = 2 s - 1 = q dt + t0 (frame f = i + 1 + q, dt = 2 / n, t0 = 2 / n - 1),
+    p1 = s (1 - s) = (1 - t^2) / 4 and p2 = p1 t; with u = G[i, f] + G[j, f] and
+    v = G[i, f] - G[j, f]:
+
+        r^2 = G[f, f] - u + K0 + t (v + Kt) + p1 (A + p1 (K11 + t K1t + p1 K111)) + p2 C,
+        A = aw1 W1 + aw2 W2 + ag u + K1,   C = bw1 W1 + bw2 W2 + bw3 W3 + bg v + K2
+
+    (:func:`cubic_block` folds the interval's constants into K..; the weights carry the
+    factor -2): 24 -> 19 multiply-adds a frame, 18% faster (measured alone, 2,000 frames)."""
     W1 = W[0, i + 1 : j]
     W2 = W[1, i + 1 : j]
     W3 = W[2, i + 1 : j]
@@ -194,18 +198,20 @@ def _row_frames(W, gi, gj, gd, out, i, j, inv, gii, aw1, aw2, ag, a0, a1, bw1, b
     gdv = gd[i + 1 : j]
     o = out[i + 1 : j]
     for q in range(j - i - 1):
-        s = (q + 1.0) * inv
-        p1 = s * (1.0 - s)
-        p2 = p1 * (2.0 * s - 1.0)
+        t = q * dt + t0
+        p1 = 0.25 - 0.25 * t * t
+        p2 = p1 * t
         gif = giv[q]
         gjf = gjv[q]
+        u = gif + gjf
+        v = gif - gjf
         w1 = W1[q]
         w2 = W2[q]
         w3 = W3[q]
-        a = aw1 * w1 + aw2 * w2 + ag * (gif + gjf) + a0 + a1 * s
-        c = bw1 * w1 + bw2 * w2 + bw3 * w3 + bg * (gif - gjf) + b0 + b1 * s
-        z2 = gdv[q] - 2.0 * gif + gii + s * (2.0 * gif - 2.0 * gjf + c1 + s * c2)
-        r2 = z2 + p1 * (p1 * aa + 2.0 * p2 * ab - 2.0 * a) + p2 * (p2 * bb - 2.0 * c)
+        A = aw1 * w1 + aw2 * w2 + ag * u + K1
+        C = bw1 * w1 + bw2 * w2 + bw3 * w3 + bg * v + K2
+        r2 = ((gdv[q] - u + K0) + t * (v + Kt) + p1 * (A + p1 * (K11 + t * K1t + p1 * K111))
+              + p2 * C)
         o[q] = max(r2, 0.0)
         W1[q] = w1 + fn * gjf
         W2[q] = w2 + fn2 * gjf
@@ -274,7 +280,7 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, 
             # the fit's moments: with Y_g = X_g - X_i, N1 alpha = S1 - k1 Y_j and N2 beta =
             # S2 - k2 Y_j, S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3, V_p = U_p / n^p; their norms
             # from U's Gram matrix (kept as frames join) and three dots with Y_j
-            x1, x2, x3, y1, y2, y3, yy = _dots(X[i], X[j], U[b, 0], U[b, 1], U[b, 2])
+            x1, x2, x3, y1, y2, y3, yy = _dots(X[i], X[j], U[b, 0], U[b, 1], U[b, 2], fn)
             q = Q[b]
             q11 = q[0] * inv2
             q12 = q[1] * inv3
@@ -295,7 +301,6 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, 
             q[3] += 2.0 * f2 * y2 + f2 * f2 * yy
             q[4] += f3 * y2 + f2 * y3 + f2 * f3 * yy
             q[5] += 2.0 * f3 * y3 + f3 * f3 * yy
-            _grow(X[i], X[j], U[b, 0], U[b, 1], U[b, 2], fn)
             sg1 = 0.5 * fn * (fn - 1.0)  # sum of (g - i)^p over i < g < j
             sg2 = sg1 * (2.0 * fn - 1.0) / 3.0
             sg3 = sg1 * sg1
@@ -313,11 +318,22 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, 
             aa = saa * in1 * in1  # |alpha|^2
             ab = sab * in1 * in2  # <alpha, beta>
             bb = sbb * in2 * in2  # |beta|^2
-            _row_frames(W[b], gi, gj, gd, out, i, j, inv, gii, fn * inv2 * in1,
-                        -inv2 * in1, -k1 * in1, a0 * in1, a1 * in1, -fn * fn * inv3 * in2,
-                        3.0 * fn * inv3 * in2, -2.0 * inv3 * in2, k2 * in2, b0 * in2,
-                        b1 * in2, aa, ab, bb, 2.0 * gij - 2.0 * gii, gii + gjj - 2.0 * gij,
-                        fn, fn * fn, fn * fn * fn)
+            # the residual's constants in t = 2 s - 1 (see _row_frames): with
+            # a0 + a1 s = a0h + a1h t and b0 + b1 s = b0h + b1h t (per N1, N2), t p1 = p2,
+            # t^2 = 1 - 4 p1 and s^2 = s - p1
+            a1h = 0.5 * a1 * in1
+            a0h = a0 * in1 + a1h
+            b1h = 0.5 * b1 * in2
+            b0h = b0 * in2 + b1h
+            c1 = 2.0 * gij - 2.0 * gii
+            c2 = gii + gjj - 2.0 * gij
+            kt = 0.5 * (c1 + c2)
+            _row_frames(W[b], gi, gj, gd, out, i, j, 2.0 * inv, 2.0 * inv - 1.0,
+                        -2.0 * fn * inv2 * in1, 2.0 * inv2 * in1, 2.0 * k1 * in1,
+                        2.0 * f2 * inv3 * in2, -6.0 * fn * inv3 * in2, 4.0 * inv3 * in2,
+                        -2.0 * k2 * in2, gii + kt, kt, -c2 - 2.0 * a0h - 2.0 * b1h,
+                        -2.0 * a1h - 2.0 * b0h, 8.0 * b1h + aa + bb, 2.0 * ab, -4.0 * bb,
+                        fn, f2, f3)
             W[b, 0, j] = wj1 + fn * gjj  # frame j joins row i's moments
             W[b, 1, j] = wj2 + f2 * gjj
             W[b, 2, j] = wj3 + f3 * gjj
