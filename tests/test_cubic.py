@@ -355,3 +355,26 @@ def test_command_line_selects_with_the_cubic_error(tmp_path, capsys):
     code, _, err = run_main(["select", path, "--error", "cubic", "-m", "rotation", "-k", "5"],
                             capsys)
     assert code == 2 and "--error cubic works on joint positions only" in err
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 17, 64, 1001])
+def test_basis_sums_closed_forms_are_the_sums(n):
+    # the table's normal-equation sums in closed form against the sums they stand for
+    from keyposes._kernels.cubic import basis_sums
+
+    s = np.arange(1, n) / n
+    p1 = s * (1 - s)
+    p2 = p1 * (2 * s - 1)
+    got = [x[n] for x in basis_sums(n + 1)]
+    ref = [np.sum(p1**2), np.sum(p2**2), np.sum(p1), np.sum(p2 * s)]
+    np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-300)
+    assert [x[:2].tolist() for x in basis_sums(n + 1)] == [[0.0, 0.0]] * 4
+
+
+def test_gram_threads_is_the_one_thread_gram_bitwise():
+    from keyposes._kernels.gram import gram_one_thread, gram_threads
+
+    rng = np.random.default_rng(3)
+    for n in (2, 7, 33, 301):
+        X = rng.normal(size=(n, 11))
+        assert np.array_equal(gram_threads(X), gram_one_thread(X))

@@ -68,25 +68,27 @@ TINY = 1e-9
 MIN_SPAN = 4
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
 def basis_sums(N):
     """(N1, N2, P1, K2) by interval length n = 0..N-1: sum phi1^2, sum phi2^2, sum phi1 and
-    sum phi2 s over the in-between frames s = m / n, m = 1..n-1 (zeros for n < 2)."""
-    N1 = np.zeros(N)
-    N2 = np.zeros(N)
-    P1 = np.zeros(N)
-    K2 = np.zeros(N)
-    for n in range(2, N):
-        inv = 1.0 / n
-        for m in range(1, n):
-            s = m * inv
-            p1 = s * (1.0 - s)
-            p2 = p1 * (2.0 * s - 1.0)
-            N1[n] += p1 * p1
-            N2[n] += p2 * p2
-            P1[n] += p1
-            K2[n] += p2 * s
-    return N1, N2, P1, K2
+    sum phi2 s over the in-between frames s = m / n, m = 1..n-1 (zeros for n < 2), in closed
+    form (Faulhaber's sums, factored; tests/test_cubic.py checks them against the sums).
+
+    Examples
+    --------
+    >>> N1, N2, P1, K2 = basis_sums(5)
+    >>> s = np.arange(1, 4) / 4                      # n = 4: the frames s = 1/4, 1/2, 3/4
+    >>> bool(np.isclose(N1[4], np.sum((s * (1 - s)) ** 2)))
+    True
+    """
+    n = np.arange(N, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (n - 1.0) * (n + 1.0)  # n^2 - 1
+        b = a * (n - 2.0) * (n + 2.0)  # (n^2 - 1) (n^2 - 4)
+        sums = (a * (n * n + 1.0) / (30.0 * n**3), b * (n * n + 5.0) / (210.0 * n**5),
+                a / (6.0 * n), b / (60.0 * n**3))
+    for x in sums:
+        x[: min(N, 2)] = 0.0
+    return sums
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
@@ -135,7 +137,7 @@ def cubic_direct(X, i, j, out, alpha, beta):
 
 # Rows of the table computed together: each later row of G is read from memory once per block
 # and reused from cache by its rows (each row keeps its own frame moments, 3 N floats).
-LANES = 8
+LANES = 16
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE, _nrt=False)
@@ -174,7 +176,7 @@ def _dots(xi, xj, U1, U2, U3, fn):
     return x1, x2, x3, y1, y2, y3, yy
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE, _nrt=False)
 def _row_frames(W, gi, gj, gd, out, i, j, dt, t0, aw1, aw2, ag, bw1, bw2, bw3, bg, K0, Kt, K1,
                 K2, K11, K1t, K111, fn, fn2, fn3):
     """The pass over the frames: out[f] = max(0, squared residual of frame f of interval
@@ -197,8 +199,8 @@ def _row_frames(W, gi, gj, gd, out, i, j, dt, t0, aw1, aw2, ag, bw1, bw2, bw3, b
     gjv = gj[i + 1 : j]
     gdv = gd[i + 1 : j]
     o = out[i + 1 : j]
+    t = t0
     for q in range(j - i - 1):
-        t = q * dt + t0
         p1 = 0.25 - 0.25 * t * t
         p2 = p1 * t
         gif = giv[q]
@@ -216,6 +218,7 @@ def _row_frames(W, gi, gj, gd, out, i, j, dt, t0, aw1, aw2, ag, bw1, bw2, bw3, b
         W1[q] = w1 + fn * gjf
         W2[q] = w2 + fn2 * gjf
         W3[q] = w3 + fn3 * gjf
+        t += dt
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH)
