@@ -48,8 +48,9 @@ measured against the direct fit, the table's largest error is about that of the 
 (2.4e-10 against 1.2e-10 on the smooth N = 800 curve, of a largest entry 3.2; with the take's
 own origin, U's Gram form lost 2.3e-9). The same dots give row j's moments against the
 frames, sum (g - i)^p G[j, g] = <U_p, X_j> + sigma_p G[i, j] (sigma_p = sum of (g - i)^p),
-which the earlier kernel summed over the frames. 1.4x faster than those two extra passes
-(one thread, N = 2,000, D = 93: 1.33 s against 1.87 s, benchmarks/README.md).
+which the earlier kernel summed over the frames. With the residual's form in
+:func:`_row_frames` and 16 rows a block, 1.6x faster than the kernel with those two passes
+(one thread, N = 2,000, D = 93; benchmarks/README.md).
 """
 
 import math
