@@ -49,6 +49,7 @@ import os
 import sys
 import time
 
+import numba
 import numpy as np
 from numba import njit
 
@@ -174,38 +175,10 @@ def row_work(last, n):
 
 
 @njit(cache=True)
-def _fit_residuals(X, i, j, rv, al, be):
-    """rv[f] = the residual vector of the cubic fit of (i, j) at frame f, directly; al, be its
-    two slope coefficients (D,)."""
-    n = j - i
-    inv = 1.0 / n
-    n1 = 0.0
-    n2 = 0.0
-    al[:] = 0.0
-    be[:] = 0.0
-    for f in range(i + 1, j):
-        s = (f - i) * inv
-        p1 = s * (1 - s)
-        p2 = p1 * (2 * s - 1)
-        n1 += p1 * p1
-        n2 += p2 * p2
-        z = X[f] - (1 - s) * X[i] - s * X[j]
-        al += p1 * z
-        be += p2 * z
-    al /= n1
-    be /= n2
-    for f in range(i + 1, j):
-        s = (f - i) * inv
-        p1 = s * (1 - s)
-        p2 = p1 * (2 * s - 1)
-        rv[f] = X[f] - (1 - s) * X[i] - s * X[j] - p1 * al - p2 * be
-
-
-@njit(cache=True)
 def skip_row(X, i, B):
     """(frames evaluated, frames) along row i with blocks of B frames (``--skip``)."""
     N, D = X.shape
-    rv = np.zeros((N, D))
+    r2 = np.zeros(N)
     al = np.zeros(D)
     be = np.zeros(D)
     al0 = np.zeros(D)
@@ -219,9 +192,8 @@ def skip_row(X, i, B):
     tot = 0
     for j in range(i + 5, N):
         n = j - i
-        _fit_residuals(X, i, j, rv, al, be)
-        for f in range(i + 1, j):
-            r[f] = np.sqrt((rv[f] ** 2).sum())
+        cubic_direct(X, i, j, r2, al, be)  # the fit's squared residuals and its slopes
+        r[i + 1 : j] = np.sqrt(r2[i + 1 : j])
         E = r[i + 1 : j].max()
         lam = n / (n - 1.0)
         v1 = (X[j] - X[i] + al - be) - lam * (X[j - 1] - X[i] + al0 - be0)
@@ -257,69 +229,67 @@ def skip_row(X, i, B):
 
 @njit(cache=True, fastmath=True)
 def _update1(W, g, a):
-    for q in range(W.shape[1]):
+    """The table kernel's moment update for one column (its views, its three products)."""
+    W1 = W[0]
+    W2 = W[1]
+    W3 = W[2]
+    for q in range(g.shape[0]):
         x = g[q]
-        W[0, q] += a * x
-        W[1, q] += a * x
-        W[2, q] += a * x
+        W1[q] += a * x
+        W2[q] += a * x
+        W3[q] += a * x
 
 
 @njit(cache=True, fastmath=True)
 def _update4(W, G, a):
-    for q in range(W.shape[1]):
-        x0 = G[0, q]
-        x1 = G[1, q]
-        x2 = G[2, q]
-        x3 = G[3, q]
-        for p in range(3):
-            W[p, q] = (((W[p, q] + a * x0) + a * x1) + a * x2) + a * x3
+    """The same for four columns at once (W loaded and stored once for four)."""
+    W1 = W[0]
+    W2 = W[1]
+    W3 = W[2]
+    g0 = G[0]
+    g1 = G[1]
+    g2 = G[2]
+    g3 = G[3]
+    for q in range(g0.shape[0]):
+        x0 = g0[q]
+        x1 = g1[q]
+        x2 = g2[q]
+        x3 = g3[q]
+        W1[q] = (((W1[q] + a * x0) + a * x1) + a * x2) + a * x3
+        W2[q] = (((W2[q] + a * x0) + a * x1) + a * x2) + a * x3
+        W3[q] = (((W3[q] + a * x0) + a * x1) + a * x2) + a * x3
 
 
-@njit(cache=True)
-def _floors(W, G, reps):
-    for _ in range(reps):
-        _update1(W, G[0], 1e-9)
-    for _ in range(reps // 4):
-        _update4(W, G, 1e-9)
-
-
-def floors(n=1000, lanes=8, reps=2000):
+def floors(n=1000, lanes=16, reps=2000):
     """ns per frame of the moment update (one column at a time, four at once) on ``lanes``
-    rows' moments of ``n`` frames, and of the table kernel itself (per interval-frame)."""
+    rows' moments of ``n`` frames, and of the table kernel itself (per interval-frame, one
+    thread, N = 2,000)."""
     rng = np.random.default_rng(0)
     Ws = [rng.random((3, n)) for _ in range(lanes)]
     G = rng.random((4, n))
-    _floors(Ws[0], G, 8)
+    _update1(Ws[0], G[0], 1e-9)
+    _update4(Ws[0], G, 1e-9)
     out = []
-    for k, fn in ((1, _update1), (4, _update4)):
+    for k in (1, 4):
         t = time.perf_counter()
         for W in Ws:
             for _ in range(reps // k):
-                fn(W, G[0] if k == 1 else G, 1e-9)
+                if k == 1:
+                    _update1(W, G[0], 1e-9)
+                else:
+                    _update4(W, G, 1e-9)
         out.append((time.perf_counter() - t) / (lanes * reps * n) * 1e9)
     X = prepare(smooth_curve(2000), error="cubic").X
     keyposes.error_table(X[:50], error="cubic")
-    t = time.process_time()
-    with numba_threads(1):
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        t = time.process_time()
         keyposes.error_table(X, error="cubic")
-    table = (time.process_time() - t) / (2000 ** 3 / 6) * 1e9
+        table = (time.process_time() - t) / (2000 ** 3 / 6) * 1e9
+    finally:
+        numba.set_num_threads(old)
     return out[0], out[1], table
-
-
-def numba_threads(k):
-    import contextlib
-
-    import numba
-
-    @contextlib.contextmanager
-    def cm():
-        old = numba.get_num_threads()
-        numba.set_num_threads(k)
-        try:
-            yield
-        finally:
-            numba.set_num_threads(old)
-    return cm()
 
 
 def main(argv=None):
