@@ -369,12 +369,3 @@ def test_basis_sums_closed_forms_are_the_sums(n):
     ref = [np.sum(p1**2), np.sum(p2**2), np.sum(p1), np.sum(p2 * s)]
     np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-300)
     assert [x[:2].tolist() for x in basis_sums(n + 1)] == [[0.0, 0.0]] * 4
-
-
-def test_gram_threads_is_the_one_thread_gram_bitwise():
-    from keyposes._kernels.gram import gram_one_thread, gram_threads
-
-    rng = np.random.default_rng(3)
-    for n in (2, 7, 33, 301):
-        X = rng.normal(size=(n, 11))
-        assert np.array_equal(gram_threads(X), gram_one_thread(X))

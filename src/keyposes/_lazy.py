@@ -17,10 +17,10 @@ import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
 from keyposes._kernels.entries import INTERP, RUN_START, SEED, SPHERE_ROUND, STAMP, entry_mode
+from keyposes._kernels.gram import gram as gram_matrix
 from keyposes._kernels.lazy import lazy_dp
 from keyposes._kernels.pipeline import N_STATS, PROG_FLUSHED, PROG_STRIDE, RING
 from keyposes._prepared import PreparedCurve, overflow_message
-from keyposes._prepared import gram as gram_matrix
 from keyposes._quiet import no_runs, quiet_runs
 from keyposes._tasks import POLL, n_threads
 from keyposes._validation import check_pins
@@ -50,7 +50,7 @@ LOAD_SLACK = 1.5
 def gram(parts: PreparedCurve):
     """(G, gd, scale2, has_pos, sym): the Gram matrix of the positions as the table kernel
     has it (the same product, so the same rounding), its diagonal and largest diagonal entry,
-    and whether it is bitwise symmetric (:func:`keyposes._prepared.gram` makes it so;
+    and whether it is bitwise symmetric (:func:`keyposes._kernels.gram.gram` makes it so;
     checked on a few rows): then the kernel reads G[i, j] as G[j, i], from the
     row of its column."""
     n = parts.n_frames

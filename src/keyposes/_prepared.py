@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from keyposes._kernels.band import band_chunk_task, band_gram_cols, band_gram_rows
-from keyposes._kernels.gram import gram_one_thread
+from keyposes._kernels.gram import gram
 from keyposes._kernels.intervals import interval_errors
 from keyposes._kernels.table import BLOCK, error_table_task
 from keyposes._tasks import counters, n_threads, run_tasks
@@ -42,17 +42,6 @@ ROUNDING_BITS = 40
 OVERFLOW_CHECK = 2.0**900
 # Rows of the band table per chunk (each chunk is detrended on its own frames).
 CHUNK = 4096
-# The Gram matrix of more rows than this is computed in row blocks of this many: OpenBLAS's
-# one-call ``X @ X.T`` (syrk) segfaults on large matrices (measured at 30,000 x 93 on 2
-# threads; numpy issue #19685). Up to it, the one call (so small takes round as before).
-GRAM_BLOCK = 4096
-MIRROR_TILE = 128
-# From 2 up to this many rows the Gram matrix is computed in the calling thread
-# (``_kernels/gram.py``; bitwise OpenBLAS's product on every shape tried): OpenBLAS runs such a
-# product on every core and its threads spin on after it, and the segmented variant makes a
-# few hundred of them in a row (its windows): at 100,000 frames they cost 3-4 s of CPU in 7
-# and held a core against the refined method's other work.
-GRAM_ONE_THREAD = 2048
 
 Progress = Callable[[int, int], object] | None
 
@@ -214,7 +203,7 @@ def gram_table(parts: PreparedCurve, X: np.ndarray, P: np.ndarray,
     units."""
     n = X.shape[0]
     has_pos = X.shape[1] and parts.wp > 0
-    GE = gram(X) if has_pos else np.zeros((n, n))
+    GE = gram(X, spread=True) if has_pos else np.zeros((n, n))
     gd = np.diagonal(GE).copy() if has_pos else np.zeros(n)
     scale2 = float(gd.max(initial=0.0))
     T = n_tasks(n, BLOCK)
@@ -232,37 +221,6 @@ def gram_intervals(parts: PreparedCurve, a: np.ndarray, b: np.ndarray) -> np.nda
     out = np.empty(a.shape[0])
     interval_errors(parts.X, parts.wp, parts.P, parts.wr, parts.line, a, b, out)
     return out * parts.scale
-
-
-def gram(X: np.ndarray) -> np.ndarray:
-    """``X @ X.T``, bitwise symmetric: in this thread up to GRAM_ONE_THREAD rows, one
-    product up to GRAM_BLOCK rows, beyond it the upper triangle by row blocks (each
-    ``X[a:b] @ X[a:].T``) mirrored into the lower one (as fast as the one call, measured at
-    9,000 frames).
-
-    Examples
-    --------
-    >>> X = np.arange(12.0).reshape(6, 2)
-    >>> bool(np.array_equal(gram(X), X @ X.T))
-    True
-    """
-    n = X.shape[0]
-    if 2 <= n <= GRAM_ONE_THREAD:
-        return gram_one_thread(X)
-    if n <= GRAM_BLOCK:
-        return X @ X.T
-    G = np.empty((n, n))
-    for a in range(0, n, GRAM_BLOCK):
-        b = min(a + GRAM_BLOCK, n)
-        np.matmul(X[a:b], X[a:].T, out=G[a:b, a:])
-    T = MIRROR_TILE  # the lower triangle tile by tile (a strip at once is 2x slower)
-    for r in range(0, n, T):
-        tile = G[r : r + T, r : r + T]
-        low = np.tril_indices(tile.shape[0], -1)
-        tile[low] = tile.T[low]
-        for c in range(r + T, n, T):
-            G[c : c + T, r : r + T] = G[r : r + T, c : c + T].T
-    return G
 
 
 def hold_ends(parts: Sequence[np.ndarray]) -> np.ndarray | None:

@@ -31,10 +31,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from keyposes._kernels.gram import gram
 from keyposes._kernels.quiet import DG, DV, EBAR, GAM, QSTART
 from keyposes._kernels.table import TINY
 from keyposes._memory import available_memory
-from keyposes._prepared import gram
 
 EPS = float(np.finfo(np.float64).eps)
 # A run's residuals are at most this share of the table's threshold (squared).

@@ -17,7 +17,7 @@ interpolates them: both give E[i, i + 2] = E[i, i + 3] = 0.
 
 Layouts: ``X`` is (N, D) float64 C-contiguous, detrended (the cubic's residuals do not change
 when a line in time is added). ``G`` is its Gram matrix ``X @ X.T`` (N, N), bitwise symmetric
-(``_prepared.gram``), read by rows; ``E`` (N, N) receives the table's upper triangle, each
+(``_kernels.gram.gram``), read by rows; ``E`` (N, N) receives the table's upper triangle, each
 task writing only its own rows ``E[i, i + 4:]``.
 
 Gram form. With a_f = <z_f, alpha>, b_f = <z_f, beta>:

@@ -1,10 +1,10 @@
-"""The Gram matrix ``X @ X.T`` of a short stretch of frames on one thread (or by row bands
-on the kernel threads, :func:`gram_threads`).
+"""The Gram matrix ``X @ X.T`` (:func:`gram`): of a short stretch of frames on one thread, or by
+row bands on the kernel threads (:func:`gram_threads`), OpenBLAS beyond.
 
 OpenBLAS runs a product of this size on every core and its threads then spin for a while
 after the call returns; the segmented variant makes one Gram matrix per window, a few
 hundred in a row, so those spinning threads held a core against the method's other work
-(see ``_prepared.gram``). This kernel computes the same sums in the calling thread: tiles of
+(see :func:`gram`). This kernel computes the same sums in the calling thread: tiles of
 ``TILE_ROWS`` rows by ``TILE_COLS`` columns kept in a small scratch array while the
 coordinates run, each entry the sum over the coordinates in order (as the BLAS kernels sum
 them; measured bitwise equal on this project's machine).
@@ -15,6 +15,18 @@ from numba import njit
 
 from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
 from keyposes._tasks import n_threads, run_tasks
+
+# The Gram matrix of more rows than this is computed in row blocks of this many: OpenBLAS's
+# one-call ``X @ X.T`` (syrk) segfaults on large matrices (measured at 30,000 x 93 on 2
+# threads; numpy issue #19685). Up to it, the one call (so small takes round as before).
+GRAM_BLOCK = 4096
+MIRROR_TILE = 128
+# From 2 up to this many rows the Gram matrix is computed in the calling thread
+# (``_kernels/gram.py``; bitwise OpenBLAS's product on every shape tried): OpenBLAS runs such a
+# product on every core and its threads spin on after it, and the segmented variant makes a
+# few hundred of them in a row (its windows): at 100,000 frames they cost 3-4 s of CPU in 7
+# and held a core against the refined method's other work.
+GRAM_ONE_THREAD = 2048
 
 # The tile of G kept in the scratch array while the coordinates run (rows x columns): the
 # columns are the vector lanes (measured: 4 x 128 2.3 ms, 4 x 64 3.4 ms, rows of 600 at
@@ -77,8 +89,8 @@ def gram_one_thread(X: np.ndarray) -> np.ndarray:
 
 def gram_threads(X: np.ndarray) -> np.ndarray:
     """:func:`gram_one_thread`'s matrix (bitwise: the same tiles) by row bands on the kernel
-    threads (``_tasks.run_tasks``), for one large product with nothing else running: the
-    bands cut where the triangle's work (row i: n - i entries) halves, in whole tiles."""
+    threads (``_tasks.run_tasks``, as the tables' rows that follow it): the bands cut where
+    the triangle's work (row i: n - i entries) halves, in whole tiles."""
     X = np.ascontiguousarray(X, dtype=np.float64)
     n = X.shape[0]
     k = max(1, min(n_threads(), n // (4 * TILE_ROWS)))
@@ -89,4 +101,37 @@ def gram_threads(X: np.ndarray) -> np.ndarray:
     run_tasks(gram_rows, [(X, XT, G, np.empty((TILE_ROWS, TILE_COLS)), cuts[t], cuts[t + 1])
                           for t in range(k) if cuts[t + 1] > cuts[t]])
     mirror_lower(G)
+    return G
+
+
+def gram(X: np.ndarray, spread: bool = False) -> np.ndarray:
+    """``X @ X.T``, bitwise symmetric: in this thread up to GRAM_ONE_THREAD rows, one
+    product up to GRAM_BLOCK rows, beyond it the upper triangle by row blocks (each
+    ``X[a:b] @ X[a:].T``) mirrored into the lower one (as fast as the one call, measured at
+    9,000 frames). ``spread``: for a caller that runs its next kernel on the kernel threads
+    (a table, ``_tasks.run_tasks``), the same one-thread matrix by row bands on those threads
+    (:func:`gram_threads`).
+
+    Examples
+    --------
+    >>> X = np.arange(12.0).reshape(6, 2)
+    >>> bool(np.array_equal(gram(X), X @ X.T))
+    True
+    """
+    n = X.shape[0]
+    if 2 <= n <= GRAM_ONE_THREAD:
+        return gram_threads(X) if spread else gram_one_thread(X)
+    if n <= GRAM_BLOCK:
+        return X @ X.T
+    G = np.empty((n, n))
+    for a in range(0, n, GRAM_BLOCK):
+        b = min(a + GRAM_BLOCK, n)
+        np.matmul(X[a:b], X[a:].T, out=G[a:b, a:])
+    T = MIRROR_TILE  # the lower triangle tile by tile (a strip at once is 2x slower)
+    for r in range(0, n, T):
+        tile = G[r : r + T, r : r + T]
+        low = np.tril_indices(tile.shape[0], -1)
+        tile[low] = tile.T[low]
+        for c in range(r + T, n, T):
+            G[c : c + T, r : r + T] = G[r : r + T, c : c + T].T
     return G

@@ -55,7 +55,7 @@ from keyposes._kernels.cubic import (
     cubic_intervals,
     cubic_table_task,
 )
-from keyposes._kernels.gram import gram_threads
+from keyposes._kernels.gram import gram
 from keyposes._tasks import counters, run_tasks
 
 __all__ = ["MIN_SPAN", "intervals", "table"]
@@ -72,13 +72,12 @@ def table(parts, X: np.ndarray, P: np.ndarray, hold=None) -> np.ndarray:
     costs 8 N^2 bytes besides the kernel's per-task scratch (4 N LANES floats each).
     """
     # (deferred: _prepared imports this package's registry)
-    from keyposes._prepared import GRAM_ONE_THREAD, gram, n_tasks
+    from keyposes._prepared import n_tasks
 
     n = X.shape[0]
     if not X.shape[1] or parts.wp == 0 or n < MIN_SPAN + 1:
         return np.zeros((n, n))
-    # one product with nothing else running: the one-thread kernel's bands on every thread
-    GE = gram_threads(X) if n <= GRAM_ONE_THREAD else gram(X)
+    GE = gram(X, spread=True)
     gd = np.diagonal(GE).copy()
     sums = basis_sums(n)
     T = n_tasks(n, LANES)
