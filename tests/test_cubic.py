@@ -1,5 +1,6 @@
 """error="cubic": the table against tests/naive.py, its short intervals, its metamorphic
-properties, the exact method's table path and where the value function is refused."""
+properties, the exact method (bitwise the DP on the table) and where the value function is
+refused."""
 
 import warnings
 
@@ -193,7 +194,6 @@ def test_tie_rule_on_the_kernel_table(X, data):
         X = np.repeat(X[: max(2, X.shape[0] // 3)], 3, axis=0)
     res = keyposes.analyze(X, error="cubic")
     E = keyposes.error_table(X, error="cubic")
-    np.testing.assert_array_equal(res.table, E)
     ref_errors, ref_sets = naive.salient_poses_dp(E)
     for k in range(2, X.shape[0] + 1):
         assert res.selections.error(k) == ref_errors[k]
@@ -213,16 +213,15 @@ def test_sets_are_valid_and_zero_from_a_third_of_the_frames():
 
 
 # ----------------------------------------------------------------------------------------------
-# the exact method's table path, the other methods, and refusals
+# the exact method, the other methods, and refusals
 # ----------------------------------------------------------------------------------------------
 
 
-def test_analyze_keeps_the_table_and_equals_salient_poses():
+def test_analyze_builds_no_table_and_equals_salient_poses():
     X = _wavy(90, seed=6)
     res = keyposes.analyze(X, error="cubic", k_max=30, fixed=[45])
-    assert res.method == "exact" and res.table is not None
+    assert res.method == "exact" and res.table is None
     E = keyposes.error_table(X, error="cubic")
-    np.testing.assert_array_equal(res.table, E)
     ref = keyposes.salient_poses(E, k_max=30, fixed=[45])
     np.testing.assert_array_equal(res.selections.errors, ref.errors)
     for k in ref.ks:
@@ -232,10 +231,58 @@ def test_analyze_keeps_the_table_and_equals_salient_poses():
     assert naive.set_cost(E, res.selections.keyframes(8)) <= naive.set_cost(E, lin.keyframes(8))
 
 
+def _cases():
+    walk = np.cumsum(np.random.default_rng(11).normal(size=(150, 4)), axis=0)
+    held = np.repeat(_wavy(50, seed=12), 3, axis=0)  # runs of equal frames: entries 0
+    rounded = np.round(_wavy(120, seed=13), 1)  # ties between equal entries
+    still = np.vstack([_wavy(40, seed=14), np.ones((60, 3)), _wavy(40, seed=15)])
+    return {"wavy": _wavy(130, seed=10), "walk": walk, "held": held, "rounded": rounded,
+            "still": still}
+
+
+@pytest.mark.parametrize("case", ["wavy", "walk", "held", "rounded", "still"])
+def test_the_exact_method_is_bitwise_the_dp_on_the_table(case):
+    # the table-free DP evaluates the table's own frame values: every C_k, every set, the
+    # tie rule, whatever it leaves out
+    X = _cases()[case]
+    n = X.shape[0]
+    E = keyposes.error_table(X, error="cubic")
+    for kw in ({}, {"k_max": 9}, {"fixed": [n // 3, n // 2]}):
+        ref = keyposes.salient_poses(E, **kw)
+        sel = keyposes.analyze(X, error="cubic", method="exact", **kw).selections
+        np.testing.assert_array_equal(sel.errors, ref.errors)
+        for k in ref.ks:
+            np.testing.assert_array_equal(sel.keyframes(k), ref.keyframes(k))
+
+
+@pytest.mark.parametrize("case", ["wavy", "still"])
+def test_the_two_thread_kernel_and_the_direct_fits_match_the_table(case):
+    from keyposes._lazy import lazy_salient_poses
+
+    X = _cases()[case]
+    ref = keyposes.salient_poses(keyposes.error_table(X, error="cubic"))
+    for parallel_min in (0, None):  # two threads (where Numba has them), one
+        sel = lazy_salient_poses(prepare(X, error="cubic"), parallel_min=parallel_min)
+        np.testing.assert_array_equal(sel.errors, ref.errors)
+        np.testing.assert_array_equal(sel.segments[0].offsets, ref.segments[0].offsets)
+        # the entries inside the still run are recomputed directly from X, as the table does
+        assert (sel.stats["direct"] > 0) == (case == "still")
+        assert sel.stats["touched"] < X.shape[0] ** 2 / 2  # (not every entry)
+
+
+@pytest.mark.parametrize("n", range(2, 9))  # (one frame is refused, as by every error)
+def test_short_takes_match_the_table(n):
+    X = _wavy(n, seed=n)
+    ref = keyposes.salient_poses(keyposes.error_table(X, error="cubic"))
+    sel = keyposes.analyze(X, error="cubic").selections
+    np.testing.assert_array_equal(sel.errors, ref.errors)
+
+
 def test_gain_weighting_reads_the_cubic_table_or_the_cubic_intervals():
     X = _wavy(80, seed=7)
     res = keyposes.analyze(X, error="cubic", weighting="gain")
-    from_table = keyposes.saliency_diagram(res.selections, weighting="gain", table=res.table)
+    from_table = keyposes.saliency_diagram(res.selections, weighting="gain",
+                                           table=keyposes.error_table(X, error="cubic"))
     np.testing.assert_allclose(res.diagram.values, from_table.values)
     from_curve = keyposes.saliency_diagram(res.selections, weighting="gain",
                                            curve=prepare(X, error="cubic"))
@@ -280,19 +327,19 @@ def test_objectives_take_the_cubic_table_and_the_mean_refuses_it():
         keyposes.analyze(X, error="cubic", interval="mean")
 
 
-def test_auto_runs_the_table_path_then_segmented():
+def test_auto_runs_the_exact_method_then_segmented():
     assert resolve("auto", 1000, "cubic") == "exact"
     method, why = auto_choice(50_000, "cubic")
     assert method == "segmented" and "limit" in why
     assert resolve("auto", 50_000) == "refined"  # interp: the table-free DP's choice
 
 
-def test_exact_needs_says_what_the_table_path_takes():
+def test_exact_needs_says_what_the_fits_take():
     nbytes, seconds = exact_needs(5000, error="cubic")
-    assert nbytes >= 16 * 5000**2  # the table and the DP's packed copy with its bounds
     lazy_bytes, lazy_seconds = exact_needs(5000)
+    assert nbytes >= lazy_bytes + 64 * 5000**2  # the frames' moments and every fit
     assert seconds > lazy_seconds
-    with pytest.raises(ValueError, match="builds the table"):
+    with pytest.raises(ValueError, match="keeps every interval's fit"):
         keyposes.methods.exact.check_fits(2_000_000, error="cubic")
 
 
@@ -322,7 +369,6 @@ def test_registry_lists_every_value_function_once():
     for vf in values.REGISTRY.values():
         assert callable(vf.entry("table")) and callable(vf.entry("intervals"))
         assert "exact" in vf.methods
-        assert vf.lazy or not vf.bound  # the bound serves the table-free DP only
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert prepare(np.ones((5, 2)), error="cubic").error == "cubic"

@@ -20,12 +20,10 @@ AUTO_EXACT_MAX = 20000
 #: smallest step whose estimated work (methods.work, in table-kernel evaluations of 0.7 ns
 #: each here) stays below this, about 3 s on this project's 2-core machine.
 AUTO_BUDGET = 4.0e9
-#: For a value function the table-free DP does not evaluate (error="cubic"), the exact
-#: method builds the table (O(N^2) memory, O(N^3) time): "auto" runs it up to this many
-#: frames (methods.exact.needs: 15 s of one core's table at 5,000 frames; measured 7.7 s wall,
-#: 15.1 s CPU on this project's 2-core machine, 2026-12-24), the value function's long-take
-#: method beyond.
-AUTO_TABLE_MAX = 5000
+#: For a value function whose exact method also keeps every interval's fit (error="cubic":
+#: 72 N^2 bytes, 1.8 GB at 5,000 frames; methods.exact.needs), "auto" runs the exact method
+#: up to this many frames, the value function's long-take method beyond.
+AUTO_FIT_MAX = 5000
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest
 #: step leaving at most REFINE_FRAMES frames, for k up to REFINE_K (and up to the segmented
 #: variant's smallest k); the k up to REFINE_K (its refine_k) then refined within +-s frames

@@ -16,7 +16,15 @@ from collections.abc import Callable
 import numpy as np
 
 from keyposes._kernels.cells import CELL_DONE, CELL_STOP, CELL_TOTAL
-from keyposes._kernels.entries import INTERP, RUN_START, SEED, SPHERE_ROUND, STAMP, entry_mode
+from keyposes._kernels.entries import (
+    CUBIC,
+    INTERP,
+    RUN_START,
+    SEED,
+    SPHERE_ROUND,
+    STAMP,
+    entry_mode,
+)
 from keyposes._kernels.gram import gram as gram_matrix
 from keyposes._kernels.lazy import lazy_dp
 from keyposes._kernels.pipeline import N_STATS, PROG_FLUSHED, PROG_STRIDE, RING
@@ -25,6 +33,7 @@ from keyposes._quiet import no_runs, quiet_runs
 from keyposes._tasks import POLL, n_threads
 from keyposes._validation import check_pins
 from keyposes.selection import Segment, Selections
+from keyposes.values.cubic import lazy_args, lazy_parts, no_lazy_parts
 
 # Rows of the Gram matrix compared with its columns to trust it symmetric.
 SYMMETRY_ROWS = 16
@@ -86,14 +95,21 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
     n_seg = anchors.size - 1
     m_cap = k_max - n_seg + 1
     G, gd, scale2, has_pos, sym = gram(parts)
-    hold = parts.holds()
-    hstart = hold_starts(hold)
     w2 = parts.wp * parts.wp
     stats = np.zeros(N_STATS, dtype=np.int64)
-    mode = entry_mode(parts.P.shape[0], has_pos, parts.line)
+    mode = entry_mode(parts.P.shape[0], has_pos, parts.line, parts.error == "cubic")
+    if mode == CUBIC:
+        # the table computes every entry, runs of equal frames too (its direct fit), so
+        # no frame is held here
+        hold = np.arange(n, dtype=np.int64)
+        cub, sph_abs = lazy_parts(parts, G, gd)
+    else:
+        hold = parts.holds()
+        cub = no_lazy_parts()
+        sph_abs = SPHERE_ROUND * float((parts.wr * parts.wr).sum())
+    hstart = hold_starts(hold)
     quiet = (quiet_runs(parts.X, scale2, hold, parts.wp * parts.wp, parts.scale)
              if mode == INTERP else no_runs(n))
-    sph_abs = SPHERE_ROUND * float((parts.wr * parts.wr).sum())
     # Long segments: the kernel built for the threads Numba may use, whatever the load: the
     # busy-machine fallback to one thread runs the same compiled kernel (nth = 1), not
     # another one (compiling the other variant costs a first run ~20 s more)
@@ -126,7 +142,8 @@ def lazy_salient_poses(parts: PreparedCurve, *, k_max=None, fixed=(),
         tasks = [(G, gd, scale2, parts.X, parts.P, parts.wr, w2, parts.scale, parts.line,
                   has_pos, sym, a, m, m_max, offT, seg_stats[t], cells, V, vbuf, prog, t, nth,
                   done0, vo, *workspace(m, n, parts.P.shape[0]), invt, sph_abs, hold, hstart,
-                  *run_workspace(m), *quiet, *run_workspace(m), 1 + t)
+                  *run_workspace(m), *quiet, *run_workspace(m), lazy_args(cub, parts.X.shape[1]),
+                  1 + t)
                  for t in range(nth)]
         if progress is None and nth == 1:
             kernel(*tasks[0])

@@ -68,8 +68,8 @@ def error_table(
     Notes
     -----
     Position parts use the Gram matrix of the detrended data, O(N^2 D + N^3) in float64
-    (the cubic error: its moments over each interval, about 2.5 times the interpolation
-    table's time);
+    (the cubic error: each interval's fit, O(N^2 D), and the frames' moments, 32 N^2 bytes
+    while the table is computed; about 5 times the interpolation table's time);
     intervals whose residuals are tiny compared with the data are recomputed directly, so the
     table matches a direct computation to ~1e-9 of the data's extent. Sphere parts cost
     O(N^3) trigonometric evaluations each. Rows run in parallel (Numba threads).

@@ -16,8 +16,9 @@ FASTMATH = {"nsz", "arcp", "contract", "afn"}
 # assume no NaN/inf.
 FASTMATH_FINITE = FASTMATH | {"nnan", "ninf"}
 
-# A kernel whose values no other kernel computes (the cubic table, _kernels/cubic.py) may also
-# reassociate its sums: LLVM then vectorises them (measured 9x faster per element). Its
-# results are still deterministic; only another evaluation order would differ in the last
-# bits, and there is none.
+# A kernel whose values no other kernel computes may also reassociate its sums: LLVM then
+# vectorises them (measured 9x faster per element). Its results are still deterministic; only
+# another evaluation order would differ in the last bits, and there is none (the cubic error's
+# interval records, _kernels/cubic.py: computed by one kernel called from Python, read by both
+# the table and the lazy DP).
 FASTMATH_REDUCE = FASTMATH_FINITE | {"reassoc"}

@@ -17,8 +17,9 @@ interpolates them: both give E[i, i + 2] = E[i, i + 3] = 0.
 
 Layouts: ``X`` is (N, D) float64 C-contiguous, detrended (the cubic's residuals do not change
 when a line in time is added). ``G`` is its Gram matrix ``X @ X.T`` (N, N), bitwise symmetric
-(``_kernels.gram.gram``), read by rows; ``E`` (N, N) receives the table's upper triangle, each
-task writing only its own rows ``E[i, i + 4:]``.
+(``_kernels.gram.gram``), read by rows. ``Am`` holds the frame moments (:func:`frame_moments`),
+``F`` the intervals' records (:func:`cubic_fits`), ``nk`` the lengths' constants
+(:func:`length_constants`).
 
 Gram form. With a_f = <z_f, alpha>, b_f = <z_f, beta>:
 
@@ -26,31 +27,32 @@ Gram form. With a_f = <z_f, alpha>, b_f = <z_f, beta>:
               + 2 phi1_f phi2_f <alpha, beta>
 
 |z_f|^2 is the interpolation residual's Gram form (``_kernels/table.py``); N1 a_f =
-<z_f, S1> - k1 (<z_f, X_i> + <z_f, X_j>) with S1 = sum_g phi1_g X_g and k1 = sum phi1 s, and
-<X_f, S1> = (n W1(f) - W2(f)) / n^2 from the moments W_p(f) = sum over i < g < j of
-(g - i)^p G[f, g] (p = 1..3; phi2 likewise, with W3 and k2 = sum phi2 s, sum phi2 being 0).
-The parts of a_f, b_f that depend on the interval only are constants a0 + a1 s, b0 + b1 s
-(:func:`cubic_block`). Row i keeps the moments of every frame and adds the term of g = j as j
-grows, so an interval costs one vectorised pass over its frames (about 35 flops per frame;
-:func:`_row_frames`, then :func:`_bits_max`) and the table O(N^3 / 6) frames; LANES rows
-share each later row of G while it is in cache. Intervals whose largest squared residual is
-tiny next to the data (the Gram form has cancelled there) are recomputed directly from ``X``,
-O(n D).
+<X_f, S1> - k1 (G[i, f] + G[j, f]) + (a constant of the interval, linear in s), with
+S1 = sum_g phi1_g X_g and k1 = sum phi1 s (phi2 likewise, with k2 = sum phi2 s, sum phi2 being
+0). Expanded about s_f, phi1 and phi2 are polynomials in g - f, so <X_f, S1> and <X_f, S2> are
+combinations of the frame's moments about itself, M_q(f) = sum over i < g < j of
+(g - f)^q G[f, g] (q = 0..3), whose two halves (g > f and g < f, each summed from f outward)
+depend on one end of the interval each: Am[j - 1, f] and Am[i + 1, f], O(N^2) of them for
+every interval of the take. So a frame's residual costs O(1) (:func:`frame_term`) from the
+interval's record, its two Gram rows and those moments, with no state carried from interval
+to interval: the table evaluates it over every frame (``cubic_table.py``, vectorised), the
+exact method's table-free DP (``lazy.py``, CUBIC mode) over the few frames its decisions need,
+and both get the same bits. Intervals whose largest squared residual is tiny next to the data
+(the Gram form has cancelled there) are recomputed directly from ``X``, O(n D), by both.
 
-The fit's norms |alpha|^2, <alpha, beta>, |beta|^2 cost O(D) an interval, not a pass over
-its frames: relative to the interval's first frame (Y_g = X_g - X_i, so z_g = Y_g - s Y_j),
-N1 alpha = S1 - k1 Y_j and N2 beta = S2 - k2 Y_j with S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3,
-V_p = U_p / n^p and U_p = sum over i < g < j of (g - i)^p Y_g. Each row keeps U_1..3 (D each)
-and their Gram matrix Q, both grown by frame j's term as j grows (:func:`_dots`, which
-also gives the dots <U_p, Y_j>, |Y_j|^2 that grow Q), so the norms are quadratic forms in Q
-and three dots. Relative to X_i their terms are of the interval's own size, not the take's:
-measured against the direct fit, the table's largest error is about that of the earlier frame sums
-(2.4e-10 against 1.2e-10 on the smooth N = 800 curve, of a largest entry 3.2; with the take's
-own origin, U's Gram form lost 2.3e-9). The same dots give row j's moments against the
-frames, sum (g - i)^p G[j, g] = <U_p, X_j> + sigma_p G[i, j] (sigma_p = sum of (g - i)^p),
-which the earlier kernel summed over the frames. With the residual's form in
-:func:`_row_frames` and 16 rows a block, 1.6x faster than the kernel with those two passes
-(one thread, N = 2,000, D = 93; benchmarks/README.md).
+The record: the fit's norms |alpha|^2, <alpha, beta>, |beta|^2 and the interval's constants,
+O(D) an interval (:func:`cubic_fits`). Relative to the interval's first frame
+(Y_g = X_g - X_i, so z_g = Y_g - s Y_j), N1 alpha = S1 - k1 Y_j and N2 beta = S2 - k2 Y_j with
+S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3, V_p = U_p / n^p and U_p = sum over i < g < j of
+(g - i)^p Y_g. Each row keeps U_1..3 (D each) and their Gram matrix Q, both grown by frame j's
+term as j grows (:func:`_dots`, which also gives the dots <U_p, Y_j>, |Y_j|^2 that grow Q),
+so the norms are quadratic forms in Q and three dots; relative to X_i their terms are of the
+interval's own size, not the take's (with the take's own origin, U's Gram form lost 2.3e-9
+against the direct fit). The same dots give row j's moments, sum (g - i)^p G[j, g] =
+<U_p, X_j> + sigma_p G[i, j] (sigma_p = sum of (g - i)^p). Measured against the direct fit
+(``cubic_table_direct``, benchmarks/_curves.py's smooth curve, N = 800, largest entry 103):
+largest difference 5.3e-9 (the earlier kernel, whose frame moments were grown row by row:
+7.4e-9).
 """
 
 import math
@@ -58,8 +60,7 @@ import math
 import numpy as np
 from numba import njit
 
-from keyposes._kernels._config import FASTMATH_FINITE as FASTMATH
-from keyposes._kernels._config import FASTMATH_REDUCE
+from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE, FASTMATH_REDUCE
 
 # An interval whose largest squared residual from the Gram form is below TINY * n * (the
 # largest squared norm of the detrended data) is recomputed directly (measured: the Gram
@@ -92,7 +93,7 @@ def basis_sums(N):
     return sums
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
 def cubic_direct(X, i, j, out, alpha, beta):
     """out[f] = squared residual of frame f of the cubic fit of (i, j), for i < f < j,
     straight from X (O((j - i) D)); ``alpha``, ``beta`` (D,) are scratch. Returns the largest
@@ -136,9 +137,125 @@ def cubic_direct(X, i, j, out, alpha, beta):
     return emax
 
 
-# Rows of the table computed together: each later row of G is read from memory once per block
-# and reused from cache by its rows (each row keeps its own frame moments, 3 N floats).
-LANES = 16
+# Rows computed together: their fits share each later row of X, their frame passes each later
+# row's moments and Gram row, while in cache; a block's records take LANES N RECORD floats.
+LANES = 8
+# An interval's record (cubic_fits): the constants of its residual's form (see frame_term).
+RK0, RKT, RK1, RK2, RK11, RK1T, RK111 = range(7)
+RECORD = 8
+# Constants of an interval length n (length_constants), columns of ``nk``.
+INV, C10, C11, C12, AG, C20, C21, C21X3, C22, C23, BG = range(11)
+
+
+def length_constants(N):
+    """``nk`` (N, 11): by interval length n, 1 / n and the weights of the frame moments in the
+    residual's form (:func:`frame_term`), from :func:`basis_sums` (0 where a sum is 0)."""
+    N1, N2, P1, K2s = basis_sums(N)
+    n = np.arange(N, dtype=np.float64)
+    inv = np.zeros(N)
+    inv[1:] = 1.0 / n[1:]
+    in1 = np.zeros(N)
+    in2 = np.zeros(N)
+    np.divide(1.0, N1, out=in1, where=N1 > 0.0)
+    np.divide(1.0, N2, out=in2, where=N2 > 0.0)
+    nk = np.zeros((N, 11))
+    nk[:, INV] = inv
+    nk[:, C10] = -2.0 * in1
+    nk[:, C11] = 2.0 * in1 * inv
+    nk[:, C12] = 2.0 * in1 * inv * inv
+    nk[:, AG] = 2.0 * (0.5 * P1) * in1
+    nk[:, C20] = -2.0 * in2
+    nk[:, C21] = -in2 * inv
+    nk[:, C21X3] = 3.0 * nk[:, C21]
+    nk[:, C22] = 6.0 * in2 * inv * inv
+    nk[:, C23] = 4.0 * in2 * inv * inv * inv
+    nk[:, BG] = -2.0 * K2s * in2
+    return nk
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
+def frame_moments(G, Am, side, by_frame):
+    """The frame moments about each frame f, outward along its Gram row: for g > f
+    (``side`` 0) M[g, f, q] = sum over f < h <= g of (h - f)^q G[f, h], for g < f (side 1)
+    M[g, f, q] = sum over g <= h < f of (f - h)^q G[f, h], each summed from f outward;
+    M[f, f, q] = 0 (q = 0..3). An interval (i, j)'s moments of frame f about itself are then
+    M[j - 1, f, q] +- M[i + 1, f, q]. The two sides write disjoint halves (two tasks).
+
+    ``Am`` is (N, N, 4), Am[g, f, q] = M[g, f, q] (``by_frame``: a frame's four in half a
+    cache line, for the lazy DP's single frames), or (N, 4, N), Am[g, q, f] (for the table's
+    vectorised passes over the frames): the same values either way."""
+    N = G.shape[0]
+    lo, hi, step = (1, N, 1) if side == 0 else (N - 2, -1, -1)
+    for g in range(N):
+        for q in range(4):
+            if by_frame:
+                Am[g, g, q] = 0.0
+            else:
+                Am[g, q, g] = 0.0
+    for g in range(lo, hi, step):
+        row = G[g]
+        prev = Am[g - step]
+        cur = Am[g]
+        f0, f1 = (0, g - 1) if side == 0 else (g + 2, N)
+        x = row[g - step]  # the first term, h = g (w = 1)
+        for q in range(4):
+            if by_frame:
+                cur[g - step, q] = x
+            else:
+                cur[q, g - step] = x
+        if by_frame:
+            for f in range(f0, f1):
+                x = row[f]
+                w = float(g - f) if side == 0 else float(f - g)
+                w2 = w * w
+                cur[f, 0] = prev[f, 0] + x
+                cur[f, 1] = prev[f, 1] + w * x
+                cur[f, 2] = prev[f, 2] + w2 * x
+                cur[f, 3] = prev[f, 3] + (w2 * w) * x
+        else:
+            for f in range(f0, f1):
+                x = row[f]
+                w = float(g - f) if side == 0 else float(f - g)
+                w2 = w * w
+                cur[0, f] = prev[0, f] + x
+                cur[1, f] = prev[1, f] + w * x
+                cur[2, f] = prev[2, f] + w2 * x
+                cur[3, f] = prev[3, f] + (w2 * w) * x
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, c10, c11, c12, ag, c20, c21,
+               c21x3, c22, c23, bg, k0, kt, k1, k2, k11, k1t, k111):
+    """max(0, the squared residual) of a frame f of interval (i, j) at t = 2 s - 1, from
+    G[f, f], G[i, f], G[j, f], its moments about itself (right r_q = Am[j - 1, q, f], left
+    l_q = Am[i + 1, q, f]), the length's constants (:func:`length_constants`) and the
+    interval's record (:func:`cubic_fits`). The table's frame pass and the lazy DP's scans
+    both evaluate this very expression (no reassociation, see _config), so an entry is
+    bitwise the same whichever computed it.
+
+    With M_q = sum over i < g < j of (g - f)^q G[f, g] and p1 = (1 - t^2) / 4, p2 = p1 t:
+    <X_f, S1> = p1 M0 - (t / n) M1 - M2 / n^2 and <X_f, S2> = p2 M0 + (1 - 3 t^2) / (2 n) M1
+    - 3 t / n^2 M2 - 2 / n^3 M3 (Taylor's expansions of phi1, phi2 about s_f), and
+
+        r^2 = G[f, f] - u + K0 + t (v + Kt) + p1 (A + p1 (K11 + t K1t + p1 K111)) + p2 C,
+        A = -2 <X_f, S1> / N1 + ag u + K1,   C = -2 <X_f, S2> / N2 + bg v + K2,
+
+    u = G[i, f] + G[j, f], v = G[i, f] - G[j, f]."""
+    u = gif + gjf
+    v = gif - gjf
+    m0 = (r0 + l0) + gdf
+    m1 = r1 - l1
+    m2 = r2 + l2
+    m3 = r3 - l3
+    t2 = t * t
+    p1 = 0.25 - 0.25 * t2
+    p2 = p1 * t
+    a = (c10 * p1) * m0 + (c11 * t) * m1 + c12 * m2 + ag * u + k1
+    c = ((c20 * p2) * m0 + (c21 - c21x3 * t2) * m1 + (c22 * t) * m2 + c23 * m3 + bg * v
+         + k2)
+    r = ((gdf - u + k0) + t * (v + kt) + p1 * (a + p1 * (k11 + t * k1t + p1 * k111))
+         + p2 * c)
+    return max(r, 0.0)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE, _nrt=False)
@@ -177,93 +294,30 @@ def _dots(xi, xj, U1, U2, U3, fn):
     return x1, x2, x3, y1, y2, y3, yy
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH_REDUCE, _nrt=False)
-def _row_frames(W, gi, gj, gd, out, i, j, dt, t0, aw1, aw2, ag, bw1, bw2, bw3, bg, K0, Kt, K1,
-                K2, K11, K1t, K111, fn, fn2, fn3):
-    """The pass over the frames: out[f] = max(0, squared residual of frame f of interval
-    (i, j)) for i < f < j, then g = j joins the frame moments W[p, f] of the longer
-    intervals. No reduction, so it vectorises (:func:`_bits_max` takes the maximum).
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, _nrt=False)
+def cubic_fits(G, gd, X, N1, N2, P1, K2, i0, i1, U, Q, wi, F, packed):
+    """The records (RECORD floats: K0, Kt, K1, K2, K11, K1t, K111) of the intervals (i, j),
+    j >= i + MIN_SPAN, of rows i0 .. i1 - 1 (at most LANES), into ``F``: at
+    F[j (j - 1) / 2 + i] (``packed``, every interval of the take, by columns) or at
+    F[(i - i0) N + j]. Scratch: ``U`` (LANES, 3, D), U[b, p - 1] = sum over i < g < j of
+    (g - i)^p (X_g - X_i), their Gram matrix ``Q`` (LANES, 6: <U_p, U_q> for pq = 11, 12,
+    13, 22, 23, 33) and row i's moments ``wi`` (LANES, 3), sum (g - i)^p G[i, g]. Reads
+    G[i, j] of its rows only. Called from Python by both the table (:func:`table_task`) and
+    the lazy DP's set-up, so both have the same records bitwise.
 
-    In t = 2 s - 1 = q dt + t0 (frame f = i + 1 + q, dt = 2 / n, t0 = 2 / n - 1),
-    p1 = s (1 - s) = (1 - t^2) / 4 and p2 = p1 t; with u = G[i, f] + G[j, f] and
-    v = G[i, f] - G[j, f]:
-
-        r^2 = G[f, f] - u + K0 + t (v + Kt) + p1 (A + p1 (K11 + t K1t + p1 K111)) + p2 C,
-        A = aw1 W1 + aw2 W2 + ag u + K1,   C = bw1 W1 + bw2 W2 + bw3 W3 + bg v + K2
-
-    (:func:`cubic_block` folds the interval's constants into K..; the weights carry the
-    factor -2): 24 -> 19 multiply-adds a frame, 18% faster (measured alone, 2,000 frames)."""
-    W1 = W[0, i + 1 : j]
-    W2 = W[1, i + 1 : j]
-    W3 = W[2, i + 1 : j]
-    giv = gi[i + 1 : j]
-    gjv = gj[i + 1 : j]
-    gdv = gd[i + 1 : j]
-    o = out[i + 1 : j]
-    t = t0
-    for q in range(j - i - 1):
-        p1 = 0.25 - 0.25 * t * t
-        p2 = p1 * t
-        gif = giv[q]
-        gjf = gjv[q]
-        u = gif + gjf
-        v = gif - gjf
-        w1 = W1[q]
-        w2 = W2[q]
-        w3 = W3[q]
-        A = aw1 * w1 + aw2 * w2 + ag * u + K1
-        C = bw1 * w1 + bw2 * w2 + bw3 * w3 + bg * v + K2
-        r2 = ((gdv[q] - u + K0) + t * (v + Kt) + p1 * (A + p1 * (K11 + t * K1t + p1 * K111))
-              + p2 * C)
-        o[q] = max(r2, 0.0)
-        W1[q] = w1 + fn * gjf
-        W2[q] = w2 + fn2 * gjf
-        W3[q] = w3 + fn3 * gjf
-        t += dt
-
-
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def _bits_max(bits, lo, hi):
-    """The largest of the non-negative floats whose int64 bit patterns are bits[lo:hi]
-    (ordered as the floats are), as bits: LLVM vectorises an integer maximum, not a float
-    one."""
-    v = bits[lo:hi]
-    e = 0
-    for q in range(hi - lo):
-        e = max(e, v[q])
-    return e
-
-
-# _nrt=False: no reference counts (the block allocates nothing; its arrays are the task's), so
-# the views it takes per interval cost no atomic increments (as the lazy DP, docs/lazy.md)
-@njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
-def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, bits, one,
-                alpha, beta, E, w):
-    """Rows i0 .. i0 + nb - 1 (nb <= LANES) of the table: ``E[i0 + b, j]`` for
-    j >= i0 + b + 4. Scratch: the rows' frame moments ``W`` (LANES, 3, N), W[b, p - 1, f] =
-    sum over i < g < j of (g - i)^p G[f, g] (i = i0 + b, at step j), their rows of G ``gT``
-    (LANES, N) and row moments ``wi`` (LANES, 3); the fit's moments ``U`` (LANES, 3, D),
-    U[b, p - 1] = sum over i < g < j of (g - i)^p (X_g - X_i), and their Gram matrix ``Q``
-    (LANES, 6: <U_p, U_q> for pq = 11, 12, 13, 22, 23, 33); ``out`` (N,) with ``bits`` its
-    int64 view, ``one`` (1,) int64 with a float64 view; ``alpha``, ``beta`` (D,). ``E`` may be
-    ``G`` itself: the block's rows are copied first and only the lower triangles of the later
-    rows are read. Returns the intervals recomputed directly."""
+    Relative to the interval's first frame (Y_g = X_g - X_i): N1 alpha = S1 - k1 Y_j and
+    N2 beta = S2 - k2 Y_j, S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3, V_p = U_p / n^p; their norms
+    from U's Gram matrix (kept as frames join) and three dots with Y_j (:func:`_dots`); the
+    same dots give row j's moments sum (g - i)^p G[j, g] = <U_p, X_j> + sigma_p G[i, j]."""
     N = G.shape[0]
-    direct = 0
-    one_f = one.view(np.float64)
+    nb = i1 - i0
     for b in range(nb):
-        for f in range(N):
-            W[b, 0, f] = 0.0
-            W[b, 1, f] = 0.0
-            W[b, 2, f] = 0.0
-            gT[b, f] = G[i0 + b, f]
         wi[b, 0] = 0.0
         wi[b, 1] = 0.0
         wi[b, 2] = 0.0
         U[b] = 0.0
         Q[b] = 0.0
     for j in range(i0 + 1, N):
-        gj = G[j]
         gjj = gd[j]
         for b in range(min(nb, j - i0)):  # the rows i = i0 + b < j
             i = i0 + b
@@ -276,14 +330,10 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, 
             in2 = 1.0 / N2[n] if N2[n] > 0.0 else 0.0
             k1 = 0.5 * P1[n]  # sum phi1 s = sum phi1 (1 - s)
             k2 = K2[n]  # sum phi2 s = -sum phi2 (1 - s)  (sum phi2 = 0)
-            gi = gT[b]
             gii = gd[i]
-            gij = gi[j]
+            gij = G[i, j]
             f2 = fn * fn
             f3 = f2 * fn
-            # the fit's moments: with Y_g = X_g - X_i, N1 alpha = S1 - k1 Y_j and N2 beta =
-            # S2 - k2 Y_j, S1 = V1 - V2, S2 = -V1 + 3 V2 - 2 V3, V_p = U_p / n^p; their norms
-            # from U's Gram matrix (kept as frames join) and three dots with Y_j
             x1, x2, x3, y1, y2, y3, yy = _dots(X[i], X[j], U[b, 0], U[b, 1], U[b, 2], fn)
             q = Q[b]
             q11 = q[0] * inv2
@@ -315,6 +365,11 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, 
             mj1 = (fn * wj1 - wj2) * inv2
             mi2 = (3.0 * fn * wi[b, 1] - fn * fn * wi[b, 0] - 2.0 * wi[b, 2]) * inv3
             mj2 = (3.0 * fn * wj2 - fn * fn * wj1 - 2.0 * wj3) * inv3
+            wi[b, 0] += fn * gij
+            wi[b, 1] += f2 * gij
+            wi[b, 2] += f3 * gij
+            if n < MIN_SPAN:
+                continue
             a0 = k1 * (gii + gij) - mi1
             a1 = mi1 - mj1 + k1 * (gjj - gii)
             b0 = -mi2 - k2 * (gii - gij)
@@ -322,69 +377,39 @@ def cubic_block(G, gd, X, i0, nb, scale2, N1, N2, P1, K2, W, gT, wi, U, Q, out, 
             aa = saa * in1 * in1  # |alpha|^2
             ab = sab * in1 * in2  # <alpha, beta>
             bb = sbb * in2 * in2  # |beta|^2
-            # the residual's constants in t = 2 s - 1 (see _row_frames): with
+            # the residual's constants in t = 2 s - 1 (see frame_term): with
             # a0 + a1 s = a0h + a1h t and b0 + b1 s = b0h + b1h t (per N1, N2), t p1 = p2,
             # t^2 = 1 - 4 p1 and s^2 = s - p1
             a1h = 0.5 * a1 * in1
             a0h = a0 * in1 + a1h
             b1h = 0.5 * b1 * in2
             b0h = b0 * in2 + b1h
-            c1 = 2.0 * gij - 2.0 * gii
             c2 = gii + gjj - 2.0 * gij
-            kt = 0.5 * (c1 + c2)
-            _row_frames(W[b], gi, gj, gd, out, i, j, 2.0 * inv, 2.0 * inv - 1.0,
-                        -2.0 * fn * inv2 * in1, 2.0 * inv2 * in1, 2.0 * k1 * in1,
-                        2.0 * f2 * inv3 * in2, -6.0 * fn * inv3 * in2, 4.0 * inv3 * in2,
-                        -2.0 * k2 * in2, gii + kt, kt, -c2 - 2.0 * a0h - 2.0 * b1h,
-                        -2.0 * a1h - 2.0 * b0h, 8.0 * b1h + aa + bb, 2.0 * ab, -4.0 * bb,
-                        fn, f2, f3)
-            W[b, 0, j] = wj1 + fn * gjj  # frame j joins row i's moments
-            W[b, 1, j] = wj2 + f2 * gjj
-            W[b, 2, j] = wj3 + f3 * gjj
-            wi[b, 0] += fn * gij
-            wi[b, 1] += f2 * gij
-            wi[b, 2] += f3 * gij
-            if n >= MIN_SPAN:
-                one[0] = _bits_max(bits, i + 1, j)
-                emax = one_f[0]
-                if emax <= TINY * n * scale2:
-                    emax = cubic_direct(X, i, j, out, alpha, beta)
-                    direct += 1
-                E[i, j] = w * math.sqrt(emax)
-    return direct
+            kt = 0.5 * (gjj - gii)
+            rec = F[j * (j - 1) // 2 + i] if packed else F[b * N + j]
+            rec[RK0] = gii + kt
+            rec[RKT] = kt
+            rec[RK1] = -c2 - 2.0 * a0h - 2.0 * b1h
+            rec[RK2] = -2.0 * a1h - 2.0 * b0h
+            rec[RK11] = 8.0 * b1h + aa + bb
+            rec[RK1T] = 2.0 * ab
+            rec[RK111] = -4.0 * bb
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
-def cubic_table_task(G, gd, X, scale2, sums, E, w, task, n_tasks, count):
-    """Task ``task`` of ``n_tasks``: blocks ``task, task + n_tasks, ...`` of LANES rows
-    (dealt round-robin, a few per thread, they balance the triangle). ``count`` is
-    ``[rows done, rows]``. Returns the number of intervals recomputed directly."""
-    N = G.shape[0]
-    D = X.shape[1]
+def fits_task(G, gd, X, sums, F, task, n_tasks):
+    """Task ``task`` of ``n_tasks`` of the lazy DP's records: every interval's, packed by
+    columns into ``F`` (N (N - 1) / 2, RECORD), blocks of LANES rows dealt round-robin."""
+    N, D = X.shape
     N1, N2, P1, K2 = sums
-    B = LANES
-    W = np.zeros((B, 3, N))
-    gT = np.zeros((B, N))
-    wi = np.zeros((B, 3))
-    U = np.zeros((B, 3, D))
-    Q = np.zeros((B, 6))
-    out = np.zeros(N)
-    bits = out.view(np.int64)
-    one = np.zeros(1, dtype=np.int64)
-    alpha = np.zeros(D)
-    beta = np.zeros(D)
-    n_blocks = (N + B - 1) // B
-    count[1] = len(range(task, n_blocks, n_tasks)) * B
-    direct = 0
-    for blk in range(task, n_blocks, n_tasks):
-        i0 = blk * B
-        direct += cubic_block(G, gd, X, i0, min(B, N - i0), scale2, N1, N2, P1, K2, W, gT,
-                              wi, U, Q, out, bits, one, alpha, beta, E, w)
-        count[0] += B
-    return direct
+    U = np.zeros((LANES, 3, D))
+    Q = np.zeros((LANES, 6))
+    wi = np.zeros((LANES, 3))
+    for blk in range(task, -(-N // LANES), n_tasks):
+        i0 = blk * LANES
+        cubic_fits(G, gd, X, N1, N2, P1, K2, i0, min(N, i0 + LANES), U, Q, wi, F, True)
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
 def cubic_intervals(X, a, b, out):
     """out[q] = sqrt(largest squared residual of the cubic fit of (a[q], b[q])), direct."""
     scratch = np.zeros(X.shape[0])
@@ -394,7 +419,7 @@ def cubic_intervals(X, a, b, out):
         out[q] = math.sqrt(cubic_direct(X, a[q], b[q], scratch, alpha, beta))
 
 
-@njit(cache=True, nogil=True, fastmath=FASTMATH)
+@njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
 def cubic_table_direct(X, w):
     """The table straight from X, O(N^3 D) (reference speed; tests and benchmarks)."""
     N, D = X.shape

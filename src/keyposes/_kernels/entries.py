@@ -13,6 +13,30 @@ import math
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH
+from keyposes._kernels.cubic import (
+    AG,
+    BG,
+    C10,
+    C11,
+    C12,
+    C20,
+    C21,
+    C21X3,
+    C22,
+    C23,
+    INV,
+    MIN_SPAN,
+    RK0,
+    RK1,
+    RK1T,
+    RK2,
+    RK11,
+    RK111,
+    RKT,
+    cubic_direct,
+    frame_term,
+)
+from keyposes._kernels.cubic import TINY as CUBIC_TINY
 from keyposes._kernels.lazy_ops import max2
 from keyposes._kernels.table import (
     interp_sq_frame,
@@ -26,8 +50,15 @@ from keyposes._kernels.table import (
 
 # Entry modes: interpolation error of positions only (Gram partial maxima, exact when
 # complete), line error (Gram values minus their rounding bound), sphere parts (exact per
-# frame, the table's bound-guided maximum when complete), no part with a weight (E = 0).
-INTERP, LINE, SPHERES, ZERO = 0, 1, 2, 3
+# frame, the table's bound-guided maximum when complete), no part with a weight (E = 0),
+# cubic error (the table's frame values from the frame moments and the intervals' records,
+# exact per frame; see cubic_scan).
+INTERP, LINE, SPHERES, ZERO, CUBIC = 0, 1, 2, 3, 4
+# CUBIC mode: a lower bound is its partial maximum's w sqrt(.) less this relative margin
+# (computed as sqrt(w^2 .), which may round above w sqrt(.)); intervals shorter than
+# CUBIC_SPAN frames are fitted exactly (E = 0, as the table).
+CUBIC_SLACK = 1e-14
+CUBIC_SPAN = MIN_SPAN
 # Sphere parts: a partial maximum prunes only this far below its value. The table evaluates
 # the exact arcsine form only where its cheaper slerp bounds reach the largest lower bound
 # (sphere.sphere_interval), and those bounds round differently (measured: on a held pose the
@@ -56,13 +87,15 @@ RUN_START, RUN_UPTO, RUN_ARG = 0, 1, 2
 OUT, PF, SLO, SHI, Q2 = 0, 1, 2, 3, 4
 
 
-def entry_mode(n_spheres, has_pos, line):
+def entry_mode(n_spheres, has_pos, line, cubic=False):
     """The entry mode of a curve: SPHERES with sphere parts, ZERO without any part with a
-    weight, LINE for line error, INTERP otherwise."""
+    weight, CUBIC for cubic error, LINE for line error, INTERP otherwise."""
     if n_spheres > 0:
         return SPHERES
     if not has_pos:
         return ZERO
+    if cubic:
+        return CUBIC
     return LINE if line else INTERP
 
 
@@ -70,8 +103,12 @@ def entry_mode(n_spheres, has_pos, line):
 def lower_bound(mode, lb, lbd, sph_abs, w2, scale, tiny):
     """A lower bound, in the table's units, on an entry whose partial maximum is ``lb``
     (``sph_abs``: the sphere parts' absolute allowance for this interval, see SPHERE_ROUND;
-    ``lbd``: INTERP mode, the direct values' partial maximum, see ARGD).
-    Scalars only, so not inlined: compiled once for every mode, and LLVM inlines it."""
+    CUBIC mode: the largest squared residual the table recomputes directly, at least
+    ``cubic.TINY`` n scale2; ``lbd``: INTERP mode, the direct values' partial maximum, see
+    ARGD). Scalars only, so not inlined: compiled once for every mode, and LLVM inlines it."""
+    if mode == CUBIC:
+        # at most the allowance, the table may recompute the interval directly: no bound
+        return math.sqrt(w2 * lb) * scale * (1.0 - CUBIC_SLACK) if lb > sph_abs else 0.0
     if mode == INTERP:
         # at most TINY, the table recomputes the interval directly (its value is then at
         # least lbd) unless its whole Gram maximum exceeds TINY
@@ -125,6 +162,25 @@ def interp_scan(G, gd, fa, fb, f0, f1, gii, c1, c2, inv, pm, fm):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def interp_seed(G, gd, X, fa, fb, s, sym, invt, tiny, mi, mf, i, stats):
+    """INTERP mode: a new entry (fa, fb)'s memo (row i) from its seed frame ``s`` alone, its
+    Gram entry G[fa, s] read as G[s, fa] when G is symmetric (the seeds of neighbouring rows
+    are often the same frame, so one cache line serves several rows); below TINY, the
+    direct value too (see ARGD)."""
+    gis = gd[fa]
+    gjs = mf[i, GIJ]
+    gs = G[s, fa] if sym else G[fa, s]
+    vs0 = interp_term(gd[s] - 2.0 * gs + gis, gs, G[fb, s], 2.0 * gjs - 2.0 * gis, mf[i, C2],
+                      (s - fa) * invt[fb - fa])
+    stats[0] += 1
+    mi[i, HI] = s
+    mf[i, LB] = max2(vs0, 0.0)
+    if mf[i, LB] <= tiny:
+        stats[7] += 1
+        mf[i, EV] = interp_sq_frame(X, fa, fb, s, (s - fa) * invt[fb - fa])
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
 def line_scan(G, gd, X, fa, fb, f0, f1, gii, gij, c2, tiny, rnd, pm, fm):
     """LINE mode: the partial maximum ``pm`` of entry (fa, fb) (at frame ``fm``) grown over
     frames f0..f1, as the table computes them; (pm, fm)."""
@@ -145,6 +201,32 @@ def line_scan(G, gd, X, fa, fb, f0, f1, gii, gij, c2, tiny, rnd, pm, fm):
             if vq > pm:
                 fm = fl
             pm = max2(pm, vq)
+    return pm, fm
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def cubic_scan(G, gd, Am, F, nk, fa, fb, f0, f1, pm, fm):
+    """CUBIC mode: the partial maximum ``pm`` of entry (fa, fb) (at frame ``fm``) grown over
+    frames f0..f1, each the table's value (``cubic.frame_term`` on the frame moments ``Am``,
+    the length's constants ``nk`` and the interval's record in ``F``, packed by columns, see
+    ``cubic.cubic_fits``); (pm, fm)."""
+    n = fb - fa
+    c = nk[n]
+    rec = F[fb * (fb - 1) // 2 + fa]
+    Ar = Am[fb - 1]
+    Al = Am[fa + 1]
+    gi = G[fa]
+    gj = G[fb]
+    inv = c[INV]
+    for f in range(f0, f1 + 1):
+        t = float(2 * (f - fa) - n) * inv
+        v = frame_term(gd[f], gi[f], gj[f], Ar[f, 0], Ar[f, 1], Ar[f, 2], Ar[f, 3], Al[f, 0],
+                       Al[f, 1], Al[f, 2], Al[f, 3], t, c[C10], c[C11], c[C12], c[AG],
+                       c[C20], c[C21], c[C21X3], c[C22], c[C23], c[BG], rec[RK0], rec[RKT],
+                       rec[RK1], rec[RK2], rec[RK11], rec[RK1T], rec[RK111])
+        if v > pm:
+            fm = f
+        pm = max2(pm, v)
     return pm, fm
 
 
@@ -184,6 +266,18 @@ def complete_entry(G, gd, X, P, wr, w2, scale2, scale, line, has_pos, fa, fb, sc
             pf[f] = gd[f] - 2.0 * gi[f] + gii
     return interval_error(gj, 0, X, gd, fa, fb, line, scale2, gi, pf, out, has_pos, P, wr, w2, arc,
                      scr[SLO], scr[SHI]) * scale
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, no_cpython_wrapper=True,
+      no_cfunc_wrapper=True)
+def cubic_complete(X, fa, fb, lb, scale2, wp, scale, out, ab, stats):
+    """CUBIC mode: the table's entry (fa, fb), in its units, from its largest frame value
+    ``lb`` (every frame scanned): where that is at most ``cubic.TINY`` n scale2, the direct
+    fit's (``out``, ``ab`` scratch; counted in stats[7]), as the table has it."""
+    if lb <= CUBIC_TINY * (fb - fa) * scale2:
+        lb = cubic_direct(X, fa, fb, out, ab[0], ab[1])
+        stats[7] += 1
+    return wp * math.sqrt(lb) * scale
 
 
 @njit(cache=True, nogil=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)

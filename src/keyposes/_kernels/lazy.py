@@ -18,6 +18,8 @@ from keyposes._kernels.entries import (
     ARGD,
     ARGF,
     C2,
+    CUBIC,
+    CUBIC_SPAN,
     DONE,
     EV,
     GIJ,
@@ -35,9 +37,12 @@ from keyposes._kernels.entries import (
     UNTOUCHED,
     ZERO,
     complete_entry,
+    cubic_complete,
+    cubic_scan,
     direct_scan,
     held_candidate,
     interp_scan,
+    interp_seed,
     line_scan,
     lower_bound,
     memo_bound,
@@ -56,8 +61,6 @@ from keyposes._kernels.quiet import (
 from keyposes._kernels.table import (
     LINE_ROUNDING,
     TINY,
-    interp_sq_frame,
-    interp_term,
 )
 
 # Live candidates after one that passes whose seed's Gram line is prefetched.
@@ -95,12 +98,15 @@ def _make_lazy_dp(mode, par, full, quiet):
     def _lazy_dp(G, gd, scale2, X, P, wr, w2, scale, line, has_pos, sym, a, n, m_max, offT, stats,
                  cells, V, vbuf, prog, tid, nth, done0, vo, mi, mf, scr, arc, alive, dropped,
                  revived, merged, invt, sph_abs, hold, hstart, runv, runs, qid, qrow, qc, GQ,
-                 gq, qrunv, qruns, j0):
+                 gq, qrunv, qruns, cub, j0):
         """The DP values C_m[i] (into ``V``, ``vbuf``) for m = 2..m_max of frames a .. a + n - 1
         and the back-pointers ``offT``, as ``dp.minimax_dp`` over their error table, for the
         columns j = 1 + tid, 1 + tid + nth, ... from ``j0`` on: 0 once done, else (without the
         rare steps) the column to go on from. docs/lazy.md says what the caller sets, ``stats``
-        (pipeline.N_STATS) and ``cells`` (CELL_DONE, CELL_TOTAL, CELL_STOP: stops the run)."""
+        (pipeline.N_STATS) and ``cells`` (CELL_DONE, CELL_TOTAL, CELL_STOP: stops the run).
+        ``cub``: CUBIC mode's (frame moments, records, length constants, (2, D) scratch, the
+        position weight) (see ``_lazy.cubic_parts``); small placeholders otherwise."""
+        Am, F, nk, ab, wp = cub
         big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
         myslot = PROG_STRIDE * (tid + 1)
         seen = np.int64(-1)  # the last progress read of the other thread
@@ -258,7 +264,8 @@ def _make_lazy_dp(mode, par, full, quiet):
                                 fa = a + i
                                 fb = a + j
                                 if not complete and mi[i, STATE] == UNTOUCHED:
-                                    if fb - fa < 2 or mode == ZERO or hold[fa] >= fb:
+                                    if (fb - fa < 2 or mode == ZERO or hold[fa] >= fb
+                                            or (mode == CUBIC and fb - fa < CUBIC_SPAN)):
                                         # (frames fa..fb all equal: E = 0, as the table)
                                         mf[i, EV] = 0.0
                                         mi[i, STATE] = DONE
@@ -286,23 +293,8 @@ def _make_lazy_dp(mode, par, full, quiet):
                                         mf[i, EV] = 0.0  # (the direct values', see ARGD)
                                         mi[i, ARGD] = s
                                         if mode == INTERP and thr < inf and q < 0:
-                                            # the seed alone, its Gram entry G[fa, s] read as
-                                            # G[s, fa] when G is symmetric: the seeds of
-                                            # neighbouring rows are often the same frame, so
-                                            # one cache line serves several rows
-                                            gis = gd[fa]
-                                            gjs = mf[i, GIJ]
-                                            gs = G[s, fa] if sym else G[fa, s]
-                                            vs0 = interp_term(gd[s] - 2.0 * gs + gis, gs,
-                                                               G[fb, s], 2.0 * gjs - 2.0 * gis,
-                                                               mf[i, C2], (s - fa) * invt[fb - fa])
-                                            stats[0] += 1
-                                            mi[i, HI] = s
-                                            mf[i, LB] = max2(vs0, 0.0)
-                                            if mf[i, LB] <= tiny:
-                                                stats[7] += 1
-                                                mf[i, EV] = interp_sq_frame(
-                                                    X, fa, fb, s, (s - fa) * invt[fb - fa])
+                                            interp_seed(G, gd, X, fa, fb, s, sym, invt, tiny,
+                                                        mi, mf, i, stats)
                                 while not complete:
                                     l0 = np.int64(mi[i, LO])
                                     h0 = np.int64(mi[i, HI])
@@ -326,6 +318,9 @@ def _make_lazy_dp(mode, par, full, quiet):
                                             mf[i, EV] = math.sqrt(w2 * lb) * scale
                                         elif mode == ZERO:
                                             mf[i, EV] = 0.0
+                                        elif mode == CUBIC:
+                                            mf[i, EV] = cubic_complete(X, fa, fb, lb, scale2, wp,
+                                                                       scale, scr[0], ab, stats)
                                         else:
                                             mf[i, EV] = complete_entry(
                                                 G, gd, X, P, wr, w2, scale2, scale, line,
@@ -384,6 +379,9 @@ def _make_lazy_dp(mode, par, full, quiet):
                                         elif mode == LINE:
                                             pm, fm = line_scan(G, gd, X, fa, fb, f0, f1, gii,
                                                                gij, c2, tiny, rnd, pm, fm)
+                                        elif mode == CUBIC:
+                                            pm, fm = cubic_scan(G, gd, Am, F, nk, fa, fb, f0,
+                                                                f1, pm, fm)
                                         elif mode == SPHERES:
                                             pm, fm = sphere_scan(G, gd, P, wr, arc, has_pos, fa,
                                                                  fb, f0, f1, gii, c1, c2, inv,

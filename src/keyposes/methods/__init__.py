@@ -75,7 +75,7 @@ def exact_needs(n: int, k_max: int | None = None, d: int | None = None,
     >>> nbytes, seconds = exact_needs(10_000)
     >>> nbytes >= 8 * 10_000**2, seconds > 1.0
     (True, True)
-    >>> exact_needs(5_000, error="cubic")[1] > exact_needs(5_000)[1]  # the table path
+    >>> exact_needs(5_000, error="cubic")[1] > exact_needs(5_000)[1]  # and the fits
     True
     """
     return importlib.import_module("keyposes.methods.exact").needs(n, k_max=k_max, d=d,
@@ -207,19 +207,17 @@ def auto_choice(n: int, error: str = "interp") -> tuple[str, str]:
     """(method, reason): what ``method="auto"`` runs on n frames with value function
     ``error``, and why.
 
-    The exact method up to ``AUTO_EXACT_MAX`` frames (20,000; ``AUTO_TABLE_MAX``, 5,000,
-    for a value function that the table-free DP does not evaluate, whose exact method
-    builds the table) while this machine has the memory it needs (:func:`exact_needs`
-    within ``MEMORY_SHARE`` of :func:`available_memory`); otherwise the refined method
-    (every k, small k close to the optimum), or the value function's first long-take
-    method where the refined one does not run it.
+    The exact method up to ``AUTO_EXACT_MAX`` frames (20,000; ``AUTO_FIT_MAX``, 5,000, for a
+    value function whose exact method keeps every interval's fit) while this machine has the
+    memory it needs (:func:`exact_needs` within ``MEMORY_SHARE`` of :func:`available_memory`);
+    otherwise the refined method (every k, small k close to the optimum), or the value
+    function's first long-take method where the refined one does not run it.
 
     >>> auto_choice(100_000)
     ('refined', "100000 analysed frames > 20000, the exact method's limit")
     """
     vf = value_function(error)
-    limit = (keyposes._defaults.AUTO_EXACT_MAX if vf.lazy
-             else keyposes._defaults.AUTO_TABLE_MAX)
+    limit = keyposes._defaults.AUTO_FIT_MAX if vf.fits else keyposes._defaults.AUTO_EXACT_MAX
     longer = next(m for m in ("refined", "segmented", "banded") if m in vf.methods)
     if n > limit:
         return longer, f"{n} analysed frames > {limit}, the exact method's limit"

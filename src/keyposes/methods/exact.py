@@ -4,16 +4,11 @@ the error table.
 The lazy DP (``keyposes._lazy``, kernel ``_kernels/lazy.py``) evaluates only the entries, and
 the frames of them, that the DP's decisions need, and gives bitwise the result of
 ``salient_poses(error_table(...))`` (C_k for every k, every back-pointer, the tie rule).
-O(N^2) memory: the Gram matrix (8 N^2 bytes) and the DP values of every level; a take too
-large for the machine's memory is refused up front, saying what it would need
+O(N^2) memory: the Gram matrix (8 N^2 bytes) and the DP values of every level, and for a
+value function whose frame values need each interval's fit (its registry entry's ``fits``:
+``error="cubic"``, values/cubic.py) the fits and the frames' moments, 64 N^2 bytes more; a
+take too large for the machine's memory is refused up front, saying what it would need
 (:func:`needs`).
-
-A value function the lazy DP does not evaluate (its registry entry's ``lazy`` is False:
-``error="cubic"``, one of whose frame values needs its interval's whole fit, so a partial
-maximum saves nothing; values/cubic.py) runs the table path instead:
-``salient_poses(error_table(...))`` itself, O(N^2) memory (the table, 8 N^2 bytes, and the
-DP's packed copy and column bounds, 8 N^2 more) and O(N^3 / 6) frame evaluations for the
-table; the Outcome then keeps the table.
 
 Examples
 --------
@@ -38,7 +33,6 @@ from keyposes._validation import check_int, check_k, check_progress
 from keyposes.exceptions import ParameterWarning
 from keyposes.methods import MEMORY_SHARE, duration, gib
 from keyposes.methods.result import LongTakeSelections, Outcome
-from keyposes.selection import salient_poses
 from keyposes.values import get as value_function
 
 __all__ = ["check_fits", "fallback", "needs", "pieces", "run"]
@@ -68,8 +62,7 @@ def run(
     -------
     Outcome
         ``.selections`` (a :class:`~keyposes.Selections`, bitwise those of
-        ``salient_poses(error_table(...))``) and ``.table`` None; for a value function
-        without the table-free DP (``error="cubic"``), ``.table`` is that table.
+        ``salient_poses(error_table(...))``) and ``.table`` None.
 
     Raises
     ------
@@ -79,16 +72,6 @@ def run(
     """
     progress = check_progress(progress)
     check_fits(prepared.n_frames, k_max, prepared.X.shape[1], error=prepared.error)
-    if not value_function(prepared.error).lazy:
-        if progress is not None:
-            progress(0, 2)
-        E = prepared.table()
-        if progress is not None:
-            progress(1, 2)
-        sel = salient_poses(E, k_max=k_max, fixed=fixed)
-        if progress is not None:
-            progress(2, 2)
-        return Outcome(sel, E)
     return Outcome(lazy_salient_poses(prepared, k_max=k_max, fixed=fixed, progress=progress),
                    None)
 
@@ -127,16 +110,12 @@ K_FLOOR = 0.4
 GRAM_SECONDS_PER_FLOP = 1.0e-10
 #: D assumed by needs() when not given: a 31-joint take's joint positions.
 DEFAULT_D = 93
-# The table path (a value function without the table-free DP, error="cubic"): the table
-# kernel's seconds per (interval, in-between frame) on one thread, and the all-k DP on the
-# table, seconds per packed table entry (a pruned scan; measured on smooth motion,
-# benchmarks/bench_core.py test_cubic_*, this project's 2-core machine).
-# Measured 2026-12-24 at N = 2,000 (load average 3): 2.07 s of CPU for the table's 1.33e9
-# frames (1.6 ns each, Gram and direct recomputes included), 0.10 s for the DP; the kernel
-# without its two sums over the frames (the fit's norms from U's Gram matrix, 21:40, load
-# about 1): 1.33-1.52 s (1.0-1.15 ns), so 1.4e-9 keeps the same margin.
-TABLE_SECONDS_PER_FRAME = 1.4e-9
-TABLE_DP_SECONDS_PER_ENTRY = 5.0e-8
+# A value function with fits (error="cubic"): the lazy DP's seconds are FIT_DP_FACTOR times the
+# model's, and the fits take FIT_SECONDS_PER_FLOP per interval and coordinate on one core
+# (measured at N = 2,000, D = 93, smooth motion, 2026-12-24: the lazy DP 0.25-0.30 s against
+# 0.15-0.18 s for the default error, the fits 0.07-0.10 s on two threads).
+FIT_DP_FACTOR = 2.0
+FIT_SECONDS_PER_FLOP = 1.0e-9
 #: method="exact" warns (saying what it needs) when its estimate exceeds this many seconds.
 WARN_SECONDS = 60.0
 
@@ -156,28 +135,23 @@ def needs(n: int, k_max: int | None = None, d: int | None = None,
     motion; rough motion or many held poses may cost more. Both are estimates to decide up
     front whether a run is reasonable.
 
-    The table path (``error="cubic"``): the table and the Gram matrix it is computed over
-    (8 n^2 bytes, the same buffer), the DP's packed table and column bounds (8 n^2), the
-    back-pointers and the kernel's scratch; time n^3 / 6 frame evaluations
-    (``TABLE_SECONDS_PER_FRAME`` each, on the threads) and the DP over the table.
+    With fits (``error="cubic"``): the frames' moments and every interval's fit (64 n^2
+    bytes more), the fits' time (n^2 d / 2 coordinates, on the threads) and a costlier DP.
     """
     n = check_int(n, "n", 1)
     k = n if k_max is None else check_k(k_max, n, "k_max", lo=min(2, n))
     d = DEFAULT_D if d is None else check_int(d, "d", 0)
     back = 2.0 * (2.0 if n < 65536 else 4.0) * (k + 1) * n
-    if not value_function(error).lazy:
-        threads = min(n_threads(), 2)
-        scratch = 8.0 * 32 * n * threads  # the table kernel's per-task moments and rows
-        nbytes = 16.0 * n * n + back + scratch + 3 * 8.0 * n * d
-        seconds = (TABLE_SECONDS_PER_FRAME * n**3 / 6.0 / threads
-                   + TABLE_DP_SECONDS_PER_ENTRY * n * n / 2.0
-                   + GRAM_SECONDS_PER_FLOP * n * n * d)
-        return nbytes, seconds
     values = 8.0 * (k * n - k * (k - 1) / 2.0)
     nbytes = 8.0 * n * n + values + back + 3 * 8.0 * n * d + 128.0 * n
     dp = DP_SECONDS_AT_10000 * (n / 10000.0) ** DP_EXPONENT * (
         K_FLOOR + (1.0 - K_FLOOR) * (k / n) ** 0.25)
-    return nbytes, dp + GRAM_SECONDS_PER_FLOP * n * n * d
+    seconds = dp + GRAM_SECONDS_PER_FLOP * n * n * d
+    if value_function(error).fits:
+        nbytes += 64.0 * n * n
+        seconds += ((FIT_DP_FACTOR - 1.0) * dp
+                    + FIT_SECONDS_PER_FLOP * n * n * d / 2.0 / min(n_threads(), 2))
+    return nbytes, seconds
 
 
 def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
@@ -188,14 +162,14 @@ def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
     avail = available_memory()
     vf = value_function(error)
     if avail is not None and nbytes > MEMORY_SHARE * avail:
-        what = ("the Gram matrix, 8 N^2 bytes, and the DP values of every level" if vf.lazy
-                else f"error={error!r} builds the table: 16 N^2 bytes with the DP's copy")
-        others = "'banded' or 'segmented'" if vf.lazy else "'segmented'"
+        what = "the Gram matrix, 8 N^2 bytes, and the DP values of every level"
+        if vf.fits:
+            what += f"; error={error!r} keeps every interval's fit: 64 N^2 bytes more"
+        others = "'banded' or 'segmented'" if "banded" in vf.methods else "'segmented'"
         raise ValueError(
             f"method='exact' on {n} frames needs about {gib(nbytes)} of memory ({what}) "
             f"and about {duration(seconds)}; {gib(avail)} is available. Use method='auto', "
             f"{others} (linear in N), or fewer frames (a step), or a smaller k_max")
     if seconds > WARN_SECONDS:
-        why = "" if vf.lazy else f" (error={error!r} builds the O(N^3) table)"
         warnings.warn(f"method='exact' on {n} frames: expect about {duration(seconds)} and "
-                      f"{gib(nbytes)} of memory{why}", stacklevel=stacklevel)
+                      f"{gib(nbytes)} of memory", stacklevel=stacklevel)

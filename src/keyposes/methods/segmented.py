@@ -15,7 +15,6 @@ from dataclasses import replace
 import numpy as np
 
 from keyposes._defaults import SIGMA, THRESHOLD, WINDOW
-from keyposes._kernels.band import path_costs
 from keyposes._kernels.dp import cut_inclusion
 from keyposes._lazy import column_values, lazy_salient_poses
 from keyposes._prepared import PreparedCurve, prepare
@@ -30,8 +29,7 @@ from keyposes.diagram import saliency_diagram
 from keyposes.exceptions import ParameterError
 from keyposes.methods.exact import fallback, pieces
 from keyposes.methods.result import LongTakeSelections, Outcome
-from keyposes.selection import Segment, salient_poses
-from keyposes.values import get as value_function
+from keyposes.selection import Segment
 
 __all__ = ["run", "segmented"]
 
@@ -130,8 +128,8 @@ def segmented(
 
     Notes
     -----
-    Time O(N W^2) for the windows' DPs (the exact method's table-free DP on each window;
-    the window's table for a value function without it, ``error="cubic"``), O(N W) memory
+    Time O(N W^2) for the windows' DPs (the exact method's table-free DP on each window),
+    O(N W) memory
     for the segments' back-pointers, plus the allocation: for each segment a scan over the totals
     1..k_max - 1 that walks outward from the previous total's choice and stops by
     prefix-minimum bounds (exact), in practice O(k_max) per segment.
@@ -201,12 +199,7 @@ def _window_dp(parts: PreparedCurve, a: int, b: int, k_max: int | None = None):
     from frame 0, so its values and back-pointers up to ``cut`` are the prefix's own DP:
     identical to ``segment_dp`` on the prefix. The lazy exact DP on the window's own
     prepared curve (bitwise the DP on its table, in about 2/3 of the time at 600 frames;
-    the table is never built), or the DP on the window's table for a value function without
-    the lazy DP."""
-    if not value_function(parts.error).lazy:
-        E = parts.window_table(a, b)
-        sel = salient_poses(E, k_max=k_max)
-        return sel, lambda cut, m_max: path_costs(sel.segments[0].offsets, E, cut, m_max)
+    the table is never built)."""
     X, P = parts.local_parts(a, b)
     hold = None if parts.hold is None else parts.holds(a, b)
     local = PreparedCurve(X, parts.wp, P, parts.wr, parts.error, parts.scale,

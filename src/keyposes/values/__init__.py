@@ -1,9 +1,9 @@
 """The value functions (the ``error=`` choices), by name: one registry, like the methods.
 
-``REGISTRY`` maps a value function's name to its :class:`ValueFunction`: what it measures,
-the prepared form of the curve it needs, the entries that compute its table and the errors
-of given intervals, and whether the assumptions of the table-free exact DP and of the banded
-certificate hold for it. :func:`keyposes._prepared.prepare`, the methods, the gain weighting
+``REGISTRY`` maps a value function's name to its :class:`ValueFunction`: what it measures, the
+prepared form of the curve it needs, the entries that compute its table and the errors of given
+intervals, what the table-free exact DP keeps for it, and whether the banded certificate's
+assumption holds for it. :func:`keyposes._prepared.prepare`, the methods, the gain weighting
 and the command line's ``--error`` all read it, so a new value function is one module (its
 kernels and entries) plus one line here, and one independent function in ``tests/naive.py``.
 
@@ -14,8 +14,8 @@ Examples
 >>> from keyposes import values
 >>> values.ERRORS
 ('interp', 'line', 'cubic')
->>> values.REGISTRY["cubic"].lazy, values.REGISTRY["interp"].lazy
-(False, True)
+>>> values.REGISTRY["cubic"].fits, values.REGISTRY["interp"].fits
+(True, False)
 >>> values.REGISTRY["cubic"].methods
 ('exact', 'segmented')
 """
@@ -53,12 +53,13 @@ class ValueFunction:
         Whether sphere parts (rotation locators) are measured; else they are refused.
     time_weight : bool
         Whether the ``time_weight`` coordinate applies.
-    lazy : bool
-        Whether the table-free exact DP (``_kernels/lazy.py``, its entries in
-        ``_kernels/entries.py``) evaluates it; else the exact method builds the table and
-        runs the DP on it (O(N^2) memory, O(N^3) time, said up front). The lazy DP's lower
-        bounds are partial maxima of an entry's frame values, so it needs no inclusion
-        bound, but it needs frame values that cost O(1) each (not so for "cubic").
+    fits : bool
+        The exact method's table-free DP (``_kernels/lazy.py``, its entries in
+        ``_kernels/entries.py``) bounds an entry by partial maxima of its frame values, so it
+        needs no inclusion bound, but frame values that cost O(1) each: ``fits`` says whether
+        those need every interval's fit and the frames' moments, kept beside the Gram matrix
+        (``"cubic"``: 64 N^2 bytes more, values/cubic.py); the exact method's estimate counts
+        them and ``method="auto"`` runs it up to ``AUTO_FIT_MAX`` frames only.
     bound : bool
         Whether the inclusion bound E[a, b] <= 2 E[i, j] (i <= a < b <= j) holds on position
         parts: the banded and refined methods' certificates rest on it (for "cubic" it fails;
@@ -74,7 +75,7 @@ class ValueFunction:
     centre: str = "detrend"
     spheres: bool = True
     time_weight: bool = False
-    lazy: bool = True
+    fits: bool = False
     bound: bool = True
     methods: tuple[str, ...] = _ALL_METHODS
 
@@ -99,7 +100,7 @@ REGISTRY: dict[str, ValueFunction] = {
         "cubic", "distance to the cubic through the two frames whose end slopes are fitted "
         "to the in-between frames by least squares (positions only)",
         "keyposes.values.cubic:table", "keyposes.values.cubic:intervals", spheres=False,
-        lazy=False, bound=False, methods=("exact", "segmented")),
+        fits=True, bound=False, methods=("exact", "segmented")),
 }
 
 #: The value functions' names, the default ("interp") first.

@@ -28,20 +28,18 @@ Decided here (docs/definitions.md):
   (2.6324 there, still growing by 2e-4 a doubling); 2.5512 without u or v, when (a, b)
   shares an end with (i, j). It is the best constant: a linear programme over 1-D data
   reaches kappa_m (span 8 inside 14 frames: 2.1338; tests/test_cubic_bound.py).
-* Why the table: the table-free DP (``_kernels/lazy.py``) does not rest on the bound (its
-  lower bounds are partial maxima of the table's own frame values), but one frame's cubic
-  residual needs the interval's whole fit, which the table gets from frame moments updated
-  row by row (O(n) per interval); a partial maximum saves nothing. Pruning at the proven
-  factor saves no table either (benchmarks/cubic_reach.py, N = 2,000 smooth and the bundled
-  clip): the minimax DP's column scans stopped at kappa reach 97-98% of each column, and the
-  rows they read cost 94-100% of the table; a DP that evaluated only the entries whose value
-  decides something would need 11% / 15% of the table's row work with exact lower bounds,
-  16% / 30% with bounds within 1%, 62% with bounds within 10% (smooth). So the exact method
-  builds this table (O(N^2) memory, O(N^3 / 6) frame evaluations;
-  :func:`keyposes.methods.exact.needs` says what that takes, up front) and runs the DP on
-  it, whose column check (``dp.pack_columns``: the factor 2 checked on the table) prunes
-  each column where 2 happens to hold (every column of the smooth N = 2,000 curve's table and
-  of the bundled clip's).
+* The exact method: the table-free DP (``_kernels/lazy.py``, CUBIC mode) does not rest on
+  the bound (its lower bounds are partial maxima of the table's own frame values). One frame's
+  residual needs its interval's whole fit; with every interval's fit kept (its record, O(D)
+  an interval, :func:`lazy_parts`) and the frames' moments about themselves (O(N^2), summed
+  outward from each frame, so that an interval's are two lookups), a frame costs O(1) and a
+  partial maximum saves what it skips, as for the default error: bitwise the DP on this
+  table (tests/test_cubic.py) with O(N^2) memory (72 N^2 bytes in all;
+  :func:`keyposes.methods.exact.needs` says what it takes, up front) and, at N = 2,000
+  (smooth, D = 93), 18M frame evaluations against the table's 1.3e9. The table itself
+  (``error_table``) evaluates every frame (``_kernels/cubic_table.py``); the DP on it prunes
+  each column where the factor 2 happens to hold (``dp.pack_columns``: every column of the
+  smooth N = 2,000 curve's table and of the bundled clip's).
 """
 
 from __future__ import annotations
@@ -51,25 +49,74 @@ import numpy as np
 from keyposes._kernels.cubic import (
     LANES,
     MIN_SPAN,
+    RECORD,
+    TINY,
     basis_sums,
     cubic_intervals,
-    cubic_table_task,
+    fits_task,
+    frame_moments,
+    length_constants,
 )
+from keyposes._kernels.cubic_table import table_task
 from keyposes._kernels.gram import gram
 from keyposes._tasks import counters, run_tasks
 
-__all__ = ["MIN_SPAN", "intervals", "table"]
+__all__ = ["MIN_SPAN", "intervals", "lazy_args", "lazy_parts", "moments", "no_lazy_parts",
+           "table"]
+
+
+def moments(G: np.ndarray, by_frame: bool) -> np.ndarray:
+    """The frame moments of a Gram matrix (``_kernels.cubic.frame_moments``, its two halves
+    on two threads), (N, N, 4) ``by_frame`` (the lazy DP's), else (N, 4, N) (the table's):
+    32 N^2 bytes."""
+    n = G.shape[0]
+    Am = np.empty((n, n, 4) if by_frame else (n, 4, n))
+    run_tasks(frame_moments, [(G, Am, 0, by_frame), (G, Am, 1, by_frame)])
+    return Am
+
+
+def lazy_parts(parts, G: np.ndarray, gd: np.ndarray):
+    """(shared, allowance): what the lazy DP's CUBIC mode reads (``_kernels/lazy.py``): the
+    frame moments of ``G`` (the take's Gram matrix, as the table has it), every interval's
+    record packed by columns (``_kernels.cubic.fits_task``, on the threads), the length
+    constants and the position weight (each kernel call adds its own scratch, see
+    :func:`lazy_args`); and the squared residual below which the table recomputes an
+    interval directly, per frame of its length (TINY scale2). 64 N^2 bytes besides the Gram
+    matrix."""
+    from keyposes._prepared import n_tasks
+
+    X = parts.X
+    n = X.shape[0]
+    Am = moments(G, True)
+    F = np.empty((n * (n - 1) // 2, RECORD))
+    sums = basis_sums(n)
+    T = n_tasks(n, LANES)
+    run_tasks(fits_task, [(G, gd, X, sums, F, t, T) for t in range(T)])
+    return (Am, F, length_constants(n), float(parts.wp)), TINY * float(gd.max(initial=0.0))
+
+
+def no_lazy_parts():
+    """Placeholders of :func:`lazy_parts`'s arrays for the other entry modes."""
+    return np.zeros((1, 1, 4)), np.zeros((1, RECORD)), np.zeros((1, 11)), 0.0
+
+
+def lazy_args(shared, D: int):
+    """One kernel call's ``cub`` argument: the shared parts and its own (2, D) scratch for
+    the direct fit."""
+    Am, F, nk, wp = shared
+    return Am, F, nk, np.zeros((2, max(D, 1))), wp
 
 
 def table(parts, X: np.ndarray, P: np.ndarray, hold=None) -> np.ndarray:
     """The cubic table (N, N) of the prepared curve's position part ``X`` (the curve's, or a
     window's detrended on its own), in the kernels' units; ``P`` (no sphere parts) and
     ``hold`` unused (an interval inside a run of equal frames fits them exactly; its tiny
-    Gram value is recomputed directly, giving 0).
+    Gram value is recomputed directly).
 
     The Gram matrix ``X @ X.T`` is computed into the result and overwritten by the table
-    (the kernel reads only its lower triangle once a row's own copy is taken), so the table
-    costs 8 N^2 bytes besides the kernel's per-task scratch (4 N LANES floats each).
+    (the kernel reads only its lower triangle once a row's own copy is taken); the frame
+    moments take 32 N^2 bytes more while it runs, and each task LANES rows' records
+    (64 LANES N bytes).
     """
     # (deferred: _prepared imports this package's registry)
     from keyposes._prepared import n_tasks
@@ -79,11 +126,14 @@ def table(parts, X: np.ndarray, P: np.ndarray, hold=None) -> np.ndarray:
         return np.zeros((n, n))
     GE = gram(X, spread=True)
     gd = np.diagonal(GE).copy()
+    Am = moments(GE, False)
+    nk = length_constants(n)
     sums = basis_sums(n)
     T = n_tasks(n, LANES)
     counts = counters(T)
-    run_tasks(cubic_table_task, [(GE, gd, X, float(gd.max()), sums, GE, parts.wp, t, T,
-                                  counts[t]) for t in range(T)])
+    run_tasks(table_task, [(GE, gd, X, Am, nk, sums, float(gd.max()), GE, parts.wp, t, T,
+                            counts[t]) for t in range(T)])
+    del Am
     for i in range(n):  # the strict upper triangle from j = i + 4 is the table
         GE[i, : min(i + MIN_SPAN, n)] = 0.0
     return GE
