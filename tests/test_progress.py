@@ -142,13 +142,13 @@ def test_warmup_runs_the_full_kernel_of_each_mode(monkeypatch):
     # the kernels warmup runs (recorded: other tests may have compiled them already)
     import keyposes._kernels.lazy as kernels
     import keyposes._lazy as lazy
-    from keyposes._kernels.entries import INTERP, LINE, SPHERES
+    from keyposes._kernels.entries import CUBIC, INTERP, LINE, SPHERES
 
     ran = set()
     monkeypatch.setattr(lazy, "lazy_dp", lambda mode, threads, full=False, **kw: ran.add(
         (mode, threads, full)) or kernels.lazy_dp(mode, threads, full, **kw))
     assert main(["warmup", "-q", "--all"]) == 0
-    for mode in (INTERP, LINE, SPHERES):  # positions, line error, rotation locators
+    for mode in (INTERP, LINE, SPHERES, CUBIC):  # positions, line error, locators, cubic
         assert (mode, 1, True) in ran and (mode, 1, False) in ran, mode
 
 

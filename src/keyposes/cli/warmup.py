@@ -50,6 +50,8 @@ def pipelines(everything=False):
         ("exact method", {"mode": "translation"}, {"method": "exact"}),
         ("segmented method", {"mode": "translation"},
          {"method": "segmented", "window": 30}),
+        # the error keyposes reduce chooses its keys by (its default --error)
+        ("cubic error", {"mode": "translation"}, {"method": "exact", "error": "cubic"}),
     ]
     if everything:
         runs += [
