@@ -6,7 +6,8 @@ time, so its entries are bitwise these.
 
 Layouts as in ``cubic.py``: ``G`` (N, N) the Gram matrix, bitwise symmetric, ``E`` (N, N)
 receives the table's upper triangle from j = i + 4 (``E`` may be ``G`` itself), ``Am`` the
-frame moments (N, 4, N) (``frame_moments(..., by_frame=False)``).
+left half of the frame moments (N, 4, N) (``frame_moments(..., 1, False)``; the right half is
+grown block by block, see :func:`cubic_frames`).
 """
 
 import math
@@ -102,13 +103,17 @@ def _bits_max(bits, lo, hi):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
-def cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, F, out, bits, one, alpha, beta, E, w):
+def cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, R, F, out, bits, one, alpha, beta, E,
+                 w):
     """Rows i0 .. i1 - 1 of the table from their records ``F`` (F[(i - i0) N + j], see
     :func:`cubic_fits`): ``E[i, j]`` = w sqrt(the largest frame_term) for j >= i + 4, or the
-    direct fit's where that is at most TINY n scale2. ``gT`` (i1 - i0, N) receives the rows'
-    Gram rows first (``E`` may be ``G`` itself: then only the later rows' lower triangles are
-    read); ``out`` (N,) with ``bits`` its int64 view, ``one`` (1,) int64; ``alpha``, ``beta``
-    (D,) scratch. Returns the intervals recomputed directly."""
+    direct fit's where that is at most TINY n scale2. ``Am`` holds the left half of the frame
+    moments (Am[g, q, f], g < f); the right half's row j - 1 is grown in ``R`` (4, N) as j
+    grows, the very sums of ``frame_moments`` in its order (so its bits), from the Gram rows'
+    lower triangles. ``gT`` (i1 - i0, N) receives the rows' Gram rows first (``E`` may be
+    ``G`` itself: then only the later rows' lower triangles are read); ``out`` (N,) with
+    ``bits`` its int64 view, ``one`` (1,) int64; ``alpha``, ``beta`` (D,) scratch. Returns the
+    intervals recomputed directly."""
     N = G.shape[0]
     nb = i1 - i0
     direct = 0
@@ -116,12 +121,34 @@ def cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, F, out, bits, one, alpha,
     for b in range(nb):
         for f in range(N):
             gT[b, f] = G[i0 + b, f]
+    g0 = i0 + 1  # R holds the right moments up to g0 of the frames i0 < f <= g0
+    for q in range(4):
+        R[q, g0] = 0.0
     for j in range(i0 + MIN_SPAN, N):
+        while g0 < j - 1:  # the term h = g of every frame i0 < f < g (frame_moments, side 0)
+            g = g0 + 1
+            row = G[g]
+            x = row[g - 1]
+            for q in range(4):
+                R[q, g - 1] = x
+                R[q, g] = 0.0
+            r0 = R[0]
+            r1 = R[1]
+            r2 = R[2]
+            r3 = R[3]
+            for f in range(i0 + 1, g - 1):
+                x = row[f]
+                wf = float(g - f)
+                w2 = wf * wf
+                r0[f] = r0[f] + x
+                r1[f] = r1[f] + wf * x
+                r2[f] = r2[f] + w2 * x
+                r3[f] = r3[f] + (w2 * wf) * x
+            g0 = g
         gj = G[j]
-        Ar = Am[j - 1]
         for b in range(min(nb, j - i0 - MIN_SPAN + 1)):  # the rows i <= j - MIN_SPAN
             i = i0 + b
-            _interval_frames(gT[b], gj, gd, Ar, Am[i + 1], nk, F[b * N + j], out, i, j)
+            _interval_frames(gT[b], gj, gd, R, Am[i + 1], nk, F[b * N + j], out, i, j)
             one[0] = _bits_max(bits, i + 1, j)
             emax = one_f[0]
             n = j - i
@@ -145,6 +172,7 @@ def table_task(G, gd, X, Am, nk, sums, scale2, E, w, task, n_tasks, count):
     wi = np.zeros((LANES, 3))
     F = np.zeros((LANES * N, RECORD))
     gT = np.zeros((LANES, N))
+    R = np.zeros((4, N))
     out = np.zeros(N)
     one = np.zeros(1, dtype=np.int64)
     alpha = np.zeros(D)
@@ -156,7 +184,7 @@ def table_task(G, gd, X, Am, nk, sums, scale2, E, w, task, n_tasks, count):
         i0 = blk * LANES
         i1 = min(N, i0 + LANES)
         cubic_fits(G, gd, X, N1, N2, P1, K2, i0, i1, U, Q, wi, F, False)
-        direct += cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, F, out,
+        direct += cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, R, F, out,
                                out.view(np.int64), one, alpha, beta, E, w)
         count[0] += LANES
     return direct

@@ -65,13 +65,12 @@ __all__ = ["MIN_SPAN", "intervals", "lazy_args", "lazy_parts", "moments", "no_la
            "table"]
 
 
-def moments(G: np.ndarray, by_frame: bool) -> np.ndarray:
-    """The frame moments of a Gram matrix (``_kernels.cubic.frame_moments``, its two halves
-    on two threads), (N, N, 4) ``by_frame`` (the lazy DP's), else (N, 4, N) (the table's):
-    32 N^2 bytes."""
+def moments(G: np.ndarray) -> np.ndarray:
+    """The frame moments (N, N, 4) of a Gram matrix, by frame (``_kernels.cubic.
+    frame_moments``, its two halves on two threads): 32 N^2 bytes."""
     n = G.shape[0]
-    Am = np.empty((n, n, 4) if by_frame else (n, 4, n))
-    run_tasks(frame_moments, [(G, Am, 0, by_frame), (G, Am, 1, by_frame)])
+    Am = np.empty((n, n, 4))
+    run_tasks(frame_moments, [(G, Am, 0, True), (G, Am, 1, True)])
     return Am
 
 
@@ -87,7 +86,7 @@ def lazy_parts(parts, G: np.ndarray, gd: np.ndarray):
 
     X = parts.X
     n = X.shape[0]
-    Am = moments(G, True)
+    Am = moments(G)
     F = np.empty((n * (n - 1) // 2, RECORD))
     sums = basis_sums(n)
     T = n_tasks(n, LANES)
@@ -114,9 +113,9 @@ def table(parts, X: np.ndarray, P: np.ndarray, hold=None) -> np.ndarray:
     Gram value is recomputed directly).
 
     The Gram matrix ``X @ X.T`` is computed into the result and overwritten by the table
-    (the kernel reads only its lower triangle once a row's own copy is taken); the frame
-    moments take 32 N^2 bytes more while it runs, and each task LANES rows' records
-    (64 LANES N bytes).
+    (the kernel reads only its lower triangle once a row's own copy is taken); the left half
+    of the frame moments takes 16 N^2 bytes more while it runs, and each task LANES rows'
+    records (64 LANES N bytes).
     """
     # (deferred: _prepared imports this package's registry)
     from keyposes._prepared import n_tasks
@@ -126,7 +125,8 @@ def table(parts, X: np.ndarray, P: np.ndarray, hold=None) -> np.ndarray:
         return np.zeros((n, n))
     GE = gram(X, spread=True)
     gd = np.diagonal(GE).copy()
-    Am = moments(GE, False)
+    Am = np.empty((n, 4, n))  # (the left half only: its pages are the only ones touched)
+    frame_moments(GE, Am, 1, False)
     nk = length_constants(n)
     sums = basis_sums(n)
     T = n_tasks(n, LANES)
