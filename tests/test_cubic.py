@@ -231,6 +231,30 @@ def test_analyze_builds_no_table_and_equals_salient_poses():
     assert naive.set_cost(E, res.selections.keyframes(8)) <= naive.set_cost(E, lin.keyframes(8))
 
 
+def test_fma_rounds_once_in_scalar_and_vectorised_code():
+    # frame_term's bits rest on lazy_ops.fma: a * b + c rounded once, in a loop too
+    from numba import njit
+
+    from keyposes._kernels.lazy_ops import fma
+
+    @njit
+    def one(a, b, c):
+        return fma(a, b, c)
+
+    @njit
+    def many(a, b, c, out):
+        for q in range(a.shape[0]):
+            out[q] = fma(a[q], b[q], c[q])
+
+    # 0.1 * 10 is 1 + 2^-54 before rounding: fused, 2^-54 survives; unfused it is 0
+    assert one(0.1, 10.0, -1.0) == 2.0**-54 and 0.1 * 10.0 - 1.0 == 0.0
+    rng = np.random.default_rng(3)
+    a, b, c = rng.normal(size=(3, 1001))
+    out = np.empty(1001)
+    many(a, b, c, out)
+    np.testing.assert_array_equal(out, [one(x, y, z) for x, y, z in zip(a, b, c, strict=True)])
+
+
 def _cases():
     walk = np.cumsum(np.random.default_rng(11).normal(size=(150, 4)), axis=0)
     held = np.repeat(_wavy(50, seed=12), 3, axis=0)  # runs of equal frames: entries 0

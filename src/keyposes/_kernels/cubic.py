@@ -37,7 +37,7 @@ every interval of the take. So a frame's residual costs O(1) (:func:`frame_term`
 interval's record, its two Gram rows and those moments, with no state carried from interval
 to interval: the table evaluates it over every frame (``cubic_table.py``, vectorised), the
 exact method's table-free DP (``lazy.py``, CUBIC mode) over the few frames its decisions need,
-and both get the same bits. Intervals whose largest squared residual is tiny next to the data
+and both get the same bits (it is written in explicit fmas, see :func:`frame_term`). Intervals whose largest squared residual is tiny next to the data
 (the Gram form has cancelled there) are recomputed directly from ``X``, O(n D), by both.
 
 The record: the fit's norms |alpha|^2, <alpha, beta>, |beta|^2 and the interval's constants,
@@ -61,6 +61,7 @@ import numpy as np
 from numba import njit
 
 from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE, FASTMATH_REDUCE
+from keyposes._kernels.lazy_ops import fma
 
 # An interval whose largest squared residual from the Gram form is below TINY * n * (the
 # largest squared norm of the detrended data) is recomputed directly (measured: the Gram
@@ -144,11 +145,11 @@ LANES = 8
 RK0, RKT, RK1, RK2, RK11, RK1T, RK111 = range(7)
 RECORD = 8
 # Constants of an interval length n (length_constants), columns of ``nk``.
-INV, C10, C11, C12, AG, C20, C21, C21X3, C22, C23, BG = range(11)
+INV, C10, C1S, C12, AG, C20, C21X3, C22, C23, BG = range(10)
 
 
 def length_constants(N):
-    """``nk`` (N, 11): by interval length n, 1 / n and the weights of the frame moments in the
+    """``nk`` (N, 10): by interval length n, 1 / n and the weights of the frame moments in the
     residual's form (:func:`frame_term`), from :func:`basis_sums` (0 where a sum is 0)."""
     N1, N2, P1, K2s = basis_sums(N)
     n = np.arange(N, dtype=np.float64)
@@ -158,15 +159,15 @@ def length_constants(N):
     in2 = np.zeros(N)
     np.divide(1.0, N1, out=in1, where=N1 > 0.0)
     np.divide(1.0, N2, out=in2, where=N2 > 0.0)
-    nk = np.zeros((N, 11))
+    nk = np.zeros((N, 10))
     nk[:, INV] = inv
     nk[:, C10] = -2.0 * in1
-    nk[:, C11] = 2.0 * in1 * inv
     nk[:, C12] = 2.0 * in1 * inv * inv
     nk[:, AG] = 2.0 * (0.5 * P1) * in1
     nk[:, C20] = -2.0 * in2
-    nk[:, C21] = -in2 * inv
-    nk[:, C21X3] = 3.0 * nk[:, C21]
+    c21 = -in2 * inv
+    nk[:, C1S] = 2.0 * in1 * inv + c21
+    nk[:, C21X3] = 3.0 * c21
     nk[:, C22] = 6.0 * in2 * inv * inv
     nk[:, C23] = 4.0 * in2 * inv * inv * inv
     nk[:, BG] = -2.0 * K2s * in2
@@ -224,37 +225,40 @@ def frame_moments(G, Am, side, by_frame):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, c10, c11, c12, ag, c20, c21,
-               c21x3, c22, c23, bg, k0, kt, k1, k2, k11, k1t, k111):
+def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, c10, c1s, c12, ag, c20, c21x3,
+               c22, c23, bg, k0, kt, k1, k2, k11, k1t, k111):
     """max(0, the squared residual) of a frame f of interval (i, j) at t = 2 s - 1, from
-    G[f, f], G[i, f], G[j, f], its moments about itself (right r_q = Am[j - 1, q, f], left
-    l_q = Am[i + 1, q, f]), the length's constants (:func:`length_constants`) and the
+    G[f, f], G[i, f], G[j, f], its moments about itself (right r_q = Am[j - 1, f, q], left
+    l_q = Am[i + 1, f, q]), the length's constants (:func:`length_constants`) and the
     interval's record (:func:`cubic_fits`). The table's frame pass and the lazy DP's scans
-    both evaluate this very expression (no reassociation, see _config), so an entry is
-    bitwise the same whichever computed it.
+    both evaluate this very expression, written in fmas (``lazy_ops.fma``) with no product
+    feeding a sum, so it rounds the same in both (LLVM's contractions, which differ between a
+    vectorised loop and a scalar one, have nothing to fuse) and an entry is bitwise the same
+    whichever computed it.
 
     With M_q = sum over i < g < j of (g - f)^q G[f, g] and p1 = (1 - t^2) / 4, p2 = p1 t:
     <X_f, S1> = p1 M0 - (t / n) M1 - M2 / n^2 and <X_f, S2> = p2 M0 + (1 - 3 t^2) / (2 n) M1
-    - 3 t / n^2 M2 - 2 / n^3 M3 (Taylor's expansions of phi1, phi2 about s_f), and
+    - 3 t / n^2 M2 - 2 / n^3 M3 (Taylor's expansions of phi1, phi2 about s_f). With
+    u = G[i, f] + G[j, f], v = G[i, f] - G[j, f], the residual is
 
         r^2 = G[f, f] - u + K0 + t (v + Kt) + p1 (A + p1 (K11 + t K1t + p1 K111)) + p2 C,
         A = -2 <X_f, S1> / N1 + ag u + K1,   C = -2 <X_f, S2> / N2 + bg v + K2,
 
-    u = G[i, f] + G[j, f], v = G[i, f] - G[j, f]."""
+    evaluated as G[f, f] - u + K0 + t (v + Kt) + p1 (p1 (e0 M0 + K11 + t K1t + p1 K111)
+    + t (e1 M1 + c23 M3 + bg v + K2) + e2 M2 + ag u + K1), whose weights e0 = c10 + c20 t^2,
+    e1 = c1s - 3 c21 t^2, e2 = c12 + c22 t^2 are even in t: 17 fmas and 2 products a frame."""
     u = gif + gjf
     v = gif - gjf
     m0 = (r0 + l0) + gdf
     m1 = r1 - l1
     m2 = r2 + l2
     m3 = r3 - l3
-    t2 = t * t
-    p1 = 0.25 - 0.25 * t2
-    p2 = p1 * t
-    a = (c10 * p1) * m0 + (c11 * t) * m1 + c12 * m2 + ag * u + k1
-    c = ((c20 * p2) * m0 + (c21 - c21x3 * t2) * m1 + (c22 * t) * m2 + c23 * m3 + bg * v
-         + k2)
-    r = ((gdf - u + k0) + t * (v + kt) + p1 * (a + p1 * (k11 + t * k1t + p1 * k111))
-         + p2 * c)
+    tt = t * t
+    p1 = fma(-0.25, tt, 0.25)
+    odd = fma(fma(-c21x3, tt, c1s), m1, fma(c23, m3, fma(bg, v, k2)))
+    even = fma(fma(c22, tt, c12), m2, fma(ag, u, k1))
+    quad = fma(p1, k111, fma(t, k1t, fma(fma(c20, tt, c10), m0, k11)))
+    r = fma(p1, fma(p1, quad, fma(t, odd, even)), fma(t, v + kt, (gdf - u) + k0))
     return max(r, 0.0)
 
 

@@ -19,11 +19,10 @@ from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
 from keyposes._kernels.cubic import (
     AG,
     BG,
+    C1S,
     C10,
-    C11,
     C12,
     C20,
-    C21,
     C21X3,
     C22,
     C23,
@@ -54,11 +53,10 @@ def _interval_frames(gi, gj, gd, Ar, Al, nk, rec, out, i, j):
     c = nk[n]
     inv = c[INV]
     c10 = c[C10]
-    c11 = c[C11]
+    c1s = c[C1S]
     c12 = c[C12]
     ag = c[AG]
     c20 = c[C20]
-    c21 = c[C21]
     c21x3 = c[C21X3]
     c22 = c[C22]
     c23 = c[C23]
@@ -86,7 +84,7 @@ def _interval_frames(gi, gj, gd, Ar, Al, nk, rec, out, i, j):
     for q in range(n - 1):
         t = float(2 * q + 2 - n) * inv  # frame f = i + 1 + q, t = (2 (f - i) - n) / n
         o[q] = frame_term(gdv[q], giv[q], gjv[q], r0[q], r1[q], r2[q], r3[q], l0[q], l1[q],
-                          l2[q], l3[q], t, c10, c11, c12, ag, c20, c21, c21x3, c22, c23, bg,
+                          l2[q], l3[q], t, c10, c1s, c12, ag, c20, c21x3, c22, c23, bg,
                           k0, kt, k1, k2, k11, k1t, k111)
 
 

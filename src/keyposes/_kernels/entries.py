@@ -16,11 +16,10 @@ from keyposes._kernels._config import FASTMATH
 from keyposes._kernels.cubic import (
     AG,
     BG,
+    C1S,
     C10,
-    C11,
     C12,
     C20,
-    C21,
     C21X3,
     C22,
     C23,
@@ -221,8 +220,8 @@ def cubic_scan(G, gd, Am, F, nk, fa, fb, f0, f1, pm, fm):
     for f in range(f0, f1 + 1):
         t = float(2 * (f - fa) - n) * inv
         v = frame_term(gd[f], gi[f], gj[f], Ar[f, 0], Ar[f, 1], Ar[f, 2], Ar[f, 3], Al[f, 0],
-                       Al[f, 1], Al[f, 2], Al[f, 3], t, c[C10], c[C11], c[C12], c[AG],
-                       c[C20], c[C21], c[C21X3], c[C22], c[C23], c[BG], rec[RK0], rec[RKT],
+                       Al[f, 1], Al[f, 2], Al[f, 3], t, c[C10], c[C1S], c[C12], c[AG],
+                       c[C20], c[C21X3], c[C22], c[C23], c[BG], rec[RK0], rec[RKT],
                        rec[RK1], rec[RK2], rec[RK11], rec[RK1T], rec[RK111])
         if v > pm:
             fm = f

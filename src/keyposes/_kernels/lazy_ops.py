@@ -4,8 +4,14 @@
 value (NaN included): ``b if b < a else a`` and ``b if b > a else a``, as Numba's builtins
 compute them. The builtins are overloads, each compiled as a function of its own per pair of
 argument types (four in the lazy DP's kernel, ~0.2 s); these are intrinsics, emitted in place.
+
+``fma(a, b, c)`` is a * b + c rounded once (LLVM's ``llvm.fma``, vectorised like any
+arithmetic): an expression written in fmas, with no product left to feed a sum, rounds the
+same in every kernel it is inlined into and in a vectorised loop as in a scalar one, whatever
+contractions LLVM chooses for the rest (``cubic.frame_term``).
 """
 
+from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
@@ -37,3 +43,21 @@ min2 = _pick("min2", "<")
 min2.__doc__ = """min(a, b) of two numbers: b if b < a else a."""
 max2 = _pick("max2", ">")
 max2.__doc__ = """max(a, b) of two numbers: b if b > a else a."""
+
+
+@intrinsic
+def fma(typingctx, a, b, c):
+    if not all(isinstance(x, types.Float) for x in (a, b, c)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        x, y, z = (context.cast(builder, v, t, types.float64)
+                   for v, t in zip(args, signature.args, strict=True))
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, [x, y, z])
+
+    return types.float64(a, b, c), codegen
+
+
+fma.__doc__ = """a * b + c, rounded once (float64)."""

@@ -96,7 +96,7 @@ def lazy_parts(parts, G: np.ndarray, gd: np.ndarray):
 
 def no_lazy_parts():
     """Placeholders of :func:`lazy_parts`'s arrays for the other entry modes."""
-    return np.zeros((1, 1, 4)), np.zeros((1, RECORD)), np.zeros((1, 11)), 0.0
+    return np.zeros((1, 1, 4)), np.zeros((1, RECORD)), np.zeros((1, 10)), 0.0
 
 
 def lazy_args(shared, D: int):
