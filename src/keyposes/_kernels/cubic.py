@@ -26,19 +26,20 @@ Gram form. With a_f = <z_f, alpha>, b_f = <z_f, beta>:
     |r_f|^2 = |z_f|^2 - 2 phi1_f a_f - 2 phi2_f b_f + phi1_f^2 |alpha|^2 + phi2_f^2 |beta|^2
               + 2 phi1_f phi2_f <alpha, beta>
 
-|z_f|^2 is the interpolation residual's Gram form (``_kernels/table.py``); N1 a_f =
-<X_f, S1> - k1 (G[i, f] + G[j, f]) + (a constant of the interval, linear in s), with
-S1 = sum_g phi1_g X_g and k1 = sum phi1 s (phi2 likewise, with k2 = sum phi2 s, sum phi2 being
-0). Expanded about s_f, phi1 and phi2 are polynomials in g - f, so <X_f, S1> and <X_f, S2> are
-combinations of the frame's moments about itself, M_q(f) = sum over i < g < j of
-(g - f)^q G[f, g] (q = 0..3), whose two halves (g > f and g < f, each summed from f outward)
-depend on one end of the interval each: Am[j - 1, f] and Am[i + 1, f], O(N^2) of them for
-every interval of the take. So a frame's residual costs O(1) (:func:`frame_term`) from the
-interval's record, its two Gram rows and those moments, with no state carried from interval
-to interval: the table evaluates it over every frame (``cubic_table.py``, vectorised), the
-exact method's table-free DP (``lazy.py``, CUBIC mode) over the few frames its decisions need,
-and both get the same bits (it is written in explicit fmas, see :func:`frame_term`). Intervals whose largest squared residual is tiny next to the data
-(the Gram form has cancelled there) are recomputed directly from ``X``, O(n D), by both.
+|z_f|^2 is the interpolation residual's Gram form (``_kernels/table.py``); N1 a_f = <X_f, S1> -
+k1 (G[i, f] + G[j, f]) + (a constant of the interval, linear in s), with S1 = sum_g phi1_g X_g
+and k1 = sum phi1 s (phi2 likewise, with k2 = sum phi2 s, sum phi2 being 0). Expanded about
+s_f, phi1 and phi2 are polynomials in g - f, so <X_f, S1> and <X_f, S2> are combinations of the
+frame's moments about itself, M_q(f) = sum over i < g < j of (g - f)^q G[f, g] (q = 0..3),
+whose two halves (g > f and g < f, each summed from f outward) depend on one end of the
+interval each: Am[j - 1, f] and Am[i + 1, f], O(N^2) of them for every interval of the take. So
+a frame's residual costs O(1) (:func:`frame_term`) from the interval's record, its two Gram
+rows and those moments, with no state carried from interval to interval: the table evaluates it
+over every frame (``cubic_table.py``, vectorised), the exact method's table-free DP
+(``lazy.py``, CUBIC mode) over the few frames its decisions need, and both get the same bits
+(it is written in explicit fmas, see :func:`frame_term`). Intervals whose largest squared
+residual is tiny next to the data (the Gram form has cancelled there) are recomputed directly
+from ``X``, O(n D), by both.
 
 The record: the fit's norms |alpha|^2, <alpha, beta>, |beta|^2 and the interval's constants,
 O(D) an interval (:func:`cubic_fits`). Relative to the interval's first frame
@@ -51,7 +52,7 @@ interval's own size, not the take's (with the take's own origin, U's Gram form l
 against the direct fit). The same dots give row j's moments, sum (g - i)^p G[j, g] =
 <U_p, X_j> + sigma_p G[i, j] (sigma_p = sum of (g - i)^p). Measured against the direct fit
 (``cubic_table_direct``, benchmarks/_curves.py's smooth curve, N = 800, largest entry 103):
-largest difference 5.3e-9 (the earlier kernel, whose frame moments were grown row by row:
+largest difference 5.7e-9 (the earlier kernel, whose frame moments were grown row by row:
 7.4e-9).
 """
 
