@@ -361,7 +361,7 @@ def test_auto_runs_the_exact_method_then_segmented():
 def test_exact_needs_says_what_the_fits_take():
     nbytes, seconds = exact_needs(5000, error="cubic")
     lazy_bytes, lazy_seconds = exact_needs(5000)
-    assert nbytes >= lazy_bytes + 64 * 5000**2  # the frames' moments and every fit
+    assert nbytes >= lazy_bytes + 52 * 5000**2  # the frames' moments and every fit
     assert seconds > lazy_seconds
     with pytest.raises(ValueError, match="keeps every interval's fit"):
         keyposes.methods.exact.check_fits(2_000_000, error="cubic")

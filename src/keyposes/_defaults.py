@@ -21,7 +21,7 @@ AUTO_EXACT_MAX = 20000
 #: each here) stays below this, about 3 s on this project's 2-core machine.
 AUTO_BUDGET = 4.0e9
 #: For a value function whose exact method also keeps every interval's fit (error="cubic":
-#: 72 N^2 bytes, 1.8 GB at 5,000 frames; methods.exact.needs), "auto" runs the exact method
+#: 60 N^2 bytes, 1.5 GB at 5,000 frames; methods.exact.needs), "auto" runs the exact method
 #: up to this many frames, the value function's long-take method beyond.
 AUTO_FIT_MAX = 5000
 #: Refined method (small k on long takes): the exact DP on every s-th frame, s the smallest

@@ -143,8 +143,8 @@ def cubic_direct(X, i, j, out, alpha, beta):
 # row's moments and Gram row, while in cache; a block's records take LANES N RECORD floats.
 LANES = 8
 # An interval's record (cubic_fits): the constants of its residual's form (see frame_term).
-RK0, RKT, RK1, RK2, RK11, RK1T, RK111 = range(7)
-RECORD = 8
+RK1, RK2, RK11, RK1T, RK111 = range(5)
+RECORD = 5
 # Constants of an interval length n (length_constants), columns of ``nk``.
 INV, C10, C1S, C12, AG, C20, C21X3, C22, C23, BG = range(10)
 
@@ -226,6 +226,15 @@ def frame_moments(G, Am, side, by_frame):
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def end_constants(gii, gjj):
+    """(K0, Kt) of an interval from G[i, i], G[j, j] (the record's other constants, see
+    :func:`frame_term`): Kt = (G[j, j] - G[i, i]) / 2, K0 = G[i, i] + Kt (a product by 1/2 is
+    exact, so fused or not it rounds the same)."""
+    kt = 0.5 * (gjj - gii)
+    return gii + kt, kt
+
+
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
 def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, c10, c1s, c12, ag, c20, c21x3,
                c22, c23, bg, k0, kt, k1, k2, k11, k1t, k111):
     """max(0, the squared residual) of a frame f of interval (i, j) at t = 2 s - 1, from
@@ -301,7 +310,8 @@ def _dots(xi, xj, U1, U2, U3, fn):
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, _nrt=False)
 def cubic_fits(G, gd, X, N1, N2, P1, K2, i0, i1, U, Q, wi, F, packed):
-    """The records (RECORD floats: K0, Kt, K1, K2, K11, K1t, K111) of the intervals (i, j),
+    """The records (RECORD floats: K1, K2, K11, K1t, K111; K0 and Kt are
+    :func:`end_constants`') of the intervals (i, j),
     j >= i + MIN_SPAN, of rows i0 .. i1 - 1 (at most LANES), into ``F``: at
     F[j (j - 1) / 2 + i] (``packed``, every interval of the take, by columns) or at
     F[(i - i0) N + j]. Scratch: ``U`` (LANES, 3, D), U[b, p - 1] = sum over i < g < j of
@@ -390,10 +400,7 @@ def cubic_fits(G, gd, X, N1, N2, P1, K2, i0, i1, U, Q, wi, F, packed):
             b1h = 0.5 * b1 * in2
             b0h = b0 * in2 + b1h
             c2 = gii + gjj - 2.0 * gij
-            kt = 0.5 * (gjj - gii)
             rec = F[j * (j - 1) // 2 + i] if packed else F[b * N + j]
-            rec[RK0] = gii + kt
-            rec[RKT] = kt
             rec[RK1] = -c2 - 2.0 * a0h - 2.0 * b1h
             rec[RK2] = -2.0 * a1h - 2.0 * b0h
             rec[RK11] = 8.0 * b1h + aa + bb

@@ -30,16 +30,15 @@ from keyposes._kernels.cubic import (
     LANES,
     MIN_SPAN,
     RECORD,
-    RK0,
     RK1,
     RK1T,
     RK2,
     RK11,
     RK111,
-    RKT,
     TINY,
     cubic_direct,
     cubic_fits,
+    end_constants,
     frame_term,
 )
 
@@ -61,8 +60,7 @@ def _interval_frames(gi, gj, gd, Ar, Al, nk, rec, out, i, j):
     c22 = c[C22]
     c23 = c[C23]
     bg = c[BG]
-    k0 = rec[RK0]
-    kt = rec[RKT]
+    k0, kt = end_constants(gd[i], gd[j])
     k1 = rec[RK1]
     k2 = rec[RK2]
     k11 = rec[RK11]

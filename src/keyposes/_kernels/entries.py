@@ -25,14 +25,13 @@ from keyposes._kernels.cubic import (
     C23,
     INV,
     MIN_SPAN,
-    RK0,
     RK1,
     RK1T,
     RK2,
     RK11,
     RK111,
-    RKT,
     cubic_direct,
+    end_constants,
     frame_term,
 )
 from keyposes._kernels.cubic import TINY as CUBIC_TINY
@@ -217,12 +216,13 @@ def cubic_scan(G, gd, Am, F, nk, fa, fb, f0, f1, pm, fm):
     gi = G[fa]
     gj = G[fb]
     inv = c[INV]
+    k0, kt = end_constants(gd[fa], gd[fb])
     for f in range(f0, f1 + 1):
         t = float(2 * (f - fa) - n) * inv
         v = frame_term(gd[f], gi[f], gj[f], Ar[f, 0], Ar[f, 1], Ar[f, 2], Ar[f, 3], Al[f, 0],
                        Al[f, 1], Al[f, 2], Al[f, 3], t, c[C10], c[C1S], c[C12], c[AG],
-                       c[C20], c[C21X3], c[C22], c[C23], c[BG], rec[RK0], rec[RKT],
-                       rec[RK1], rec[RK2], rec[RK11], rec[RK1T], rec[RK111])
+                       c[C20], c[C21X3], c[C22], c[C23], c[BG], k0, kt, rec[RK1], rec[RK2],
+                       rec[RK11], rec[RK1T], rec[RK111])
         if v > pm:
             fm = f
         pm = max2(pm, v)

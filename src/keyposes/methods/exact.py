@@ -6,7 +6,7 @@ the frames of them, that the DP's decisions need, and gives bitwise the result o
 ``salient_poses(error_table(...))`` (C_k for every k, every back-pointer, the tie rule).
 O(N^2) memory: the Gram matrix (8 N^2 bytes) and the DP values of every level, and for a
 value function whose frame values need each interval's fit (its registry entry's ``fits``:
-``error="cubic"``, values/cubic.py) the fits and the frames' moments, 64 N^2 bytes more; a
+``error="cubic"``, values/cubic.py) the fits and the frames' moments, 52 N^2 bytes more; a
 take too large for the machine's memory is refused up front, saying what it would need
 (:func:`needs`).
 
@@ -148,7 +148,7 @@ def needs(n: int, k_max: int | None = None, d: int | None = None,
         K_FLOOR + (1.0 - K_FLOOR) * (k / n) ** 0.25)
     seconds = dp + GRAM_SECONDS_PER_FLOP * n * n * d
     if value_function(error).fits:
-        nbytes += 64.0 * n * n
+        nbytes += 52.0 * n * n
         seconds += ((FIT_DP_FACTOR - 1.0) * dp
                     + FIT_SECONDS_PER_FLOP * n * n * d / 2.0 / min(n_threads(), 2))
     return nbytes, seconds
@@ -164,7 +164,7 @@ def check_fits(n: int, k_max: int | None = None, d: int | None = None, *,
     if avail is not None and nbytes > MEMORY_SHARE * avail:
         what = "the Gram matrix, 8 N^2 bytes, and the DP values of every level"
         if vf.fits:
-            what += f"; error={error!r} keeps every interval's fit: 64 N^2 bytes more"
+            what += f"; error={error!r} keeps every interval's fit: 52 N^2 bytes more"
         others = "'banded' or 'segmented'" if "banded" in vf.methods else "'segmented'"
         raise ValueError(
             f"method='exact' on {n} frames needs about {gib(nbytes)} of memory ({what}) "

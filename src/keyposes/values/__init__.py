@@ -58,7 +58,7 @@ class ValueFunction:
         ``_kernels/entries.py``) bounds an entry by partial maxima of its frame values, so it
         needs no inclusion bound, but frame values that cost O(1) each: ``fits`` says whether
         those need every interval's fit and the frames' moments, kept beside the Gram matrix
-        (``"cubic"``: 64 N^2 bytes more, values/cubic.py); the exact method's estimate counts
+        (``"cubic"``: 52 N^2 bytes more, values/cubic.py); the exact method's estimate counts
         them and ``method="auto"`` runs it up to ``AUTO_FIT_MAX`` frames only.
     bound : bool
         Whether the inclusion bound E[a, b] <= 2 E[i, j] (i <= a < b <= j) holds on position

@@ -34,7 +34,7 @@ Decided here (docs/definitions.md):
   an interval, :func:`lazy_parts`) and the frames' moments about themselves (O(N^2), summed
   outward from each frame, so that an interval's are two lookups), a frame costs O(1) and a
   partial maximum saves what it skips, as for the default error: bitwise the DP on this
-  table (tests/test_cubic.py) with O(N^2) memory (72 N^2 bytes in all;
+  table (tests/test_cubic.py) with O(N^2) memory (60 N^2 bytes in all;
   :func:`keyposes.methods.exact.needs` says what it takes, up front) and, at N = 2,000
   (smooth, D = 93), 18M frame evaluations against the table's 1.3e9. The table itself
   (``error_table``) evaluates every frame (``_kernels/cubic_table.py``); the DP on it prunes
@@ -80,7 +80,7 @@ def lazy_parts(parts, G: np.ndarray, gd: np.ndarray):
     record packed by columns (``_kernels.cubic.fits_task``, on the threads), the length
     constants and the position weight (each kernel call adds its own scratch, see
     :func:`lazy_args`); and the squared residual below which the table recomputes an
-    interval directly, per frame of its length (TINY scale2). 64 N^2 bytes besides the Gram
+    interval directly, per frame of its length (TINY scale2). 52 N^2 bytes besides the Gram
     matrix."""
     from keyposes._prepared import n_tasks
 
