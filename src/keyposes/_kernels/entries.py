@@ -1,6 +1,6 @@
 """The lazy DP's entries (``lazy.py``): their modes, the memo's layout and bounds, the scans of
-the LINE and SPHERES modes and completing their entries, and merging revived candidates into
-the live list.
+the LINE, SPHERES and CUBIC modes and completing their entries, and merging revived candidates
+into the live list.
 
 Each is a constant or a small kernel of the sweep in ``lazy.py``; kept apart so that the sweep's
 module holds the sweep. The ``inline="always"`` ones are inlined into the sweep before typing,
