@@ -175,13 +175,23 @@ def length_constants(N):
     return nk
 
 
+@njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
+def moment_step(p0, p1, p2, p3, x, w):
+    """The four moments of a frame grown by one more term x = G[f, h], w = |h - f|: p_q +
+    w^q x, in fmas (w^2, w^3 are exact integers), so every kernel that grows them (the
+    table's right half, :func:`frame_moments`) gets the same bits."""
+    w2 = w * w
+    return p0 + x, fma(w, x, p1), fma(w2, x, p2), fma(w2 * w, x, p3)
+
+
 @njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
 def frame_moments(G, Am, side, by_frame):
     """The frame moments about each frame f, outward along its Gram row: for g > f
     (``side`` 0) M[g, f, q] = sum over f < h <= g of (h - f)^q G[f, h], for g < f (side 1)
-    M[g, f, q] = sum over g <= h < f of (f - h)^q G[f, h], each summed from f outward;
-    M[f, f, q] = 0 (q = 0..3). An interval (i, j)'s moments of frame f about itself are then
-    M[j - 1, f, q] +- M[i + 1, f, q]. The two sides write disjoint halves (two tasks).
+    M[g, f, q] = sum over g <= h < f of (f - h)^q G[f, h], each summed from f outward
+    (:func:`moment_step`); M[f, f, q] = 0 (q = 0..3). An interval (i, j)'s moments of frame f
+    about itself are then M[j - 1, f, q] +- M[i + 1, f, q]. The two sides write disjoint
+    halves (two tasks).
 
     ``Am`` is (N, N, 4), Am[g, f, q] = M[g, f, q] (``by_frame``: a frame's four in half a
     cache line, for the lazy DP's single frames), or (N, 4, N), Am[g, q, f] (for the table's
@@ -207,44 +217,38 @@ def frame_moments(G, Am, side, by_frame):
                 cur[q, g - step] = x
         if by_frame:
             for f in range(f0, f1):
-                x = row[f]
                 w = float(g - f) if side == 0 else float(f - g)
-                w2 = w * w
-                cur[f, 0] = prev[f, 0] + x
-                cur[f, 1] = prev[f, 1] + w * x
-                cur[f, 2] = prev[f, 2] + w2 * x
-                cur[f, 3] = prev[f, 3] + (w2 * w) * x
+                cur[f, 0], cur[f, 1], cur[f, 2], cur[f, 3] = moment_step(
+                    prev[f, 0], prev[f, 1], prev[f, 2], prev[f, 3], row[f], w)
         else:
             for f in range(f0, f1):
-                x = row[f]
                 w = float(g - f) if side == 0 else float(f - g)
-                w2 = w * w
-                cur[0, f] = prev[0, f] + x
-                cur[1, f] = prev[1, f] + w * x
-                cur[2, f] = prev[2, f] + w2 * x
-                cur[3, f] = prev[3, f] + (w2 * w) * x
+                cur[0, f], cur[1, f], cur[2, f], cur[3, f] = moment_step(
+                    prev[0, f], prev[1, f], prev[2, f], prev[3, f], row[f], w)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def end_constants(gii, gjj):
-    """(K0, Kt) of an interval from G[i, i], G[j, j] (the record's other constants, see
-    :func:`frame_term`): Kt = (G[j, j] - G[i, i]) / 2, K0 = G[i, i] + Kt (a product by 1/2 is
-    exact, so fused or not it rounds the same)."""
+def interval_constants(c, rec, gii, gjj):
+    """The constants :func:`frame_term` takes for an interval of length n: from the length's
+    row ``c`` = nk[n] (:func:`length_constants`), its record ``rec`` (:func:`cubic_fits`)
+    and G[i, i], G[j, j] (K0 = G[i, i] + Kt, Kt = (G[j, j] - G[i, i]) / 2: a product by 1/2
+    is exact, so fused or not it rounds the same). Both the table and the lazy DP read them
+    here."""
     kt = 0.5 * (gjj - gii)
-    return gii + kt, kt
+    return (c[INV], c[C10], c[C1S], c[C12], c[AG], c[C20], c[C21X3], c[C22], c[C23], c[BG],
+            gii + kt, kt, rec[RK1], rec[RK2], rec[RK11], rec[RK1T], rec[RK111])
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, inline="always")
-def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, c10, c1s, c12, ag, c20, c21x3,
-               c22, c23, bg, k0, kt, k1, k2, k11, k1t, k111):
-    """max(0, the squared residual) of a frame f of interval (i, j) at t = 2 s - 1, from
-    G[f, f], G[i, f], G[j, f], its moments about itself (right r_q = Am[j - 1, f, q], left
-    l_q = Am[i + 1, f, q]), the length's constants (:func:`length_constants`) and the
-    interval's record (:func:`cubic_fits`). The table's frame pass and the lazy DP's scans
-    both evaluate this very expression, written in fmas (``lazy_ops.fma``) with no product
-    feeding a sum, so it rounds the same in both (LLVM's contractions, which differ between a
-    vectorised loop and a scalar one, have nothing to fuse) and an entry is bitwise the same
-    whichever computed it.
+def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, k):
+    """max(0, the squared residual) of a frame f of interval (i, j) at t = 2 s - 1 =
+    (2 (f - i) - n) / n (times k[0] = 1 / n, by both callers), from G[f, f], G[i, f],
+    G[j, f], its moments about itself (right r_q = Am[j - 1, f, q], left
+    l_q = Am[i + 1, f, q]) and the interval's constants ``k`` (:func:`interval_constants`).
+    The table's frame pass and the lazy DP's scans both evaluate this very expression,
+    written in fmas (``lazy_ops.fma``) with no product feeding a sum, so it rounds the same in
+    both (LLVM's contractions, which differ between a vectorised loop and a scalar one, have
+    nothing to fuse) and an entry is bitwise the same whichever computed it.
 
     With M_q = sum over i < g < j of (g - f)^q G[f, g] and p1 = (1 - t^2) / 4, p2 = p1 t:
     <X_f, S1> = p1 M0 - (t / n) M1 - M2 / n^2 and <X_f, S2> = p2 M0 + (1 - 3 t^2) / (2 n) M1
@@ -257,6 +261,7 @@ def frame_term(gdf, gif, gjf, r0, r1, r2, r3, l0, l1, l2, l3, t, c10, c1s, c12, 
     evaluated as G[f, f] - u + K0 + t (v + Kt) + p1 (p1 (e0 M0 + K11 + t K1t + p1 K111)
     + t (e1 M1 + c23 M3 + bg v + K2) + e2 M2 + ag u + K1), whose weights e0 = c10 + c20 t^2,
     e1 = c1s - 3 c21 t^2, e2 = c12 + c22 t^2 are even in t: 17 fmas and 2 products a frame."""
+    (_, c10, c1s, c12, ag, c20, c21x3, c22, c23, bg, k0, kt, k1, k2, k11, k1t, k111) = k
     u = gif + gjf
     v = gif - gjf
     m0 = (r0 + l0) + gdf
@@ -310,8 +315,8 @@ def _dots(xi, xj, U1, U2, U3, fn):
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE, _nrt=False)
 def cubic_fits(G, gd, X, N1, N2, P1, K2, i0, i1, U, Q, wi, F, packed):
-    """The records (RECORD floats: K1, K2, K11, K1t, K111; K0 and Kt are
-    :func:`end_constants`') of the intervals (i, j),
+    """The records (RECORD floats: K1, K2, K11, K1t, K111; K0 and Kt come from the Gram
+    diagonal, :func:`interval_constants`) of the intervals (i, j),
     j >= i + MIN_SPAN, of rows i0 .. i1 - 1 (at most LANES), into ``F``: at
     F[j (j - 1) / 2 + i] (``packed``, every interval of the take, by columns) or at
     F[(i - i0) N + j]. Scratch: ``U`` (LANES, 3, D), U[b, p - 1] = sum over i < g < j of

@@ -17,30 +17,16 @@ from numba import njit
 
 from keyposes._kernels._config import FASTMATH, FASTMATH_FINITE
 from keyposes._kernels.cubic import (
-    AG,
-    BG,
-    C1S,
-    C10,
-    C12,
-    C20,
-    C21X3,
-    C22,
-    C23,
-    INV,
     LANES,
     MIN_SPAN,
     RECORD,
-    RK1,
-    RK1T,
-    RK2,
-    RK11,
-    RK111,
     TINY,
     cubic_direct,
     cubic_fits,
-    end_constants,
     frame_term,
+    interval_constants,
 )
+from keyposes._kernels.lazy_ops import fma
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH, _nrt=False)
@@ -49,23 +35,8 @@ def _interval_frames(gi, gj, gd, Ar, Al, nk, rec, out, i, j):
     it vectorises; :func:`_bits_max` takes the maximum): ``gi``, ``gj`` Gram rows of i and j,
     ``Ar`` = Am[j - 1], ``Al`` = Am[i + 1] (4, N), ``rec`` the interval's record."""
     n = j - i
-    c = nk[n]
-    inv = c[INV]
-    c10 = c[C10]
-    c1s = c[C1S]
-    c12 = c[C12]
-    ag = c[AG]
-    c20 = c[C20]
-    c21x3 = c[C21X3]
-    c22 = c[C22]
-    c23 = c[C23]
-    bg = c[BG]
-    k0, kt = end_constants(gd[i], gd[j])
-    k1 = rec[RK1]
-    k2 = rec[RK2]
-    k11 = rec[RK11]
-    k1t = rec[RK1T]
-    k111 = rec[RK111]
+    k = interval_constants(nk[n], rec, gd[i], gd[j])
+    inv = k[0]
     lo = i + 1
     gdv = gd[lo:j]
     giv = gi[lo:j]
@@ -82,8 +53,7 @@ def _interval_frames(gi, gj, gd, Ar, Al, nk, rec, out, i, j):
     for q in range(n - 1):
         t = float(2 * q + 2 - n) * inv  # frame f = i + 1 + q, t = (2 (f - i) - n) / n
         o[q] = frame_term(gdv[q], giv[q], gjv[q], r0[q], r1[q], r2[q], r3[q], l0[q], l1[q],
-                          l2[q], l3[q], t, c10, c1s, c12, ag, c20, c21x3, c22, c23, bg,
-                          k0, kt, k1, k2, k11, k1t, k111)
+                          l2[q], l3[q], t, k)
 
 
 @njit(cache=True, nogil=True, fastmath=FASTMATH_FINITE)
@@ -105,11 +75,11 @@ def cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, R, F, out, bits, one, alp
     :func:`cubic_fits`): ``E[i, j]`` = w sqrt(the largest frame_term) for j >= i + 4, or the
     direct fit's where that is at most TINY n scale2. ``Am`` holds the left half of the frame
     moments (Am[g, q, f], g < f); the right half's row j - 1 is grown in ``R`` (4, N) as j
-    grows, the very sums of ``frame_moments`` in its order (so its bits), from the Gram rows'
-    lower triangles. ``gT`` (i1 - i0, N) receives the rows' Gram rows first (``E`` may be
-    ``G`` itself: then only the later rows' lower triangles are read); ``out`` (N,) with
-    ``bits`` its int64 view, ``one`` (1,) int64; ``alpha``, ``beta`` (D,) scratch. Returns the
-    intervals recomputed directly."""
+    grows, the very sums of ``frame_moments`` in its order (``cubic.moment_step``: so its
+    bits), from the Gram rows' lower triangles. ``gT`` (i1 - i0, N) receives the rows' Gram
+    rows first (``E`` may be ``G`` itself: then only the later rows' lower triangles are read);
+    ``out`` (N,) with ``bits`` its int64 view, ``one`` (1,) int64; ``alpha``, ``beta`` (D,)
+    scratch. Returns the intervals recomputed directly."""
     N = G.shape[0]
     nb = i1 - i0
     direct = 0
@@ -132,14 +102,14 @@ def cubic_frames(G, gd, X, Am, nk, scale2, i0, i1, gT, R, F, out, bits, one, alp
             r1 = R[1]
             r2 = R[2]
             r3 = R[3]
-            for f in range(i0 + 1, g - 1):
-                x = row[f]
+            for f in range(i0 + 1, g - 1):  # cubic.moment_step's operations, written out (its
+                x = row[f]  # tuple kept LLVM from vectorising this loop: 10-15% of the table)
                 wf = float(g - f)
                 w2 = wf * wf
                 r0[f] = r0[f] + x
-                r1[f] = r1[f] + wf * x
-                r2[f] = r2[f] + w2 * x
-                r3[f] = r3[f] + (w2 * wf) * x
+                r1[f] = fma(wf, x, r1[f])
+                r2[f] = fma(w2, x, r2[f])
+                r3[f] = fma(w2 * wf, x, r3[f])
             g0 = g
         gj = G[j]
         for b in range(min(nb, j - i0 - MIN_SPAN + 1)):  # the rows i <= j - MIN_SPAN

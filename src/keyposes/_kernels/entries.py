@@ -14,25 +14,10 @@ from numba import njit
 
 from keyposes._kernels._config import FASTMATH
 from keyposes._kernels.cubic import (
-    AG,
-    BG,
-    C1S,
-    C10,
-    C12,
-    C20,
-    C21X3,
-    C22,
-    C23,
-    INV,
     MIN_SPAN,
-    RK1,
-    RK1T,
-    RK2,
-    RK11,
-    RK111,
     cubic_direct,
-    end_constants,
     frame_term,
+    interval_constants,
 )
 from keyposes._kernels.cubic import TINY as CUBIC_TINY
 from keyposes._kernels.lazy_ops import max2
@@ -209,20 +194,15 @@ def cubic_scan(G, gd, Am, F, nk, fa, fb, f0, f1, pm, fm):
     the length's constants ``nk`` and the interval's record in ``F``, packed by columns, see
     ``cubic.cubic_fits``); (pm, fm)."""
     n = fb - fa
-    c = nk[n]
-    rec = F[fb * (fb - 1) // 2 + fa]
+    k = interval_constants(nk[n], F[fb * (fb - 1) // 2 + fa], gd[fa], gd[fb])
     Ar = Am[fb - 1]
     Al = Am[fa + 1]
     gi = G[fa]
     gj = G[fb]
-    inv = c[INV]
-    k0, kt = end_constants(gd[fa], gd[fb])
     for f in range(f0, f1 + 1):
-        t = float(2 * (f - fa) - n) * inv
+        t = float(2 * (f - fa) - n) * k[0]
         v = frame_term(gd[f], gi[f], gj[f], Ar[f, 0], Ar[f, 1], Ar[f, 2], Ar[f, 3], Al[f, 0],
-                       Al[f, 1], Al[f, 2], Al[f, 3], t, c[C10], c[C1S], c[C12], c[AG],
-                       c[C20], c[C21X3], c[C22], c[C23], c[BG], k0, kt, rec[RK1], rec[RK2],
-                       rec[RK11], rec[RK1T], rec[RK111])
+                       Al[f, 1], Al[f, 2], Al[f, 3], t, k)
         if v > pm:
             fm = f
         pm = max2(pm, v)

@@ -105,7 +105,7 @@ def _make_lazy_dp(mode, par, full, quiet):
         rare steps) the column to go on from. docs/lazy.md says what the caller sets, ``stats``
         (pipeline.N_STATS) and ``cells`` (CELL_DONE, CELL_TOTAL, CELL_STOP: stops the run).
         ``cub``: CUBIC mode's (frame moments, records, length constants, (2, D) scratch, the
-        position weight) (see ``_lazy.cubic_parts``); small placeholders otherwise."""
+        position weight) (``values.cubic.lazy_args``); small placeholders otherwise."""
         Am, F, nk, ab, wp = cub
         big = np.int64(m_max + 2)  # progress of column c at level m: c * big + m
         myslot = PROG_STRIDE * (tid + 1)
