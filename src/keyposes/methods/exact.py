@@ -135,7 +135,7 @@ def needs(n: int, k_max: int | None = None, d: int | None = None,
     motion; rough motion or many held poses may cost more. Both are estimates to decide up
     front whether a run is reasonable.
 
-    With fits (``error="cubic"``): the frames' moments and every interval's fit (64 n^2
+    With fits (``error="cubic"``): the frames' moments and every interval's fit (52 n^2
     bytes more), the fits' time (n^2 d / 2 coordinates, on the threads) and a costlier DP.
     """
     n = check_int(n, "n", 1)
