@@ -61,8 +61,8 @@ from keyposes._kernels.cubic_table import table_task
 from keyposes._kernels.gram import gram
 from keyposes._tasks import counters, run_tasks
 
-__all__ = ["MIN_SPAN", "intervals", "lazy_args", "lazy_parts", "moments", "no_lazy_parts",
-           "table"]
+# (lazy_parts, lazy_args, no_lazy_parts, moments: the lazy DP's set-up, for keyposes._lazy)
+__all__ = ["MIN_SPAN", "intervals", "table"]
 
 
 def moments(G: np.ndarray) -> np.ndarray:
